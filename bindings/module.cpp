@@ -1,0 +1,196 @@
+// _fracsph: the pybind11 face of the C++ core. Thin by design: Python composes cases and
+// analyses results; the time loop, the case schema and the file formats live in C++.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <omp.h>
+
+#include "fracsph/core/case.hpp"
+#include "fracsph/core/engine.hpp"
+#include "fracsph/core/errors.hpp"
+#include "fracsph/io/case_file.hpp"
+#include "fracsph/io/frame_writer.hpp"
+
+namespace py = pybind11;
+using namespace fracsph;
+
+namespace {
+
+template <class T>
+py::array_t<T> copy_rows(const std::vector<T>* comps[], int ncomp, std::size_t n) {
+  std::vector<py::ssize_t> shape = ncomp == 1 ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n)}
+                                              : std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), ncomp};
+  py::array_t<T> out(shape);
+  T* d = out.mutable_data();
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < ncomp; ++c) d[i * ncomp + c] = (*comps[c])[i];
+  return out;
+}
+
+py::object field_of(const ParticleStore& s, const std::string& name) {
+  const std::size_t n = s.n_owned();
+  if (name == "id") {
+    const std::vector<std::uint64_t>* c[1] = {&s.id};
+    return copy_rows<std::uint64_t>(c, 1, n);
+  }
+  if (name == "kind") {
+    const std::vector<std::uint8_t>* c[1] = {&s.kind};
+    return copy_rows<std::uint8_t>(c, 1, n);
+  }
+  std::vector<std::string> names;
+  for (const auto& f : ParticleStore::real_fields()) {
+    names.emplace_back(f.name);
+    if (name != f.name) continue;
+    const std::vector<double>* c[3] = {nullptr, nullptr, nullptr};
+    for (int k = 0; k < f.components; ++k) c[k] = &(s.*f.comp[k]);
+    return copy_rows<double>(c, f.components, n);
+  }
+  names.emplace_back("id");
+  names.emplace_back("kind");
+  std::string hint = did_you_mean(name, names);
+  throw py::key_error("unknown particle field '" + name + "'" + (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
+}
+
+InitialParticles to_initial(py::array_t<double, py::array::c_style | py::array::forcecast> position,
+                            py::array_t<double, py::array::c_style | py::array::forcecast> velocity,
+                            py::array_t<double, py::array::c_style | py::array::forcecast> mass,
+                            py::array_t<double, py::array::c_style | py::array::forcecast> density,
+                            py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast> id,
+                            py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> kind,
+                            py::object normal, py::object depth) {
+  InitialParticles p;
+  if (!normal.is_none()) {
+    auto n = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(normal);
+    auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(depth);
+    if (!n || !d) throw std::invalid_argument("normal and depth must be float arrays");
+    p.normal.assign(n.data(), n.data() + n.size());
+    p.depth.assign(d.data(), d.data() + d.size());
+  }
+  p.position.assign(position.data(), position.data() + position.size());
+  p.velocity.assign(velocity.data(), velocity.data() + velocity.size());
+  p.mass.assign(mass.data(), mass.data() + mass.size());
+  p.density.assign(density.data(), density.data() + density.size());
+  p.id.assign(id.data(), id.data() + id.size());
+  p.kind.assign(kind.data(), kind.data() + kind.size());
+  return p;
+}
+
+py::dict initial_to_dict(const InitialParticles& p) {
+  const std::size_t n = p.size();
+  py::dict d;
+  auto arr2 = [n](const std::vector<double>& v) {
+    py::array_t<double> a({static_cast<py::ssize_t>(n), py::ssize_t(3)});
+    std::copy(v.begin(), v.end(), a.mutable_data());
+    return a;
+  };
+  d["position"] = arr2(p.position);
+  d["velocity"] = arr2(p.velocity);
+  d["mass"] = py::array_t<double>(static_cast<py::ssize_t>(n), p.mass.data());
+  d["density"] = py::array_t<double>(static_cast<py::ssize_t>(n), p.density.data());
+  d["id"] = py::array_t<std::uint64_t>(static_cast<py::ssize_t>(n), p.id.data());
+  d["kind"] = py::array_t<std::uint8_t>(static_cast<py::ssize_t>(n), p.kind.data());
+  if (!p.normal.empty()) {
+    d["normal"] = arr2(p.normal);
+    d["depth"] = py::array_t<double>(static_cast<py::ssize_t>(n), p.depth.data());
+  }
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_fracsph, m) {
+  m.doc() = "fracsph C++ core";
+  m.attr("__version__") = version_string();
+
+  // C++ errors become the classes of fracsph.errors, with their structured fields.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const CaseError& e) {
+      py::object cls = py::module_::import("fracsph.errors").attr("CaseError");
+      py::object err = cls(e.what(), py::arg("key") = e.key(), py::arg("value") = e.value(),
+                           py::arg("allowed") = e.allowed());
+      PyErr_SetObject(cls.ptr(), err.ptr());
+    } catch (const SimulationError& e) {
+      const auto& r = e.report();
+      py::object cls = py::module_::import("fracsph.errors").attr("SimulationError");
+      py::dict rep;
+      rep["kind"] = r.kind; rep["rank"] = r.rank; rep["step"] = r.step; rep["time"] = r.time;
+      rep["particle_id"] = r.particle_id; rep["field"] = r.field; rep["value"] = r.value; rep["detail"] = r.detail;
+      py::object err = cls(e.what(), rep);
+      PyErr_SetObject(cls.ptr(), err.ptr());
+    }
+  });
+
+  m.def("case_schema", []() { return case_schema().dump(); }, "The case schema as a JSON string.");
+  m.def("validate_section", [](const std::string& section, const std::string& json) {
+    validate_section(section, Json::parse(json));
+  }, py::arg("section"), py::arg("json"));
+  m.def("normalize_case", [](const std::string& json) { return parse_case(Json::parse(json)).source.dump(); },
+        "Validates a case document and returns it with every default filled in.");
+  m.def("save_case", [](const std::string& path, const std::string& json, py::array_t<double> position,
+                        py::array_t<double> velocity, py::array_t<double> mass, py::array_t<double> density,
+                        py::array_t<std::uint64_t> id, py::array_t<std::uint8_t> kind, py::object normal,
+                        py::object depth) {
+    save_case(path, Json::parse(json), to_initial(position, velocity, mass, density, id, kind, normal, depth));
+  }, py::arg("path"), py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
+     py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
+     py::arg("depth") = py::none());
+  m.def("load_case", [](const std::string& path) {
+    auto [c, init] = load_case(path);
+    return py::make_tuple(c.source.dump(), initial_to_dict(init));
+  });
+  m.def("read_particles", [](const std::string& path) { return initial_to_dict(read_particles(path)); });
+  m.def("set_threads", [](int n) { omp_set_num_threads(n); });
+  m.def("get_threads", []() { return omp_get_max_threads(); });
+
+  py::class_<Engine>(m, "Engine")
+      .def(py::init([](const std::string& json, py::array_t<double> position, py::array_t<double> velocity,
+                       py::array_t<double> mass, py::array_t<double> density, py::array_t<std::uint64_t> id,
+                       py::array_t<std::uint8_t> kind, py::object normal, py::object depth) {
+             Case c = parse_case(Json::parse(json));
+             auto init = to_initial(position, velocity, mass, density, id, kind, normal, depth);
+             py::gil_scoped_release release;
+             return std::make_unique<Engine>(std::move(c), init);
+           }),
+           py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
+           py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
+           py::arg("depth") = py::none())
+      .def("step", &Engine::step, py::call_guard<py::gil_scoped_release>())
+      .def("run_steps", &Engine::run_steps, py::arg("n"), py::call_guard<py::gil_scoped_release>())
+      .def("run_until", &Engine::run_until, py::arg("t_end"), py::arg("max_steps") = -1,
+           py::call_guard<py::gil_scoped_release>())
+      .def("finish_output", &Engine::finish_output, py::call_guard<py::gil_scoped_release>())
+      .def("run", &Engine::run, py::call_guard<py::gil_scoped_release>())
+      .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())
+      .def("fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"))
+      .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
+      .def_property_readonly("time", &Engine::time)
+      .def_property_readonly("dt", &Engine::dt)
+      .def_property_readonly("step_count", &Engine::step_count)
+      .def_property_readonly("dt_limit", &Engine::dt_limit)
+      .def_property_readonly("n_fluid", [](const Engine& e) { return e.fluid().n_owned(); })
+      .def_property_readonly("n_walls", [](const Engine& e) { return e.walls().n_owned(); })
+      .def_property_readonly("active_walls", &Engine::active_walls)
+      .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
+      .def_property_readonly("next_id", &Engine::next_id)
+      .def_property_readonly("case_json", [](const Engine& e) { return e.config().source.dump(); })
+      .def("mean_neighbours", &Engine::mean_neighbours)
+      .def("bytes", &Engine::bytes)
+      .def("dt_limits", [](const Engine& e) {
+        auto l = e.dt_limits();
+        py::dict d;
+        d["acoustic"] = l[0]; d["viscous"] = l[1]; d["force"] = l[2]; d["capillary"] = l[3];
+        return d;
+      })
+      .def("set_quiet", &Engine::set_quiet)
+      .def("phase_times", [](const Engine& e) {
+        const auto& t = e.phase_times();
+        py::dict d;
+        d["neighbors"] = t.neighbors; d["density"] = t.density; d["forces"] = t.forces;
+        d["integration"] = t.integration; d["output"] = t.output;
+        return d;
+      })
+      .def("reset_phase_times", &Engine::reset_phase_times);
+}

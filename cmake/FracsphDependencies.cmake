@@ -1,0 +1,15 @@
+# Every dependency comes from the system (Debian 12 packages) or the build's Python: nothing is
+# downloaded (no FetchContent), so the build works offline.
+find_package(Eigen3 3.3 REQUIRED CONFIG)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3.9 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 QUIET CONFIG)
+if(NOT CLI11_FOUND)
+  find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+  add_library(CLI11::CLI11 INTERFACE IMPORTED)
+  set_target_properties(CLI11::CLI11 PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${CLI11_INCLUDE_DIR})
+endif()
+if(FRACSPH_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()

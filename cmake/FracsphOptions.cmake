@@ -1,0 +1,16 @@
+# Build switches. The pip build (pyproject.toml) and the plain CMake test build use these
+# same options; only FRACSPH_BUILD_PYTHON / FRACSPH_BUILD_TESTS differ between them.
+option(FRACSPH_WITH_MPI "Build the MPI communicator (domain decomposition)" OFF)
+option(FRACSPH_BUILD_PYTHON "Build the _fracsph pybind11 module" OFF)
+option(FRACSPH_BUILD_TESTS "Build the Catch2 tests" OFF)
+option(FRACSPH_NATIVE "Compile for the host CPU (-march=native); off for portable wheels" OFF)
+option(FRACSPH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+set(FRACSPH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+if(FRACSPH_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(FRACSPH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()

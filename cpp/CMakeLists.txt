@@ -1,0 +1,30 @@
+add_library(fracsph_core STATIC
+  src/case.cpp
+  src/case_file.cpp
+  src/engine.cpp
+  src/frame_writer.cpp
+  src/hdf5_file.cpp
+  src/neighbors.cpp
+  src/particle_store.cpp
+  src/periodic_images.cpp
+)
+target_include_directories(fracsph_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(fracsph_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(fracsph_core PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json Eigen3::Eigen
+                                   PRIVATE ${HDF5_C_LIBRARIES})
+target_compile_definitions(fracsph_core PUBLIC FRACSPH_VERSION="${PROJECT_VERSION}" PRIVATE ${HDF5_DEFINITIONS})
+target_compile_options(fracsph_core PRIVATE ${FRACSPH_WARNINGS})
+if(FRACSPH_WITH_MPI)
+  target_link_libraries(fracsph_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(fracsph_core PUBLIC FRACSPH_HAVE_MPI=1)
+endif()
+
+add_executable(fracsph-run app/fracsph_main.cpp)
+target_link_libraries(fracsph-run PRIVATE fracsph_core CLI11::CLI11)
+target_compile_options(fracsph-run PRIVATE ${FRACSPH_WARNINGS})
+
+if(DEFINED SKBUILD_SCRIPTS_DIR)
+  install(TARGETS fracsph-run RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+else()
+  install(TARGETS fracsph-run RUNTIME DESTINATION bin)
+endif()

@@ -1,0 +1,57 @@
+// fracsph-run: runs a case (CASE.json + its particle file) with the same core as the Python
+// module. Exit codes: 0 done, 2 bad input (CaseError), 3 run-time guard (SimulationError),
+// 1 anything else.
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <omp.h>
+#include <CLI/CLI.hpp>
+
+#include "fracsph/core/engine.hpp"
+#include "fracsph/core/errors.hpp"
+#include "fracsph/io/case_file.hpp"
+#include "fracsph/io/frame_writer.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"fracsph-run: pairwise-force SPH for water in unsaturated fractured rock"};
+  std::string case_path, out_dir;
+  std::int64_t steps = -1;
+  double t_end = -1;
+  int threads = 0;
+  bool quiet = false;
+  app.add_option("case", case_path, "case JSON file (written by fracsph Simulation.write_case)")->required();
+  app.add_option("-o,--out", out_dir, "output folder (overrides output.directory of the case)");
+  app.add_option("--steps", steps, "number of steps (overrides the case's time control)");
+  app.add_option("--t-end", t_end, "simulated end time in s (overrides the case's time control)");
+  app.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS)");
+  app.add_flag("-q,--quiet", quiet, "no progress lines");
+  app.set_version_flag("--version", fracsph::version_string());
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (threads > 0) omp_set_num_threads(threads);
+    auto [c, init] = fracsph::load_case(case_path);
+    fracsph::Json doc = c.source;
+    if (!out_dir.empty()) doc["output"]["directory"] = out_dir;
+    if (quiet) doc["output"]["quiet"] = true;
+    if (steps >= 0) { doc["time"].erase("t_end"); doc["time"]["steps"] = steps; }
+    if (t_end >= 0) { doc["time"].erase("steps"); doc["time"]["t_end"] = t_end; }
+    fracsph::Case run_case = fracsph::parse_case(doc);
+    fracsph::Engine engine(run_case, init);
+    engine.run();
+    if (!quiet)
+      std::fprintf(stderr, "fracsph-run: done, %lld steps, t = %.6e s\n",
+                   static_cast<long long>(engine.step_count()), engine.time());
+    return 0;
+  } catch (const fracsph::CaseError& e) {
+    std::fprintf(stderr, "fracsph-run: bad input: %s\n", e.what());
+    return 2;
+  } catch (const fracsph::SimulationError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fracsph-run: error: %s\n", e.what());
+    return 1;
+  }
+}

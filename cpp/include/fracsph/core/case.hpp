@@ -1,0 +1,99 @@
+#pragma once
+// The one case description. A case is a JSON document (this schema) plus the initial particles
+// (an HDF5 file for the executable, arrays from Python). Python's Simulation.write_case writes
+// it, fracsph-run reads it, and both hand it to the same Engine. Every key is validated here,
+// once, for both front ends: unknown keys (with a "did you mean"), types and ranges, before
+// anything is allocated or written.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace fracsph {
+
+using Json = nlohmann::json;
+using Vec3d = std::array<double, 3>;
+
+/// Physical parameters, SI units. physics.md sections 1, 2, 4 and 5.
+struct PhysicsParams {
+  double dx = 0.0;                  ///< lattice spacing [m]; m = rho0 dx^3
+  double h_over_dx = 3.42;          ///< kernel support h / dx; 40^(1/3) = 3.42 (physics.md s1)
+  double rho0 = 1000.0;             ///< fluid EOS reference density [kg/m^3]
+  double c0 = 0.0;                  ///< artificial speed of sound [m/s]
+  double gamma = 7.0;               ///< Tait exponent
+  double p0 = 0.0;                  ///< background pressure [Pa]
+  /// Lower clamp on the EOS pressure [Pa]. A free surface without cohesion has a kernel-deficient
+  /// summation density, so the Tait pressure there is about -B: a spurious tension that is not in
+  /// the physics. A floor of 0 removes it in scenes without surface tension; leave it unset when
+  /// cohesion is on (the pair force is balanced by negative pressure in the bulk).
+  std::optional<double> pressure_floor;
+  double mu = 1.0e-3;               ///< dynamic viscosity [Pa s]
+  /// Morris regulariser eta^2 / h^2. Morris et al. (1997) take eta = 0.1 h_M with h_M their
+  /// smoothing length; for this kernel h_M = h/2 (as in the time-step limits), so 0.01/4.
+  double eta2_over_h2 = 0.0025;
+  /// Cap on the no-slip extrapolation factor beta = 1 + d_wall/d_fluid (Morris 1997 use 1.5;
+  /// 3 measured closer on Poiseuille, see the validation report).
+  double wall_beta_max = 3.0;
+  Vec3d body_force{0.0, 0.0, 0.0};  ///< body acceleration (gravity or driving force) [m/s^2]
+  double rho_wall = 0.0;            ///< wall reference density [kg/m^3]; 0 means rho0
+  bool walls_in_density = true;     ///< walls enter the fluid density sum and carry an EOS pressure
+  double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
+
+  double h() const { return h_over_dx * dx; }
+  double wall_rho0() const { return rho_wall > 0.0 ? rho_wall : rho0; }
+};
+
+struct DomainParams {
+  Vec3d lower{0, 0, 0};
+  Vec3d upper{0, 0, 0};
+  std::array<bool, 3> periodic{false, false, false};
+  Vec3d length() const { return {upper[0] - lower[0], upper[1] - lower[1], upper[2] - lower[2]}; }
+};
+
+struct TimeParams {
+  double cfl = 0.25;                   ///< factor on the acoustic limit h_M / (c0 + v_max)
+  std::optional<double> dt;            ///< fixed time step [s]; adaptive if absent
+  std::optional<double> dt_max;        ///< upper bound on the adaptive step [s]
+  double dt_min = 1.0e-12;             ///< floor: a step below it stops the run [s]
+  std::optional<double> t_end;         ///< simulated end time [s]
+  std::optional<std::int64_t> steps;   ///< number of steps (alternative to t_end)
+};
+
+struct NeighborParams {
+  double skin_over_h = 0.2;   ///< Verlet skin / h; list rebuilt when a particle moved skin/2
+  int sort_every = 1;         ///< re-sort particles by cell every N list rebuilds (0: never)
+};
+
+struct OutputParams {
+  std::string directory;               ///< empty: no output
+  std::optional<double> every_time;    ///< write a frame every this many simulated seconds
+  std::optional<std::int64_t> every_steps;
+  double progress_interval_s = 5.0;    ///< wall seconds between progress lines
+  bool quiet = false;
+};
+
+struct Case {
+  PhysicsParams physics;
+  DomainParams domain;
+  TimeParams time;
+  NeighborParams neighbors;
+  OutputParams output;
+  std::string particles_file;   ///< initial particles (HDF5), relative to the case file
+  Json source;                  ///< the validated document, stored in every output file
+};
+
+/// Parses and validates a whole case document. Throws CaseError naming key, value and range.
+Case parse_case(const Json& document);
+/// Validates one section ("physics", "domain", "time", "neighbors", "output") alone.
+void validate_section(const std::string& section, const Json& value);
+/// The schema as JSON (keys, types, ranges, defaults, units, docs): for Python and the docs.
+Json case_schema();
+/// Closest known name by edit distance, or "" when nothing is close.
+std::string did_you_mean(const std::string& word, const std::vector<std::string>& known);
+
+inline constexpr int kCaseFormatVersion = 1;
+
+}  // namespace fracsph

@@ -1,0 +1,140 @@
+#pragma once
+// The engine: one time loop for every front end (Python module and fracsph-run executable).
+//
+// Pass order per step (modified velocity Verlet, physics.md section 5):
+//   drift      v_est = v + dt a;  v += dt/2 a;  x += dt v            (owned fluid only)
+//   neighbours rebuild lists when a particle moved more than skin/2, else forward ghost x, v_est
+//   density    rho = self + sum m_j W (fluid-fluid, fluid-wall); EOS; forward rho, P to ghosts
+//   forces     pressure + viscosity (fluid-fluid, fluid-wall) + body force
+//   kick       v += dt/2 a
+// Walls are frozen: their wall-wall density is computed once, and only walls within reach of
+// fluid (the "active" walls, refreshed at each list rebuild) are touched during a step.
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fracsph/core/case.hpp"
+#include "fracsph/kernels/wendland_c2.hpp"
+#include "fracsph/neighbors/cell_grid.hpp"
+#include "fracsph/neighbors/neighbor_list.hpp"
+#include "fracsph/parallel/communicator.hpp"
+#include "fracsph/particles/particle_store.hpp"
+#include "fracsph/physics/eos_tait.hpp"
+#include "fracsph/physics/pair_loop.hpp"
+
+namespace fracsph {
+
+class FrameWriter;
+
+/// Initial particles, as read from the case's HDF5 file or passed from Python.
+struct InitialParticles {
+  std::vector<double> position;       // 3 N, row-major
+  std::vector<double> velocity;       // 3 N
+  std::vector<double> mass;           // N
+  std::vector<double> density;        // N
+  std::vector<std::uint64_t> id;      // N
+  std::vector<std::uint8_t> kind;     // N, Kind
+  std::vector<double> normal;         // 3 N or empty: wall surface normal into the fluid
+  std::vector<double> depth;          // N or empty: wall particle depth behind the surface [m]
+  std::size_t size() const { return mass.size(); }
+};
+
+struct PhaseTimes {
+  double neighbors = 0, density = 0, forces = 0, integration = 0, output = 0;
+  double total() const { return neighbors + density + forces + integration + output; }
+};
+
+class Engine {
+public:
+  Engine(Case c, const InitialParticles& init,
+         std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
+  ~Engine();
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  /// Advances one step.
+  void step();
+  /// Advances n steps (output and progress as configured).
+  void run_steps(std::int64_t n);
+  /// Advances until time >= t_end (the last step is shortened to land on t_end), or until
+  /// max_steps steps were taken when max_steps >= 0.
+  void run_until(double t_end, std::int64_t max_steps = -1);
+  /// Runs the case's time control (time.t_end or time.steps).
+  void run();
+  /// Writes an output frame now (no-op without an output directory).
+  void write_frame();
+  /// Writes the last frame (unless the latest is at this step) and the final index.
+  void finish_output();
+
+  const Case& config() const { return case_; }
+  double time() const { return time_; }
+  double dt() const { return dt_; }
+  std::int64_t step_count() const { return step_; }
+  const std::string& dt_limit() const { return dt_limit_; }
+  const ParticleStore& fluid() const { return fluid_; }
+  const ParticleStore& walls() const { return walls_; }
+  std::size_t active_walls() const { return active_.n_owned(); }
+  const PhaseTimes& phase_times() const { return times_; }
+  void reset_phase_times() { times_ = PhaseTimes{}; }
+  std::int64_t list_rebuilds() const { return rebuilds_; }
+  /// Mean number of neighbours within h per owned fluid particle (fluid and wall), LAMMPS style.
+  double mean_neighbours() const;
+  /// Bytes held by particle stores, lists and grids.
+  std::size_t bytes() const;
+  /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.
+  std::array<double, 4> dt_limits() const;
+  void set_quiet(bool q) { quiet_ = q; }
+  /// The id the next inserted particle gets (ids are never reused).
+  std::uint64_t next_id() const { return next_id_; }
+
+private:
+  void validate_initial(const InitialParticles& init) const;
+  void setup_walls();
+  void rebuild_neighbors();
+  void compute_density();
+  void compute_forces();
+  double choose_dt();
+  void check_state();
+  void maybe_output();
+  void progress(bool force);
+  void check_initial_spacing() const;
+
+  Case case_;
+  std::shared_ptr<Communicator> comm_;
+  WendlandC2 kernel_;
+  EosTait eos_fluid_, eos_wall_;
+  double cutoff_ = 0, skin_ = 0;
+
+  ParticleStore fluid_;      // owned fluid, then periodic ghosts
+  ParticleStore walls_;      // all walls (static), then periodic ghosts (built once)
+  ParticleStore active_;     // walls within reach of fluid, compact copy, rebuilt with the lists
+  std::vector<double> active_base_density_;   // wall-wall density part (frozen) of active walls
+  std::vector<double> wall_base_density_;     // same, for every wall in walls_
+
+  CellGrid fluid_grid_, wall_grid_;
+  NeighborList ff_list_, fw_list_;
+  std::vector<double> x_at_build_, y_at_build_, z_at_build_;
+  PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_;
+  PairAccumulator<3> acc_force_fluid_, acc_force_wall_;
+
+  double time_ = 0, dt_ = 0;
+  std::int64_t step_ = 0, rebuilds_ = 0;
+  std::string dt_limit_ = "none";
+  std::uint64_t next_id_ = 0;
+  PhaseTimes times_;
+  bool quiet_ = false;
+
+  std::unique_ptr<FrameWriter> writer_;
+  double next_output_time_ = 0;
+  std::int64_t next_output_step_ = 0;
+  std::chrono::steady_clock::time_point wall_start_, last_progress_;
+  std::int64_t progress_step0_ = 0;
+  double run_t_end_ = -1;
+  std::int64_t run_step_end_ = -1;
+};
+
+}  // namespace fracsph

@@ -1,0 +1,49 @@
+#pragma once
+// The one output writer: HDF5 frames plus an XDMF index for ParaView.
+//
+//   OUT/walls.h5                 walls, written once
+//   OUT/frames/frame_NNNNNN.h5   one file per output time: /particles/{position, velocity,
+//                                density, pressure, mass, id, kind}; attributes time, step, dt,
+//                                units, version, h_over_dx and the case (JSON)
+//   OUT/fracsph.xdmf             index of walls + the time series, rewritten atomically after
+//                                every frame so ParaView can open a run that is still going
+// Also used for the initial-particle file of a case (write_particles) and read back by
+// read_particles: one layout for every particle file fracsph writes.
+#include <string>
+#include <vector>
+
+#include "fracsph/core/case.hpp"
+
+namespace fracsph {
+
+class ParticleStore;
+struct InitialParticles;
+
+class FrameWriter {
+public:
+  /// Creates the output folder (CaseError if it cannot be written).
+  explicit FrameWriter(const Case& c);
+  void write_walls(const ParticleStore& walls);
+  void write_frame(const ParticleStore& fluid, double time, std::int64_t step, double dt);
+  /// Writes a last frame unless the latest one is at this step.
+  void finish(const ParticleStore& fluid, double time, std::int64_t step, double dt);
+  const std::string& directory() const { return dir_; }
+
+private:
+  void write_index();
+  std::string dir_;
+  std::string case_json_;
+  double h_over_dx_;
+  std::size_t n_walls_ = 0;
+  struct FrameInfo { std::string file; double time; std::size_t n; std::int64_t step; };
+  std::vector<FrameInfo> frames_;
+};
+
+/// Writes initial particles in the frame layout (used by Python's write_case).
+void write_particles(const std::string& path, const InitialParticles& p, const std::string& case_json);
+/// Reads a particle file written by write_particles or a frame (fluid and walls).
+InitialParticles read_particles(const std::string& path);
+
+const char* version_string();
+
+}  // namespace fracsph

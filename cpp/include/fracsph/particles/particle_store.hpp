@@ -1,0 +1,80 @@
+#pragma once
+// Structure-of-arrays particle store with a field table.
+//
+// Layout: [0, n_owned) are the particles this rank owns; [n_owned, size()) are ghosts (periodic
+// images now, images from other ranks once MPI lands). Each ghost remembers its source (a local
+// index) and the shift added to the source position, so "forward" (owner -> ghost) is a copy.
+// The field table says, per field, whether it is forwarded to ghosts each step, written to
+// output frames and written to checkpoints: resize, permute and remove go through it, so a new
+// field cannot be forgotten by one of them.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fracsph {
+
+enum class Kind : std::uint8_t { fluid = 0, wall = 1 };
+
+class ParticleStore {
+public:
+  enum Flag : unsigned { kForward = 1u, kOutput = 2u, kCheckpoint = 4u };
+
+  struct RealField {
+    const char* name;
+    int components;
+    std::vector<double> ParticleStore::*comp[3];
+    unsigned flags;
+  };
+
+  // Owned state.
+  std::vector<double> x, y, z;        // position [m]
+  std::vector<double> vx, vy, vz;     // velocity [m/s]
+  std::vector<double> vex, vey, vez;  // extrapolated velocity v + dt a (viscous terms) [m/s]
+  std::vector<double> ax, ay, az;     // acceleration [m/s^2]
+  std::vector<double> rho;            // density [kg/m^3]
+  std::vector<double> p;              // pressure [Pa]
+  std::vector<double> m;              // mass [kg]
+  std::vector<double> nx, ny, nz;     // wall surface normal, into the fluid (walls; 0 for fluid)
+  std::vector<double> depth;          // wall particle's distance behind the wall surface [m]
+  std::vector<std::uint64_t> id;      // unique, never reused
+  std::vector<std::uint8_t> kind;     // Kind
+
+  // Ghost bookkeeping, indexed by (i - n_owned).
+  std::vector<std::uint32_t> ghost_source;
+  std::vector<double> ghost_shift;    // 3 per ghost
+
+  static const std::vector<RealField>& real_fields();
+
+  std::size_t size() const { return x.size(); }
+  std::size_t n_owned() const { return n_owned_; }
+  std::size_t n_ghost() const { return size() - n_owned_; }
+
+  /// Appends an owned particle (ghosts must have been cleared).
+  void add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass,
+           double density, std::uint64_t pid, Kind k, const std::array<double, 3>& normal = {0, 0, 0},
+           double wall_depth = 0.0);
+  /// Removes owned particles whose flag is set (order of the rest kept). Clears ghosts.
+  void remove_if(const std::vector<char>& remove);
+  /// Reorders owned particles: new[i] = old[order[i]]. Clears ghosts.
+  void permute(const std::vector<std::uint32_t>& order);
+  void clear_ghosts();
+  /// Appends a ghost copy of local particle `source`, position shifted by `shift`.
+  void add_ghost(std::uint32_t source, const std::array<double, 3>& shift);
+  /// Owner -> ghost copy of the fields flagged kForward, plus positions (shifted).
+  void forward_all();
+  /// Owner -> ghost copy of density and pressure only (after the density pass).
+  void forward_density_pressure();
+  /// Owner -> ghost copy of positions and extrapolated velocities (after the drift).
+  void forward_kinematics();
+
+  /// Bytes held by the store (capacity, not size), for the memory report.
+  std::size_t bytes() const;
+
+private:
+  void resize(std::size_t n);
+  std::size_t n_owned_ = 0;
+};
+
+}  // namespace fracsph

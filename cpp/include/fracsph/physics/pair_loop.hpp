@@ -1,0 +1,97 @@
+#pragma once
+// The one pair-loop driver. Every pair term (density summation, pressure + viscosity, later the
+// cohesion/adhesion force) is an evaluator run by pair_pass over a NeighborList:
+//
+//   eval(i, j, rx, ry, rz, r, out_i, out_j)  with r_ij = x_i - x_j, r = |r_ij| < cutoff
+//
+// writes the pair's contribution to i and to j (D doubles each). The driver sums out_i into i
+// and out_j into j, but only into owned members (see neighbor_list.hpp). Each pair is evaluated
+// once (half lists) and the reaction is applied to j, so an antisymmetric term conserves
+// momentum to round-off by construction.
+//
+// Threads: the source loop is split statically; every thread adds into its own buffer and the
+// buffers are summed in thread order, so a run with the same thread count is bitwise
+// reproducible (no atomics).
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <omp.h>
+
+#include "fracsph/neighbors/neighbor_list.hpp"
+
+namespace fracsph {
+
+/// Per-thread accumulation buffers for D components over n targets.
+template <int D>
+class PairAccumulator {
+public:
+  void reset(std::size_t n, int threads) {
+    n_ = n;
+    buffers_.resize(static_cast<std::size_t>(threads));
+    for (auto& b : buffers_) b.assign(n * D, 0.0);
+  }
+  double* thread_buffer(int t) { return buffers_[static_cast<std::size_t>(t)].data(); }
+  /// out[c][i] += sum over threads, in thread order.
+  void reduce_into(double* const out[D], std::size_t n) const {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < D; ++c) {
+        double s = 0.0;
+        for (const auto& b : buffers_) s += b[i * D + c];
+        out[c][i] += s;
+      }
+    }
+  }
+  std::size_t size() const { return n_; }
+
+private:
+  std::size_t n_ = 0;
+  std::vector<std::vector<double>> buffers_;
+};
+
+struct PairPositions {
+  const double* x;
+  const double* y;
+  const double* z;
+};
+
+/// Runs `eval` over the pairs of `list` for sources [0, n_sources).
+/// acc_i receives source contributions for i < i_owned; acc_j target contributions for j < j_owned.
+/// When source and target are the same store, pass the same accumulator for both. The caller
+/// resets the accumulators (same thread count) before the pass and reduces them after it.
+template <int D, class Eval>
+void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si, PairPositions sj,
+               double cutoff, Eval& eval, std::size_t i_owned, std::size_t j_owned,
+               PairAccumulator<D>& acc_i, PairAccumulator<D>& acc_j) {
+  const double rc2 = cutoff * cutoff;
+  const int threads = omp_get_max_threads();
+  const std::uint32_t* off = list.offset.data();
+  const std::uint32_t* idx = list.index.data();
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    double* bi = acc_i.thread_buffer(t);
+    double* bj = acc_j.thread_buffer(t);
+#pragma omp for schedule(static)
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_sources); ++ii) {
+      const auto i = static_cast<std::uint32_t>(ii);
+      const double xi = si.x[i], yi = si.y[i], zi = si.z[i];
+      double sum[D] = {};
+      for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
+        const std::uint32_t j = idx[k];
+        const double rx = xi - sj.x[j], ry = yi - sj.y[j], rz = zi - sj.z[j];
+        const double r2 = rx * rx + ry * ry + rz * rz;
+        if (r2 >= rc2) continue;
+        double oi[D], oj[D];
+        eval(i, j, rx, ry, rz, std::sqrt(r2), oi, oj);
+        for (int c = 0; c < D; ++c) sum[c] += oi[c];
+        if (j < j_owned)
+          for (int c = 0; c < D; ++c) bj[j * D + c] += oj[c];
+      }
+      if (i < i_owned)
+        for (int c = 0; c < D; ++c) bi[i * D + c] += sum[c];
+    }
+  }
+}
+
+}  // namespace fracsph

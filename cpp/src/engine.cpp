@@ -1,0 +1,581 @@
+#include "fracsph/core/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <unordered_set>
+
+#include "fracsph/core/errors.hpp"
+#include "fracsph/io/frame_writer.hpp"
+#include "fracsph/parallel/periodic_images.hpp"
+#include "fracsph/physics/density_summation.hpp"
+#include "fracsph/physics/pressure_viscosity.hpp"
+
+namespace fracsph {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct ScopedTimer {
+  double& sink;
+  Clock::time_point t0 = Clock::now();
+  explicit ScopedTimer(double& s) : sink(s) {}
+  ~ScopedTimer() { sink += seconds_since(t0); }
+};
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+}  // namespace
+
+Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicator> comm)
+    : case_(std::move(c)), comm_(std::move(comm)) {
+  const auto& ph = case_.physics;
+  validate_initial(init);
+  kernel_ = WendlandC2(ph.h());
+  const double floor = ph.pressure_floor.value_or(-std::numeric_limits<double>::infinity());
+  eos_fluid_ = EosTait(ph.rho0, ph.c0, ph.gamma, ph.p0, floor);
+  eos_wall_ = EosTait(ph.wall_rho0(), ph.c0, ph.gamma, ph.p0, floor);
+  skin_ = case_.neighbors.skin_over_h * ph.h();
+  cutoff_ = ph.h() + skin_;
+  quiet_ = case_.output.quiet;
+
+  std::uint64_t max_id = 0;
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    const std::array<double, 3> pos{init.position[3 * i], init.position[3 * i + 1], init.position[3 * i + 2]};
+    const std::array<double, 3> vel{init.velocity[3 * i], init.velocity[3 * i + 1], init.velocity[3 * i + 2]};
+    const bool wall = init.kind[i] == static_cast<std::uint8_t>(Kind::wall);
+    std::array<double, 3> normal{0, 0, 0};
+    double depth = 0.0;
+    if (wall && !init.normal.empty()) {
+      normal = {init.normal[3 * i], init.normal[3 * i + 1], init.normal[3 * i + 2]};
+      depth = init.depth[i];
+    }
+    (wall ? walls_ : fluid_).add(pos, vel, init.mass[i], init.density[i], init.id[i],
+                                 static_cast<Kind>(init.kind[i]), normal, depth);
+    max_id = std::max(max_id, init.id[i]);
+  }
+  next_id_ = init.size() ? max_id + 1 : 0;
+
+  setup_walls();
+  rebuild_neighbors();
+  check_initial_spacing();
+
+  if (!case_.output.directory.empty()) writer_ = std::make_unique<FrameWriter>(case_);
+  compute_density();
+  compute_forces();
+  check_state();
+  if (writer_) {
+    writer_->write_walls(walls_);
+    write_frame();
+  }
+  if (case_.output.every_time) next_output_time_ = *case_.output.every_time;
+  if (case_.output.every_steps) next_output_step_ = *case_.output.every_steps;
+  wall_start_ = last_progress_ = Clock::now();
+}
+
+Engine::~Engine() = default;
+
+void Engine::validate_initial(const InitialParticles& init) const {
+  const std::size_t n = init.size();
+  auto need = [&](const char* name, std::size_t got, std::size_t want) {
+    if (got != want)
+      throw CaseError(std::string("particles.") + name, std::to_string(got), std::to_string(want),
+                      std::string("initial particle array '") + name + "' has " + std::to_string(got) +
+                          " entries, expected " + std::to_string(want));
+  };
+  need("position", init.position.size(), 3 * n);
+  need("velocity", init.velocity.size(), 3 * n);
+  need("density", init.density.size(), n);
+  need("id", init.id.size(), n);
+  need("kind", init.kind.size(), n);
+  if (!init.normal.empty() || !init.depth.empty()) {
+    need("normal", init.normal.size(), 3 * n);
+    need("depth", init.depth.size(), n);
+  }
+  const auto& d = case_.domain;
+  auto bad = [&](const char* field, std::size_t i, double v, const char* allowed) {
+    std::ostringstream o;
+    o.precision(17);
+    o << "initial particle " << i << " (id " << init.id[i] << "): " << field << " = " << v << " (allowed: " << allowed << ")";
+    throw CaseError(std::string("particles.") + field, std::to_string(v), allowed, o.str());
+  };
+  std::unordered_set<std::uint64_t> ids;
+  ids.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (init.kind[i] > 1) bad("kind", i, init.kind[i], "0 (fluid) or 1 (wall)");
+    if (!ids.insert(init.id[i]).second) bad("id", i, static_cast<double>(init.id[i]), "unique ids");
+    if (!(std::isfinite(init.mass[i]) && init.mass[i] > 0)) bad("mass", i, init.mass[i], "finite, > 0");
+    if (!(std::isfinite(init.density[i]) && init.density[i] > 0)) bad("density", i, init.density[i], "finite, > 0");
+    for (int a = 0; a < 3; ++a) {
+      const double x = init.position[3 * i + a];
+      if (!std::isfinite(x)) bad("position", i, x, "finite");
+      if (!std::isfinite(init.velocity[3 * i + a])) bad("velocity", i, init.velocity[3 * i + a], "finite");
+      if (x < d.lower[a] || x >= d.upper[a]) {
+        std::ostringstream o;
+        o << "inside the domain [" << d.lower[a] << ", " << d.upper[a] << ") on axis " << a;
+        bad("position", i, x, o.str().c_str());
+      }
+    }
+  }
+}
+
+void Engine::setup_walls() {
+  // Periodic images of walls, their cell grid and their mutual (frozen) density: once per run.
+  build_periodic_ghosts(walls_, case_.domain, cutoff_);
+  wall_grid_.build(walls_.x.data(), walls_.y.data(), walls_.z.data(), walls_.size(), cutoff_, case_.domain.lower);
+  const double h = kernel_.h;
+  wall_base_density_.assign(walls_.size(), 0.0);
+  const auto& order = wall_grid_.order();
+#pragma omp parallel for schedule(static)
+  for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(walls_.n_owned()); ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    double rho = walls_.m[i] * kernel_.w_at_zero();
+    wall_grid_.for_each_neighbor_column(wall_grid_.coords_of(walls_.x[i], walls_.y[i], walls_.z[i]),
+                                        [&](CellGrid::Range r) {
+      for (std::uint32_t k = r.begin; k < r.end; ++k) {
+        const std::uint32_t j = order[k];
+        if (j == i) continue;
+        const double dx = walls_.x[i] - walls_.x[j], dy = walls_.y[i] - walls_.y[j], dz = walls_.z[i] - walls_.z[j];
+        const double rr = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (rr < h) rho += walls_.m[j] * kernel_.w(rr);
+      }
+    });
+    wall_base_density_[i] = rho;
+  }
+  for (std::size_t g = 0; g < walls_.n_ghost(); ++g)
+    wall_base_density_[walls_.n_owned() + g] = wall_base_density_[walls_.ghost_source[g]];
+  for (std::size_t i = 0; i < walls_.size(); ++i) {
+    walls_.rho[i] = wall_base_density_[i];
+    walls_.p[i] = eos_wall_.pressure(walls_.rho[i]);
+  }
+}
+
+void Engine::rebuild_neighbors() {
+  ScopedTimer timer(times_.neighbors);
+  wrap_periodic(fluid_, case_.domain);
+  const int sort_every = case_.neighbors.sort_every;
+  if (sort_every > 0 && rebuilds_ % sort_every == 0 && fluid_.n_owned() > 1) {
+    // Cell order keeps neighbours close in memory; the grid's order is that permutation.
+    fluid_.clear_ghosts();
+    CellGrid g;
+    g.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.n_owned(), cutoff_, case_.domain.lower);
+    fluid_.permute(g.order());
+  }
+  build_periodic_ghosts(fluid_, case_.domain, cutoff_);
+  fluid_grid_.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.size(), cutoff_, case_.domain.lower);
+  build_half_list(fluid_, fluid_grid_, cutoff_, ff_list_);
+
+  // Fluid-wall list against all walls, then compacted onto the walls it touches.
+  NeighborList full;
+  std::vector<char> wall_owned(walls_.size(), 0);
+  std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls_.n_owned()), 1);
+  build_cross_list(fluid_, fluid_.size(), fluid_.n_owned(), walls_, wall_owned, wall_grid_, cutoff_, full);
+  std::vector<std::int64_t> compact(walls_.size(), -1);
+  std::vector<char> used(walls_.size(), 0);
+  for (std::uint32_t j : full.index) {
+    used[j] = 1;
+    if (j >= walls_.n_owned()) used[walls_.ghost_source[j - walls_.n_owned()]] = 1;
+  }
+  active_ = ParticleStore{};
+  active_base_density_.clear();
+  for (std::size_t j = 0; j < walls_.n_owned(); ++j) {
+    if (!used[j]) continue;
+    compact[j] = static_cast<std::int64_t>(active_.size());
+    active_.add({walls_.x[j], walls_.y[j], walls_.z[j]}, {walls_.vx[j], walls_.vy[j], walls_.vz[j]},
+                walls_.m[j], walls_.rho[j], walls_.id[j], Kind::wall, {walls_.nx[j], walls_.ny[j], walls_.nz[j]},
+                walls_.depth[j]);
+    active_base_density_.push_back(wall_base_density_[j]);
+  }
+  for (std::size_t j = walls_.n_owned(); j < walls_.size(); ++j) {
+    if (!used[j]) continue;
+    const std::size_t gidx = j - walls_.n_owned();
+    const auto owner = static_cast<std::uint32_t>(compact[walls_.ghost_source[gidx]]);
+    compact[j] = static_cast<std::int64_t>(active_.size());
+    active_.add_ghost(owner, {walls_.ghost_shift[3 * gidx], walls_.ghost_shift[3 * gidx + 1], walls_.ghost_shift[3 * gidx + 2]});
+    active_.x.back() = walls_.x[j];
+    active_.y.back() = walls_.y[j];
+    active_.z.back() = walls_.z[j];
+    active_base_density_.push_back(wall_base_density_[j]);
+  }
+  fw_list_.offset = std::move(full.offset);
+  fw_list_.index = std::move(full.index);
+  for (auto& j : fw_list_.index) j = static_cast<std::uint32_t>(compact[j]);
+
+  x_at_build_.assign(fluid_.x.begin(), fluid_.x.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
+  y_at_build_.assign(fluid_.y.begin(), fluid_.y.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
+  z_at_build_.assign(fluid_.z.begin(), fluid_.z.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
+  ++rebuilds_;
+}
+
+void Engine::compute_density() {
+  ScopedTimer timer(times_.density);
+  const int threads = omp_get_max_threads();
+  const std::size_t nf = fluid_.n_owned(), na = active_.n_owned();
+  const bool walls_in = case_.physics.walls_in_density;
+  for (std::size_t i = 0; i < nf; ++i) fluid_.rho[i] = fluid_.m[i] * kernel_.w_at_zero();
+  for (std::size_t k = 0; k < active_.size(); ++k) active_.rho[k] = active_base_density_[k];
+
+  DensitySummation ff{kernel_, fluid_.m.data(), fluid_.m.data()};
+  acc_rho_fluid_.reset(nf, threads);
+  pair_pass<1>(ff_list_, nf, {fluid_.x.data(), fluid_.y.data(), fluid_.z.data()},
+               {fluid_.x.data(), fluid_.y.data(), fluid_.z.data()}, kernel_.h, ff, nf, nf,
+               acc_rho_fluid_, acc_rho_fluid_);
+  if (walls_in && fw_list_.pairs() > 0) {
+    DensitySummation fw{kernel_, fluid_.m.data(), active_.m.data()};
+    acc_rho_wall_.reset(na, threads);
+    pair_pass<1>(fw_list_, fluid_.size(), {fluid_.x.data(), fluid_.y.data(), fluid_.z.data()},
+                 {active_.x.data(), active_.y.data(), active_.z.data()}, kernel_.h, fw, nf, na,
+                 acc_rho_fluid_, acc_rho_wall_);
+    double* wall_out[1] = {active_.rho.data()};
+    acc_rho_wall_.reduce_into(wall_out, na);
+  }
+  double* fluid_out[1] = {fluid_.rho.data()};
+  acc_rho_fluid_.reduce_into(fluid_out, nf);
+  for (std::size_t i = 0; i < nf; ++i) fluid_.p[i] = eos_fluid_.pressure(fluid_.rho[i]);
+  for (std::size_t k = 0; k < na; ++k) active_.p[k] = eos_wall_.pressure(active_.rho[k]);
+  fluid_.forward_density_pressure();
+  active_.forward_density_pressure();
+}
+
+namespace {
+
+struct ViscosityParams {
+  double mu, eta2, beta_max;
+};
+
+template <bool kP, bool kV, bool kNoSlip>
+void force_pass(const NeighborList& list, std::size_t n_sources, const ParticleStore& a,
+                const ParticleStore& b, const WendlandC2& kernel, ViscosityParams vp,
+                std::size_t j_owned, PairAccumulator<3>& acc_i, PairAccumulator<3>& acc_j) {
+  PressureViscosity<kP, kV, kNoSlip> eval{
+      kernel,
+      {a.vex.data(), a.vey.data(), a.vez.data(), a.rho.data(), a.p.data(), a.m.data()},
+      {b.vex.data(), b.vey.data(), b.vez.data(), b.rho.data(), b.p.data(), b.m.data(), b.nx.data(), b.ny.data(),
+       b.nz.data(), b.depth.data()},
+      vp.mu, vp.mu, vp.eta2, vp.beta_max};
+  pair_pass<3>(list, n_sources, {a.x.data(), a.y.data(), a.z.data()}, {b.x.data(), b.y.data(), b.z.data()},
+               kernel.h, eval, n_sources, j_owned, acc_i, acc_j);
+}
+
+template <bool kNoSlip>
+void force_dispatch(bool pressure, bool viscosity, const NeighborList& list, std::size_t n_sources,
+                    const ParticleStore& a, const ParticleStore& b, const WendlandC2& kernel,
+                    ViscosityParams vp, std::size_t j_owned, PairAccumulator<3>& acc_i,
+                    PairAccumulator<3>& acc_j) {
+  // A term a scene does not use is not compiled into its loop.
+  if (pressure && viscosity)
+    force_pass<true, true, kNoSlip>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+  else if (pressure)
+    force_pass<true, false, false>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+  else if (viscosity)
+    force_pass<false, true, kNoSlip>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+}
+
+}  // namespace
+
+void Engine::compute_forces() {
+  ScopedTimer timer(times_.forces);
+  const int threads = omp_get_max_threads();
+  const std::size_t nf = fluid_.n_owned();
+  const auto& ph = case_.physics;
+  const bool viscous = ph.mu > 0.0;
+  const double eta2 = ph.eta2_over_h2 * kernel_.h2;
+  acc_force_fluid_.reset(nf, threads);
+  acc_force_wall_.reset(0, threads);
+  const ViscosityParams vp{ph.mu, eta2, ph.wall_beta_max};
+  force_dispatch<false>(true, viscous, ff_list_, nf, fluid_, fluid_, kernel_, vp, nf,
+                 acc_force_fluid_, acc_force_fluid_);
+  if (fw_list_.pairs() > 0)
+    force_dispatch<true>(ph.walls_in_density, viscous, fw_list_, nf, fluid_, active_, kernel_, vp, 0,
+                   acc_force_fluid_, acc_force_wall_);
+  for (std::size_t i = 0; i < nf; ++i) {
+    fluid_.ax[i] = ph.body_force[0];
+    fluid_.ay[i] = ph.body_force[1];
+    fluid_.az[i] = ph.body_force[2];
+  }
+  double* out[3] = {fluid_.ax.data(), fluid_.ay.data(), fluid_.az.data()};
+  acc_force_fluid_.reduce_into(out, nf);
+}
+
+std::array<double, 4> Engine::dt_limits() const {
+  // physics.md section 5, with h_M = h/2 (the smoothing length of this compact-support kernel).
+  const auto& ph = case_.physics;
+  const double h_m = 0.5 * kernel_.h;
+  double v2 = 0.0, a2 = 0.0;
+  for (std::size_t i = 0; i < fluid_.n_owned(); ++i) {
+    v2 = std::max(v2, fluid_.vx[i] * fluid_.vx[i] + fluid_.vy[i] * fluid_.vy[i] + fluid_.vz[i] * fluid_.vz[i]);
+    a2 = std::max(a2, fluid_.ax[i] * fluid_.ax[i] + fluid_.ay[i] * fluid_.ay[i] + fluid_.az[i] * fluid_.az[i]);
+  }
+  const double vmax = std::sqrt(comm_->max(v2)), amax = std::sqrt(comm_->max(a2));
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nu = ph.mu / ph.rho0;
+  return {case_.time.cfl * h_m / (ph.c0 + vmax),
+          nu > 0 ? 0.125 * h_m * h_m / nu : inf,
+          amax > 0 ? 0.25 * std::sqrt(h_m / amax) : inf,
+          ph.surface_tension_hint > 0
+              ? std::sqrt(ph.rho0 * ph.dx * ph.dx * ph.dx / (2.0 * 3.14159265358979323846 * ph.surface_tension_hint))
+              : inf};
+}
+
+double Engine::choose_dt() {
+  static const char* names[4] = {"acoustic", "viscous", "force", "capillary"};
+  if (case_.time.dt) {
+    dt_ = *case_.time.dt;
+    dt_limit_ = "fixed";
+  } else {
+    auto lim = dt_limits();
+    int best = static_cast<int>(std::min_element(lim.begin(), lim.end()) - lim.begin());
+    dt_ = lim[best];
+    dt_limit_ = names[best];
+    if (case_.time.dt_max && *case_.time.dt_max < dt_) {
+      dt_ = *case_.time.dt_max;
+      dt_limit_ = "dt_max";
+    }
+  }
+  if (run_t_end_ >= 0 && time_ + dt_ > run_t_end_) {
+    dt_ = run_t_end_ - time_;
+    dt_limit_ = "end";
+  }
+  if (!(dt_ >= case_.time.dt_min) && dt_limit_ != "end") {
+    GuardReport r{"dt-floor", comm_->rank(), step_, time_, 0, "dt", dt_,
+                  "time step below time.dt_min = " + fmt("%.3e", case_.time.dt_min) + " (limited by " + dt_limit_ + ")"};
+    throw SimulationError(r);
+  }
+  return dt_;
+}
+
+void Engine::step() {
+  const double dt = choose_dt();
+  const std::size_t nf = fluid_.n_owned();
+  double max_disp2 = 0.0, max_step2 = 0.0;
+  {
+    ScopedTimer timer(times_.integration);
+    const double half = 0.5 * dt;
+    // Drift (physics.md s5): v_est = v + dt a; v += dt/2 a; x += dt v.
+#pragma omp parallel for schedule(static) reduction(max : max_disp2, max_step2)
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(nf); ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      fluid_.vex[i] = fluid_.vx[i] + dt * fluid_.ax[i];
+      fluid_.vey[i] = fluid_.vy[i] + dt * fluid_.ay[i];
+      fluid_.vez[i] = fluid_.vz[i] + dt * fluid_.az[i];
+      fluid_.vx[i] += half * fluid_.ax[i];
+      fluid_.vy[i] += half * fluid_.ay[i];
+      fluid_.vz[i] += half * fluid_.az[i];
+      fluid_.x[i] += dt * fluid_.vx[i];
+      fluid_.y[i] += dt * fluid_.vy[i];
+      fluid_.z[i] += dt * fluid_.vz[i];
+      max_step2 = std::max(max_step2, dt * dt * (fluid_.vx[i] * fluid_.vx[i] + fluid_.vy[i] * fluid_.vy[i] +
+                                                 fluid_.vz[i] * fluid_.vz[i]));
+      const double dx = fluid_.x[i] - x_at_build_[i], dy = fluid_.y[i] - y_at_build_[i],
+                   dz = fluid_.z[i] - z_at_build_[i];
+      max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
+    }
+  }
+  // A particle that jumps half a kernel support in one step has left the regime the model is
+  // valid in (the time step is far above its limit): stop rather than continue with garbage.
+  const double jump_limit = 0.5 * kernel_.h;
+  if (comm_->max(max_step2) > jump_limit * jump_limit) {
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double v = std::sqrt(fluid_.vx[i] * fluid_.vx[i] + fluid_.vy[i] * fluid_.vy[i] + fluid_.vz[i] * fluid_.vz[i]);
+      if (v * dt > jump_limit)
+        throw SimulationError({"too-fast", comm_->rank(), step_, time_, fluid_.id[i], "velocity", v,
+                               "moved " + fmt("%.3g", v * dt / kernel_.h) +
+                                   " h in one step (limit 0.5 h): dt = " + fmt("%.3e", dt) + " s is too large (" +
+                                   dt_limit_ + ")"});
+    }
+  }
+  // NaN displacement compares false: a non-finite position also forces a rebuild, and
+  // check_state() then reports it.
+  if (comm_->max(max_disp2) > 0.25 * skin_ * skin_ || !std::isfinite(max_disp2)) {
+    check_state();
+    rebuild_neighbors();
+  } else {
+    ScopedTimer timer(times_.neighbors);
+    fluid_.forward_kinematics();
+  }
+  compute_density();
+  compute_forces();
+  {
+    ScopedTimer timer(times_.integration);
+    const double half = 0.5 * dt;
+#pragma omp parallel for schedule(static)
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(nf); ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      fluid_.vx[i] += half * fluid_.ax[i];
+      fluid_.vy[i] += half * fluid_.ay[i];
+      fluid_.vz[i] += half * fluid_.az[i];
+    }
+  }
+  time_ += dt;
+  ++step_;
+  check_state();
+  maybe_output();
+  progress(false);
+}
+
+void Engine::check_state() {
+  // Stops the run at the first non-finite field or a particle outside a closed domain face.
+  const std::size_t nf = fluid_.n_owned();
+  const auto& d = case_.domain;
+  struct FieldRef { const char* name; const std::vector<double>* v; };
+  const FieldRef fields[] = {{"position.x", &fluid_.x}, {"position.y", &fluid_.y}, {"position.z", &fluid_.z},
+                             {"velocity.x", &fluid_.vx}, {"velocity.y", &fluid_.vy}, {"velocity.z", &fluid_.vz},
+                             {"density", &fluid_.rho}, {"pressure", &fluid_.p},
+                             {"acceleration.x", &fluid_.ax}, {"acceleration.y", &fluid_.ay}, {"acceleration.z", &fluid_.az}};
+  for (const auto& f : fields) {
+    const auto& v = *f.v;
+    for (std::size_t i = 0; i < nf; ++i) {
+      if (!std::isfinite(v[i]))
+        throw SimulationError({"nonfinite", comm_->rank(), step_, time_, fluid_.id[i], f.name, v[i], ""});
+    }
+  }
+  const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
+  static const char* axis_names[3] = {"position.x", "position.y", "position.z"};
+  for (int a = 0; a < 3; ++a) {
+    if (d.periodic[a]) continue;
+    const auto& c = *coord[a];
+    for (std::size_t i = 0; i < nf; ++i)
+      if (c[i] < d.lower[a] || c[i] >= d.upper[a])
+        throw SimulationError({"left-domain", comm_->rank(), step_, time_, fluid_.id[i], axis_names[a], c[i],
+                               "outside [" + fmt("%.6g", d.lower[a]) + ", " + fmt("%.6g", d.upper[a]) + ")"});
+  }
+}
+
+void Engine::check_initial_spacing() const {
+  // Two particles closer than half a lattice spacing at t = 0 (fluid in a wall, or overlapping
+  // blocks) would explode on the first step: refuse the case instead.
+  const double limit = 0.5 * case_.physics.dx;
+  auto scan = [&](const NeighborList& list, const ParticleStore& b, const char* what) {
+    for (std::size_t i = 0; i < fluid_.n_owned(); ++i) {
+      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+        const std::uint32_t j = list.index[k];
+        const double dx = fluid_.x[i] - b.x[j], dy = fluid_.y[i] - b.y[j], dz = fluid_.z[i] - b.z[j];
+        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (r < limit) {
+          std::ostringstream o;
+          o.precision(9);
+          o << "fluid particle id " << fluid_.id[i] << " at (" << fluid_.x[i] << ", " << fluid_.y[i] << ", "
+            << fluid_.z[i] << ") is " << r / case_.physics.dx << " dx from " << what << " id " << b.id[j]
+            << " at (" << b.x[j] << ", " << b.y[j] << ", " << b.z[j]
+            << "): particles overlap at t = 0 (allowed: spacing >= 0.5 dx)";
+          throw CaseError("particles.position", std::to_string(r), ">= 0.5 dx", o.str());
+        }
+      }
+    }
+  };
+  scan(ff_list_, fluid_, "fluid particle");
+  scan(fw_list_, active_, "wall particle");
+}
+
+double Engine::mean_neighbours() const {
+  const std::size_t nf = fluid_.n_owned();
+  if (nf == 0) return 0.0;
+  const double h2 = kernel_.h2;
+  std::int64_t count = 0;
+  auto tally = [&](const NeighborList& list, const ParticleStore& b, bool half) {
+    for (std::size_t i = 0; i < nf; ++i)
+      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+        const std::uint32_t j = list.index[k];
+        const double dx = fluid_.x[i] - b.x[j], dy = fluid_.y[i] - b.y[j], dz = fluid_.z[i] - b.z[j];
+        if (dx * dx + dy * dy + dz * dz < h2) count += (half && j < nf) ? 2 : 1;
+      }
+  };
+  tally(ff_list_, fluid_, true);
+  tally(fw_list_, active_, false);
+  return static_cast<double>(comm_->sum(count)) / comm_->sum(static_cast<std::int64_t>(nf));
+}
+
+std::size_t Engine::bytes() const {
+  return fluid_.bytes() + walls_.bytes() + active_.bytes() + ff_list_.bytes() + fw_list_.bytes() +
+         (x_at_build_.capacity() * 3 + wall_base_density_.capacity() + active_base_density_.capacity()) * sizeof(double);
+}
+
+void Engine::write_frame() {
+  if (!writer_) return;
+  ScopedTimer timer(times_.output);
+  writer_->write_frame(fluid_, time_, step_, dt_);
+}
+
+void Engine::maybe_output() {
+  if (!writer_) return;
+  const auto& o = case_.output;
+  if (o.every_time && time_ >= next_output_time_ * (1.0 - 1e-12)) {
+    write_frame();
+    while (next_output_time_ <= time_ * (1.0 + 1e-12)) next_output_time_ += *o.every_time;
+  } else if (o.every_steps && step_ >= next_output_step_) {
+    write_frame();
+    next_output_step_ += *o.every_steps;
+  }
+}
+
+void Engine::progress(bool force) {
+  if (quiet_ || comm_->rank() != 0) return;
+  const double since = seconds_since(last_progress_);
+  if (!force && since < case_.output.progress_interval_s) return;
+  const double elapsed = seconds_since(wall_start_);
+  const double steps_done = static_cast<double>(step_ - progress_step0_);
+  const double rate = elapsed > 0 ? steps_done * static_cast<double>(fluid_.n_owned()) / elapsed : 0.0;
+  double eta = -1;
+  if (steps_done > 0 && elapsed > 0) {
+    if (run_step_end_ >= 0) eta = (run_step_end_ - step_) * elapsed / steps_done;
+    else if (run_t_end_ >= 0 && time_ > 0) eta = (run_t_end_ - time_) / dt_ * elapsed / steps_done;
+  }
+  std::fprintf(stderr, "fracsph: step %lld  t = %.6e s  dt = %.3e s (%s)  fluid = %zu  %.3e particle-steps/s",
+               static_cast<long long>(step_), time_, dt_, dt_limit_.c_str(), fluid_.n_owned(), rate);
+  if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s", eta);
+  std::fprintf(stderr, "\n");
+  last_progress_ = Clock::now();
+}
+
+void Engine::run_steps(std::int64_t n) {
+  wall_start_ = last_progress_ = Clock::now();
+  progress_step0_ = step_;
+  run_step_end_ = step_ + n;
+  try {
+    for (std::int64_t k = 0; k < n; ++k) step();
+  } catch (...) {
+    run_step_end_ = -1;
+    throw;
+  }
+  run_step_end_ = -1;
+}
+
+void Engine::run_until(double t_end, std::int64_t max_steps) {
+  wall_start_ = last_progress_ = Clock::now();
+  progress_step0_ = step_;
+  run_t_end_ = t_end;
+  const std::int64_t stop = max_steps >= 0 ? step_ + max_steps : -1;
+  try {
+    while (time_ < t_end * (1.0 - 1e-14) && (stop < 0 || step_ < stop)) step();
+  } catch (...) {
+    run_t_end_ = -1;
+    throw;
+  }
+  run_t_end_ = -1;
+}
+
+void Engine::run() {
+  if (case_.time.steps) run_steps(*case_.time.steps);
+  else if (case_.time.t_end) run_until(*case_.time.t_end);
+  else
+    throw CaseError("time.t_end", "", "time.t_end or time.steps",
+                    "the case says neither time.t_end nor time.steps: how long should it run?");
+  progress(true);
+  finish_output();
+}
+
+void Engine::finish_output() {
+  if (writer_) writer_->finish(fluid_, time_, step_, dt_);
+}
+
+}  // namespace fracsph

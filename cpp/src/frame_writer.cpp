@@ -1,0 +1,177 @@
+#include "fracsph/io/frame_writer.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "fracsph/core/engine.hpp"
+#include "fracsph/core/errors.hpp"
+#include "fracsph/io/hdf5_file.hpp"
+#include "fracsph/particles/particle_store.hpp"
+
+#ifndef FRACSPH_VERSION
+#define FRACSPH_VERSION "0.0.0"
+#endif
+
+namespace fracsph {
+namespace fs = std::filesystem;
+
+const char* version_string() { return FRACSPH_VERSION; }
+
+namespace {
+
+const char* kUnits =
+    "SI: position m, velocity m/s, density kg/m^3, pressure Pa, mass kg, time s; kind 0 fluid, 1 wall";
+
+void write_store(h5::File& f, const ParticleStore& s) {
+  const std::size_t n = s.n_owned();
+  std::vector<double> buf;
+  for (const auto& field : ParticleStore::real_fields()) {
+    if (!(field.flags & ParticleStore::kOutput)) continue;
+    buf.resize(n * field.components);
+    for (int c = 0; c < field.components; ++c) {
+      const auto& a = s.*field.comp[c];
+      for (std::size_t i = 0; i < n; ++i) buf[i * field.components + c] = a[i];
+    }
+    f.write(std::string("/particles/") + field.name, buf, n, field.components);
+  }
+  f.write("/particles/id", std::vector<std::uint64_t>(s.id.begin(), s.id.begin() + static_cast<std::ptrdiff_t>(n)));
+  f.write("/particles/kind", std::vector<std::uint8_t>(s.kind.begin(), s.kind.begin() + static_cast<std::ptrdiff_t>(n)));
+}
+
+void common_attributes(h5::File& f, const std::string& case_json) {
+  f.attribute("/", "version", std::string(version_string()));
+  f.attribute("/", "units", std::string(kUnits));
+  f.attribute("/", "case", case_json);
+}
+
+std::string xml_escape_free(const std::string& s) { return s; }
+
+}  // namespace
+
+FrameWriter::FrameWriter(const Case& c)
+    : dir_(c.output.directory), case_json_(c.source.dump()), h_over_dx_(c.physics.h_over_dx) {
+  std::error_code ec;
+  fs::create_directories(fs::path(dir_) / "frames", ec);
+  const std::string probe = (fs::path(dir_) / ".fracsph-write-test").string();
+  std::ofstream f(probe);
+  if (ec || !f) {
+    throw CaseError("output.directory", "\"" + dir_ + "\"", "a writable folder",
+                    "case key 'output.directory' = \"" + dir_ + "\": cannot create or write the folder" +
+                        (ec ? " (" + ec.message() + ")" : std::string()));
+  }
+  f.close();
+  std::remove(probe.c_str());
+}
+
+void FrameWriter::write_walls(const ParticleStore& walls) {
+  n_walls_ = walls.n_owned();
+  h5::write_atomically((fs::path(dir_) / "walls.h5").string(), [&](h5::File& f) {
+    f.group("/particles");
+    write_store(f, walls);
+    common_attributes(f, case_json_);
+    f.attribute("/", "h_over_dx", h_over_dx_);
+  });
+}
+
+void FrameWriter::write_frame(const ParticleStore& fluid, double time, std::int64_t step, double dt) {
+  char name[64];
+  std::snprintf(name, sizeof name, "frame_%06zu.h5", frames_.size());
+  const std::string rel = std::string("frames/") + name;
+  h5::write_atomically((fs::path(dir_) / rel).string(), [&](h5::File& f) {
+    f.group("/particles");
+    write_store(f, fluid);
+    common_attributes(f, case_json_);
+    f.attribute("/", "time", time);
+    f.attribute("/", "step", step);
+    f.attribute("/", "dt", dt);
+    f.attribute("/", "h_over_dx", h_over_dx_);
+  });
+  frames_.push_back({rel, time, fluid.n_owned(), step});
+  write_index();
+}
+
+void FrameWriter::finish(const ParticleStore& fluid, double time, std::int64_t step, double dt) {
+  if (frames_.empty() || frames_.back().step != step) write_frame(fluid, time, step, dt);
+}
+
+void FrameWriter::write_index() {
+  // XDMF 3: a static walls grid and a temporal collection of point clouds (Polyvertex).
+  std::ostringstream x;
+  x.precision(17);
+  auto grid = [&](const std::string& name, const std::string& file, std::size_t n, const double* time) {
+    x << "      <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n";
+    if (time) x << "        <Time Value=\"" << *time << "\"/>\n";
+    x << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
+      << "        <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << n
+      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/position</DataItem></Geometry>\n";
+    const char* vec[] = {"velocity"};
+    for (const char* v : vec)
+      x << "        <Attribute Name=\"" << v << "\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"" << n
+        << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << v << "</DataItem></Attribute>\n";
+    const char* sca[] = {"density", "pressure", "mass"};
+    for (const char* s : sca)
+      x << "        <Attribute Name=\"" << s << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
+        << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << s << "</DataItem></Attribute>\n";
+    x << "        <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
+      << "\" NumberType=\"UInt\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/id</DataItem></Attribute>\n";
+    x << "      </Grid>\n";
+  };
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n";
+  if (n_walls_ > 0) {
+    x << "    <Grid Name=\"walls\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
+    grid("walls", "walls.h5", n_walls_, nullptr);
+    x << "    </Grid>\n";
+  }
+  x << "    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& fr : frames_) grid("fluid", xml_escape_free(fr.file), fr.n, &fr.time);
+  x << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  h5::write_text_atomically((fs::path(dir_) / "fracsph.xdmf").string(), x.str());
+}
+
+void write_particles(const std::string& path, const InitialParticles& p, const std::string& case_json) {
+  h5::write_atomically(path, [&](h5::File& f) {
+    f.group("/particles");
+    const std::size_t n = p.size();
+    f.write("/particles/position", p.position, n, 3);
+    f.write("/particles/velocity", p.velocity, n, 3);
+    f.write("/particles/mass", p.mass, n, 1);
+    f.write("/particles/density", p.density, n, 1);
+    f.write("/particles/id", p.id);
+    f.write("/particles/kind", p.kind);
+    if (!p.normal.empty()) {
+      f.write("/particles/normal", p.normal, n, 3);
+      f.write("/particles/depth", p.depth, n, 1);
+    }
+    common_attributes(f, case_json);
+  });
+}
+
+InitialParticles read_particles(const std::string& path) {
+  h5::File f = h5::File::open_read(path);
+  InitialParticles p;
+  std::size_t rows = 0, cols = 0;
+  auto expect = [&](const char* name, std::size_t want_cols) {
+    if (cols != want_cols)
+      throw CaseError(std::string("particles.") + name, std::to_string(cols), std::to_string(want_cols),
+                      path + ": /particles/" + name + " has " + std::to_string(cols) + " columns, expected " +
+                          std::to_string(want_cols));
+  };
+  p.position = f.read_double("/particles/position", rows, cols);
+  expect("position", 3);
+  p.velocity = f.read_double("/particles/velocity", rows, cols);
+  expect("velocity", 3);
+  p.mass = f.read_double("/particles/mass", rows, cols);
+  p.density = f.read_double("/particles/density", rows, cols);
+  p.id = f.read_u64("/particles/id");
+  p.kind = f.read_u8("/particles/kind");
+  if (f.has("/particles/normal")) {
+    p.normal = f.read_double("/particles/normal", rows, cols);
+    expect("normal", 3);
+    p.depth = f.read_double("/particles/depth", rows, cols);
+  }
+  return p;
+}
+
+}  // namespace fracsph

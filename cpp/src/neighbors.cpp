@@ -1,0 +1,111 @@
+#include <cmath>
+#include <omp.h>
+
+#include "fracsph/neighbors/cell_grid.hpp"
+#include "fracsph/neighbors/neighbor_list.hpp"
+#include "fracsph/particles/particle_store.hpp"
+
+namespace fracsph {
+
+std::array<std::int64_t, 3> CellGrid::coords_of(double px, double py, double pz) const {
+  return {static_cast<std::int64_t>(std::floor((px - origin_[0]) * inv_cell_)),
+          static_cast<std::int64_t>(std::floor((py - origin_[1]) * inv_cell_)),
+          static_cast<std::int64_t>(std::floor((pz - origin_[2]) * inv_cell_))};
+}
+
+std::uint64_t CellGrid::key_of(double px, double py, double pz) const {
+  auto c = coords_of(px, py, pz);
+  return pack(c[0], c[1], c[2]);
+}
+
+void CellGrid::build(const double* x, const double* y, const double* z, std::size_t n, double cell,
+                     const std::array<double, 3>& origin) {
+  cell_ = cell;
+  inv_cell_ = 1.0 / cell;
+  origin_ = origin;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> kv(n);
+  for (std::size_t i = 0; i < n; ++i) kv[i] = {key_of(x[i], y[i], z[i]), static_cast<std::uint32_t>(i)};
+  std::sort(kv.begin(), kv.end());
+  order_.resize(n);
+  keys_.clear();
+  start_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    order_[i] = kv[i].second;
+    if (i == 0 || kv[i].first != kv[i - 1].first) {
+      keys_.push_back(kv[i].first);
+      start_.push_back(static_cast<std::uint32_t>(i));
+    }
+  }
+  start_.push_back(static_cast<std::uint32_t>(n));
+}
+
+namespace {
+
+// Builds per-source candidate lists in parallel (static schedule: deterministic), then packs them.
+template <class Accept>
+void build_list(std::size_t n_src, const double* sx, const double* sy, const double* sz,
+                const ParticleStore& dst, const CellGrid& grid, double cutoff, Accept accept,
+                NeighborList& out) {
+  const double rc2 = cutoff * cutoff;
+  const int nthreads = omp_get_max_threads();
+  std::vector<std::vector<std::uint32_t>> local(nthreads);
+  std::vector<std::uint32_t> count(n_src, 0);
+  const auto& order = grid.order();
+  const double* tx = dst.x.data();
+  const double* ty = dst.y.data();
+  const double* tz = dst.z.data();
+#pragma omp parallel num_threads(nthreads)
+  {
+    auto& buf = local[omp_get_thread_num()];
+    buf.clear();
+#pragma omp for schedule(static)
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_src); ++ii) {
+      const auto i = static_cast<std::uint32_t>(ii);
+      const double xi = sx[i], yi = sy[i], zi = sz[i];
+      const std::size_t before = buf.size();
+      grid.for_each_neighbor_column(grid.coords_of(xi, yi, zi), [&](CellGrid::Range r) {
+        for (std::uint32_t k = r.begin; k < r.end; ++k) {
+          const std::uint32_t j = order[k];
+          const double dx = xi - tx[j], dy = yi - ty[j], dz = zi - tz[j];
+          if (dx * dx + dy * dy + dz * dz < rc2 && accept(i, j)) buf.push_back(j);
+        }
+      });
+      // Sorted targets make the pass over j walk memory forwards.
+      std::sort(buf.begin() + static_cast<std::ptrdiff_t>(before), buf.end());
+      count[i] = static_cast<std::uint32_t>(buf.size() - before);
+    }
+  }
+  out.offset.assign(n_src + 1, 0);
+  for (std::size_t i = 0; i < n_src; ++i) out.offset[i + 1] = out.offset[i] + count[i];
+  out.index.resize(out.offset[n_src]);
+#pragma omp parallel num_threads(nthreads)
+  {
+    const auto& buf = local[omp_get_thread_num()];
+    std::size_t pos = 0;
+#pragma omp for schedule(static)
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_src); ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      std::copy(buf.begin() + static_cast<std::ptrdiff_t>(pos),
+                buf.begin() + static_cast<std::ptrdiff_t>(pos + count[i]),
+                out.index.begin() + out.offset[i]);
+      pos += count[i];
+    }
+  }
+}
+
+}  // namespace
+
+void build_half_list(const ParticleStore& s, const CellGrid& grid, double cutoff, NeighborList& out) {
+  const std::size_t n_owned = s.n_owned();
+  build_list(n_owned, s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
+             [n_owned](std::uint32_t i, std::uint32_t j) { return j >= n_owned || j > i; }, out);
+}
+
+void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned,
+                      const ParticleStore& dst, const std::vector<char>& dst_owned,
+                      const CellGrid& grid, double cutoff, NeighborList& out) {
+  build_list(n_src, src.x.data(), src.y.data(), src.z.data(), dst, grid, cutoff,
+             [&](std::uint32_t i, std::uint32_t j) { return i < src_owned || dst_owned[j]; }, out);
+}
+
+}  // namespace fracsph

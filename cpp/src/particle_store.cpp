@@ -1,0 +1,152 @@
+#include "fracsph/particles/particle_store.hpp"
+
+#include <stdexcept>
+
+namespace fracsph {
+
+using PS = ParticleStore;
+
+const std::vector<PS::RealField>& PS::real_fields() {
+  // name, components, arrays, flags. Acceleration is recomputed from positions and velocities
+  // but is part of the integrator state (v(t+dt/2) needs a(t)), so it is checkpointed.
+  static const std::vector<RealField> fields = {
+      {"position", 3, {&PS::x, &PS::y, &PS::z}, kForward | kOutput | kCheckpoint},
+      {"velocity", 3, {&PS::vx, &PS::vy, &PS::vz}, kForward | kOutput | kCheckpoint},
+      {"velocity_extrapolated", 3, {&PS::vex, &PS::vey, &PS::vez}, kForward | kCheckpoint},
+      {"acceleration", 3, {&PS::ax, &PS::ay, &PS::az}, kCheckpoint},
+      {"density", 1, {&PS::rho, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
+      {"pressure", 1, {&PS::p, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
+      {"mass", 1, {&PS::m, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
+      {"normal", 3, {&PS::nx, &PS::ny, &PS::nz}, kForward | kCheckpoint},
+      {"depth", 1, {&PS::depth, nullptr, nullptr}, kForward | kCheckpoint},
+  };
+  return fields;
+}
+
+void PS::resize(std::size_t n) {
+  for (const auto& f : real_fields())
+    for (int c = 0; c < f.components; ++c) (this->*f.comp[c]).resize(n);
+  id.resize(n);
+  kind.resize(n);
+}
+
+void PS::add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass,
+             double density, std::uint64_t pid, Kind k, const std::array<double, 3>& normal,
+             double wall_depth) {
+  if (n_ghost() != 0) throw std::logic_error("ParticleStore::add with ghosts present");
+  const std::size_t i = size();
+  resize(i + 1);
+  x[i] = pos[0]; y[i] = pos[1]; z[i] = pos[2];
+  vx[i] = vex[i] = vel[0]; vy[i] = vey[i] = vel[1]; vz[i] = vez[i] = vel[2];
+  ax[i] = ay[i] = az[i] = 0.0;
+  rho[i] = density;
+  p[i] = 0.0;
+  m[i] = mass;
+  nx[i] = normal[0]; ny[i] = normal[1]; nz[i] = normal[2];
+  depth[i] = wall_depth;
+  id[i] = pid;
+  kind[i] = static_cast<std::uint8_t>(k);
+  n_owned_ = i + 1;
+}
+
+void PS::clear_ghosts() {
+  resize(n_owned_);
+  ghost_source.clear();
+  ghost_shift.clear();
+}
+
+void PS::remove_if(const std::vector<char>& remove) {
+  clear_ghosts();
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < n_owned_; ++i) {
+    if (remove[i]) continue;
+    if (out != i) {
+      for (const auto& f : real_fields())
+        for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[out] = (this->*f.comp[c])[i];
+      id[out] = id[i];
+      kind[out] = kind[i];
+    }
+    ++out;
+  }
+  n_owned_ = out;
+  resize(out);
+}
+
+void PS::permute(const std::vector<std::uint32_t>& order) {
+  clear_ghosts();
+  if (order.size() != n_owned_) throw std::logic_error("ParticleStore::permute: wrong size");
+  std::vector<double> tmp(n_owned_);
+  for (const auto& f : real_fields()) {
+    for (int c = 0; c < f.components; ++c) {
+      auto& a = this->*f.comp[c];
+      for (std::size_t i = 0; i < n_owned_; ++i) tmp[i] = a[order[i]];
+      a.swap(tmp);
+    }
+  }
+  std::vector<std::uint64_t> tid(n_owned_);
+  for (std::size_t i = 0; i < n_owned_; ++i) tid[i] = id[order[i]];
+  id.swap(tid);
+  std::vector<std::uint8_t> tk(n_owned_);
+  for (std::size_t i = 0; i < n_owned_; ++i) tk[i] = kind[order[i]];
+  kind.swap(tk);
+}
+
+void PS::add_ghost(std::uint32_t source, const std::array<double, 3>& shift) {
+  const std::size_t g = size();
+  resize(g + 1);
+  for (const auto& f : real_fields())
+    for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[g] = (this->*f.comp[c])[source];
+  x[g] += shift[0]; y[g] += shift[1]; z[g] += shift[2];
+  id[g] = id[source];
+  kind[g] = kind[source];
+  // A ghost of a ghost (corner images) points at the original owner with the summed shift.
+  std::uint32_t owner = source;
+  std::array<double, 3> total = shift;
+  if (source >= n_owned_) {
+    const std::size_t s = source - n_owned_;
+    owner = ghost_source[s];
+    for (int c = 0; c < 3; ++c) total[c] += ghost_shift[3 * s + c];
+  }
+  ghost_source.push_back(owner);
+  for (int c = 0; c < 3; ++c) ghost_shift.push_back(total[c]);
+}
+
+void PS::forward_all() {
+  for (std::size_t g = 0; g < n_ghost(); ++g) {
+    const std::size_t i = n_owned_ + g, s = ghost_source[g];
+    for (const auto& f : real_fields())
+      if (f.flags & kForward)
+        for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[i] = (this->*f.comp[c])[s];
+    x[i] += ghost_shift[3 * g]; y[i] += ghost_shift[3 * g + 1]; z[i] += ghost_shift[3 * g + 2];
+  }
+}
+
+void PS::forward_density_pressure() {
+  for (std::size_t g = 0; g < n_ghost(); ++g) {
+    const std::size_t i = n_owned_ + g, s = ghost_source[g];
+    rho[i] = rho[s];
+    p[i] = p[s];
+  }
+}
+
+void PS::forward_kinematics() {
+  for (std::size_t g = 0; g < n_ghost(); ++g) {
+    const std::size_t i = n_owned_ + g, s = ghost_source[g];
+    x[i] = x[s] + ghost_shift[3 * g];
+    y[i] = y[s] + ghost_shift[3 * g + 1];
+    z[i] = z[s] + ghost_shift[3 * g + 2];
+    vex[i] = vex[s]; vey[i] = vey[s]; vez[i] = vez[s];
+    vx[i] = vx[s]; vy[i] = vy[s]; vz[i] = vz[s];
+  }
+}
+
+std::size_t PS::bytes() const {
+  std::size_t b = 0;
+  for (const auto& f : real_fields())
+    for (int c = 0; c < f.components; ++c) b += (this->*f.comp[c]).capacity() * sizeof(double);
+  b += id.capacity() * sizeof(std::uint64_t) + kind.capacity();
+  b += ghost_source.capacity() * sizeof(std::uint32_t) + ghost_shift.capacity() * sizeof(double);
+  return b;
+}
+
+}  // namespace fracsph

@@ -1,0 +1,5 @@
+"""Benchmarks (not tests): they print their figures and write JSON. Compare speeds as ratios
+measured in the same run; this machine is shared and noisy."""
+from .tank import tank
+
+BENCHMARKS = {"tank": tank}

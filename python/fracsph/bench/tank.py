@@ -1,0 +1,81 @@
+"""The tank benchmark: the scene of shared/bench/lammps/tank_rest.lmp.
+
+N x N x N fluid (default 40^3 = 64000) at rest on a 3-layer wall, periodic in x and y, free
+surface on top, density summation + Tait + Morris, h = 3.42 dx (about 166 neighbours), dx = 5 mm,
+c0 = 10 sqrt(g H), fixed dt = 0.1 h / c0 as in the LAMMPS input. Each thread count runs in a fresh
+process so its peak resident memory is its own. Reports particle-steps/s, the time per phase and
+bytes per particle.
+"""
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def build(cells=40, h_over_dx=3.42):
+    from .. import Domain, Output, Physics, Simulation, Time
+
+    dx = 0.005
+    height = cells * dx
+    c0 = 10.0 * np.sqrt(9.81 * height)
+    h = h_over_dx * dx
+    w = cells * dx
+    sim = Simulation(
+        physics=Physics(dx=dx, h_over_dx=h_over_dx, rho0=1000.0, c0=c0, mu=1.0e-3, body_force=(0, 0, -9.81)),
+        domain=Domain(lower=(0, 0, -4 * dx), upper=(w, w, height + 10 * dx), periodic=(True, True, False)),
+        time=Time(dt=0.1 * h / c0), output=Output(quiet=True))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(w, w, height))
+    sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+    return sim
+
+
+def _worker(threads, steps, cells):
+    from .. import set_threads
+
+    set_threads(threads)
+    sim = build(cells)
+    e = sim.engine
+    e.run_steps(20)      # warm-up, as the LAMMPS input
+    e.reset_phase_times()
+    t0 = time.perf_counter()
+    e.run_steps(steps)
+    wall = time.perf_counter() - t0
+    n = e.n_fluid + e.n_walls
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return {"threads": threads, "particles": n, "fluid_particles": e.n_fluid, "steps": steps,
+            "wall_s": wall, "particle_steps_per_s": n * steps / wall,
+            "neighbours_mean": e.mean_neighbours(), "list_rebuilds": e.list_rebuilds,
+            "phase_s": e.phase_times(), "engine_bytes": e.bytes(), "peak_rss_mb": rss_mb,
+            "bytes_per_particle_engine": e.bytes() / n}
+
+
+def tank(args):
+    threads = [int(t) for t in str(args.threads).split(",") if t]
+    runs = []
+    for t in threads:
+        code = ("import json,sys; from fracsph.bench.tank import _worker; "
+                f"print('RESULT'+json.dumps(_worker({t}, {args.steps}, {args.cells})))")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             env=dict(os.environ, OMP_NUM_THREADS=str(t)))
+        if out.returncode != 0:
+            raise RuntimeError(f"bench worker failed: {out.stderr[-2000:]}")
+        line = [l for l in out.stdout.splitlines() if l.startswith("RESULT")][-1]
+        r = json.loads(line[len("RESULT"):])
+        runs.append(r)
+        ph = r["phase_s"]
+        print(f"tank {args.cells}^3: {t} thread(s): {r['particle_steps_per_s']:.3e} particle-steps/s, "
+              f"{r['neighbours_mean']:.1f} neighbours, peak RSS {r['peak_rss_mb']:.0f} MB, phases "
+              + ", ".join(f"{k} {v:.2f} s" for k, v in ph.items()), flush=True)
+    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": 3.42, "runs": runs}
+    if args.json:
+        tmp = args.json + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(result, f, indent=2)
+        os.replace(tmp, args.json)
+    return result

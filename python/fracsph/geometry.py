@@ -1,0 +1,105 @@
+"""Lattice geometry: where fluid and wall particles go.
+
+Every shape fills a simple cubic lattice of spacing dx whose sites sit at lower + (i + 1/2) dx,
+so a block [a, b) holds round((b - a)/dx) sites per axis and two blocks that share a face tile
+without gaps or overlaps. A wall surface is where a wall block's outer sites end: the first wall
+layer is dx/2 behind it and the first fluid layer dx/2 in front of it (physics.md section 4).
+All lengths in metres.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import CaseError
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def _vec3(name, v):
+    a = np.asarray(v, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise CaseError(f"{name} = {v!r}: expected three finite numbers (m)", key=name, value=repr(v),
+                        allowed="three finite numbers")
+    return a
+
+
+def lattice_block(lower, upper, dx):
+    """Sites of the cubic lattice in the box [lower, upper): an (N, 3) array."""
+    lo, hi = _vec3("lower", lower), _vec3("upper", upper)
+    if not dx > 0:
+        raise CaseError(f"dx = {dx!r}: must be > 0 (m)", key="dx", value=repr(dx), allowed="(0, inf)")
+    if np.any(hi <= lo):
+        raise CaseError(f"upper = {hi.tolist()} must exceed lower = {lo.tolist()} on every axis",
+                        key="upper", value=repr(hi.tolist()), allowed="> lower")
+    counts = np.rint((hi - lo) / dx).astype(int)
+    counts = np.maximum(counts, 1)
+    axes = [lo[a] + (np.arange(counts[a]) + 0.5) * dx for a in range(3)]
+    g = np.meshgrid(*axes, indexing="ij")
+    return np.stack([c.ravel() for c in g], axis=1)
+
+
+def lattice_sphere(center, radius, dx):
+    """Lattice sites within `radius` of `center` (lattice anchored at the center)."""
+    c = _vec3("center", center)
+    if not radius > 0:
+        raise CaseError(f"radius = {radius!r}: must be > 0 (m)", key="radius", value=repr(radius),
+                        allowed="(0, inf)")
+    n = int(np.ceil(radius / dx)) + 1
+    pts = lattice_block(c - n * dx, c + n * dx, dx)
+    return pts[np.sum((pts - c) ** 2, axis=1) <= radius * radius]
+
+
+def parse_side(side):
+    """'+z' / '-x' style names -> (axis index, sign)."""
+    if not (isinstance(side, str) and len(side) == 2 and side[0] in "+-" and side[1] in _AXES):
+        raise CaseError(f"side = {side!r}: expected one of +x, -x, +y, -y, +z, -z", key="side",
+                        value=repr(side), allowed="+x, -x, +y, -y, +z, -z")
+    return _AXES[side[1]], (1 if side[0] == "+" else -1)
+
+
+def wall_plate(axis, at, facing, lower, upper, dx, layers=3):
+    """Wall layers whose surface is the plane `axis` = `at`, fluid on the `facing` side.
+
+    facing = +1: fluid above (layers at at - (k + 1/2) dx); -1: fluid below. `lower` and
+    `upper` give the plate's extent in the two other axes (3-vectors; the `axis` entry ignored).
+    Returns (points, normals, depths): the surface normal into the fluid and each particle's
+    distance behind the surface (used by the no-slip velocity extrapolation).
+    """
+    a = _AXES[axis] if isinstance(axis, str) else int(axis)
+    if int(layers) < 1:
+        raise CaseError(f"layers = {layers!r}: must be >= 1", key="layers", value=repr(layers), allowed=">= 1")
+    lo, hi = _vec3("lower", lower).copy(), _vec3("upper", upper).copy()
+    if facing > 0:
+        lo[a], hi[a] = at - layers * dx, at
+    else:
+        lo[a], hi[a] = at, at + layers * dx
+    pts = lattice_block(lo, hi, dx)
+    normals = np.zeros_like(pts)
+    normals[:, a] = 1.0 if facing > 0 else -1.0
+    depth = np.abs(pts[:, a] - at)
+    return pts, normals, depth
+
+
+def wall_box(lower, upper, dx, layers=3, open_sides=("+z",)):
+    """A container: `layers` of wall around the inner box [lower, upper), corners filled.
+
+    `open_sides` lists faces left open ('+z' for an open top). Returns (points, normals, depths).
+    """
+    lo, hi = _vec3("lower", lower), _vec3("upper", upper)
+    opened = [parse_side(s) for s in open_sides]
+    t = layers * dx
+    outer_lo, outer_hi = lo - t, hi + t
+    for a, sign in opened:
+        if sign > 0:
+            outer_hi[a] = hi[a]
+        else:
+            outer_lo[a] = lo[a]
+    pts = lattice_block(outer_lo, outer_hi, dx)
+    inside = np.all((pts > lo) & (pts < hi), axis=1)
+    pts = pts[~inside]
+    # Normal and depth from the closest point of the inner box (exact on faces, radial at edges).
+    closest = np.clip(pts, lo, hi)
+    gap = closest - pts
+    depth = np.linalg.norm(gap, axis=1)
+    normals = gap / np.maximum(depth, 1e-300)[:, None]
+    return pts, normals, depth

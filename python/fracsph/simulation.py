@@ -1,0 +1,250 @@
+"""Simulation: compose a scene in SI units, run it with the C++ core, read the fields.
+
+    import fracsph
+    sim = fracsph.Simulation(
+        physics=fracsph.Physics(dx=5e-5, rho0=1000.0, c0=0.01, mu=1e-3, body_force=(1e-4, 0, 0)),
+        domain=fracsph.Domain(lower=(0, -2e-4, 0), upper=(3e-4, 1.2e-3, 3e-4),
+                              periodic=(True, False, True)))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(3e-4, 1e-3, 3e-4))
+    sim.add_wall_plate(axis="y", at=0.0, facing=+1)
+    sim.add_wall_plate(axis="y", at=1e-3, facing=-1)
+    sim.run(t_end=0.1, callback=lambda s: print(s.time), every=1000)
+    v = sim.fluid.velocity            # numpy (N, 3), float64, SI
+
+The same scene runs unchanged from the command line: ``sim.write_case("case.json")`` then
+``fracsph-run case.json -o OUT`` (or ``fracsph run case.json``).
+"""
+from __future__ import annotations
+
+import json
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import _fracsph, geometry
+from .config import Domain, Neighbors, Output, Physics, Time
+from .errors import CaseError
+
+FLUID, WALL = 0, 1
+
+
+class ParticleView:
+    """Read-only access to one kind of particle: ``view.position``, ``view.velocity``, ...
+
+    Each attribute is a fresh float64 (uint64 for ``id``) numpy copy of the owned particles.
+    """
+
+    FIELDS = ("position", "velocity", "velocity_extrapolated", "acceleration", "density",
+              "pressure", "mass", "id", "kind")
+
+    def __init__(self, sim, kind):
+        self._sim, self._kind = sim, kind
+
+    def __getattr__(self, name):
+        if name.startswith("_") or name not in self.FIELDS:
+            raise AttributeError(name)
+        return self._sim._field(self._kind, name)
+
+    def __len__(self):
+        return len(self._sim._field(self._kind, "id"))
+
+
+class Simulation:
+    """A scene and its run. Keyword-only, SI units throughout.
+
+    physics : Physics   domain : Domain   time : Time (optional)   neighbors : Neighbors
+    output  : Output (optional; no files are written without it)
+    """
+
+    def __init__(self, *, physics: Physics, domain: Domain, time: Optional[Time] = None,
+                 neighbors: Optional[Neighbors] = None, output: Optional[Output] = None):
+        for name, obj, cls in (("physics", physics, Physics), ("domain", domain, Domain),
+                               ("time", time, Time), ("neighbors", neighbors, Neighbors),
+                               ("output", output, Output)):
+            if obj is not None and not isinstance(obj, cls):
+                raise CaseError(f"{name} must be a fracsph.{cls.__name__}, got {type(obj).__name__}",
+                                key=name, value=repr(obj), allowed=f"fracsph.{cls.__name__}")
+        self.physics, self.domain = physics, domain
+        self.time_control = time or Time()
+        self.neighbors = neighbors or Neighbors()
+        self.output = output
+        self.case()  # cross-section checks (upper > lower, ...) now, not at the first run
+        self.dx = float(physics.get("dx"))
+        lower = np.asarray(domain.get("lower"), float)
+        upper = np.asarray(domain.get("upper"), float)
+        periodic = domain.get("periodic")
+        for a in range(3):
+            if periodic[a]:
+                n = (upper[a] - lower[a]) / self.dx
+                if abs(n - round(n)) > 1e-6:
+                    raise CaseError(
+                        f"domain.upper - domain.lower = {upper[a] - lower[a]:.6g} m along periodic axis "
+                        f"{'xyz'[a]} is {n:.6f} dx: a periodic length must be a whole number of "
+                        f"lattice spacings",
+                        key="domain.upper", value=repr(upper.tolist()), allowed="lower + k dx")
+        self._lower, self._upper = lower, upper
+        self._pos, self._vel, self._kind, self._normal, self._depth = [], [], [], [], []
+        self._engine = None
+        self.fluid = ParticleView(self, FLUID)
+        self.walls = ParticleView(self, WALL)
+
+    # ---- composition -------------------------------------------------------------------
+    def _add(self, points, kind, velocity, normals=None, depth=None):
+        if self._engine is not None:
+            raise CaseError("particles can only be added before the first run", key="particles",
+                            value="", allowed="before run()")
+        v = geometry._vec3("velocity", velocity)
+        pts = np.asarray(points, float).reshape(-1, 3)
+        if not np.all(np.isfinite(pts)):
+            raise CaseError("particle positions contain NaN or Inf", key="particles.position",
+                            value="nan", allowed="finite numbers")
+        self._pos.append(pts)
+        self._vel.append(np.tile(v, (len(pts), 1)))
+        self._kind.append(np.full(len(pts), kind, np.uint8))
+        self._normal.append(np.zeros((len(pts), 3)) if normals is None else np.asarray(normals, float))
+        self._depth.append(np.zeros(len(pts)) if depth is None else np.asarray(depth, float))
+        return len(pts)
+
+    def add_fluid_block(self, *, lower, upper, velocity=(0.0, 0.0, 0.0)) -> int:
+        """Fluid on the lattice in the box [lower, upper) [m]; returns the particle count."""
+        return self._add(geometry.lattice_block(lower, upper, self.dx), FLUID, velocity)
+
+    def add_fluid_sphere(self, *, center, radius, velocity=(0.0, 0.0, 0.0)) -> int:
+        """Fluid lattice sites within `radius` [m] of `center` [m]."""
+        return self._add(geometry.lattice_sphere(center, radius, self.dx), FLUID, velocity)
+
+    def add_fluid_points(self, points, *, velocity=(0.0, 0.0, 0.0)) -> int:
+        """Fluid particles at explicit positions (an (N, 3) array in m)."""
+        pts = np.asarray(points, float)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise CaseError(f"points must be an (N, 3) array, got shape {pts.shape}", key="points",
+                            value=str(pts.shape), allowed="(N, 3)")
+        return self._add(pts, FLUID, velocity)
+
+    def add_wall_block(self, *, lower, upper, velocity=(0.0, 0.0, 0.0)) -> int:
+        """Wall particles filling [lower, upper). `velocity` [m/s] moves the wall tangentially
+        (it enters the viscous term; wall positions stay frozen)."""
+        return self._add(geometry.lattice_block(lower, upper, self.dx), WALL, velocity)
+
+    def add_wall_plate(self, *, axis, at, facing, layers=3, lower=None, upper=None,
+                       velocity=(0.0, 0.0, 0.0)) -> int:
+        """A flat wall whose surface is the plane `axis` = `at` [m], fluid on the `facing` side
+        (+1 or -1), `layers` thick; spans the domain in the other axes unless lower/upper say."""
+        if facing not in (1, -1):
+            raise CaseError(f"facing = {facing!r}: must be +1 or -1", key="facing", value=repr(facing),
+                            allowed="+1, -1")
+        lo = self._lower if lower is None else lower
+        hi = self._upper if upper is None else upper
+        pts, normals, depth = geometry.wall_plate(axis, float(at), facing, lo, hi, self.dx, layers)
+        return self._add(pts, WALL, velocity, normals, depth)
+
+    def add_wall_box(self, *, lower, upper, layers=3, open_sides=("+z",)) -> int:
+        """A container of `layers` wall layers around the inner box [lower, upper) [m]."""
+        pts, normals, depth = geometry.wall_box(lower, upper, self.dx, layers, open_sides)
+        return self._add(pts, WALL, (0, 0, 0), normals, depth)
+
+    # ---- the case ----------------------------------------------------------------------
+    def particles(self) -> dict:
+        """The initial particles as arrays (position, velocity, mass, density, id, kind, normal,
+        depth)."""
+        cat = lambda parts, empty: np.concatenate(parts) if parts else empty
+        pos = cat(self._pos, np.zeros((0, 3)))
+        vel = cat(self._vel, np.zeros((0, 3)))
+        kind = cat(self._kind, np.zeros(0, np.uint8))
+        normal = cat(self._normal, np.zeros((0, 3)))
+        depth = cat(self._depth, np.zeros(0))
+        rho0 = float(self.physics.get("rho0"))
+        rho_w = float(self.physics.get("rho_wall")) or rho0
+        rho = np.where(kind == WALL, rho_w, rho0).astype(float)
+        mass = rho * self.dx ** 3
+        ids = np.arange(len(kind), dtype=np.uint64)
+        return {"position": pos, "velocity": vel, "mass": mass, "density": rho, "id": ids, "kind": kind,
+                "normal": normal, "depth": depth}
+
+    def case(self, *, t_end=None, steps=None) -> dict:
+        """The case document (the JSON of write_case), validated and with defaults filled in."""
+        time = self.time_control.to_dict()
+        if t_end is not None or steps is not None:
+            time.pop("t_end", None)
+            time.pop("steps", None)
+            time.update(Time(t_end=t_end, steps=steps).to_dict())
+        doc = {"format": "fracsph-case", "version": 1, "physics": self.physics.to_dict(),
+               "domain": self.domain.to_dict(), "time": time, "neighbors": self.neighbors.to_dict(),
+               "output": self.output.to_dict() if self.output else {}}
+        return json.loads(_fracsph.normalize_case(json.dumps(doc)))
+
+    def _make_engine(self, doc):
+        return _fracsph.Engine(json.dumps(doc), **self.particles())
+
+    def write_case(self, path, *, t_end=None, steps=None) -> str:
+        """Writes PATH (JSON) and the initial particles beside it (same name, .h5), after the whole
+        case has been checked (including overlaps at t = 0). Returns the JSON path."""
+        doc = self.case(t_end=t_end, steps=steps)
+        check = json.loads(json.dumps(doc))
+        check["output"] = {"quiet": True}
+        self._make_engine(check)  # full validation; writes nothing
+        _fracsph.save_case(str(path), json.dumps(doc), **self.particles())
+        return str(path)
+
+    # ---- running -----------------------------------------------------------------------
+    @property
+    def engine(self):
+        """The C++ engine (made, and the case fully validated, on first use)."""
+        if self._engine is None:
+            self._engine = self._make_engine(self.case())
+        return self._engine
+
+    def run(self, *, t_end: Optional[float] = None, steps: Optional[int] = None,
+            callback: Optional[Callable[["Simulation"], None]] = None, every: int = 100):
+        """Advances to simulated time `t_end` [s] or by `steps` steps; calls callback(sim) every
+        `every` steps. Without either, uses the time control of the case."""
+        if t_end is None and steps is None:
+            t_end, steps = self.time_control.get("t_end"), self.time_control.get("steps")
+            if t_end is None and steps is None:
+                raise CaseError("run() needs t_end or steps (or Time(t_end=...) in the Simulation)",
+                                key="time.t_end", value="", allowed="t_end > 0 or steps >= 0")
+        if t_end is not None and steps is not None:
+            raise CaseError("give either t_end or steps, not both", key="time.steps", value=repr(steps),
+                            allowed="one of t_end, steps")
+        if steps is not None and (int(steps) != steps or steps < 0):
+            raise CaseError(f"steps = {steps!r}: must be a whole number >= 0", key="time.steps",
+                            value=repr(steps), allowed="[0, inf)")
+        if t_end is not None:
+            Time(t_end=t_end)  # validates the value
+        e = self.engine
+        if callback is None:
+            e.run_steps(int(steps)) if steps is not None else e.run_until(float(t_end))
+        elif steps is not None:
+            done = 0
+            while done < steps:
+                n = min(every, int(steps) - done)
+                e.run_steps(n)
+                done += n
+                callback(self)
+        else:
+            while e.time < t_end * (1 - 1e-14):
+                e.run_until(float(t_end), int(every))
+                callback(self)
+        e.finish_output()
+        return self
+
+    # ---- state -------------------------------------------------------------------------
+    def _field(self, kind, name):
+        if self._engine is not None:
+            return self._engine.fluid(name) if kind == FLUID else self._engine.walls(name)
+        p = self.particles()
+        if name not in p:
+            raise KeyError(f"field '{name}' exists once the simulation has started")
+        return p[name][p["kind"] == kind]
+
+    @property
+    def time(self) -> float:
+        return self._engine.time if self._engine else 0.0
+
+    @property
+    def step(self) -> int:
+        return self._engine.step_count if self._engine else 0
+
+    @property
+    def dt(self) -> float:
+        return self._engine.dt if self._engine else 0.0

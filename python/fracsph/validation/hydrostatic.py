@@ -1,0 +1,137 @@
+"""Hydrostatic water column on a wall: P(z) = rho g (H - z).
+
+A column of height H = 4 mm on a 3-layer wall, periodic in x and y, gravity 9.81 m/s^2, water
+viscosity, c0 = 20 sqrt(g H). The fluid starts on a lattice pre-compressed to the hydrostatic
+density (the inverse Tait EOS), so it starts near equilibrium. After 1e4 steps we report:
+bottom pressure (a straight-line fit of the time-averaged pressure over the lower column,
+extrapolated to the wall surface z = 0) against rho0 g H (the weight per area), particles inside
+the wall (z < 0) at any check, and the minimum pair distance in dx.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import Domain, Neighbors, Output, Physics, Simulation
+from . import report
+
+H = 4.0e-3
+G = 9.81
+RHO = 1000.0
+MU = 1.0e-3
+STEPS = 10000
+BAR = 0.02
+C0_FACTOR = 20.0
+
+
+def hydrostatic_lattice(n_layers, dx, width_cells, c0):
+    """Fluid sites whose layer spacing gives the Tait density of P = rho0 g (H - z)."""
+    b = c0 * c0 * RHO / 7.0
+    z = 0.5 * dx
+    zs = []
+    for _ in range(n_layers):
+        zs.append(z)
+        p = RHO * G * (H - z)
+        rho = RHO * (p / b + 1.0) ** (1.0 / 7.0)
+        z += dx * RHO / rho
+    xy = (np.arange(width_cells) + 0.5) * dx
+    gx, gy, gz = np.meshgrid(xy, xy, np.array(zs), indexing="ij")
+    return np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+
+
+def run_one(n_layers, steps=STEPS, width_cells=6):
+    dx = H / n_layers
+    c0 = C0_FACTOR * np.sqrt(G * H)
+    w = width_cells * dx
+    sim = Simulation(
+        physics=Physics(dx=dx, rho0=RHO, c0=c0, mu=MU, body_force=(0.0, 0.0, -G), pressure_floor=0.0),
+        domain=Domain(lower=(0.0, 0.0, -4 * dx), upper=(w, w, 2 * H), periodic=(True, True, False)),
+        neighbors=Neighbors(), output=Output(quiet=True))
+    sim.add_fluid_points(hydrostatic_lattice(n_layers, dx, width_cells, c0))
+    sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+    t0 = time.perf_counter()
+    checks = 50
+    inside, min_pair = 0, np.inf
+    p_sum, z_sum, samples = None, None, 0
+    for k in range(checks):
+        sim.run(steps=steps // checks)
+        pos = sim.fluid.position
+        inside = max(inside, int(np.sum(pos[:, 2] < 0.0)))
+        if k >= checks // 2:   # time average over the second half
+            order = np.argsort(sim.fluid.id)
+            p, z = sim.fluid.pressure[order], pos[order, 2]
+            p_sum = p if p_sum is None else p_sum + p
+            z_sum = z if z_sum is None else z_sum + z
+            samples += 1
+    wall = time.perf_counter() - t0
+    min_pair = _min_pair_distance(sim.fluid.position, w) / dx
+    p_mean, z_mean = p_sum / samples, z_sum / samples
+    sel = (z_mean > 1.0 * dx) & (z_mean < 0.6 * H)
+    slope, intercept = np.polyfit(z_mean[sel], p_mean[sel], 1)
+    p_ref = RHO * G * H
+    e = sim.engine
+    return {
+        "n_layers": n_layers, "dx": dx, "particles": e.n_fluid + e.n_walls, "fluid_particles": e.n_fluid,
+        "steps": e.step_count, "wall_s": wall, "simulated_s": e.time,
+        "bottom_pressure_pa": float(intercept), "reference_pa": p_ref,
+        "error_rel": float(abs(intercept - p_ref) / p_ref), "error_linf": float(abs(intercept - p_ref) / p_ref),
+        "slope_over_rho_g": float(-slope / (RHO * G)),
+        "particles_inside_wall": inside, "min_pair_distance_dx": float(min_pair),
+    }
+
+
+def _min_pair_distance(pos, width):
+    """Minimum pair distance with periodic x, y (brute force in chunks; columns are small)."""
+    best = np.inf
+    for i in range(0, len(pos), 256):
+        d = pos[i:i + 256, None, :] - pos[None, :, :]
+        d[..., :2] -= width * np.rint(d[..., :2] / width)
+        r2 = np.sum(d * d, axis=2)
+        r2[r2 == 0] = np.inf
+        best = min(best, float(np.sqrt(r2.min())))
+    return best
+
+
+def hydrostatic(out_dir, quick=False, plot=True, resolutions=(10, 20, 40)):
+    resolutions = resolutions[:1] if quick else resolutions
+    runs = []
+    for n in resolutions:
+        r = run_one(n)
+        runs.append(r)
+        print(f"fracsph validate hydrostatic: {n} layers, {r['steps']} steps, {r['wall_s']:.1f} s, "
+              f"bottom pressure error {r['error_rel']:.4f}, inside wall {r['particles_inside_wall']}, "
+              f"min pair {r['min_pair_distance_dx']:.3f} dx", flush=True)
+    finest = runs[-1]
+    passed = (finest["error_rel"] <= BAR and all(r["particles_inside_wall"] == 0 for r in runs)
+              and all(r["min_pair_distance_dx"] >= 0.5 for r in runs))
+    rep = {"case": "hydrostatic",
+           "setup": {"H_m": H, "g_m_s2": G, "rho0_kg_m3": RHO, "mu_pa_s": MU, "c0": f"{C0_FACTOR:g} sqrt(g H)",
+                     "steps": STEPS, "periodic_width_dx": 6},
+           "bars": {"bottom_pressure_rel": BAR, "particles_inside_wall": 0, "min_pair_distance_dx": 0.5},
+           "runs": runs, "observed_order": report.observed_order(runs, "error_rel"), "quick": quick,
+           "pass": bool(passed)}
+
+    def figure(path):
+        import matplotlib.pyplot as plt
+
+        fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+        w = [r["wall_s"] for r in runs]
+        a.loglog(w, [max(r["error_rel"], 1e-6) for r in runs], "o-")
+        for r in runs:
+            a.annotate(f"{r['n_layers']}", (r["wall_s"], max(r["error_rel"], 1e-6)), fontsize=7)
+        a.set_xlabel("wall time [s]")
+        a.set_ylabel("|P_bottom - rho g H| / rho g H")
+        a.set_title("hydrostatic: error against run time")
+        b.bar([str(r["n_layers"]) for r in runs], [r["min_pair_distance_dx"] for r in runs])
+        b.axhline(0.5, color="k", lw=0.8)
+        b.set_xlabel("layers in H")
+        b.set_ylabel("min pair distance [dx]")
+        fig.tight_layout()
+        fig.savefig(path, dpi=120, format="png")
+        plt.close(fig)
+
+    report.write(out_dir, "hydrostatic", rep, figure if plot else None)
+    print(report.table(runs, ["n_layers", "particles", "steps", "wall_s", "error_rel", "min_pair_distance_dx"]))
+    print(f"pass = {rep['pass']}")
+    return rep

@@ -1,0 +1,76 @@
+"""Writing validation reports: DIR/<name>.json and DIR/<name>.png, error against wall time."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import sys
+
+import numpy as np
+
+from .. import __version__, get_threads
+
+
+def observed_order(runs, key="error_linf"):
+    """Least-squares slope of log(error) against log(dx) over the runs (None if < 2 runs)."""
+    pts = [(r["dx"], r[key]) for r in runs if r.get(key, 0) > 0]
+    if len(pts) < 2:
+        return None
+    x = np.log([p[0] for p in pts])
+    y = np.log([p[1] for p in pts])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def write(out_dir, name, report, figure=None):
+    """Writes the JSON report atomically; `figure(path)` draws the PNG when matplotlib exists."""
+    os.makedirs(out_dir, exist_ok=True)
+    report = dict(report)
+    report.setdefault("fracsph_version", __version__)
+    report.setdefault("machine", {"python": sys.version.split()[0], "platform": platform.platform(),
+                                  "threads": get_threads()})
+    path = os.path.join(out_dir, f"{name}.json")
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(report, f, indent=2, default=_json_default)
+        f.write("\n")
+    os.replace(tmp, path)
+    if figure is not None:
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+        except ImportError:
+            print(f"fracsph: matplotlib not installed; {name}.png not drawn (pip install matplotlib)",
+                  file=sys.stderr)
+            return path
+        png = os.path.join(out_dir, f"{name}.png")
+        figure(png + ".tmp.png")
+        os.replace(png + ".tmp.png", png)
+    return path
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o))
+
+
+def table(runs, columns):
+    """A plain-text table of the runs for the terminal."""
+    head = "  ".join(f"{c:>14s}" for c in columns)
+    lines = [head]
+    for r in runs:
+        cells = []
+        for c in columns:
+            v = r.get(c)
+            cells.append(f"{v:14.4g}" if isinstance(v, (float, int)) and not isinstance(v, bool)
+                         else f"{str(v):>14s}")
+        lines.append("  ".join(cells))
+    return "\n".join(lines)
+
+
+def finite(x):
+    return x is not None and math.isfinite(x)

@@ -1,0 +1,137 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <set>
+#include <utility>
+
+#include "fracsph/neighbors/cell_grid.hpp"
+#include "fracsph/neighbors/neighbor_list.hpp"
+#include "fracsph/parallel/periodic_images.hpp"
+#include "fracsph/particles/particle_store.hpp"
+
+using namespace fracsph;
+
+namespace {
+
+using Relation = std::set<std::pair<std::uint64_t, std::uint64_t>>;  // (id_i sees id_j)
+
+// Brute force over all periodic images, with the same arithmetic as a ghost (x_j + shift).
+Relation brute_force(const ParticleStore& s, const DomainParams& d, double rc) {
+  Relation out;
+  const auto len = d.length();
+  for (std::size_t i = 0; i < s.n_owned(); ++i)
+    for (std::size_t j = 0; j < s.n_owned(); ++j)
+      for (int kx = -1; kx <= 1; ++kx)
+        for (int ky = -1; ky <= 1; ++ky)
+          for (int kz = -1; kz <= 1; ++kz) {
+            if ((kx && !d.periodic[0]) || (ky && !d.periodic[1]) || (kz && !d.periodic[2])) continue;
+            if (i == j && !kx && !ky && !kz) continue;
+            const double jx = kx ? s.x[j] + kx * len[0] : s.x[j];
+            const double jy = ky ? s.y[j] + ky * len[1] : s.y[j];
+            const double jz = kz ? s.z[j] + kz * len[2] : s.z[j];
+            const double dx = s.x[i] - jx, dy = s.y[i] - jy, dz = s.z[i] - jz;
+            if (dx * dx + dy * dy + dz * dz < rc * rc) out.insert({s.id[i], s.id[j]});
+          }
+  return out;
+}
+
+Relation from_half_list(const ParticleStore& s, const NeighborList& list) {
+  Relation out;
+  for (std::size_t i = 0; i < list.n_sources(); ++i)
+    for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+      const std::uint32_t j = list.index[k];
+      out.insert({s.id[i], s.id[j]});
+      if (j < s.n_owned()) out.insert({s.id[j], s.id[i]});
+    }
+  return out;
+}
+
+std::size_t mismatches(const Relation& a, const Relation& b) {
+  std::size_t m = 0;
+  for (const auto& p : a) m += b.count(p) ? 0 : 1;
+  for (const auto& p : b) m += a.count(p) ? 0 : 1;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("cell-list half list matches brute force, with periodic wraps and particles on cell faces",
+          "[neighbors]") {
+  const double rc = 1.0;
+  for (int periodic_mask : {0, 1, 5, 7}) {
+    DomainParams d;
+    d.lower = {0, 0, 0};
+    d.upper = {4.0, 3.0, 5.0};
+    for (int a = 0; a < 3; ++a) d.periodic[a] = (periodic_mask >> a) & 1;
+    ParticleStore s;
+    std::mt19937_64 rng(42 + periodic_mask);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::uint64_t id = 0;
+    // Random particles, then particles exactly on cell faces and on the domain faces.
+    for (int n = 0; n < 300; ++n)
+      s.add({u(rng) * 4.0, u(rng) * 3.0, u(rng) * 5.0}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 3; ++j)
+        s.add({1.0 * i, 1.0 * j, 2.0}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+    // Pairs at the cutoff plus and minus one ulp.
+    s.add({1.5, 1.5, 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+    s.add({1.5 + std::nextafter(rc, 2.0), 1.5, 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+    s.add({1.5, 1.5 + std::nextafter(rc, 0.0), 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+    build_periodic_ghosts(s, d, rc);
+    CellGrid grid;
+    grid.build(s.x.data(), s.y.data(), s.z.data(), s.size(), rc, d.lower);
+    NeighborList list;
+    build_half_list(s, grid, rc, list);
+    const auto expect = brute_force(s, d, rc);
+    const auto got = from_half_list(s, list);
+    INFO("periodic mask " << periodic_mask);
+    REQUIRE(expect.size() > 1000);
+    REQUIRE(mismatches(expect, got) == 0);
+    // No pair of two ghosts, and owned pairs listed once.
+    std::set<std::pair<std::uint32_t, std::uint32_t>> owned_pairs;
+    for (std::size_t i = 0; i < list.n_sources(); ++i)
+      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+        const std::uint32_t j = list.index[k];
+        if (j < s.n_owned()) REQUIRE(owned_pairs.insert({std::min<std::uint32_t>(i, j), std::max<std::uint32_t>(i, j)}).second);
+      }
+  }
+}
+
+TEST_CASE("a periodic box shorter than the cutoff gets several images", "[neighbors]") {
+  DomainParams d;
+  d.lower = {0, 0, 0};
+  d.upper = {0.6, 5.0, 5.0};
+  d.periodic = {true, false, false};
+  ParticleStore s;
+  s.add({0.3, 2.5, 2.5}, {0, 0, 0}, 1, 1, 0, Kind::fluid);
+  build_periodic_ghosts(s, d, 1.0);
+  // Images at x = 0.3 + k 0.6 within [-1, 1.6): k = -2, -1, 1, 2.
+  REQUIRE(s.n_ghost() == 4);
+  CellGrid grid;
+  grid.build(s.x.data(), s.y.data(), s.z.data(), s.size(), 1.0, d.lower);
+  NeighborList list;
+  build_half_list(s, grid, 1.0, list);
+  REQUIRE(list.pairs() == 2);   // images at distance 0.6 (k = +-1); 1.2 is beyond the cutoff
+}
+
+TEST_CASE("cross list lists a pair when either side is owned", "[neighbors]") {
+  DomainParams d;
+  d.lower = {0, 0, 0};
+  d.upper = {3.0, 3.0, 3.0};
+  d.periodic = {true, false, false};
+  ParticleStore fluid, walls;
+  fluid.add({0.1, 1.0, 1.0}, {0, 0, 0}, 1, 1, 0, Kind::fluid);
+  walls.add({2.9, 1.0, 1.5}, {0, 0, 0}, 1, 1, 1, Kind::wall);
+  walls.add({1.5, 1.0, 1.0}, {0, 0, 0}, 1, 1, 2, Kind::wall);
+  build_periodic_ghosts(fluid, d, 1.0);
+  build_periodic_ghosts(walls, d, 1.0);
+  CellGrid grid;
+  grid.build(walls.x.data(), walls.y.data(), walls.z.data(), walls.size(), 1.0, d.lower);
+  std::vector<char> owned(walls.size(), 0);
+  owned[0] = owned[1] = 1;
+  NeighborList list;
+  build_cross_list(fluid, fluid.size(), fluid.n_owned(), walls, owned, grid, 1.0, list);
+  // owned fluid 0 sees the ghost of wall 1 (across x = 0); the fluid ghost near x = 3 sees wall 1.
+  REQUIRE(list.pairs() == 2);
+}

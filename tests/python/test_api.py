@@ -1,0 +1,125 @@
+import json
+import os
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+import pytest
+
+import fracsph
+
+
+def test_fields_before_and_after_run(make_channel):
+    sim = make_channel()
+    n = len(sim.fluid)
+    assert sim.fluid.position.shape == (n, 3)
+    sim.run(steps=3)
+    assert sim.step == 3 and sim.time > 0
+    assert sim.fluid.position.dtype == np.float64
+    assert sim.fluid.id.dtype == np.uint64
+    assert sim.fluid.velocity.shape == (n, 3)
+    assert np.all(sim.fluid.density > 900)
+    assert len(np.unique(sim.fluid.id)) == n
+    assert len(sim.walls) == sim.engine.n_walls
+    with pytest.raises(AttributeError):
+        sim.fluid.velocty
+
+
+def test_run_lands_on_t_end_and_calls_back(make_channel):
+    sim = make_channel()
+    seen = []
+    sim.run(t_end=0.01, callback=lambda s: seen.append(s.step), every=3)
+    assert sim.time == pytest.approx(0.01, rel=1e-12)
+    assert seen and all(b - a == 3 for a, b in zip(seen, seen[1:-1]))
+    sim2 = make_channel()
+    count = []
+    sim2.run(steps=10, callback=lambda s: count.append(s.step), every=4)
+    assert count == [4, 8, 10]
+
+
+def test_poiseuille_flow_develops_in_the_right_direction(make_channel):
+    sim = make_channel()
+    sim.run(t_end=0.05)
+    vx = sim.fluid.velocity[:, 0]
+    y = sim.fluid.position[:, 1]
+    centre = np.abs(y - 5e-4) < 1.5e-4
+    assert vx[centre].mean() > 0
+    assert vx[centre].mean() > 2 * vx[y < 1.5e-4].mean()
+
+
+def test_python_run_equals_fracsph_run(make_channel, tmp_path):
+    """The same case through Python and through the standalone executable: bitwise equal."""
+    sim = make_channel()
+    case = sim.write_case(tmp_path / "case.json", steps=25)
+    sim.run(steps=25)
+    out = tmp_path / "out"
+    exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
+    r = subprocess.run([exe, case, "-o", str(out), "-q", "--threads", str(fracsph.get_threads())],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    frames = sorted((out / "frames").glob("frame_*.h5"))
+    with h5py.File(frames[-1], "r") as f:
+        assert f.attrs["step"] == 25
+        order = np.argsort(f["particles/id"][:])
+        pos = f["particles/position"][:][order]
+        vel = f["particles/velocity"][:][order]
+    mine = np.argsort(sim.fluid.id)
+    assert np.array_equal(pos, sim.fluid.position[mine])
+    assert np.array_equal(vel, sim.fluid.velocity[mine])
+
+
+def test_fracsph_run_subcommand_matches_too(make_channel, tmp_path):
+    sim = make_channel()
+    case = sim.write_case(tmp_path / "case.json", steps=10)
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "fracsph.cli", "run", case, "-o", str(out), "-q"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    sim.run(steps=10)
+    frames = sorted((out / "frames").glob("frame_*.h5"))
+    with h5py.File(frames[-1], "r") as f:
+        order = np.argsort(f["particles/id"][:])
+        assert np.array_equal(f["particles/position"][:][order], sim.fluid.position[np.argsort(sim.fluid.id)])
+
+
+def test_output_round_trip(make_channel, tmp_path):
+    out = tmp_path / "out"
+    sim = make_channel(out=out)
+    sim.run(steps=12)
+    frames = sorted((out / "frames").glob("frame_*.h5"))
+    assert len(frames) == 4                          # t = 0, steps 5, 10, and the final 12
+    assert not list(out.rglob("*.tmp"))              # nothing left under a temporary name
+    with h5py.File(frames[-1], "r") as f:
+        assert f.attrs["step"] == 12
+        assert f.attrs["time"] == pytest.approx(sim.time)
+        assert "SI" in f.attrs["units"].decode() if isinstance(f.attrs["units"], bytes) else "SI" in f.attrs["units"]
+        case = json.loads(f.attrs["case"])
+        assert case["physics"]["h_over_dx"] == pytest.approx(3.42)
+        for name in ("position", "velocity", "density", "pressure", "mass", "id", "kind"):
+            assert name in f["particles"]
+        order = np.argsort(f["particles/id"][:])
+        assert np.array_equal(f["particles/density"][:][order], sim.fluid.density[np.argsort(sim.fluid.id)])
+    with h5py.File(out / "walls.h5", "r") as f:
+        assert len(f["particles/id"]) == sim.engine.n_walls
+        assert np.all(f["particles/kind"][:] == 1)
+    tree = ET.parse(out / "fracsph.xdmf")
+    grids = tree.getroot().findall(".//Grid[@CollectionType='Temporal']/Grid")
+    assert len(grids) == 4
+    assert grids[-1].find("Time").get("Value") is not None
+
+
+def test_case_file_is_readable_with_h5py_and_json(make_channel, tmp_path):
+    sim = make_channel()
+    path = sim.write_case(tmp_path / "c.json", t_end=0.1)
+    doc = json.load(open(path))
+    assert doc["time"]["t_end"] == 0.1 and doc["particles"] == "c.h5"
+    with h5py.File(tmp_path / "c.h5", "r") as f:
+        assert f["particles/position"].shape == (len(sim.fluid) + len(sim.walls), 3)
+
+
+def test_schema_lists_units_and_defaults():
+    s = fracsph.schema()
+    assert s["physics"]["h_over_dx"]["default"] == pytest.approx(3.42)
+    assert s["physics"]["dx"]["unit"] == "m"

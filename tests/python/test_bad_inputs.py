@@ -1,0 +1,147 @@
+"""Bad inputs: each raises CaseError naming the key, before anything is written."""
+import numpy as np
+import pytest
+
+import fracsph
+from fracsph import CaseError
+
+OK = dict(dx=1e-4, rho0=1000.0, c0=0.1)
+
+
+def domain(**kw):
+    d = dict(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3), periodic=(True, True, True))
+    d.update(kw)
+    return fracsph.Domain(**d)
+
+
+def sim_with_output(tmp_path, **physics):
+    kw = dict(OK)
+    kw.update(physics)
+    return fracsph.Simulation(physics=fracsph.Physics(**kw), domain=domain(),
+                              output=fracsph.Output(directory=str(tmp_path / "out"), quiet=True))
+
+
+BAD_SECTIONS = [
+    ("negative dx", lambda: fracsph.Physics(**{**OK, "dx": -1e-4}), "physics.dx"),
+    ("zero dx", lambda: fracsph.Physics(**{**OK, "dx": 0.0}), "physics.dx"),
+    ("negative density", lambda: fracsph.Physics(**{**OK, "rho0": -1000.0}), "physics.rho0"),
+    ("h/dx above 5", lambda: fracsph.Physics(**OK, h_over_dx=6.0), "physics.h_over_dx"),
+    ("h/dx at 1", lambda: fracsph.Physics(**OK, h_over_dx=1.0), "physics.h_over_dx"),
+    ("misspelled c0", lambda: fracsph.Physics(dx=1e-4, rho0=1000.0, c_0=0.1), "physics.c_0"),
+    ("NaN c0", lambda: fracsph.Physics(dx=1e-4, rho0=1000.0, c0=float("nan")), "physics.c0"),
+    ("negative viscosity", lambda: fracsph.Physics(**OK, mu=-1.0), "physics.mu"),
+    ("gamma below 1", lambda: fracsph.Physics(**OK, gamma=0.5), "physics.gamma"),
+    ("2-vector domain", lambda: fracsph.Domain(lower=(0, 0), upper=(1, 1, 1)), "domain.lower"),
+    ("CFL above 1", lambda: fracsph.Time(cfl=1.5), "time.cfl"),
+    ("CFL zero", lambda: fracsph.Time(cfl=0.0), "time.cfl"),
+    ("skin too large", lambda: fracsph.Neighbors(skin_over_h=2.0), "neighbors.skin_over_h"),
+    ("misspelled output key", lambda: fracsph.Output(every_time=1.0, directroy="x"), "output.directroy"),
+    ("upper below lower", lambda: fracsph.Simulation(physics=fracsph.Physics(**OK),
+                                                    domain=domain(upper=(1e-3, -1e-3, 1e-3))), "domain.upper"),
+    ("periodic length not a multiple of dx",
+     lambda: fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(upper=(1.05e-3, 1e-3, 1e-3))),
+     "domain.upper"),
+    ("physics of the wrong type", lambda: fracsph.Simulation(physics={"dx": 1}, domain=domain()), "physics"),
+]
+
+
+@pytest.mark.parametrize("name,make,key", BAD_SECTIONS, ids=[b[0] for b in BAD_SECTIONS])
+def test_bad_section(name, make, key):
+    with pytest.raises(CaseError) as e:
+        make()
+    assert e.value.key == key
+    assert key.split(".")[-1] in str(e.value)
+
+
+def test_misspelling_suggests_the_key():
+    with pytest.raises(CaseError, match="did you mean 'c0'"):
+        fracsph.Physics(dx=1e-4, rho0=1000.0, c_0=0.1)
+
+
+def test_out_of_range_message_names_the_range():
+    with pytest.raises(CaseError, match=r"\(1, 5\]"):
+        fracsph.Physics(**OK, h_over_dx=7)
+
+
+def test_fluid_overlapping_a_wall_writes_nothing(tmp_path):
+    sim = sim_with_output(tmp_path)
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 5e-4))
+    sim.add_wall_block(lower=(0, 0, 4.5e-4), upper=(1e-3, 1e-3, 7e-4))   # overlaps the fluid
+    with pytest.raises(CaseError, match="overlap"):
+        sim.run(steps=1)
+    assert not (tmp_path / "out").exists()
+
+
+def test_nan_position_is_refused(tmp_path):
+    sim = sim_with_output(tmp_path)
+    pts = np.array([[1e-4, 1e-4, 1e-4], [np.nan, 2e-4, 2e-4]])
+    with pytest.raises(CaseError):
+        sim.add_fluid_points(pts)
+    assert not (tmp_path / "out").exists()
+
+
+def test_particle_outside_domain_is_refused(tmp_path):
+    sim = sim_with_output(tmp_path)
+    sim.add_fluid_points([[2e-3, 1e-4, 1e-4]])
+    with pytest.raises(CaseError, match="inside the domain"):
+        sim.run(steps=1)
+    assert not (tmp_path / "out").exists()
+
+
+def test_unwritable_output_folder(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(),
+                             output=fracsph.Output(directory=str(blocker / "out"), quiet=True))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3))
+    with pytest.raises(CaseError) as e:
+        sim.run(steps=1)
+    assert e.value.key == "output.directory"
+
+
+def test_run_needs_a_duration_and_not_two(tmp_path):
+    sim = sim_with_output(tmp_path)
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3))
+    with pytest.raises(CaseError):
+        sim.run()
+    with pytest.raises(CaseError):
+        sim.run(t_end=1.0, steps=3)
+    with pytest.raises(CaseError):
+        sim.run(steps=-2)
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_wall_arguments():
+    sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain())
+    with pytest.raises(CaseError):
+        sim.add_wall_plate(axis="z", at=0.0, facing=2)
+    with pytest.raises(CaseError):
+        sim.add_wall_box(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3), open_sides=("top",))
+
+
+def test_write_case_refuses_an_overlapping_scene(tmp_path):
+    sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain())
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 5e-4))
+    sim.add_fluid_points([[5e-5, 5e-5, 5e-5 + 1e-6]])
+    with pytest.raises(CaseError):
+        sim.write_case(tmp_path / "c.json", steps=1)
+    assert not list(tmp_path.iterdir())
+
+
+def test_executable_reports_bad_input_with_exit_code_2(tmp_path):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain())
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3))
+    path = sim.write_case(tmp_path / "c.json", steps=1)
+    doc = json.load(open(path))
+    doc["physics"]["viscosty"] = 1.0
+    json.dump(doc, open(path, "w"))
+    exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
+    r = subprocess.run([exe, path, "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "physics.viscosty" in r.stderr
+    assert not (tmp_path / "out").exists()
