@@ -60,6 +60,7 @@ const std::vector<SectionSpec>& schema() {
       {"time",
        {
            {"cfl", KeyType::number, false, 0.25, 0, 1, true, false, "1", "factor on the acoustic limit h_M/(c0+v_max)"},
+           {"viscous_factor", KeyType::number, false, 0.0625, 0, 1, true, false, "1", "factor on the viscous limit h_M^2/nu"},
            {"dt", KeyType::number, false, nullptr, 0, inf, true, true, "s", "fixed time step (adaptive when absent)"},
            {"dt_max", KeyType::number, false, nullptr, 0, inf, true, true, "s", "upper bound on the adaptive step"},
            {"dt_min", KeyType::number, false, 1.0e-12, 0, inf, true, true, "s", "floor: a smaller step stops the run"},
@@ -298,6 +299,7 @@ Case parse_case(const Json& document) {
 
   const Json& t = full["time"];
   c.time.cfl = t["cfl"];
+  c.time.viscous_factor = t["viscous_factor"];
   if (t.contains("dt")) c.time.dt = t["dt"].get<double>();
   if (t.contains("dt_max")) c.time.dt_max = t["dt_max"].get<double>();
   c.time.dt_min = t["dt_min"];

@@ -320,7 +320,7 @@ std::array<double, 4> Engine::dt_limits() const {
   const double inf = std::numeric_limits<double>::infinity();
   const double nu = ph.mu / ph.rho0;
   return {case_.time.cfl * h_m / (ph.c0 + vmax),
-          nu > 0 ? 0.125 * h_m * h_m / nu : inf,
+          nu > 0 ? case_.time.viscous_factor * h_m * h_m / nu : inf,
           amax > 0 ? 0.25 * std::sqrt(h_m / amax) : inf,
           ph.surface_tension_hint > 0
               ? std::sqrt(ph.rho0 * ph.dx * ph.dx * ph.dx / (2.0 * 3.14159265358979323846 * ph.surface_tension_hint))

@@ -24,6 +24,7 @@ VMAX = 1.25e-5
 TIMES = (0.0225, 0.045, 0.1125, 1.0)
 STEADY = 1.0
 FIRST_BAR, STEADY_BAR = 0.05, 0.02
+C0 = 0.05   # m/s: 4000 v_max; 0.02 let the particle arrangement drift (measured)
 
 
 def poiseuille_exact(y, t, terms=200):
@@ -49,7 +50,7 @@ def build(n_across, kind, width_cells=6):
     w = width_cells * dx
     body = (F, 0.0, 0.0) if kind == "poiseuille" else (0.0, 0.0, 0.0)
     sim = Simulation(
-        physics=Physics(dx=dx, rho0=RHO, c0=0.02, mu=NU * RHO, body_force=body),
+        physics=Physics(dx=dx, rho0=RHO, c0=C0, mu=NU * RHO, body_force=body),
         domain=Domain(lower=(0.0, -4 * dx, 0.0), upper=(w, L + 4 * dx, w), periodic=(True, False, True)),
         output=Output(quiet=True))
     sim.add_fluid_block(lower=(0.0, 0.0, 0.0), upper=(w, L, w))
@@ -102,7 +103,7 @@ def _study(kind, out_dir, quick, plot, resolutions=(10, 20, 40)):
         "setup": {"L_m": L, "nu_m2_s": NU, "rho_kg_m3": RHO, "v_max_m_s": VMAX,
                   "body_force_m_s2": F if kind == "poiseuille" else 0.0,
                   "top_plate_velocity_m_s": V0 if kind == "couette" else 0.0,
-                  "periodic_width_dx": 6, "c0_m_s": 0.02, "h_over_dx": 3.42, "times_s": list(TIMES)},
+                  "periodic_width_dx": 6, "c0_m_s": C0, "h_over_dx": 3.42, "times_s": list(TIMES)},
         "bars": {"steady_linf": STEADY_BAR, "transient_linf": FIRST_BAR,
                  "note": "errors relative to v_max; bars apply to the finest resolution"},
         "runs": runs,

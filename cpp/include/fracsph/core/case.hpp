@@ -55,6 +55,10 @@ struct DomainParams {
 
 struct TimeParams {
   double cfl = 0.25;                   ///< factor on the acoustic limit h_M / (c0 + v_max)
+  /// Factor on the viscous limit h_M^2 / nu. physics.md's 0.125 went unstable in Poiseuille flow
+  /// at 40 particles across (the no-slip extrapolation raises the wall's effective viscosity up
+  /// to wall_beta_max times); 0.0625 was stable at every resolution measured.
+  double viscous_factor = 0.0625;
   std::optional<double> dt;            ///< fixed time step [s]; adaptive if absent
   std::optional<double> dt_max;        ///< upper bound on the adaptive step [s]
   double dt_min = 1.0e-12;             ///< floor: a step below it stops the run [s]
