@@ -243,6 +243,8 @@ void Engine::compute_density() {
   acc_rho_fluid_.reduce_into(fluid_out, nf);
   for (std::size_t i = 0; i < nf; ++i) fluid_.p[i] = eos_fluid_.pressure(fluid_.rho[i]);
   for (std::size_t k = 0; k < na; ++k) active_.p[k] = eos_wall_.pressure(active_.rho[k]);
+  fluid_.update_force_factors();
+  active_.update_force_factors();
   fluid_.forward_density_pressure();
   active_.forward_density_pressure();
 }
@@ -259,8 +261,8 @@ void force_pass(const NeighborList& list, std::size_t n_sources, const ParticleS
                 std::size_t j_owned, PairAccumulator<3>& acc_i, PairAccumulator<3>& acc_j) {
   PressureViscosity<kP, kV, kNoSlip> eval{
       kernel,
-      {a.vex.data(), a.vey.data(), a.vez.data(), a.rho.data(), a.p.data(), a.m.data()},
-      {b.vex.data(), b.vey.data(), b.vez.data(), b.rho.data(), b.p.data(), b.m.data(), b.nx.data(), b.ny.data(),
+      {a.vex.data(), a.vey.data(), a.vez.data(), a.inv_rho.data(), a.p_over_rho2.data(), a.m.data()},
+      {b.vex.data(), b.vey.data(), b.vez.data(), b.inv_rho.data(), b.p_over_rho2.data(), b.m.data(), b.nx.data(), b.ny.data(),
        b.nz.data(), b.depth.data()},
       vp.mu, vp.mu, vp.eta2, vp.beta_max};
   pair_pass<3>(list, n_sources, {a.x.data(), a.y.data(), a.z.data()}, {b.x.data(), b.y.data(), b.z.data()},

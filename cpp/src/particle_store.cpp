@@ -16,6 +16,8 @@ const std::vector<PS::RealField>& PS::real_fields() {
       {"acceleration", 3, {&PS::ax, &PS::ay, &PS::az}, kCheckpoint},
       {"density", 1, {&PS::rho, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
       {"pressure", 1, {&PS::p, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
+      {"inv_rho", 1, {&PS::inv_rho, nullptr, nullptr}, kForward},
+      {"p_over_rho2", 1, {&PS::p_over_rho2, nullptr, nullptr}, kForward},
       {"mass", 1, {&PS::m, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
       {"normal", 3, {&PS::nx, &PS::ny, &PS::nz}, kForward | kCheckpoint},
       {"depth", 1, {&PS::depth, nullptr, nullptr}, kForward | kCheckpoint},
@@ -121,11 +123,20 @@ void PS::forward_all() {
   }
 }
 
+void PS::update_force_factors() {
+  for (std::size_t i = 0; i < n_owned_; ++i) {
+    inv_rho[i] = 1.0 / rho[i];
+    p_over_rho2[i] = p[i] * inv_rho[i] * inv_rho[i];
+  }
+}
+
 void PS::forward_density_pressure() {
   for (std::size_t g = 0; g < n_ghost(); ++g) {
     const std::size_t i = n_owned_ + g, s = ghost_source[g];
     rho[i] = rho[s];
     p[i] = p[s];
+    inv_rho[i] = inv_rho[s];
+    p_over_rho2[i] = p_over_rho2[s];
   }
 }
 

@@ -135,3 +135,30 @@ TEST_CASE("cross list lists a pair when either side is owned", "[neighbors]") {
   // owned fluid 0 sees the ghost of wall 1 (across x = 0); the fluid ghost near x = 3 sees wall 1.
   REQUIRE(list.pairs() == 2);
 }
+
+TEST_CASE("particle store: add, remove, permute keep every field together", "[store]") {
+  ParticleStore s;
+  for (int i = 0; i < 5; ++i)
+    s.add({1.0 * i, 2.0 * i, 3.0 * i}, {0.1 * i, 0, 0}, 1.0 + i, 1000.0 + i, 100 + i, Kind::fluid);
+  s.permute({4, 3, 2, 1, 0});
+  REQUIRE(s.id[0] == 104);
+  REQUIRE(s.x[0] == 4.0);
+  REQUIRE(s.m[0] == 5.0);
+  REQUIRE(s.vx[4] == 0.0);
+  std::vector<char> remove{0, 1, 0, 1, 0};
+  s.remove_if(remove);
+  REQUIRE(s.n_owned() == 3);
+  REQUIRE(s.id == std::vector<std::uint64_t>{104, 102, 100});
+  REQUIRE(s.rho == std::vector<double>{1004.0, 1002.0, 1000.0});
+  REQUIRE(s.z[1] == 6.0);
+  // A ghost copies its source and keeps the shift; forward refreshes it.
+  s.add_ghost(0, {10.0, 0.0, 0.0});
+  REQUIRE(s.n_ghost() == 1);
+  REQUIRE(s.x[3] == 14.0);
+  s.x[0] = 5.0;
+  s.forward_kinematics();
+  REQUIRE(s.x[3] == 15.0);
+  REQUIRE(s.id[3] == 104);
+  s.clear_ghosts();
+  REQUIRE(s.size() == 3);
+}

@@ -25,7 +25,9 @@ TEST_CASE("pressure and viscosity pair terms are antisymmetric: |m_i a_ij + m_j 
       p[k] = 1.0e3 * u(rng);
       m[k] = 1.0e-9 * pos(rng);   // unequal masses
     }
-    PairSide side{vx, vy, vz, rho, p, m};
+    double inv_rho[2] = {1.0 / rho[0], 1.0 / rho[1]};
+    double p_over_rho2[2] = {p[0] * inv_rho[0] * inv_rho[0], p[1] * inv_rho[1] * inv_rho[1]};
+    PairSide side{vx, vy, vz, inv_rho, p_over_rho2, m};
     PressureViscosity<true, true> eval{kernel, side, side, 1e-3 * pos(rng), 0.0, 0.0025 * h * h};
     eval.mu_j = eval.mu_i;
     double rx = u(rng) * h * 0.55, ry = u(rng) * h * 0.55, rz = u(rng) * h * 0.55;
@@ -45,9 +47,9 @@ TEST_CASE("pressure and viscosity pair terms are antisymmetric: |m_i a_ij + m_j 
 TEST_CASE("pressure pushes a close pair apart and viscosity damps their relative velocity", "[pair]") {
   const double h = 1.0;
   WendlandC2 kernel(h);
-  double vx[2] = {1.0, 0.0}, vy[2] = {0, 0}, vz[2] = {0, 0}, rho[2] = {1000, 1000}, p[2] = {100, 100},
-         m[2] = {1, 1};
-  PairSide side{vx, vy, vz, rho, p, m};
+  double vx[2] = {1.0, 0.0}, vy[2] = {0, 0}, vz[2] = {0, 0}, inv_rho[2] = {1e-3, 1e-3},
+         p_over_rho2[2] = {1e-4, 1e-4}, m[2] = {1, 1};
+  PairSide side{vx, vy, vz, inv_rho, p_over_rho2, m};
   PressureViscosity<true, false> pressure{kernel, side, side};
   double oi[3], oj[3];
   pressure(0, 1, 0.5, 0.0, 0.0, 0.5, oi, oj);   // i to the right of j
@@ -63,8 +65,8 @@ TEST_CASE("pressure pushes a close pair apart and viscosity damps their relative
 
 TEST_CASE("no-slip extrapolation strengthens the wall's viscous drag, capped at beta_max", "[pair][wall]") {
   WendlandC2 kernel(1.0);
-  double fvx[1] = {1.0}, fvy[1] = {0}, fvz[1] = {0}, frho[1] = {1000}, fp[1] = {0}, fm[1] = {1};
-  double wvx[1] = {0.0}, wvy[1] = {0}, wvz[1] = {0}, wrho[1] = {1000}, wp[1] = {0}, wm[1] = {1};
+  double fvx[1] = {1.0}, fvy[1] = {0}, fvz[1] = {0}, frho[1] = {1e-3}, fp[1] = {0}, fm[1] = {1};
+  double wvx[1] = {0.0}, wvy[1] = {0}, wvz[1] = {0}, wrho[1] = {1e-3}, wp[1] = {0}, wm[1] = {1};
   double nx[1] = {0}, ny[1] = {1}, nz[1] = {0}, depth[1] = {0.1};
   PairSide fluid{fvx, fvy, fvz, frho, fp, fm};
   PairSide wall{wvx, wvy, wvz, wrho, wp, wm, nx, ny, nz, depth};

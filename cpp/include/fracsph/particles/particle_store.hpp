@@ -35,6 +35,8 @@ public:
   std::vector<double> ax, ay, az;     // acceleration [m/s^2]
   std::vector<double> rho;            // density [kg/m^3]
   std::vector<double> p;              // pressure [Pa]
+  std::vector<double> inv_rho;        // 1/rho, and P/rho^2: per-particle factors of the force
+  std::vector<double> p_over_rho2;    // pass, computed once per step instead of once per pair
   std::vector<double> m;              // mass [kg]
   std::vector<double> nx, ny, nz;     // wall surface normal, into the fluid (walls; 0 for fluid)
   std::vector<double> depth;          // wall particle's distance behind the wall surface [m]
@@ -64,7 +66,9 @@ public:
   void add_ghost(std::uint32_t source, const std::array<double, 3>& shift);
   /// Owner -> ghost copy of the fields flagged kForward, plus positions (shifted).
   void forward_all();
-  /// Owner -> ghost copy of density and pressure only (after the density pass).
+  /// Sets inv_rho and p_over_rho2 of the owned particles from rho and p.
+  void update_force_factors();
+  /// Owner -> ghost copy of density, pressure and their force factors (after the density pass).
   void forward_density_pressure();
   /// Owner -> ghost copy of positions and extrapolated velocities (after the drift).
   void forward_kinematics();

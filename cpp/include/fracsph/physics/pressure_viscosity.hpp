@@ -27,8 +27,8 @@ struct PairSide {
   const double* vx;
   const double* vy;
   const double* vz;
-  const double* rho;
-  const double* p;
+  const double* inv_rho;       // 1/rho
+  const double* p_over_rho2;   // P/rho^2
   const double* m;
   const double* nx = nullptr;     // wall normal into the fluid (walls only)
   const double* ny = nullptr;
@@ -47,14 +47,12 @@ struct PressureViscosity {
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
                   double* out_i, double* out_j) const {
     const double f = kernel.grad_over_r(r);   // (1/r) dW/dr
-    const double inv_rho_i = 1.0 / si.rho[i], inv_rho_j = 1.0 / sj.rho[j];
     double x = 0.0, y = 0.0;
-    if constexpr (kPressure)
-      x = -(si.p[i] * inv_rho_i * inv_rho_i + sj.p[j] * inv_rho_j * inv_rho_j) * f;
+    if constexpr (kPressure) x = -(si.p_over_rho2[i] + sj.p_over_rho2[j]) * f;
     if constexpr (kViscosity) {
       const double r2 = r * r;
       // (inv_rho_i * inv_rho_j) first: the factor is then bitwise symmetric in i and j.
-      y = (mu_i + mu_j) * (inv_rho_i * inv_rho_j) * f * r2 / (r2 + eta2);
+      y = (mu_i + mu_j) * (si.inv_rho[i] * sj.inv_rho[j]) * f * r2 / (r2 + eta2);
     }
     double gx = x * rx, gy = x * ry, gz = x * rz;
     if constexpr (kViscosity) {
