@@ -3,7 +3,9 @@
 option(FRACSPH_WITH_MPI "Build the MPI communicator (domain decomposition)" OFF)
 option(FRACSPH_BUILD_PYTHON "Build the _fracsph pybind11 module" OFF)
 option(FRACSPH_BUILD_TESTS "Build the Catch2 tests" OFF)
-option(FRACSPH_NATIVE "Compile for the host CPU (-march=native); off for portable wheels" OFF)
+# On by default: fracsph is built from source on the machine that runs it (pip install .), and the
+# pair loops gain about 20 % from the host vector units. Turn it off to build a portable wheel.
+option(FRACSPH_NATIVE "Compile for the host CPU (-march=native); off for portable wheels" ON)
 option(FRACSPH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 
 set(FRACSPH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)

@@ -48,28 +48,55 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
                 NeighborList& out) {
   const double rc2 = cutoff * cutoff;
   const int nthreads = omp_get_max_threads();
+  // Free the previous list first: keeping it alive while building doubles the peak memory.
+  out.index = std::vector<std::uint32_t>();
   std::vector<std::vector<std::uint32_t>> local(nthreads);
   std::vector<std::uint32_t> count(n_src, 0);
   const auto& order = grid.order();
   const double* tx = dst.x.data();
   const double* ty = dst.y.data();
   const double* tz = dst.z.data();
+  // Reserve the thread buffers from a 1-in-64 sample of the rows: growing them by doubling
+  // would leave up to half their capacity unused and copy the list on every growth.
+  std::size_t sampled = 0;
+  for (std::size_t i = 0; i < n_src; i += 64) {
+    const double xi = sx[i], yi = sy[i], zi = sz[i];
+    grid.for_each_neighbor_column(grid.coords_of(xi, yi, zi), [&](CellGrid::Range r) {
+      for (std::uint32_t k = r.begin; k < r.end; ++k) {
+        const std::uint32_t j = order[k];
+        const double dx = xi - tx[j], dy = yi - ty[j], dz = zi - tz[j];
+        sampled += (dx * dx + dy * dy + dz * dz < rc2 && accept(static_cast<std::uint32_t>(i), j)) ? 1 : 0;
+      }
+    });
+  }
+  const std::size_t estimate = static_cast<std::size_t>(1.05 * 64.0 * static_cast<double>(sampled)) + 1024;
 #pragma omp parallel num_threads(nthreads)
   {
     auto& buf = local[omp_get_thread_num()];
-    buf.clear();
+    buf.reserve(omp_get_thread_num() == 0 ? estimate : estimate / static_cast<std::size_t>(nthreads) + 1024);
+    CellGrid::Range columns[9];
+    int n_columns = 0;
+    std::uint64_t cached_key = ~std::uint64_t(0);
 #pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_src); ++ii) {
       const auto i = static_cast<std::uint32_t>(ii);
       const double xi = sx[i], yi = sy[i], zi = sz[i];
       const std::size_t before = buf.size();
-      grid.for_each_neighbor_column(grid.coords_of(xi, yi, zi), [&](CellGrid::Range r) {
-        for (std::uint32_t k = r.begin; k < r.end; ++k) {
+      // Sources come in cell order, so consecutive ones usually share their 9 columns.
+      const auto c = grid.coords_of(xi, yi, zi);
+      const std::uint64_t key = CellGrid::pack(c[0], c[1], c[2]);
+      if (key != cached_key) {
+        n_columns = 0;
+        grid.for_each_neighbor_column(c, [&](CellGrid::Range r) { columns[n_columns++] = r; });
+        cached_key = key;
+      }
+      for (int col = 0; col < n_columns; ++col) {
+        for (std::uint32_t k = columns[col].begin; k < columns[col].end; ++k) {
           const std::uint32_t j = order[k];
           const double dx = xi - tx[j], dy = yi - ty[j], dz = zi - tz[j];
           if (dx * dx + dy * dy + dz * dz < rc2 && accept(i, j)) buf.push_back(j);
         }
-      });
+      }
       // Sorted targets make the pass over j walk memory forwards.
       std::sort(buf.begin() + static_cast<std::ptrdiff_t>(before), buf.end());
       count[i] = static_cast<std::uint32_t>(buf.size() - before);
@@ -77,19 +104,13 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
   }
   out.offset.assign(n_src + 1, 0);
   for (std::size_t i = 0; i < n_src; ++i) out.offset[i + 1] = out.offset[i] + count[i];
-  out.index.resize(out.offset[n_src]);
-#pragma omp parallel num_threads(nthreads)
-  {
-    const auto& buf = local[omp_get_thread_num()];
-    std::size_t pos = 0;
-#pragma omp for schedule(static)
-    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_src); ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
-      std::copy(buf.begin() + static_cast<std::ptrdiff_t>(pos),
-                buf.begin() + static_cast<std::ptrdiff_t>(pos + count[i]),
-                out.index.begin() + out.offset[i]);
-      pos += count[i];
-    }
+  // A static schedule hands thread t the t-th contiguous block of sources, so the thread buffers
+  // concatenated in thread order are the list: move the first, append the others and free each.
+  out.index = std::move(local[0]);
+  out.index.reserve(out.offset[n_src]);
+  for (int t = 1; t < nthreads; ++t) {
+    out.index.insert(out.index.end(), local[t].begin(), local[t].end());
+    local[t] = std::vector<std::uint32_t>();
   }
 }
 
