@@ -52,7 +52,8 @@ def _worker(threads, steps, cells):
             "wall_s": wall, "particle_steps_per_s": n * steps / wall,
             "neighbours_mean": e.mean_neighbours(), "list_rebuilds": e.list_rebuilds,
             "phase_s": e.phase_times(), "engine_bytes": e.bytes(), "peak_rss_mb": rss_mb,
-            "bytes_per_particle_engine": e.bytes() / n}
+            "bytes_per_particle_engine": e.bytes() / n,
+            "bytes_per_particle_peak_rss": rss_mb * 1024 * 1024 / n}
 
 
 def tank(args):

@@ -5,7 +5,8 @@ viscosity, c0 = 20 sqrt(g H). The fluid starts on a lattice pre-compressed to th
 density (the inverse Tait EOS), so it starts near equilibrium. After 1e4 steps we report:
 bottom pressure (a straight-line fit of the time-averaged pressure over the lower column,
 extrapolated to the wall surface z = 0) against rho0 g H (the weight per area), particles inside
-the wall (z < 0) at any check, and the minimum pair distance in dx.
+the wall (z < 0) at any check, and the minimum pair distance in dx. error_l2 is the RMS deviation
+of the time-averaged pressure from rho0 g (H - z) over the lower column, relative to rho0 g H.
 """
 from __future__ import annotations
 
@@ -70,12 +71,14 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
     sel = (z_mean > 1.0 * dx) & (z_mean < 0.6 * H)
     slope, intercept = np.polyfit(z_mean[sel], p_mean[sel], 1)
     p_ref = RHO * G * H
+    profile_err = (p_mean[sel] - RHO * G * (H - z_mean[sel])) / p_ref
     e = sim.engine
     return {
         "n_layers": n_layers, "dx": dx, "particles": e.n_fluid + e.n_walls, "fluid_particles": e.n_fluid,
         "steps": e.step_count, "wall_s": wall, "simulated_s": e.time,
         "bottom_pressure_pa": float(intercept), "reference_pa": p_ref,
         "error_rel": float(abs(intercept - p_ref) / p_ref), "error_linf": float(abs(intercept - p_ref) / p_ref),
+        "error_l2": float(np.sqrt(np.mean(profile_err ** 2))),
         "slope_over_rho_g": float(-slope / (RHO * G)),
         "particles_inside_wall": inside, "min_pair_distance_dx": float(min_pair),
     }
