@@ -19,13 +19,14 @@ int main(int argc, char** argv) {
   std::int64_t steps = -1;
   double t_end = -1;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, verbose = false;
   app.add_option("case", case_path, "case JSON file (written by fracsph Simulation.write_case)")->required();
   app.add_option("-o,--out", out_dir, "output folder (overrides output.directory of the case)");
   app.add_option("--steps", steps, "number of steps (overrides the case's time control)");
   app.add_option("--t-end", t_end, "simulated end time in s (overrides the case's time control)");
   app.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS)");
   app.add_flag("-q,--quiet", quiet, "no progress lines");
+  app.add_flag("-v,--verbose", verbose, "progress lines even if the case says output.quiet");
   app.set_version_flag("--version", fracsph::version_string());
   CLI11_PARSE(app, argc, argv);
 
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
     fracsph::Json doc = c.source;
     if (!out_dir.empty()) doc["output"]["directory"] = out_dir;
     if (quiet) doc["output"]["quiet"] = true;
+    if (verbose) doc["output"]["quiet"] = false;
     if (steps >= 0) { doc["time"].erase("t_end"); doc["time"]["steps"] = steps; }
     if (t_end >= 0) { doc["time"].erase("steps"); doc["time"]["t_end"] = t_end; }
     fracsph::Case run_case = fracsph::parse_case(doc);

@@ -1,6 +1,6 @@
 """The `fracsph` command line.
 
-    fracsph run CASE.json [-o OUT] [--steps N | --t-end T] [-q]
+    fracsph run CASE.json [-o OUT] [--steps N | --t-end T] [-q | -v]
     fracsph validate NAME [--out DIR] [--quick]       NAME: poiseuille, couette, hydrostatic
     fracsph bench NAME [--json FILE]                  NAME: tank
 Exit codes: 0 done, 2 bad input, 3 run-time guard, 1 anything else.
@@ -22,6 +22,8 @@ def _run(args):
         doc["output"]["directory"] = args.out
     if args.quiet:
         doc["output"]["quiet"] = True
+    if args.verbose:
+        doc["output"]["quiet"] = False
     if args.steps is not None:
         doc["time"].pop("t_end", None)
         doc["time"]["steps"] = args.steps
@@ -61,6 +63,7 @@ def main(argv=None):
     r.add_argument("--steps", type=int)
     r.add_argument("--t-end", type=float)
     r.add_argument("-q", "--quiet", action="store_true")
+    r.add_argument("-v", "--verbose", action="store_true", help="progress lines even if the case says quiet")
     r.set_defaults(func=_run)
     v = sub.add_parser("validate", help="run a validation case and write DIR/<name>.json and .png")
     v.add_argument("name")
