@@ -94,7 +94,7 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
         for (std::uint32_t k = columns[col].begin; k < columns[col].end; ++k) {
           const std::uint32_t j = order[k];
           const double dx = xi - tx[j], dy = yi - ty[j], dz = zi - tz[j];
-          if (dx * dx + dy * dy + dz * dz < rc2 && accept(i, j)) buf.push_back(j);
+          if (accept(i, j) && dx * dx + dy * dy + dz * dz < rc2) buf.push_back(j);
         }
       }
       // Sorted targets make the pass over j walk memory forwards.
