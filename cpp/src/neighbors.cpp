@@ -42,7 +42,10 @@ void CellGrid::build(const double* x, const double* y, const double* z, std::siz
 namespace {
 
 // Builds per-source candidate lists in parallel (static schedule: deterministic), then packs them.
-template <class Accept>
+// kHalf: sources and targets are one store and the rule is "ghost, or owned with j > i". Every
+// index <= i is owned, and indices ascend within a cell, so a binary search per cell skips the
+// owned j <= i without loading them: half the candidates of a half list are never touched.
+template <bool kHalf, class Accept>
 void build_list(std::size_t n_src, const double* sx, const double* sy, const double* sz,
                 const ParticleStore& dst, const CellGrid& grid, double cutoff, Accept accept,
                 NeighborList& out) {
@@ -74,7 +77,7 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
   {
     auto& buf = local[omp_get_thread_num()];
     buf.reserve(omp_get_thread_num() == 0 ? estimate : estimate / static_cast<std::size_t>(nthreads) + 1024);
-    CellGrid::Range columns[9];
+    CellGrid::Range columns[27];
     int n_columns = 0;
     std::uint64_t cached_key = ~std::uint64_t(0);
 #pragma omp for schedule(static)
@@ -87,14 +90,21 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
       const std::uint64_t key = CellGrid::pack(c[0], c[1], c[2]);
       if (key != cached_key) {
         n_columns = 0;
-        grid.for_each_neighbor_column(c, [&](CellGrid::Range r) { columns[n_columns++] = r; });
+        if constexpr (kHalf)
+          grid.for_each_neighbor_cell(c, [&](CellGrid::Range r) { columns[n_columns++] = r; });
+        else
+          grid.for_each_neighbor_column(c, [&](CellGrid::Range r) { columns[n_columns++] = r; });
         cached_key = key;
       }
       for (int col = 0; col < n_columns; ++col) {
-        for (std::uint32_t k = columns[col].begin; k < columns[col].end; ++k) {
+        std::uint32_t k = columns[col].begin;
+        if constexpr (kHalf)
+          k = static_cast<std::uint32_t>(std::upper_bound(order.begin() + k, order.begin() + columns[col].end, i) -
+                                         order.begin());
+        for (; k < columns[col].end; ++k) {
           const std::uint32_t j = order[k];
           const double dx = xi - tx[j], dy = yi - ty[j], dz = zi - tz[j];
-          if (accept(i, j) && dx * dx + dy * dy + dz * dz < rc2) buf.push_back(j);
+          if ((kHalf || accept(i, j)) && dx * dx + dy * dy + dz * dz < rc2) buf.push_back(j);
         }
       }
       // Sorted targets make the pass over j walk memory forwards.
@@ -118,14 +128,14 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
 
 void build_half_list(const ParticleStore& s, const CellGrid& grid, double cutoff, NeighborList& out) {
   const std::size_t n_owned = s.n_owned();
-  build_list(n_owned, s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
+  build_list<true>(n_owned, s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
              [n_owned](std::uint32_t i, std::uint32_t j) { return j >= n_owned || j > i; }, out);
 }
 
 void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned,
                       const ParticleStore& dst, const std::vector<char>& dst_owned,
                       const CellGrid& grid, double cutoff, NeighborList& out) {
-  build_list(n_src, src.x.data(), src.y.data(), src.z.data(), dst, grid, cutoff,
+  build_list<false>(n_src, src.x.data(), src.y.data(), src.z.data(), dst, grid, cutoff,
              [&](std::uint32_t i, std::uint32_t j) { return i < src_owned || dst_owned[j]; }, out);
 }
 

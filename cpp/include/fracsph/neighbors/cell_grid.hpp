@@ -33,6 +33,10 @@ public:
   /// Calls f(Range) for each of the (at most 9) non-empty x-columns around cell coords c.
   template <class F>
   void for_each_neighbor_column(const std::array<std::int64_t, 3>& c, F&& f) const;
+  /// Calls f(Range) for each of the (at most 27) non-empty cells around cell coords c. Within one
+  /// cell the particle indices are ascending (the grid sorts by key, then index).
+  template <class F>
+  void for_each_neighbor_cell(const std::array<std::int64_t, 3>& c, F&& f) const;
 
   static constexpr std::int64_t kOffset = std::int64_t(1) << 20;
   static std::uint64_t pack(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
@@ -60,6 +64,19 @@ void CellGrid::for_each_neighbor_column(const std::array<std::int64_t, 3>& c, F&
       std::size_t last = first;
       while (last + 1 < keys_.size() && keys_[last + 1] <= k_hi) ++last;
       f(Range{start_[first], start_[last + 1]});
+    }
+  }
+}
+
+template <class F>
+void CellGrid::for_each_neighbor_cell(const std::array<std::int64_t, 3>& c, F&& f) const {
+  for (std::int64_t dz = -1; dz <= 1; ++dz) {
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      const std::uint64_t k_lo = pack(c[0] - 1, c[1] + dy, c[2] + dz);
+      const std::uint64_t k_hi = k_lo + 2;
+      auto it = std::lower_bound(keys_.begin(), keys_.end(), k_lo);
+      for (auto m = static_cast<std::size_t>(it - keys_.begin()); m < keys_.size() && keys_[m] <= k_hi; ++m)
+        f(Range{start_[m], start_[m + 1]});
     }
   }
 }
