@@ -46,8 +46,6 @@ void common_attributes(h5::File& f, const std::string& case_json) {
   f.attribute("/", "case", case_json);
 }
 
-std::string xml_escape_free(const std::string& s) { return s; }
-
 }  // namespace
 
 FrameWriter::FrameWriter(const Case& c)
@@ -125,7 +123,7 @@ void FrameWriter::write_index() {
     x << "    </Grid>\n";
   }
   x << "    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& fr : frames_) grid("fluid", xml_escape_free(fr.file), fr.n, &fr.time);
+  for (const auto& fr : frames_) grid("fluid", fr.file, fr.n, &fr.time);
   x << "    </Grid>\n  </Domain>\n</Xdmf>\n";
   h5::write_text_atomically((fs::path(dir_) / "fracsph.xdmf").string(), x.str());
 }

@@ -113,16 +113,6 @@ void PS::add_ghost(std::uint32_t source, const std::array<double, 3>& shift) {
   for (int c = 0; c < 3; ++c) ghost_shift.push_back(total[c]);
 }
 
-void PS::forward_all() {
-  for (std::size_t g = 0; g < n_ghost(); ++g) {
-    const std::size_t i = n_owned_ + g, s = ghost_source[g];
-    for (const auto& f : real_fields())
-      if (f.flags & kForward)
-        for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[i] = (this->*f.comp[c])[s];
-    x[i] += ghost_shift[3 * g]; y[i] += ghost_shift[3 * g + 1]; z[i] += ghost_shift[3 * g + 2];
-  }
-}
-
 void PS::update_force_factors() {
   for (std::size_t i = 0; i < n_owned_; ++i) {
     inv_rho[i] = 1.0 / rho[i];

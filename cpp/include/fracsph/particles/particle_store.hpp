@@ -64,8 +64,6 @@ public:
   void clear_ghosts();
   /// Appends a ghost copy of local particle `source`, position shifted by `shift`.
   void add_ghost(std::uint32_t source, const std::array<double, 3>& shift);
-  /// Owner -> ghost copy of the fields flagged kForward, plus positions (shifted).
-  void forward_all();
   /// Sets inv_rho and p_over_rho2 of the owned particles from rho and p.
   void update_force_factors();
   /// Owner -> ghost copy of density, pressure and their force factors (after the density pass).
