@@ -145,3 +145,30 @@ def test_executable_reports_bad_input_with_exit_code_2(tmp_path):
     assert r.returncode == 2
     assert "physics.viscosty" in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path):
+    """A time step far above the stability limit: fracsph-run stops with exit code 3 and a
+    FRACSPH-ERROR line naming kind, step, time, particle and field; Python raises SimulationError."""
+    import os
+    import subprocess
+    import sys
+
+    def scene():
+        sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(),
+                                 time=fracsph.Time(dt=1e-2), output=fracsph.Output(quiet=True))
+        sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3), velocity=(0.5, 0.2, 0.1))
+        return sim
+
+    with pytest.raises(fracsph.SimulationError) as e:
+        scene().run(steps=1000)
+    assert e.value.report["kind"] in ("too-fast", "nonfinite")
+    assert e.value.report["step"] >= 0
+    path = scene().write_case(tmp_path / "c.json", steps=1000)
+    exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
+    r = subprocess.run([exe, path, "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 3
+    lines = [l for l in r.stderr.splitlines() if l.startswith("FRACSPH-ERROR ")]
+    assert len(lines) == 1
+    for field in ("kind=", "rank=", "step=", "time=", "particle_id=", "field=", "value="):
+        assert field in lines[0]
