@@ -174,6 +174,11 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("n_walls", [](const Engine& e) { return e.walls().n_owned(); })
       .def_property_readonly("active_walls", &Engine::active_walls)
       .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
+      .def_property_readonly("bounce_backs", &Engine::bounce_backs)
+      .def("solid_fraction", [](Engine& e) {
+        auto v = e.solid_fraction();
+        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+      }, "phi_s = n^s / n_0 of every fluid particle (order of fluid('id'))")
       .def_property_readonly("next_id", &Engine::next_id)
       .def_property_readonly("case_json", [](const Engine& e) { return e.config().source.dump(); })
       .def("mean_neighbours", &Engine::mean_neighbours)
@@ -189,7 +194,7 @@ PYBIND11_MODULE(_fracsph, m) {
         const auto& t = e.phase_times();
         py::dict d;
         d["neighbors"] = t.neighbors; d["density"] = t.density; d["forces"] = t.forces;
-        d["integration"] = t.integration; d["output"] = t.output;
+        d["walls"] = t.walls; d["integration"] = t.integration; d["output"] = t.output;
         return d;
       })
       .def("reset_phase_times", &Engine::reset_phase_times);

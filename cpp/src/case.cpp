@@ -48,6 +48,8 @@ const std::vector<SectionSpec>& schema() {
            {"wall_beta_max", KeyType::number, false, 3.0, 1, 100, false, false, "1", "cap on the no-slip velocity extrapolation factor (Morris 1997)"},
            {"body_force", KeyType::vec3, false, Json::array({0.0, 0.0, 0.0}), -inf, inf, true, true, "m/s^2", "body acceleration (gravity or driving force)"},
            {"rho_wall", KeyType::number, false, 0.0, 0, inf, false, true, "kg/m^3", "wall reference density; 0 means rho0"},
+           {"bounce_back", KeyType::boolean, false, true, -inf, inf, true, true, "", "move fluid that penetrated a wall back out (Holmes et al. 2011; physics.md s4)"},
+           {"bounce_back_beta", KeyType::number, false, 2.0, 0, 10, true, false, "1", "bounce-back distance factor beta: dd = beta dx (phi_s/0.5 - 1)"},
            {"walls_in_density", KeyType::boolean, false, true, -inf, inf, true, true, "", "walls enter the fluid density sum and carry an EOS pressure"},
            {"surface_tension_hint", KeyType::number, false, 0.0, 0, inf, false, true, "N/m", "sigma for the capillary time-step limit (0: off)"},
        }},
@@ -282,6 +284,8 @@ Case parse_case(const Json& document) {
   c.physics.body_force = vec3(p["body_force"]);
   c.physics.rho_wall = p["rho_wall"];
   c.physics.walls_in_density = p["walls_in_density"];
+  c.physics.bounce_back = p["bounce_back"];
+  c.physics.bounce_back_beta = p["bounce_back_beta"];
   c.physics.surface_tension_hint = p["surface_tension_hint"];
 
   const Json& d = full["domain"];

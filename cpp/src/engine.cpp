@@ -10,6 +10,7 @@
 #include "fracsph/core/errors.hpp"
 #include "fracsph/io/frame_writer.hpp"
 #include "fracsph/parallel/periodic_images.hpp"
+#include "fracsph/physics/bounce_back_holmes.hpp"
 #include "fracsph/physics/density_summation.hpp"
 #include "fracsph/physics/pressure_viscosity.hpp"
 
@@ -48,6 +49,7 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   skin_ = case_.neighbors.skin_over_h * ph.h();
   cutoff_ = ph.h() + skin_;
   quiet_ = case_.output.quiet;
+  lattice_n0_ = lattice_number_density(kernel_, ph.dx);
 
   std::uint64_t max_id = 0;
   for (std::size_t i = 0; i < init.size(); ++i) {
@@ -405,6 +407,7 @@ void Engine::step() {
     ScopedTimer timer(times_.neighbors);
     fluid_.forward_kinematics();
   }
+  apply_bounce_back();
   compute_density();
   compute_forces();
   {
@@ -423,6 +426,75 @@ void Engine::step() {
   check_state();
   maybe_output();
   progress(false);
+}
+
+void Engine::wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
+                            std::vector<double>& gz) {
+  const std::size_t nf = fluid_.n_owned();
+  const int threads = omp_get_max_threads();
+  ns.assign(nf, 0.0);
+  gx.assign(nf, 0.0);
+  gy.assign(nf, 0.0);
+  gz.assign(nf, 0.0);
+  if (fw_list_.pairs() == 0) return;
+  WallProximity eval{kernel_, active_.m.data(), 1.0 / case_.physics.wall_rho0()};
+  acc_proximity_.reset(nf, threads);
+  acc_proximity_unused_.reset(0, threads);
+  pair_pass<4>(fw_list_, nf, {fluid_.x.data(), fluid_.y.data(), fluid_.z.data()},
+               {active_.x.data(), active_.y.data(), active_.z.data()}, kernel_.h, eval, nf, 0, acc_proximity_,
+               acc_proximity_unused_);
+  double* out[4] = {ns.data(), gx.data(), gy.data(), gz.data()};
+  acc_proximity_.reduce_into(out, nf);
+}
+
+std::vector<double> Engine::solid_fraction() {
+  std::vector<double> ns, gx, gy, gz;
+  wall_proximity(ns, gx, gy, gz);
+  for (auto& v : ns) v /= lattice_n0_;
+  return ns;
+}
+
+std::int64_t Engine::apply_bounce_back() {
+  const auto& ph = case_.physics;
+  if (!ph.bounce_back || fw_list_.pairs() == 0) return 0;
+  ScopedTimer timer(times_.walls);
+  std::vector<double> ns, gx, gy, gz;
+  wall_proximity(ns, gx, gy, gz);
+  const std::size_t nf = fluid_.n_owned();
+  std::int64_t moved = 0;
+  double max_disp2 = 0.0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double phi = ns[i] / lattice_n0_;
+    if (!(phi > 0.5)) continue;
+    const double g = std::sqrt(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i]);
+    if (!(g > 0.0)) continue;
+    // Outward normal n = -grad c / |grad c|; dd = beta dx (phi_s / 0.5 - 1).
+    const double nx = -gx[i] / g, ny = -gy[i] / g, nz = -gz[i] / g;
+    const double dd = ph.bounce_back_beta * ph.dx * (phi / 0.5 - 1.0);
+    fluid_.x[i] += dd * nx;
+    fluid_.y[i] += dd * ny;
+    fluid_.z[i] += dd * nz;
+    // No velocity into the wall: drop the inward normal component (of v and of v_est).
+    const double vn = fluid_.vx[i] * nx + fluid_.vy[i] * ny + fluid_.vz[i] * nz;
+    if (vn < 0.0) {
+      fluid_.vx[i] -= vn * nx; fluid_.vy[i] -= vn * ny; fluid_.vz[i] -= vn * nz;
+    }
+    const double ven = fluid_.vex[i] * nx + fluid_.vey[i] * ny + fluid_.vez[i] * nz;
+    if (ven < 0.0) {
+      fluid_.vex[i] -= ven * nx; fluid_.vey[i] -= ven * ny; fluid_.vez[i] -= ven * nz;
+    }
+    const double dx = fluid_.x[i] - x_at_build_[i], dy = fluid_.y[i] - y_at_build_[i], dz = fluid_.z[i] - z_at_build_[i];
+    max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
+    ++moved;
+  }
+  const std::int64_t total = comm_->sum(moved);
+  bounce_backs_ += total;
+  if (total > 0) {
+    // A move can exceed what the Verlet skin covers: rebuild then, else refresh the ghosts.
+    if (comm_->max(max_disp2) > 0.25 * skin_ * skin_) rebuild_neighbors();
+    else fluid_.forward_kinematics();
+  }
+  return total;
 }
 
 void Engine::check_state() {

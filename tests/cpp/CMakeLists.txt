@@ -12,6 +12,7 @@ add_executable(fracsph_tests
   test_pair_terms.cpp
   test_engine.cpp
   test_case.cpp
+  test_walls.cpp
   $<TARGET_OBJECTS:fracsph_catch_main>)
 target_link_libraries(fracsph_tests PRIVATE fracsph_core Catch2::Catch2)
 target_compile_options(fracsph_tests PRIVATE ${FRACSPH_WARNINGS})

@@ -25,8 +25,10 @@ def test_hydrostatic_coarse(tmp_path):
     rep = validation.run("hydrostatic", tmp_path, quick=True, plot=False)
     run = rep["runs"][0]
     assert run["steps"] == 10000
-    assert run["error_rel"] < 0.08              # measured 0.045 at 10 layers
-    assert run["slope_over_rho_g"] == pytest.approx(1.0, abs=0.2)  # measured 0.85 at 10 layers
+    assert run["error_rel"] < 0.08              # measured 0.028 at 10 layers
+    assert run["slope_over_rho_g"] == pytest.approx(1.0, abs=0.2)  # measured 1.01 at 10 layers
+    assert run["particles_inside_wall"] == 0    # held by the bounce-back
+    assert run["max_depth_below_surface_dx"] < 0.1
 
 
 def test_unknown_validation_case_suggests():

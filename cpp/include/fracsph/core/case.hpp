@@ -40,6 +40,8 @@ struct PhysicsParams {
   Vec3d body_force{0.0, 0.0, 0.0};  ///< body acceleration (gravity or driving force) [m/s^2]
   double rho_wall = 0.0;            ///< wall reference density [kg/m^3]; 0 means rho0
   bool walls_in_density = true;     ///< walls enter the fluid density sum and carry an EOS pressure
+  bool bounce_back = true;          ///< move fluid that penetrated a wall back out (physics.md s4)
+  double bounce_back_beta = 2.0;    ///< dd = beta dx (phi_s / 0.5 - 1)
   double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
 
   double h() const { return h_over_dx * dx; }

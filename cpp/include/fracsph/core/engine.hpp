@@ -4,6 +4,7 @@
 // Pass order per step (modified velocity Verlet, physics.md section 5):
 //   drift      v_est = v + dt a;  v += dt/2 a;  x += dt v            (owned fluid only)
 //   neighbours rebuild lists when a particle moved more than skin/2, else forward ghost x, v_est
+//   walls      bounce-back: fluid that penetrated a wall is moved back out (physics.md s4)
 //   density    rho = self + sum m_j W (fluid-fluid, fluid-wall); EOS; forward rho, P to ghosts
 //   forces     pressure + viscosity (fluid-fluid, fluid-wall) + body force
 //   kick       v += dt/2 a
@@ -44,8 +45,8 @@ struct InitialParticles {
 };
 
 struct PhaseTimes {
-  double neighbors = 0, density = 0, forces = 0, integration = 0, output = 0;
-  double total() const { return neighbors + density + forces + integration + output; }
+  double neighbors = 0, density = 0, forces = 0, walls = 0, integration = 0, output = 0;
+  double total() const { return neighbors + density + forces + walls + integration + output; }
 };
 
 class Engine {
@@ -81,6 +82,10 @@ public:
   const PhaseTimes& phase_times() const { return times_; }
   void reset_phase_times() { times_ = PhaseTimes{}; }
   std::int64_t list_rebuilds() const { return rebuilds_; }
+  /// Fluid particles moved back out of a wall by the bounce-back so far (count of moves).
+  std::int64_t bounce_backs() const { return bounce_backs_; }
+  /// Solid fraction phi_s = n^s / n_0 of every owned fluid particle at the current positions.
+  std::vector<double> solid_fraction();
   /// Mean number of neighbours within h per owned fluid particle (fluid and wall), LAMMPS style.
   double mean_neighbours() const;
   /// Bytes held by particle stores, lists and grids.
@@ -97,6 +102,11 @@ private:
   void rebuild_neighbors();
   void compute_density();
   void compute_forces();
+  /// Bounce-back (physics.md s4): returns the number of particles moved.
+  std::int64_t apply_bounce_back();
+  /// n^s and grad c of every owned fluid particle from its wall neighbours.
+  void wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
+                      std::vector<double>& gz);
   double choose_dt();
   void check_state();
   void maybe_output();
@@ -120,6 +130,9 @@ private:
   std::vector<double> x_at_build_, y_at_build_, z_at_build_;
   PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_;
   PairAccumulator<3> acc_force_fluid_, acc_force_wall_;
+  PairAccumulator<4> acc_proximity_, acc_proximity_unused_;
+  double lattice_n0_ = 0.0;
+  std::int64_t bounce_backs_ = 0;
 
   double time_ = 0, dt_ = 0;
   std::int64_t step_ = 0, rebuilds_ = 0;
