@@ -175,6 +175,14 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("active_walls", &Engine::active_walls)
       .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
       .def_property_readonly("bounce_backs", &Engine::bounce_backs)
+      .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
+      .def("pair_force_estimates", [](const Engine& e) {
+        auto est = e.pair_force_estimates();
+        py::dict d;
+        d["sigma_pair_n_m"] = est[0];
+        d["cohesive_pressure_pa"] = est[1];
+        return d;
+      })
       .def("solid_fraction", [](Engine& e) {
         auto v = e.solid_fraction();
         return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
@@ -194,7 +202,8 @@ PYBIND11_MODULE(_fracsph, m) {
         const auto& t = e.phase_times();
         py::dict d;
         d["neighbors"] = t.neighbors; d["density"] = t.density; d["forces"] = t.forces;
-        d["walls"] = t.walls; d["integration"] = t.integration; d["output"] = t.output;
+        d["cohesion"] = t.cohesion; d["walls"] = t.walls; d["integration"] = t.integration;
+        d["output"] = t.output;
         return d;
       })
       .def("reset_phase_times", &Engine::reset_phase_times);

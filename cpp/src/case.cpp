@@ -23,6 +23,7 @@ struct KeySpec {
   bool hi_open = false;
   const char* unit = "";
   const char* doc = "";
+  const char* choices = "";   // for strings: the allowed values, comma separated
 };
 
 constexpr double inf = std::numeric_limits<double>::infinity();
@@ -51,6 +52,9 @@ const std::vector<SectionSpec>& schema() {
            {"bounce_back", KeyType::boolean, false, true, -inf, inf, true, true, "", "move fluid that penetrated a wall back out (Holmes et al. 2011; physics.md s4)"},
            {"bounce_back_beta", KeyType::number, false, 2.0, 0, 10, true, false, "1", "bounce-back distance factor beta: dd = beta dx (phi_s/0.5 - 1)"},
            {"walls_in_density", KeyType::boolean, false, true, -inf, inf, true, true, "", "walls enter the fluid density sum and carry an EOS pressure"},
+           {"pair_force", KeyType::string, false, "none", -inf, inf, true, true, "", "cohesion/adhesion pair-force profile (physics.md s3)", "none,literal,repulsive_core,attractive_only,cosine"},
+           {"s_ff", KeyType::number, false, 0.0, 0, inf, false, true, "N", "fluid-fluid pair-force strength"},
+           {"s_sf", KeyType::number, false, 0.0, 0, inf, false, true, "N", "solid-fluid pair-force strength"},
            {"surface_tension_hint", KeyType::number, false, 0.0, 0, inf, false, true, "N/m", "sigma for the capillary time-step limit (0: off)"},
        }},
       {"domain",
@@ -148,6 +152,20 @@ void check_key(const std::string& section, const KeySpec& k, const Json& v) {
       break;
     case KeyType::string:
       if (!v.is_string()) fail(key, v, type_name(k.type), "wrong type");
+      if (*k.choices) {
+        std::vector<std::string> allowed;
+        std::string c = k.choices;
+        for (std::size_t a = 0, b; a <= c.size(); a = b + 1) {
+          b = c.find(',', a);
+          if (b == std::string::npos) b = c.size();
+          allowed.push_back(c.substr(a, b - a));
+        }
+        const std::string got = v.get<std::string>();
+        if (std::find(allowed.begin(), allowed.end(), got) == allowed.end()) {
+          std::string hint = did_you_mean(got, allowed);
+          fail(key, v, c, hint.empty() ? "not one of the allowed values" : "not allowed; did you mean '" + hint + "'?");
+        }
+      }
       break;
   }
 }
@@ -231,7 +249,7 @@ Json case_schema() {
     Json keys = Json::object();
     for (const auto& k : s.keys) {
       keys[k.name] = {{"type", type_name(k.type)}, {"required", k.required},
-                      {"default", k.default_value}, {"range", range_text(k)},
+                      {"default", k.default_value}, {"range", *k.choices ? std::string(k.choices) : range_text(k)},
                       {"unit", k.unit}, {"doc", k.doc}};
     }
     out[s.name] = keys;
@@ -287,6 +305,9 @@ Case parse_case(const Json& document) {
   c.physics.bounce_back = p["bounce_back"];
   c.physics.bounce_back_beta = p["bounce_back_beta"];
   c.physics.surface_tension_hint = p["surface_tension_hint"];
+  c.physics.pair_force = p["pair_force"].get<std::string>();
+  c.physics.s_ff = p["s_ff"];
+  c.physics.s_sf = p["s_sf"];
 
   const Json& d = full["domain"];
   c.domain.lower = vec3(d["lower"]);

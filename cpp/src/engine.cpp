@@ -48,6 +48,12 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   eos_wall_ = EosTait(ph.wall_rho0(), ph.c0, ph.gamma, ph.p0, floor);
   skin_ = case_.neighbors.skin_over_h * ph.h();
   cutoff_ = ph.h() + skin_;
+  cohesion_ = ph.has_pair_force();
+  if (cohesion_) {
+    pf_profile_ = PairForceProfile::named(ph.pair_force, ph.h());
+    pf_cutoff_ = pf_profile_.range() + skin_;
+  }
+  ghost_cutoff_ = std::max(cutoff_, pf_cutoff_);
   quiet_ = case_.output.quiet;
   lattice_n0_ = lattice_number_density(kernel_, ph.dx);
 
@@ -71,6 +77,13 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   setup_walls();
   rebuild_neighbors();
   check_initial_spacing();
+  if (cohesion_ && !quiet_ && comm_->rank() == 0) {
+    const auto est = pair_force_estimates();
+    std::fprintf(stderr,
+                 "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N, range %.3g h: mean-field scale "
+                 "sigma_pair = %.4g N/m, cohesive pressure = %.4g Pa (estimates; measure sigma)\n",
+                 ph.pair_force.c_str(), ph.s_ff, ph.s_sf, pf_profile_.range() / ph.h(), est[0], est[1]);
+  }
 
   if (!case_.output.directory.empty()) writer_ = std::make_unique<FrameWriter>(case_);
   compute_density();
@@ -133,8 +146,11 @@ void Engine::validate_initial(const InitialParticles& init) const {
 
 void Engine::setup_walls() {
   // Periodic images of walls, their cell grid and their mutual (frozen) density: once per run.
-  build_periodic_ghosts(walls_, case_.domain, cutoff_);
+  build_periodic_ghosts(walls_, case_.domain, ghost_cutoff_);
   wall_grid_.build(walls_.x.data(), walls_.y.data(), walls_.z.data(), walls_.size(), cutoff_, case_.domain.lower);
+  if (cohesion_)
+    wall_pf_grid_.build(walls_.x.data(), walls_.y.data(), walls_.z.data(), walls_.size(), pf_cutoff_,
+                        case_.domain.lower);
   const double h = kernel_.h;
   wall_base_density_.assign(walls_.size(), 0.0);
   const auto& order = wall_grid_.order();
@@ -173,21 +189,30 @@ void Engine::rebuild_neighbors() {
     g.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.n_owned(), cutoff_, case_.domain.lower);
     fluid_.permute(g.order());
   }
-  build_periodic_ghosts(fluid_, case_.domain, cutoff_);
+  build_periodic_ghosts(fluid_, case_.domain, ghost_cutoff_);
   fluid_grid_.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.size(), cutoff_, case_.domain.lower);
   build_half_list(fluid_, fluid_grid_, cutoff_, ff_list_);
+  if (cohesion_) {
+    fluid_pf_grid_.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.size(), pf_cutoff_,
+                         case_.domain.lower);
+    build_half_list(fluid_, fluid_pf_grid_, pf_cutoff_, ff_pf_list_);
+  }
 
-  // Fluid-wall list against all walls, then compacted onto the walls it touches.
-  NeighborList full;
+  // Fluid-wall lists against all walls, then compacted onto the walls they touch.
+  NeighborList full, full_pf;
   std::vector<char> wall_owned(walls_.size(), 0);
   std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls_.n_owned()), 1);
   build_cross_list(fluid_, fluid_.size(), fluid_.n_owned(), walls_, wall_owned, wall_grid_, cutoff_, full);
+  if (cohesion_ && case_.physics.s_sf > 0.0)
+    build_cross_list(fluid_, fluid_.n_owned(), fluid_.n_owned(), walls_, wall_owned, wall_pf_grid_, pf_cutoff_,
+                     full_pf);
   std::vector<std::int64_t> compact(walls_.size(), -1);
   std::vector<char> used(walls_.size(), 0);
-  for (std::uint32_t j : full.index) {
-    used[j] = 1;
-    if (j >= walls_.n_owned()) used[walls_.ghost_source[j - walls_.n_owned()]] = 1;
-  }
+  for (const NeighborList* l : {&full, &full_pf})
+    for (std::uint32_t j : l->index) {
+      used[j] = 1;
+      if (j >= walls_.n_owned()) used[walls_.ghost_source[j - walls_.n_owned()]] = 1;
+    }
   active_ = ParticleStore{};
   active_base_density_.clear();
   for (std::size_t j = 0; j < walls_.n_owned(); ++j) {
@@ -212,6 +237,9 @@ void Engine::rebuild_neighbors() {
   fw_list_.offset = std::move(full.offset);
   fw_list_.index = std::move(full.index);
   for (auto& j : fw_list_.index) j = static_cast<std::uint32_t>(compact[j]);
+  fw_pf_list_.offset = std::move(full_pf.offset);
+  fw_pf_list_.index = std::move(full_pf.index);
+  for (auto& j : fw_pf_list_.index) j = static_cast<std::uint32_t>(compact[j]);
 
   x_at_build_.assign(fluid_.x.begin(), fluid_.x.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
   y_at_build_.assign(fluid_.y.begin(), fluid_.y.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
@@ -302,6 +330,20 @@ void Engine::compute_forces() {
   if (fw_list_.pairs() > 0)
     force_dispatch<true>(ph.walls_in_density, viscous, fw_list_, nf, fluid_, active_, kernel_, vp, 0,
                    acc_force_fluid_, acc_force_wall_);
+  if (cohesion_) {
+    ScopedTimer cohesion_timer(times_.cohesion);
+    const double range = pf_profile_.range();
+    const PairPositions fp{fluid_.x.data(), fluid_.y.data(), fluid_.z.data()};
+    if (ph.s_ff > 0.0 && ff_pf_list_.pairs() > 0) {
+      PairForceTartakovsky ff{pf_profile_, ph.s_ff, fluid_.m.data(), fluid_.m.data()};
+      pair_pass<3>(ff_pf_list_, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
+    }
+    if (ph.s_sf > 0.0 && fw_pf_list_.pairs() > 0) {
+      PairForceTartakovsky sf{pf_profile_, ph.s_sf, fluid_.m.data(), active_.m.data()};
+      pair_pass<3>(fw_pf_list_, nf, fp, {active_.x.data(), active_.y.data(), active_.z.data()}, range, sf, nf, 0,
+                   acc_force_fluid_, acc_force_wall_);
+    }
+  }
   for (std::size_t i = 0; i < nf; ++i) {
     fluid_.ax[i] = ph.body_force[0];
     fluid_.ay[i] = ph.body_force[1];
@@ -309,6 +351,25 @@ void Engine::compute_forces() {
   }
   double* out[3] = {fluid_.ax.data(), fluid_.ay.data(), fluid_.az.data()};
   acc_force_fluid_.reduce_into(out, nf);
+}
+
+std::array<double, 2> Engine::pair_force_estimates() const {
+  // sigma_pair = -(pi/8) n^2 s int_0^R r^4 F(r) dr,  P = (2 pi/3) n^2 s int_0^R r^3 F(r) dr.
+  if (!cohesion_) return {0.0, 0.0};
+  const double pi = 3.14159265358979323846, dx = case_.physics.dx;
+  const double n = 1.0 / (dx * dx * dx), range = pf_profile_.range();
+  const int steps = 20000;
+  double i4 = 0.0, i3 = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    const double r = (k + 0.5) * range / steps;
+    const double f = pf_profile_.value(r);
+    i4 += r * r * r * r * f;
+    i3 += r * r * r * f;
+  }
+  i4 *= range / steps;
+  i3 *= range / steps;
+  const double s = case_.physics.s_ff;
+  return {-(pi / 8.0) * n * n * s * i4, (2.0 * pi / 3.0) * n * n * s * i3};
 }
 
 std::array<double, 4> Engine::dt_limits() const {

@@ -31,6 +31,8 @@ BAD_SECTIONS = [
     ("NaN c0", lambda: fracsph.Physics(dx=1e-4, rho0=1000.0, c0=float("nan")), "physics.c0"),
     ("negative viscosity", lambda: fracsph.Physics(**OK, mu=-1.0), "physics.mu"),
     ("gamma below 1", lambda: fracsph.Physics(**OK, gamma=0.5), "physics.gamma"),
+    ("misspelled pair-force profile", lambda: fracsph.Physics(**OK, pair_force="litteral"), "physics.pair_force"),
+    ("negative cohesion", lambda: fracsph.Physics(**OK, pair_force="literal", s_ff=-1e-5), "physics.s_ff"),
     ("2-vector domain", lambda: fracsph.Domain(lower=(0, 0), upper=(1, 1, 1)), "domain.lower"),
     ("CFL above 1", lambda: fracsph.Time(cfl=1.5), "time.cfl"),
     ("CFL zero", lambda: fracsph.Time(cfl=0.0), "time.cfl"),
@@ -56,6 +58,11 @@ def test_bad_section(name, make, key):
 def test_misspelling_suggests_the_key():
     with pytest.raises(CaseError, match="did you mean 'c0'"):
         fracsph.Physics(dx=1e-4, rho0=1000.0, c_0=0.1)
+
+
+def test_misspelled_choice_suggests_the_value():
+    with pytest.raises(CaseError, match="did you mean 'literal'"):
+        fracsph.Physics(**OK, pair_force="litteral")
 
 
 def test_out_of_range_message_names_the_range():

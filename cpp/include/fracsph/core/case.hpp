@@ -43,6 +43,12 @@ struct PhysicsParams {
   bool bounce_back = true;          ///< move fluid that penetrated a wall back out (physics.md s4)
   double bounce_back_beta = 2.0;    ///< dd = beta dx (phi_s / 0.5 - 1)
   double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
+  /// Pair force (physics.md s3): "none", "literal" (default reading, range 2h), "repulsive_core",
+  /// "attractive_only" (both range h) or "cosine" (Tartakovsky & Meakin 2005, range h).
+  std::string pair_force = "none";
+  double s_ff = 0.0;                ///< fluid-fluid strength [N]
+  double s_sf = 0.0;                ///< solid-fluid strength [N]
+  bool has_pair_force() const { return pair_force != "none" && (s_ff > 0.0 || s_sf > 0.0); }
 
   double h() const { return h_over_dx * dx; }
   double wall_rho0() const { return rho_wall > 0.0 ? rho_wall : rho0; }

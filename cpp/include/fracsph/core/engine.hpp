@@ -25,6 +25,7 @@
 #include "fracsph/parallel/communicator.hpp"
 #include "fracsph/particles/particle_store.hpp"
 #include "fracsph/physics/eos_tait.hpp"
+#include "fracsph/physics/pair_force_tartakovsky.hpp"
 #include "fracsph/physics/pair_loop.hpp"
 
 namespace fracsph {
@@ -45,8 +46,8 @@ struct InitialParticles {
 };
 
 struct PhaseTimes {
-  double neighbors = 0, density = 0, forces = 0, walls = 0, integration = 0, output = 0;
-  double total() const { return neighbors + density + forces + walls + integration + output; }
+  double neighbors = 0, density = 0, forces = 0, cohesion = 0, walls = 0, integration = 0, output = 0;
+  double total() const { return neighbors + density + forces + cohesion + walls + integration + output; }
 };
 
 class Engine {
@@ -90,6 +91,12 @@ public:
   double mean_neighbours() const;
   /// Bytes held by particle stores, lists and grids.
   std::size_t bytes() const;
+  /// Mean-field (Fowler) estimates for the fluid pair force at the nominal number density
+  /// n = 1/dx^3 (physics.md s3): {sigma_pair [N/m], cohesive virial pressure [Pa]}. A scale for
+  /// the measured values, not a prediction of them (the pressure forces take their share).
+  std::array<double, 2> pair_force_estimates() const;
+  /// Pairs in the pair-force lists (0 without a pair force).
+  std::size_t pair_force_pairs() const { return ff_pf_list_.pairs() + fw_pf_list_.pairs(); }
   /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.
   std::array<double, 4> dt_limits() const;
   void set_quiet(bool q) { quiet_ = q; }
@@ -118,6 +125,10 @@ private:
   WendlandC2 kernel_;
   EosTait eos_fluid_, eos_wall_;
   double cutoff_ = 0, skin_ = 0;
+  bool cohesion_ = false;
+  PairForceProfile pf_profile_;
+  double pf_cutoff_ = 0;       // pair-force range + skin
+  double ghost_cutoff_ = 0;    // max of the list cutoffs
 
   ParticleStore fluid_;      // owned fluid, then periodic ghosts
   ParticleStore walls_;      // all walls (static), then periodic ghosts (built once)
@@ -125,8 +136,8 @@ private:
   std::vector<double> active_base_density_;   // wall-wall density part (frozen) of active walls
   std::vector<double> wall_base_density_;     // same, for every wall in walls_
 
-  CellGrid fluid_grid_, wall_grid_;
-  NeighborList ff_list_, fw_list_;
+  CellGrid fluid_grid_, wall_grid_, fluid_pf_grid_, wall_pf_grid_;
+  NeighborList ff_list_, fw_list_, ff_pf_list_, fw_pf_list_;
   std::vector<double> x_at_build_, y_at_build_, z_at_build_;
   PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_;
   PairAccumulator<3> acc_force_fluid_, acc_force_wall_;

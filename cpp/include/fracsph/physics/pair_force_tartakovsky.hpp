@@ -1,0 +1,78 @@
+#pragma once
+// Pairwise cohesion/adhesion force for surface tension and wetting (Tartakovsky & Meakin 2005;
+// Kordilla, Noffz & Tartakovsky 2016 eq. 3-4), in the general form of physics.md section 3:
+//
+//   F_ij = s_ij [ A w(r / (a1 h)) - B w(r / (a2 h)) ] e_ij,     F_ij > 0 repulsive
+//   w(x) = 1 - 6x^2 + 6x^3 (x < 1/2),  2 (1-x)^3 (1/2 <= x < 1),  0 beyond   (w(0) = 1)
+//
+// s_ij = s_ff between fluid particles, s_sf between fluid and wall; no solid-solid force. The
+// kernel normalisation is absorbed in s. Readings (physics.md table):
+//   literal          A = B = 1/8, a1 = 1, a2 = 2    (paper: A = (h1/h2)^3, h2 = 2 h1): range 2h,
+//                    zero at r = 0, attractive everywhere           <- the default reading
+//   repulsive_core   A = 2, a1 = 1/2, B = 1, a2 = 1: range h, repulsive core
+//   attractive_only  A = 1, a1 = 1/2, B = 1, a2 = 1: range h
+//   cosine           F = s cos(3 pi r / (2h)) for r < h (Tartakovsky & Meakin 2005)
+// The acceleration is the force over the *receiving* particle's mass (the paper prints 1/m_j):
+//   a_i += F_ij / m_i,  a_j -= F_ij / m_j,  so momentum is conserved exactly for any masses.
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace fracsph {
+
+struct PairForceProfile {
+  double a = 0.0, a1 = 1.0, b = 0.0, a2 = 1.0;   // F/s = a w(r/(a1 h)) - b w(r/(a2 h))
+  bool cosine = false;
+  double h = 0.0;
+
+  static PairForceProfile named(const std::string& name, double h) {
+    PairForceProfile p;
+    p.h = h;
+    if (name == "literal") { p.a = 0.125; p.a1 = 1.0; p.b = 0.125; p.a2 = 2.0; }
+    else if (name == "repulsive_core") { p.a = 2.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
+    else if (name == "attractive_only") { p.a = 1.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
+    else if (name == "cosine") { p.cosine = true; }
+    else throw std::invalid_argument("unknown pair-force profile '" + name + "'");
+    return p;
+  }
+
+  /// Support of the force [m].
+  double range() const { return cosine ? h : h * std::max(a1, a2); }
+
+  static double shape(double x) {
+    if (x >= 1.0) return 0.0;
+    if (x < 0.5) return 1.0 - 6.0 * x * x + 6.0 * x * x * x;
+    const double y = 1.0 - x;
+    return 2.0 * y * y * y;
+  }
+
+  /// F / s at distance r (positive: repulsive).
+  double value(double r) const {
+    if (cosine) return r < h ? std::cos(1.5 * 3.14159265358979323846 * r / h) : 0.0;
+    return a * shape(r / (a1 * h)) - b * shape(r / (a2 * h));
+  }
+};
+
+/// Evaluator for pair_pass (D = 3): writes a_i and a_j contributions of F_ij.
+struct PairForceTartakovsky {
+  PairForceProfile profile;
+  double s = 0.0;
+  const double* m_i;
+  const double* m_j;
+
+  void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
+                  double* out_i, double* out_j) const {
+    if (r <= 0.0) {
+      out_i[0] = out_i[1] = out_i[2] = out_j[0] = out_j[1] = out_j[2] = 0.0;
+      return;
+    }
+    const double f = s * profile.value(r) / r;   // F_ij / r: times r_ij gives F e_ij
+    const double fx = f * rx, fy = f * ry, fz = f * rz;
+    const double inv_mi = 1.0 / m_i[i], inv_mj = 1.0 / m_j[j];
+    out_i[0] = fx * inv_mi; out_i[1] = fy * inv_mi; out_i[2] = fz * inv_mi;
+    out_j[0] = -fx * inv_mj; out_j[1] = -fy * inv_mj; out_j[2] = -fz * inv_mj;
+  }
+};
+
+}  // namespace fracsph

@@ -1,0 +1,99 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "fracsph/core/engine.hpp"
+#include "fracsph/physics/pair_force_tartakovsky.hpp"
+#include "test_support.hpp"
+
+using namespace fracsph;
+
+TEST_CASE("pair-force profiles: value at 0, sign, range (physics.md section 3)", "[pairforce]") {
+  const double h = 1.0;
+  auto lit = PairForceProfile::named("literal", h);
+  REQUIRE(lit.range() == Approx(2.0));
+  REQUIRE(lit.value(0.0) == Approx(0.0).margin(1e-15));
+  for (double r = 0.05; r < 2.0; r += 0.05) REQUIRE(lit.value(r) < 0.0);   // attractive everywhere
+  REQUIRE(lit.value(2.0) == 0.0);
+  REQUIRE(lit.value(2.5) == 0.0);
+  auto core = PairForceProfile::named("repulsive_core", h);
+  REQUIRE(core.range() == Approx(1.0));
+  REQUIRE(core.value(0.0) == Approx(1.0));
+  REQUIRE(core.value(0.1) > 0.0);
+  REQUIRE(core.value(0.7) < 0.0);
+  REQUIRE(core.value(1.0) == 0.0);
+  auto att = PairForceProfile::named("attractive_only", h);
+  REQUIRE(att.value(0.0) == Approx(0.0).margin(1e-15));
+  REQUIRE(att.value(0.3) < 0.0);
+  auto cosine = PairForceProfile::named("cosine", h);
+  REQUIRE(cosine.value(0.0) == Approx(1.0));
+  REQUIRE(cosine.value(0.5) < 0.0);
+  REQUIRE(cosine.value(1.0) == 0.0);
+  REQUIRE_THROWS(PairForceProfile::named("litteral", h));
+  REQUIRE(PairForceProfile::shape(0.0) == 1.0);
+  REQUIRE(PairForceProfile::shape(0.5) == Approx(0.25));
+  REQUIRE(PairForceProfile::shape(1.0) == 0.0);
+}
+
+TEST_CASE("pair force divides by the receiving mass: exact action-reaction", "[pairforce][momentum]") {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.5, 2.0);
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const char* name : {"literal", "repulsive_core", "attractive_only", "cosine"}) {
+    auto prof = PairForceProfile::named(name, 1e-3);
+    for (int t = 0; t < 500; ++t) {
+      double m[2] = {1e-9 * pos(rng), 5e-9 * pos(rng)};
+      PairForceTartakovsky f{prof, 3e-5, m, m};
+      const double rx = u(rng) * 9e-4, ry = u(rng) * 9e-4, rz = u(rng) * 9e-4;
+      const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
+      double ai[3], aj[3];
+      f(0, 1, rx, ry, rz, r, ai, aj);
+      for (int c = 0; c < 3; ++c) {
+        const double fi = m[0] * ai[c], fj = m[1] * aj[c];
+        REQUIRE(std::abs(fi + fj) <= 4 * eps * std::max(std::abs(fi), std::abs(fj)));
+      }
+      // Attraction pulls i toward j: a_i . r_ij < 0 where the profile is negative.
+      if (prof.value(r) < 0) REQUIRE(ai[0] * rx + ai[1] * ry + ai[2] * rz < 0);
+    }
+  }
+}
+
+TEST_CASE("cohesive periodic box conserves momentum and the estimates match physics.md", "[pairforce][engine]") {
+  const double dx = 5e-4;
+  auto init = test::jittered_box(8, dx, 0.1, 0.01, 21);
+  Json j = test::basic_case(dx, 8 * dx, true);
+  j["physics"]["rho0"] = 1000.0;
+  j["physics"]["c0"] = 1.5;
+  j["physics"]["pair_force"] = "literal";
+  j["physics"]["s_ff"] = 3.0e-5;
+  Engine e(parse_case(j), init);
+  REQUIRE(e.pair_force_pairs() > 8 * e.fluid().n_owned() * 100);   // range 2h: many neighbours
+  // physics.md: K_s = 0.0107 for the literal reading, 0.30 N/m at the printed low-res s_ff.
+  const auto est = e.pair_force_estimates();
+  REQUIRE(est[0] == Approx(0.30).epsilon(0.05));
+  REQUIRE(est[1] < 0.0);
+  double p0[3] = {0, 0, 0}, scale = 0;
+  const auto& f = e.fluid();
+  for (std::size_t i = 0; i < f.n_owned(); ++i) {
+    p0[0] += f.m[i] * f.vx[i]; p0[1] += f.m[i] * f.vy[i]; p0[2] += f.m[i] * f.vz[i];
+    scale += f.m[i] * std::sqrt(f.vx[i] * f.vx[i] + f.vy[i] * f.vy[i] + f.vz[i] * f.vz[i]);
+  }
+  e.run_steps(200);
+  double p1[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < f.n_owned(); ++i) {
+    p1[0] += f.m[i] * f.vx[i]; p1[1] += f.m[i] * f.vy[i]; p1[2] += f.m[i] * f.vz[i];
+  }
+  for (int c = 0; c < 3; ++c) REQUIRE(std::abs(p1[c] - p0[c]) <= 1e-12 * scale);
+}
+
+TEST_CASE("a scene without cohesion builds no pair-force lists", "[pairforce]") {
+  const double dx = 5e-4;
+  Engine e(parse_case(test::basic_case(dx, 6 * dx, true)), test::jittered_box(6, dx, 0.0, 0.0, 1));
+  REQUIRE(e.pair_force_pairs() == 0);
+  Json j = test::basic_case(dx, 6 * dx, true);
+  j["physics"]["pair_force"] = "literal";   // a profile with zero strength is no force either
+  Engine e2(parse_case(j), test::jittered_box(6, dx, 0.0, 0.0, 1));
+  REQUIRE(e2.pair_force_pairs() == 0);
+}

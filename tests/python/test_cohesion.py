@@ -1,0 +1,39 @@
+"""The pair force through the public API: a free cohesive drop stays together and conserves
+momentum; without the pair force the same particles are not held."""
+import numpy as np
+
+import fracsph
+
+
+def drop(pair_force="literal", s_ff=3.0e-5, steps=300):
+    dx = 5e-4
+    r = 4 * dx
+    box = 24 * dx
+    sim = fracsph.Simulation(
+        physics=fracsph.Physics(dx=dx, rho0=930.0, c0=1.5, mu=1e-3, pair_force=pair_force, s_ff=s_ff),
+        domain=fracsph.Domain(lower=(0, 0, 0), upper=(box, box, box), periodic=(True, True, True)),
+        output=fracsph.Output(quiet=True))
+    sim.add_fluid_sphere(center=(box / 2,) * 3, radius=r)
+    p0 = (sim.particles()["mass"][:, None] * sim.particles()["velocity"]).sum(axis=0)
+    sim.run(steps=steps)
+    return sim, p0
+
+
+def test_cohesive_drop_holds_together_and_conserves_momentum():
+    sim, p0 = drop()
+    pos = sim.fluid.position
+    centre = pos.mean(axis=0)
+    radius = np.sqrt(((pos - centre) ** 2).sum(axis=1)).max()
+    assert radius < 8 * 5e-4                       # started at 4 dx: still a drop
+    p = (sim.fluid.mass[:, None] * sim.fluid.velocity).sum(axis=0)
+    assert np.all(np.abs(p - p0) < 1e-15)
+    assert sim.engine.pair_force_pairs > 0
+    est = sim.engine.pair_force_estimates()
+    assert est["sigma_pair_n_m"] > 0 and est["cohesive_pressure_pa"] < 0
+
+
+def test_without_pair_force_the_drop_does_not_cohere_the_same_way():
+    with_force, _ = drop()
+    without, _ = drop(pair_force="none", s_ff=0.0)
+    spread = lambda s: np.std(s.fluid.position, axis=0).mean()
+    assert spread(with_force) < spread(without)
