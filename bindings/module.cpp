@@ -176,6 +176,13 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
       .def_property_readonly("bounce_backs", &Engine::bounce_backs)
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
+      .def("virial", [](const Engine& e) {
+        auto v = e.virial();
+        py::dict d;
+        d["pressure"] = py::make_tuple(v.pressure[0], v.pressure[1], v.pressure[2]);
+        d["pair"] = py::make_tuple(v.pair[0], v.pair[1], v.pair[2]);
+        return d;
+      }, "Virial sums over fluid pairs, sum r_a F_a [J], for the SPH pressure force and the pair force")
       .def("pair_force_estimates", [](const Engine& e) {
         auto est = e.pair_force_estimates();
         py::dict d;

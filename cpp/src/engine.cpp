@@ -353,6 +353,39 @@ void Engine::compute_forces() {
   acc_force_fluid_.reduce_into(out, nf);
 }
 
+Engine::Virial Engine::virial() const {
+  // Pressure force on i from j: F = -m_i m_j (P_i/rho_i^2 + P_j/rho_j^2) (1/r dW/dr) r_ij.
+  // An owned-ghost pair is listed from both owned sides: weight 1/2 each.
+  Virial v;
+  const std::size_t nf = fluid_.n_owned();
+  auto tally = [&](const NeighborList& list, double cutoff, auto&& scalar, std::array<double, 3>& out) {
+    const double rc2 = cutoff * cutoff;
+    for (std::size_t i = 0; i < nf; ++i)
+      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+        const std::uint32_t j = list.index[k];
+        const double rx = fluid_.x[i] - fluid_.x[j], ry = fluid_.y[i] - fluid_.y[j], rz = fluid_.z[i] - fluid_.z[j];
+        const double r2 = rx * rx + ry * ry + rz * rz;
+        if (r2 >= rc2) continue;
+        const double w = (j < nf ? 1.0 : 0.5) * scalar(i, j, std::sqrt(r2));   // F = w r_ij
+        out[0] += w * rx * rx;
+        out[1] += w * ry * ry;
+        out[2] += w * rz * rz;
+      }
+  };
+  tally(ff_list_, kernel_.h, [&](std::size_t i, std::size_t j, double r) {
+    return -fluid_.m[i] * fluid_.m[j] * (fluid_.p_over_rho2[i] + fluid_.p_over_rho2[j]) * kernel_.grad_over_r(r);
+  }, v.pressure);
+  if (cohesion_ && case_.physics.s_ff > 0.0)
+    tally(ff_pf_list_, pf_profile_.range(), [&](std::size_t, std::size_t, double r) {
+      return case_.physics.s_ff * pf_profile_.value(r) / r;
+    }, v.pair);
+  for (int a = 0; a < 3; ++a) {
+    v.pressure[a] = comm_->sum(v.pressure[a]);
+    v.pair[a] = comm_->sum(v.pair[a]);
+  }
+  return v;
+}
+
 std::array<double, 2> Engine::pair_force_estimates() const {
   // sigma_pair = -(pi/8) n^2 s int_0^R r^4 F(r) dr,  P = (2 pi/3) n^2 s int_0^R r^3 F(r) dr.
   if (!cohesion_) return {0.0, 0.0};

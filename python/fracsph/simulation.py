@@ -72,16 +72,7 @@ class Simulation:
         self.dx = float(physics.get("dx"))
         lower = np.asarray(domain.get("lower"), float)
         upper = np.asarray(domain.get("upper"), float)
-        periodic = domain.get("periodic")
-        for a in range(3):
-            if periodic[a]:
-                n = (upper[a] - lower[a]) / self.dx
-                if abs(n - round(n)) > 1e-6:
-                    raise CaseError(
-                        f"domain.upper - domain.lower = {upper[a] - lower[a]:.6g} m along periodic axis "
-                        f"{'xyz'[a]} is {n:.6f} dx: a periodic length must be a whole number of "
-                        f"lattice spacings",
-                        key="domain.upper", value=repr(upper.tolist()), allowed="lower + k dx")
+        self._periodic = list(domain.get("periodic"))
         self._lower, self._upper = lower, upper
         self._pos, self._vel, self._kind, self._normal, self._depth = [], [], [], [], []
         self._engine = None
@@ -105,13 +96,41 @@ class Simulation:
         self._depth.append(np.zeros(len(pts)) if depth is None else np.asarray(depth, float))
         return len(pts)
 
-    def add_fluid_block(self, *, lower, upper, velocity=(0.0, 0.0, 0.0)) -> int:
-        """Fluid on the lattice in the box [lower, upper) [m]; returns the particle count."""
-        return self._add(geometry.lattice_block(lower, upper, self.dx), FLUID, velocity)
+    def _spacing(self, spacing):
+        if spacing is None:
+            return self.dx
+        if not (isinstance(spacing, (int, float)) and spacing > 0):
+            raise CaseError(f"spacing = {spacing!r}: must be > 0 (m)", key="spacing", value=repr(spacing),
+                            allowed="(0, inf)")
+        return float(spacing)
 
-    def add_fluid_sphere(self, *, center, radius, velocity=(0.0, 0.0, 0.0)) -> int:
-        """Fluid lattice sites within `radius` [m] of `center` [m]."""
-        return self._add(geometry.lattice_sphere(center, radius, self.dx), FLUID, velocity)
+    def _check_periodic_fit(self, lower, upper, a):
+        # A block that spans a periodic axis must tile it: its length a whole number of spacings.
+        for ax in range(3):
+            if not self._periodic[ax]:
+                continue
+            if lower[ax] <= self._lower[ax] and upper[ax] >= self._upper[ax]:
+                n = (self._upper[ax] - self._lower[ax]) / a
+                if abs(n - round(n)) > 1e-6:
+                    raise CaseError(
+                        f"domain.upper - domain.lower = {self._upper[ax] - self._lower[ax]:.6g} m along periodic "
+                        f"axis {'xyz'[ax]} is {n:.6f} lattice spacings: a fluid block spanning a periodic "
+                        f"axis must fit a whole number of spacings", key="domain.upper",
+                        value=repr(self._upper.tolist()), allowed="lower + k spacing")
+
+    def add_fluid_block(self, *, lower, upper, velocity=(0.0, 0.0, 0.0), spacing=None) -> int:
+        """Fluid on the lattice in the box [lower, upper) [m]; returns the particle count.
+        `spacing` [m] (default dx) sets the lattice; the particle mass stays rho0 dx^3, so a
+        spacing of dx (rho0/rho)^(1/3) starts the fluid at density rho (see
+        fracsph.analysis.equilibrium_density for cohesive fluid)."""
+        a = self._spacing(spacing)
+        lo, hi = geometry._vec3("lower", lower), geometry._vec3("upper", upper)
+        self._check_periodic_fit(lo, hi, a)
+        return self._add(geometry.lattice_block(lo, hi, a), FLUID, velocity)
+
+    def add_fluid_sphere(self, *, center, radius, velocity=(0.0, 0.0, 0.0), spacing=None) -> int:
+        """Fluid lattice sites within `radius` [m] of `center` [m] (lattice `spacing`, default dx)."""
+        return self._add(geometry.lattice_sphere(center, radius, self._spacing(spacing)), FLUID, velocity)
 
     def add_fluid_points(self, points, *, velocity=(0.0, 0.0, 0.0)) -> int:
         """Fluid particles at explicit positions (an (N, 3) array in m)."""

@@ -40,9 +40,9 @@ BAD_SECTIONS = [
     ("misspelled output key", lambda: fracsph.Output(every_time=1.0, directroy="x"), "output.directroy"),
     ("upper below lower", lambda: fracsph.Simulation(physics=fracsph.Physics(**OK),
                                                     domain=domain(upper=(1e-3, -1e-3, 1e-3))), "domain.upper"),
-    ("periodic length not a multiple of dx",
-     lambda: fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(upper=(1.05e-3, 1e-3, 1e-3))),
-     "domain.upper"),
+    ("periodic length not a multiple of the lattice spacing",
+     lambda: fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(upper=(1.05e-3, 1e-3, 1e-3)))
+     .add_fluid_block(lower=(0, 0, 0), upper=(1.05e-3, 1e-3, 1e-3)), "domain.upper"),
     ("physics of the wrong type", lambda: fracsph.Simulation(physics={"dx": 1}, domain=domain()), "physics"),
 ]
 

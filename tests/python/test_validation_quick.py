@@ -36,3 +36,14 @@ def test_unknown_validation_case_suggests():
 
     with pytest.raises(CaseError, match="did you mean 'poiseuille'"):
         validation.run("poiseuile", "/nonexistent")
+
+
+def test_slab_tension_of_the_literal_reading():
+    """physics.md's prototype: +0.36 N/m (pair +0.55, pressure -0.20) for the literal reading at
+    the printed low-res s_ff. fracsph measured 0.352 (+0.556, -0.203) over 1000 steps."""
+    from fracsph.validation import slab
+
+    r = slab.run_one("low-res", "literal", 1.0, steps=600)
+    assert 0.25 < r["sigma_measured"] < 0.45
+    assert r["sigma_pair_part"] > 0 > r["sigma_pressure_part"]
+    assert 1100 < r["equilibrium_density"] < 1300          # physics.md: about 1190

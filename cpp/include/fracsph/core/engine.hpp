@@ -95,6 +95,14 @@ public:
   /// n = 1/dx^3 (physics.md s3): {sigma_pair [N/m], cohesive virial pressure [Pa]}. A scale for
   /// the measured values, not a prediction of them (the pressure forces take their share).
   std::array<double, 2> pair_force_estimates() const;
+  /// Virial sums over fluid-fluid pairs, sum r_ij,a F_ij,a for a = x, y, z [J], split into the
+  /// SPH pressure force (the SPH pressure's own share of the stress) and the pair force. A pair
+  /// straddling a periodic face counts once. Divide by 3V for a pressure; the Kirkwood-Buff
+  /// tension of a film normal to z is (W_zz - (W_xx + W_yy)/2) / (2 A) with A the film area.
+  struct Virial {
+    std::array<double, 3> pressure{0, 0, 0}, pair{0, 0, 0};
+  };
+  Virial virial() const;
   /// Pairs in the pair-force lists (0 without a pair force).
   std::size_t pair_force_pairs() const { return ff_pf_list_.pairs() + fw_pf_list_.pairs(); }
   /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.

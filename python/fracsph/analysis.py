@@ -1,0 +1,117 @@
+"""Analyses of a running or finished simulation, in SI units.
+
+pressure(sim)               mechanical pressure of a periodic bulk: mean EOS pressure plus the pair
+                            virial / 3V (physics.md s3: "pressure = EOS pressure + pair virial")
+kirkwood_buff(sim, area)    surface tension of a film normal to z from the virial of all pair
+                            forces (SPH pressure force and pair force), and its normal stress
+equilibrium_density(phys)   density at which a cohesive bulk has zero pressure, by bisection on
+                            the lattice spacing: start fluid there or it contracts at t = 0
+nearest_neighbour_stats(p)  minimum and 1st percentile of nearest-neighbour distances
+read_frame(path)            one output frame as a dict of numpy arrays plus its attributes
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from .errors import CaseError
+
+
+def _virial(sim):
+    v = sim.engine.virial()
+    return np.array(v["pressure"]), np.array(v["pair"])
+
+
+def pressure(sim, volume=None):
+    """Mechanical pressure [Pa] of a periodic bulk: EOS part and pair-virial part, and their sum."""
+    if volume is None:
+        lo = np.asarray(sim.domain.get("lower"), float)
+        hi = np.asarray(sim.domain.get("upper"), float)
+        volume = float(np.prod(hi - lo))
+    w_press, w_pair = _virial(sim)
+    p_eos = float(w_press.sum() / (3 * volume))
+    p_pair = float(w_pair.sum() / (3 * volume))
+    return {"eos_pa": p_eos, "pair_pa": p_pair, "total_pa": p_eos + p_pair,
+            "mean_particle_pressure_pa": float(np.mean(sim.fluid.pressure))}
+
+
+def kirkwood_buff(sim, area):
+    """Surface tension [N/m] of a film normal to z with two free surfaces, periodic in x and y:
+    sigma = (1/2A) sum over pairs (F_ij/r)(z^2 - (x^2 + y^2)/2). Also the normal stress sum
+    W_zz / A [N/m] (zero in mechanical equilibrium) and the split into the two force kinds."""
+    w_press, w_pair = _virial(sim)
+
+    def tension(w):
+        return float((w[2] - 0.5 * (w[0] + w[1])) / (2.0 * area))
+
+    return {"sigma_n_m": tension(w_press + w_pair), "sigma_pressure_part": tension(w_press),
+            "sigma_pair_part": tension(w_pair), "normal_stress_n_m": float((w_press[2] + w_pair[2]) / area)}
+
+
+def _bulk(physics, spacing, cells):
+    from . import Domain, Output, Simulation
+
+    length = cells * spacing
+    sim = Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(length,) * 3, periodic=(True,) * 3),
+                     output=Output(quiet=True))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(length,) * 3, spacing=spacing)
+    return sim
+
+
+def equilibrium_density(physics, *, cells=10, tol=1e-4):
+    """Density [kg/m^3] at which a periodic bulk lattice of this physics has zero total pressure
+    (EOS + pair virial), found by bisection on the lattice spacing (mass stays rho0 dx^3).
+    Returns {"density", "spacing", "pressure_at_nominal_pa"}. Without a pair force the answer is
+    the density at which the EOS pressure vanishes."""
+    dx = float(physics.get("dx"))
+    rho0 = float(physics.get("rho0"))
+    mass = rho0 * dx ** 3
+
+    def total(a):
+        return pressure(_bulk(physics, a, cells))["total_pa"]
+
+    p_nominal = total(dx)
+    lo, hi = dx * 0.6, dx * 1.4       # spacings: compressed (P > 0) and stretched (P < 0)
+    if total(lo) < 0 or total(hi) > 0:
+        raise CaseError("equilibrium_density: no zero of the bulk pressure between 0.6 dx and 1.4 dx; "
+                        "the pair force may be too strong for this EOS (raise c0 or lower s_ff)",
+                        key="physics.s_ff", value=repr(physics.get("s_ff")), allowed="weaker cohesion")
+    while (hi - lo) / dx > tol:
+        mid = 0.5 * (lo + hi)
+        if total(mid) > 0:
+            lo = mid
+        else:
+            hi = mid
+    a = 0.5 * (lo + hi)
+    return {"density": mass / a ** 3, "spacing": a, "pressure_at_nominal_pa": p_nominal}
+
+
+def nearest_neighbour_stats(positions, periodic_lengths=None):
+    """Minimum and 1st percentile of nearest-neighbour distances [m] (brute force in chunks)."""
+    pos = np.asarray(positions, float)
+    best = np.full(len(pos), np.inf)
+    L = None if periodic_lengths is None else np.asarray(periodic_lengths, float)
+    for i in range(0, len(pos), 512):
+        d = pos[i:i + 512, None, :] - pos[None, :, :]
+        if L is not None:
+            mask = np.isfinite(L) & (L > 0)
+            d[..., mask] -= L[mask] * np.rint(d[..., mask] / L[mask])
+        r2 = np.sum(d * d, axis=2)
+        r2[np.arange(r2.shape[0]), np.arange(i, i + r2.shape[0])] = np.inf
+        best[i:i + 512] = np.sqrt(r2.min(axis=1))
+    return {"min": float(best.min()), "p01": float(np.percentile(best, 1))}
+
+
+def read_frame(path):
+    """One frame file: {"position": (N,3), ..., "attrs": {...}, "case": dict}."""
+    import h5py
+
+    out = {}
+    with h5py.File(path, "r") as f:
+        for k, v in f["particles"].items():
+            out[k] = v[:]
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    out["attrs"] = attrs
+    out["case"] = json.loads(attrs["case"]) if "case" in attrs else None
+    return out
