@@ -316,7 +316,7 @@ void force_dispatch(bool pressure, bool viscosity, const NeighborList& list, std
 }  // namespace
 
 void Engine::compute_forces() {
-  ScopedTimer timer(times_.forces);
+  auto t_forces = Clock::now();
   const int threads = omp_get_max_threads();
   const std::size_t nf = fluid_.n_owned();
   const auto& ph = case_.physics;
@@ -330,6 +330,7 @@ void Engine::compute_forces() {
   if (fw_list_.pairs() > 0)
     force_dispatch<true>(ph.walls_in_density, viscous, fw_list_, nf, fluid_, active_, kernel_, vp, 0,
                    acc_force_fluid_, acc_force_wall_);
+  times_.forces += seconds_since(t_forces);
   if (cohesion_) {
     ScopedTimer cohesion_timer(times_.cohesion);
     const double range = pf_profile_.range();
@@ -344,6 +345,7 @@ void Engine::compute_forces() {
                    acc_force_fluid_, acc_force_wall_);
     }
   }
+  ScopedTimer timer(times_.forces);
   for (std::size_t i = 0; i < nf; ++i) {
     fluid_.ax[i] = ph.body_force[0];
     fluid_.ay[i] = ph.body_force[1];

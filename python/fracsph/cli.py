@@ -77,6 +77,8 @@ def main(argv=None):
     b.add_argument("--threads", default="1,2", help="thread counts, comma separated")
     b.add_argument("--steps", type=int, default=100)
     b.add_argument("--cells", type=int, default=40, help="fluid cells per side")
+    b.add_argument("--variants", default="plain",
+                   help="tank variants, comma separated: plain, cohesion, idle_walls")
     b.set_defaults(func=_bench)
     args = p.parse_args(argv)
     try:

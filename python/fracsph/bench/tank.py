@@ -18,7 +18,13 @@ import time
 import numpy as np
 
 
-def build(cells=40, h_over_dx=3.42):
+VARIANTS = ("plain", "cohesion", "idle_walls")
+
+
+def build(cells=40, h_over_dx=3.42, variant="plain"):
+    """The tank; variant "cohesion" adds the literal pair force (range 2h, s_ff = 3e-5 N, fluid at
+    rest in no equilibrium: a cost measurement only), "idle_walls" adds a wall block with ten times
+    the tank's wall particles far from any fluid (it must cost nothing per step)."""
     from .. import Domain, Output, Physics, Simulation, Time
 
     dx = 0.005
@@ -26,20 +32,27 @@ def build(cells=40, h_over_dx=3.42):
     c0 = 10.0 * np.sqrt(9.81 * height)
     h = h_over_dx * dx
     w = cells * dx
+    extra = {"pair_force": "literal", "s_ff": 3.0e-5} if variant == "cohesion" else {}
+    idle_depth = 30 * dx if variant == "idle_walls" else 0.0
     sim = Simulation(
-        physics=Physics(dx=dx, h_over_dx=h_over_dx, rho0=1000.0, c0=c0, mu=1.0e-3, body_force=(0, 0, -9.81)),
-        domain=Domain(lower=(0, 0, -4 * dx), upper=(w, w, height + 10 * dx), periodic=(True, True, False)),
+        physics=Physics(dx=dx, h_over_dx=h_over_dx, rho0=1000.0, c0=c0, mu=1.0e-3, body_force=(0, 0, -9.81),
+                        **extra),
+        domain=Domain(lower=(0, 0, -4 * dx - idle_depth - 10 * dx), upper=(w, w, height + 10 * dx),
+                      periodic=(True, True, False)),
         time=Time(dt=0.1 * h / c0), output=Output(quiet=True))
     sim.add_fluid_block(lower=(0, 0, 0), upper=(w, w, height))
     sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+    if variant == "idle_walls":
+        # 30 layers (10x the 3-layer floor) starting 10 dx below the floor: beyond any cutoff.
+        sim.add_wall_block(lower=(0, 0, -4 * dx - idle_depth - 6 * dx), upper=(w, w, -4 * dx - 6 * dx))
     return sim
 
 
-def _worker(threads, steps, cells):
+def _worker(threads, steps, cells, variant="plain"):
     from .. import set_threads
 
     set_threads(threads)
-    sim = build(cells)
+    sim = build(cells, variant=variant)
     e = sim.engine
     e.run_steps(20)      # warm-up, as the LAMMPS input
     e.reset_phase_times()
@@ -48,7 +61,9 @@ def _worker(threads, steps, cells):
     wall = time.perf_counter() - t0
     n = e.n_fluid + e.n_walls
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    return {"threads": threads, "particles": n, "fluid_particles": e.n_fluid, "steps": steps,
+    return {"variant": variant, "threads": threads, "particles": n, "fluid_particles": e.n_fluid,
+            "wall_particles": e.n_walls, "active_walls": e.active_walls, "steps": steps,
+            "fluid_particle_steps_per_s": e.n_fluid * steps / wall, "pair_force_pairs": e.pair_force_pairs,
             "wall_s": wall, "particle_steps_per_s": n * steps / wall,
             "neighbours_mean": e.mean_neighbours(), "list_rebuilds": e.list_rebuilds,
             "phase_s": e.phase_times(), "engine_bytes": e.bytes(), "peak_rss_mb": rss_mb,
@@ -58,10 +73,18 @@ def _worker(threads, steps, cells):
 
 def tank(args):
     threads = [int(t) for t in str(args.threads).split(",") if t]
+    variants = [v for v in str(getattr(args, "variants", "plain")).split(",") if v]
+    for v in variants:
+        if v not in VARIANTS:
+            from ..errors import CaseError
+
+            raise CaseError(f"unknown tank variant '{v}'; known: {', '.join(VARIANTS)}", key="variants",
+                            value=v, allowed=", ".join(VARIANTS))
     runs = []
-    for t in threads:
+    for variant, t in [(v, t) for v in variants for t in threads]:
+        steps = args.steps if variant != "cohesion" else max(5, args.steps // 10)
         code = ("import json,sys; from fracsph.bench.tank import _worker; "
-                f"print('RESULT'+json.dumps(_worker({t}, {args.steps}, {args.cells})))")
+                f"print('RESULT'+json.dumps(_worker({t}, {steps}, {args.cells}, '{variant}')))")
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                              env=dict(os.environ, OMP_NUM_THREADS=str(t)))
         if out.returncode != 0:
@@ -70,10 +93,18 @@ def tank(args):
         r = json.loads(line[len("RESULT"):])
         runs.append(r)
         ph = r["phase_s"]
-        print(f"tank {args.cells}^3: {t} thread(s): {r['particle_steps_per_s']:.3e} particle-steps/s, "
+        print(f"tank {args.cells}^3 {variant}: {t} thread(s): {r['particle_steps_per_s']:.3e} particle-steps/s "
+              f"({r['fluid_particle_steps_per_s']:.3e} fluid), {r['wall_particles']} walls "
+              f"({r['active_walls']} active), "
               f"{r['neighbours_mean']:.1f} neighbours, peak RSS {r['peak_rss_mb']:.0f} MB, phases "
               + ", ".join(f"{k} {v:.2f} s" for k, v in ph.items()), flush=True)
     result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": 3.42, "runs": runs}
+    plain = {r["threads"]: r for r in runs if r["variant"] == "plain"}
+    for r in runs:
+        if r["variant"] != "plain" and r["threads"] in plain:
+            r["fluid_throughput_vs_plain"] = r["fluid_particle_steps_per_s"] / plain[r["threads"]]["fluid_particle_steps_per_s"]
+            print(f"tank {r['variant']} / plain at {r['threads']} thread(s): "
+                  f"{r['fluid_throughput_vs_plain']:.3f} of the plain fluid throughput")
     if args.json:
         tmp = args.json + ".tmp"
         with open(tmp, "w") as f:
