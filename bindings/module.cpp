@@ -176,6 +176,10 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
       .def_property_readonly("bounce_backs", &Engine::bounce_backs)
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
+      .def("pair_virial_per_particle", [](const Engine& e) {
+        auto v = e.pair_virial_per_particle();
+        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+      }, "(1/2) sum_j r_ij . F_ij of the pair force per fluid particle [J] (order of fluid('id'))")
       .def("virial", [](const Engine& e) {
         auto v = e.virial();
         py::dict d;

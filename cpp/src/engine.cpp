@@ -388,6 +388,25 @@ Engine::Virial Engine::virial() const {
   return v;
 }
 
+std::vector<double> Engine::pair_virial_per_particle() const {
+  const std::size_t nf = fluid_.n_owned();
+  std::vector<double> w(nf, 0.0);
+  if (!cohesion_ || case_.physics.s_ff <= 0.0) return w;
+  const double range = pf_profile_.range(), rc2 = range * range;
+  for (std::size_t i = 0; i < nf; ++i)
+    for (std::uint32_t k = ff_pf_list_.offset[i]; k < ff_pf_list_.offset[i + 1]; ++k) {
+      const std::uint32_t j = ff_pf_list_.index[k];
+      const double rx = fluid_.x[i] - fluid_.x[j], ry = fluid_.y[i] - fluid_.y[j], rz = fluid_.z[i] - fluid_.z[j];
+      const double r2 = rx * rx + ry * ry + rz * rz;
+      if (r2 >= rc2) continue;
+      const double r = std::sqrt(r2);
+      const double half = 0.5 * case_.physics.s_ff * pf_profile_.value(r) * r;   // (1/2) r . F
+      w[i] += half;
+      if (j < nf) w[j] += half;
+    }
+  return w;
+}
+
 std::array<double, 2> Engine::pair_force_estimates() const {
   // sigma_pair = -(pi/8) n^2 s int_0^R r^4 F(r) dr,  P = (2 pi/3) n^2 s int_0^R r^3 F(r) dr.
   if (!cohesion_) return {0.0, 0.0};

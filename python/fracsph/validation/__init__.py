@@ -4,13 +4,14 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, hydrostatic, slab
+from . import channel, hydrostatic, laplace, slab
 
 CASES = {
     "poiseuille": channel.poiseuille,
     "couette": channel.couette,
     "hydrostatic": hydrostatic.hydrostatic,
     "slab": slab.slab,
+    "laplace": laplace.laplace,
 }
 
 

@@ -103,6 +103,10 @@ public:
     std::array<double, 3> pressure{0, 0, 0}, pair{0, 0, 0};
   };
   Virial virial() const;
+  /// Per owned fluid particle, its share of the pair-force virial, (1/2) sum_j r_ij . F_ij [J].
+  /// (rho_i / m_i) times a third of it is the pair force's contribution to the local pressure,
+  /// so P_i + (rho_i / (3 m_i)) w_i is the mechanical pressure at i (physics.md s6, Laplace test).
+  std::vector<double> pair_virial_per_particle() const;
   /// Pairs in the pair-force lists (0 without a pair force).
   std::size_t pair_force_pairs() const { return ff_pf_list_.pairs() + fw_pf_list_.pairs(); }
   /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.
