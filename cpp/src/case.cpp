@@ -53,6 +53,10 @@ const std::vector<SectionSpec>& schema() {
            {"bounce_back_beta", KeyType::number, false, 2.0, 0, 10, true, false, "1", "bounce-back distance factor beta: dd = beta dx (phi_s/0.5 - 1)"},
            {"walls_in_density", KeyType::boolean, false, true, -inf, inf, true, true, "", "walls enter the fluid density sum and carry an EOS pressure"},
            {"pair_force", KeyType::string, false, "none", -inf, inf, true, true, "", "cohesion/adhesion pair-force profile (physics.md s3)", "none,literal,repulsive_core,attractive_only,cosine"},
+           {"pair_force_A", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override A of F/s = A w(r/h1) - B w(r/h2)"},
+           {"pair_force_B", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override B"},
+           {"pair_force_h1_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h1/h"},
+           {"pair_force_h2_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h2/h"},
            {"s_ff", KeyType::number, false, 0.0, 0, inf, false, true, "N", "fluid-fluid pair-force strength"},
            {"s_sf", KeyType::number, false, 0.0, 0, inf, false, true, "N", "solid-fluid pair-force strength"},
            {"surface_tension_hint", KeyType::number, false, 0.0, 0, inf, false, true, "N/m", "sigma for the capillary time-step limit (0: off)"},
@@ -307,6 +311,14 @@ Case parse_case(const Json& document) {
   c.physics.surface_tension_hint = p["surface_tension_hint"];
   c.physics.pair_force = p["pair_force"].get<std::string>();
   c.physics.s_ff = p["s_ff"];
+  if (p.contains("pair_force_A")) c.physics.pair_force_A = p["pair_force_A"].get<double>();
+  if (p.contains("pair_force_B")) c.physics.pair_force_B = p["pair_force_B"].get<double>();
+  if (p.contains("pair_force_h1_over_h")) c.physics.pair_force_h1 = p["pair_force_h1_over_h"].get<double>();
+  if (p.contains("pair_force_h2_over_h")) c.physics.pair_force_h2 = p["pair_force_h2_over_h"].get<double>();
+  if ((c.physics.pair_force_A || c.physics.pair_force_B || c.physics.pair_force_h1 || c.physics.pair_force_h2) &&
+      c.physics.pair_force == "cosine")
+    throw CaseError("physics.pair_force_A", "", "pair_force literal, repulsive_core or attractive_only",
+                    "the pair_force_A/B/h1/h2 overrides apply to the two-spline profiles, not to 'cosine'");
   c.physics.s_sf = p["s_sf"];
 
   const Json& d = full["domain"];

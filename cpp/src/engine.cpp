@@ -51,6 +51,10 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   cohesion_ = ph.has_pair_force();
   if (cohesion_) {
     pf_profile_ = PairForceProfile::named(ph.pair_force, ph.h());
+    if (ph.pair_force_A) pf_profile_.a = *ph.pair_force_A;
+    if (ph.pair_force_B) pf_profile_.b = *ph.pair_force_B;
+    if (ph.pair_force_h1) pf_profile_.a1 = *ph.pair_force_h1;
+    if (ph.pair_force_h2) pf_profile_.a2 = *ph.pair_force_h2;
     pf_cutoff_ = pf_profile_.range() + skin_;
   }
   ghost_cutoff_ = std::max(cutoff_, pf_cutoff_);

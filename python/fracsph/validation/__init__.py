@@ -4,7 +4,7 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, hydrostatic, laplace, slab
+from . import channel, hydrostatic, laplace, pairforce_map, slab
 
 CASES = {
     "poiseuille": channel.poiseuille,
@@ -12,6 +12,7 @@ CASES = {
     "hydrostatic": hydrostatic.hydrostatic,
     "slab": slab.slab,
     "laplace": laplace.laplace,
+    "pair-force-map": pairforce_map.pairforce_map,
 }
 
 

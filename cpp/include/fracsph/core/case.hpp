@@ -46,6 +46,8 @@ struct PhysicsParams {
   /// Pair force (physics.md s3): "none", "literal" (default reading, range 2h), "repulsive_core",
   /// "attractive_only" (both range h) or "cosine" (Tartakovsky & Meakin 2005, range h).
   std::string pair_force = "none";
+  /// Overrides of the profile's A, B, h1/h, h2/h (F/s = A w(r/h1) - B w(r/h2)).
+  std::optional<double> pair_force_A, pair_force_B, pair_force_h1, pair_force_h2;
   double s_ff = 0.0;                ///< fluid-fluid strength [N]
   double s_sf = 0.0;                ///< solid-fluid strength [N]
   bool has_pair_force() const { return pair_force != "none" && (s_ff > 0.0 || s_sf > 0.0); }
