@@ -21,10 +21,12 @@ from . import report, slab
 RADII = (8, 10, 12, 16)
 
 
-def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400):
+def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, **overrides):
     p = dict(slab.SETS[set_name])
     p["s_ff"] *= s_factor
-    physics = Physics(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
+    kw = dict(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
+    kw.update(overrides)
+    physics = Physics(**kw)
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     radius = radius_cells * a
@@ -55,11 +57,11 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400):
             "pressure_inside_pa": p_in, "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"]}
 
 
-def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="literal", s_factor=1.0):
+def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="literal", s_factor=1.0, **overrides):
     radii = RADII[:2] if quick else RADII
     runs = []
     for rc in radii:
-        r = run_one(set_name, rc, profile, s_factor, steps=200 if quick else 400)
+        r = run_one(set_name, rc, profile, s_factor, steps=200 if quick else 400, **overrides)
         runs.append(r)
         print(f"fracsph validate laplace: R = {rc} spacings ({r['radius_m'] * 1e3:.3f} mm), {r['particles']} "
               f"particles: P_in = {r['pressure_inside_pa']:.2f} Pa, nn min {r['nn_min_dx']:.2f} dx, "
@@ -68,12 +70,12 @@ def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="litera
     p_in = np.array([r["pressure_inside_pa"] for r in runs])
     slope, intercept = np.polyfit(inv_r, p_in, 1)
     sigma = 0.5 * slope
-    kb = slab.run_one(set_name, profile, s_factor, steps=600 if quick else 2000)
+    kb = slab.run_one(set_name, profile, s_factor, steps=600 if quick else 2000, **overrides)
     agree = abs(sigma - kb["sigma_measured"]) / abs(kb["sigma_measured"])
     for r in runs:
         r["error_rel"] = float(abs(r["pressure_inside_pa"] - (2 * kb["sigma_measured"] / r["radius_m"] + intercept))
                                / (2 * kb["sigma_measured"] / r["radius_m"]))
-    rep = {"case": "laplace", "set": set_name, "profile": profile, "s_factor": s_factor,
+    rep = {"case": "laplace", "set": set_name, "profile": profile, "s_factor": s_factor, "overrides": overrides,
            "sigma_laplace_n_m": float(sigma), "intercept_pa": float(intercept),
            "sigma_kirkwood_buff_n_m": kb["sigma_measured"], "sigma_pair_estimate_n_m": kb["sigma_pair_estimate"],
            "laplace_vs_slab_rel": float(agree), "bars": {"laplace_vs_slab_rel": 0.05},

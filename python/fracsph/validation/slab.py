@@ -26,10 +26,13 @@ SETS = {
 }
 
 
-def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, thickness=16):
+def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, thickness=16, **overrides):
+    """One film; `overrides` are Physics keywords replacing the set's (c0=..., pair_force_A=...)."""
     p = dict(SETS[set_name])
     p["s_ff"] *= s_factor
-    physics = Physics(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
+    kw = dict(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
+    kw.update(overrides)
+    physics = Physics(**kw)
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     w = lateral * a
@@ -53,6 +56,7 @@ def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, t
     e = sim.engine
     return {
         "set": set_name, "profile": profile, "s_ff": p["s_ff"], "s_factor": s_factor, "dx": p["dx"],
+        "overrides": overrides,
         "particles": e.n_fluid, "steps": e.step_count, "wall_s": wall,
         "equilibrium_density": eq["density"], "mean_density": float(np.mean(sim.fluid.density)),
         "sigma_measured": float(sig.mean()), "sigma_std": float(sig.std()),
