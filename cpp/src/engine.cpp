@@ -30,6 +30,21 @@ struct ScopedTimer {
   ~ScopedTimer() { sink += seconds_since(t0); }
 };
 
+/// Serial walk over the listed pairs of owned fluid sources within `cutoff`, for analyses and
+/// checks outside the time step: f(i, j, rx, ry, rz, r2). (Time-step passes use pair_pass.)
+template <class F>
+void for_each_listed_pair(const NeighborList& list, const ParticleStore& a, const ParticleStore& b,
+                          double cutoff, F&& f) {
+  const double rc2 = cutoff * cutoff;
+  for (std::size_t i = 0; i < a.n_owned(); ++i)
+    for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+      const std::uint32_t j = list.index[k];
+      const double rx = a.x[i] - b.x[j], ry = a.y[i] - b.y[j], rz = a.z[i] - b.z[j];
+      const double r2 = rx * rx + ry * ry + rz * rz;
+      if (r2 < rc2) f(i, j, rx, ry, rz, r2);
+    }
+}
+
 std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
@@ -365,18 +380,13 @@ Engine::Virial Engine::virial() const {
   Virial v;
   const std::size_t nf = fluid_.n_owned();
   auto tally = [&](const NeighborList& list, double cutoff, auto&& scalar, std::array<double, 3>& out) {
-    const double rc2 = cutoff * cutoff;
-    for (std::size_t i = 0; i < nf; ++i)
-      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
-        const std::uint32_t j = list.index[k];
-        const double rx = fluid_.x[i] - fluid_.x[j], ry = fluid_.y[i] - fluid_.y[j], rz = fluid_.z[i] - fluid_.z[j];
-        const double r2 = rx * rx + ry * ry + rz * rz;
-        if (r2 >= rc2) continue;
-        const double w = (j < nf ? 1.0 : 0.5) * scalar(i, j, std::sqrt(r2));   // F = w r_ij
-        out[0] += w * rx * rx;
-        out[1] += w * ry * ry;
-        out[2] += w * rz * rz;
-      }
+    for_each_listed_pair(list, fluid_, fluid_, cutoff,
+                         [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
+      const double w = (j < nf ? 1.0 : 0.5) * scalar(i, j, std::sqrt(r2));   // F = w r_ij
+      out[0] += w * rx * rx;
+      out[1] += w * ry * ry;
+      out[2] += w * rz * rz;
+    });
   };
   tally(ff_list_, kernel_.h, [&](std::size_t i, std::size_t j, double r) {
     return -fluid_.m[i] * fluid_.m[j] * (fluid_.p_over_rho2[i] + fluid_.p_over_rho2[j]) * kernel_.grad_over_r(r);
@@ -385,9 +395,9 @@ Engine::Virial Engine::virial() const {
     tally(ff_pf_list_, pf_profile_.range(), [&](std::size_t, std::size_t, double r) {
       return case_.physics.s_ff * pf_profile_.value(r) / r;
     }, v.pair);
-  for (int a = 0; a < 3; ++a) {
-    v.pressure[a] = comm_->sum(v.pressure[a]);
-    v.pair[a] = comm_->sum(v.pair[a]);
+  for (int c = 0; c < 3; ++c) {
+    v.pressure[c] = comm_->sum(v.pressure[c]);
+    v.pair[c] = comm_->sum(v.pair[c]);
   }
   return v;
 }
@@ -396,18 +406,13 @@ std::vector<double> Engine::pair_virial_per_particle() const {
   const std::size_t nf = fluid_.n_owned();
   std::vector<double> w(nf, 0.0);
   if (!cohesion_ || case_.physics.s_ff <= 0.0) return w;
-  const double range = pf_profile_.range(), rc2 = range * range;
-  for (std::size_t i = 0; i < nf; ++i)
-    for (std::uint32_t k = ff_pf_list_.offset[i]; k < ff_pf_list_.offset[i + 1]; ++k) {
-      const std::uint32_t j = ff_pf_list_.index[k];
-      const double rx = fluid_.x[i] - fluid_.x[j], ry = fluid_.y[i] - fluid_.y[j], rz = fluid_.z[i] - fluid_.z[j];
-      const double r2 = rx * rx + ry * ry + rz * rz;
-      if (r2 >= rc2) continue;
-      const double r = std::sqrt(r2);
-      const double half = 0.5 * case_.physics.s_ff * pf_profile_.value(r) * r;   // (1/2) r . F
-      w[i] += half;
-      if (j < nf) w[j] += half;
-    }
+  for_each_listed_pair(ff_pf_list_, fluid_, fluid_, pf_profile_.range(),
+                       [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
+    const double r = std::sqrt(r2);
+    const double half = 0.5 * case_.physics.s_ff * pf_profile_.value(r) * r;   // (1/2) r . F
+    w[i] += half;
+    if (j < nf) w[j] += half;
+  });
   return w;
 }
 
@@ -649,22 +654,15 @@ void Engine::check_initial_spacing() const {
   // blocks) would explode on the first step: refuse the case instead.
   const double limit = 0.5 * case_.physics.dx;
   auto scan = [&](const NeighborList& list, const ParticleStore& b, const char* what) {
-    for (std::size_t i = 0; i < fluid_.n_owned(); ++i) {
-      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
-        const std::uint32_t j = list.index[k];
-        const double dx = fluid_.x[i] - b.x[j], dy = fluid_.y[i] - b.y[j], dz = fluid_.z[i] - b.z[j];
-        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        if (r < limit) {
-          std::ostringstream o;
-          o.precision(9);
-          o << "fluid particle id " << fluid_.id[i] << " at (" << fluid_.x[i] << ", " << fluid_.y[i] << ", "
-            << fluid_.z[i] << ") is " << r / case_.physics.dx << " dx from " << what << " id " << b.id[j]
-            << " at (" << b.x[j] << ", " << b.y[j] << ", " << b.z[j]
-            << "): particles overlap at t = 0 (allowed: spacing >= 0.5 dx)";
-          throw CaseError("particles.position", std::to_string(r), ">= 0.5 dx", o.str());
-        }
-      }
-    }
+    for_each_listed_pair(list, fluid_, b, limit, [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
+      const double r = std::sqrt(r2);
+      std::ostringstream o;
+      o.precision(9);
+      o << "fluid particle id " << fluid_.id[i] << " at (" << fluid_.x[i] << ", " << fluid_.y[i] << ", "
+        << fluid_.z[i] << ") is " << r / case_.physics.dx << " dx from " << what << " id " << b.id[j] << " at ("
+        << b.x[j] << ", " << b.y[j] << ", " << b.z[j] << "): particles overlap at t = 0 (allowed: spacing >= 0.5 dx)";
+      throw CaseError("particles.position", std::to_string(r), ">= 0.5 dx", o.str());
+    });
   };
   scan(ff_list_, fluid_, "fluid particle");
   scan(fw_list_, active_, "wall particle");
@@ -673,18 +671,11 @@ void Engine::check_initial_spacing() const {
 double Engine::mean_neighbours() const {
   const std::size_t nf = fluid_.n_owned();
   if (nf == 0) return 0.0;
-  const double h2 = kernel_.h2;
   std::int64_t count = 0;
-  auto tally = [&](const NeighborList& list, const ParticleStore& b, bool half) {
-    for (std::size_t i = 0; i < nf; ++i)
-      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
-        const std::uint32_t j = list.index[k];
-        const double dx = fluid_.x[i] - b.x[j], dy = fluid_.y[i] - b.y[j], dz = fluid_.z[i] - b.z[j];
-        if (dx * dx + dy * dy + dz * dz < h2) count += (half && j < nf) ? 2 : 1;
-      }
-  };
-  tally(ff_list_, fluid_, true);
-  tally(fw_list_, active_, false);
+  for_each_listed_pair(ff_list_, fluid_, fluid_, kernel_.h,
+                       [&](std::size_t, std::uint32_t j, double, double, double, double) { count += j < nf ? 2 : 1; });
+  for_each_listed_pair(fw_list_, fluid_, active_, kernel_.h,
+                       [&](std::size_t, std::uint32_t, double, double, double, double) { ++count; });
   return static_cast<double>(comm_->sum(count)) / comm_->sum(static_cast<std::int64_t>(nf));
 }
 
