@@ -136,9 +136,7 @@ def _study(kind, out_dir, quick, plot, resolutions=(10, 20, 40)):
         b.set_ylabel("error / v_max")
         b.set_title("error against run time")
         b.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120, format="png")
-        plt.close(fig)
+        report.save_figure(fig, path)
 
     report.write(out_dir, kind, rep, figure if plot else None)
     print(report.table(runs, ["n_across", "particles", "steps", "wall_s", "error_linf", "error_l2"]))

@@ -139,9 +139,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(10, 20, 40)):
         b.axhline(0.5, color="k", lw=0.8)
         b.set_xlabel("layers in H")
         b.set_ylabel("min pair distance [dx]")
-        fig.tight_layout()
-        fig.savefig(path, dpi=120, format="png")
-        plt.close(fig)
+        report.save_figure(fig, path)
 
     report.write(out_dir, "hydrostatic", rep, figure if plot else None)
     print(report.table(runs, ["n_layers", "particles", "steps", "wall_s", "error_rel", "min_pair_distance_dx"]))

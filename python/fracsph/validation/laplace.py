@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from .. import Domain, Output, Physics, Simulation
+from .. import Domain, Output, Simulation
 from .. import analysis
 from . import report, slab
 
@@ -22,11 +22,7 @@ RADII = (8, 10, 12, 16)
 
 
 def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, **overrides):
-    p = dict(slab.SETS[set_name])
-    p["s_ff"] *= s_factor
-    kw = dict(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
-    kw.update(overrides)
-    physics = Physics(**kw)
+    p, physics = slab.physics_for(set_name, profile, s_factor, **overrides)
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     radius = radius_cells * a
@@ -95,9 +91,7 @@ def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="litera
         ax.set_xlabel("1/R [1/m]")
         ax.set_ylabel("P_in [Pa]")
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120, format="png")
-        plt.close(fig)
+        report.save_figure(fig, path)
 
     report.write(out_dir, "laplace", rep, figure if plot else None)
     return rep

@@ -50,6 +50,15 @@ def write(out_dir, name, report, figure=None):
     return path
 
 
+def save_figure(fig, path):
+    """Lays out, writes (PNG, 120 dpi) and closes a matplotlib figure."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, format="png")
+    plt.close(fig)
+
+
 def _json_default(o):
     if isinstance(o, (np.floating, np.integer)):
         return o.item()

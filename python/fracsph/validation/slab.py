@@ -26,13 +26,19 @@ SETS = {
 }
 
 
-def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, thickness=16, **overrides):
-    """One film; `overrides` are Physics keywords replacing the set's (c0=..., pair_force_A=...)."""
+def physics_for(set_name, profile="literal", s_factor=1.0, **overrides):
+    """Physics of a paper parameter set read with `profile`, s_ff scaled by `s_factor`;
+    `overrides` are Physics keywords replacing the set's (c0=..., pair_force_A=...)."""
     p = dict(SETS[set_name])
     p["s_ff"] *= s_factor
     kw = dict(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
     kw.update(overrides)
-    physics = Physics(**kw)
+    return p, Physics(**kw)
+
+
+def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, thickness=16, **overrides):
+    """One film at the equilibrium density of its parameters."""
+    p, physics = physics_for(set_name, profile, s_factor, **overrides)
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     w = lateral * a
@@ -96,9 +102,7 @@ def slab(out_dir, quick=False, plot=True):
         ax.axhline(SIGMA_PAPER, color="k", lw=0.8, label="paper's claim 0.07 N/m")
         ax.set_ylabel("sigma (Kirkwood-Buff) [N/m]")
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120, format="png")
-        plt.close(fig)
+        report.save_figure(fig, path)
 
     report.write(out_dir, "slab", rep, figure if plot else None)
     return rep
