@@ -1,7 +1,8 @@
 """The `fracsph` command line.
 
     fracsph run CASE.json [-o OUT] [--steps N | --t-end T] [-q | -v]
-    fracsph validate NAME [--out DIR] [--quick]       NAME: poiseuille, couette, hydrostatic
+    fracsph validate NAME [--out DIR] [--quick]       NAME: poiseuille, couette, hydrostatic, slab,
+                                                      laplace, pair-force-map
     fracsph bench NAME [--json FILE]                  NAME: tank
 Exit codes: 0 done, 2 bad input, 3 run-time guard, 1 anything else.
 """
