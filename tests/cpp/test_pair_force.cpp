@@ -18,6 +18,11 @@ TEST_CASE("pair-force profiles: value at 0, sign, range (physics.md section 3)",
   for (double r = 0.05; r < 2.0; r += 0.05) REQUIRE(lit.value(r) < 0.0);   // attractive everywhere
   REQUIRE(lit.value(2.0) == 0.0);
   REQUIRE(lit.value(2.5) == 0.0);
+  auto lc = PairForceProfile::named("literal_core", h);
+  REQUIRE(lc.range() == Approx(2.0));
+  REQUIRE(lc.value(0.0) == Approx(2.0 - 0.125));   // repulsive core
+  REQUIRE(lc.value(1.2) < 0.0);                    // literal attraction beyond h
+  REQUIRE(lc.value(1.2) == Approx(lit.value(1.2)));
   auto core = PairForceProfile::named("repulsive_core", h);
   REQUIRE(core.range() == Approx(1.0));
   REQUIRE(core.value(0.0) == Approx(1.0));
@@ -41,7 +46,7 @@ TEST_CASE("pair force divides by the receiving mass: exact action-reaction", "[p
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.5, 2.0);
   const double eps = std::numeric_limits<double>::epsilon();
-  for (const char* name : {"literal", "repulsive_core", "attractive_only", "cosine"}) {
+  for (const char* name : {"literal", "literal_core", "repulsive_core", "attractive_only", "cosine"}) {
     auto prof = PairForceProfile::named(name, 1e-3);
     for (int t = 0; t < 500; ++t) {
       double m[2] = {1e-9 * pos(rng), 5e-9 * pos(rng)};

@@ -43,7 +43,8 @@ struct PhysicsParams {
   bool bounce_back = true;          ///< move fluid that penetrated a wall back out (physics.md s4)
   double bounce_back_beta = 2.0;    ///< dd = beta dx (phi_s / 0.5 - 1)
   double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
-  /// Pair force (physics.md s3): "none", "literal" (default reading, range 2h), "repulsive_core",
+  /// Pair force (physics.md s3): "none", "literal" (default reading, range 2h), "literal_core"
+  /// (the same plus a repulsive core of range h), "repulsive_core",
   /// "attractive_only" (both range h) or "cosine" (Tartakovsky & Meakin 2005, range h).
   std::string pair_force = "none";
   /// Overrides of the profile's A, B, h1/h, h2/h (F/s = A w(r/h1) - B w(r/h2)).

@@ -11,6 +11,9 @@
 //                    zero at r = 0, attractive everywhere           <- the default reading
 //   repulsive_core   A = 2, a1 = 1/2, B = 1, a2 = 1: range h, repulsive core
 //   attractive_only  A = 1, a1 = 1/2, B = 1, a2 = 1: range h
+//   literal_core     A = 2, a1 = 1, B = 1/8, a2 = 2: the literal attraction at 2h plus a repulsive
+//                    core of range h (physics.md's first candidate; holds drops and films at
+//                    c0 = 1.5 m/s where the literal reading pairs: fracsph validate pair-force-map)
 //   cosine           F = s cos(3 pi r / (2h)) for r < h (Tartakovsky & Meakin 2005)
 // The acceleration is the force over the *receiving* particle's mass (the paper prints 1/m_j):
 //   a_i += F_ij / m_i,  a_j -= F_ij / m_j,  so momentum is conserved exactly for any masses.
@@ -30,6 +33,7 @@ struct PairForceProfile {
     PairForceProfile p;
     p.h = h;
     if (name == "literal") { p.a = 0.125; p.a1 = 1.0; p.b = 0.125; p.a2 = 2.0; }
+    else if (name == "literal_core") { p.a = 2.0; p.a1 = 1.0; p.b = 0.125; p.a2 = 2.0; }
     else if (name == "repulsive_core") { p.a = 2.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
     else if (name == "attractive_only") { p.a = 1.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
     else if (name == "cosine") { p.cosine = true; }
