@@ -27,7 +27,6 @@ template <int D>
 class PairAccumulator {
 public:
   void reset(std::size_t n, int threads) {
-    n_ = n;
     buffers_.resize(static_cast<std::size_t>(threads));
     for (auto& b : buffers_) b.assign(n * D, 0.0);
   }
@@ -42,10 +41,7 @@ public:
       }
     }
   }
-  std::size_t size() const { return n_; }
-
 private:
-  std::size_t n_ = 0;
   std::vector<std::vector<double>> buffers_;
 };
 
