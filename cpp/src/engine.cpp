@@ -65,11 +65,7 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   cutoff_ = ph.h() + skin_;
   cohesion_ = ph.has_pair_force();
   if (cohesion_) {
-    pf_profile_ = PairForceProfile::named(ph.pair_force, ph.h());
-    if (ph.pair_force_A) pf_profile_.a = *ph.pair_force_A;
-    if (ph.pair_force_B) pf_profile_.b = *ph.pair_force_B;
-    if (ph.pair_force_h1) pf_profile_.a1 = *ph.pair_force_h1;
-    if (ph.pair_force_h2) pf_profile_.a2 = *ph.pair_force_h2;
+    pf_profile_ = PairForceProfile::from(ph);
     pf_cutoff_ = pf_profile_.range() + skin_;
   }
   ghost_cutoff_ = std::max(cutoff_, pf_cutoff_);
@@ -355,7 +351,7 @@ void Engine::compute_forces() {
     const double range = pf_profile_.range();
     const PairPositions fp{fluid_.x.data(), fluid_.y.data(), fluid_.z.data()};
     if (ph.s_ff > 0.0 && ff_pf_list_.pairs() > 0) {
-      PairForceTartakovsky ff{pf_profile_, ph.s_ff, fluid_.m.data(), fluid_.m.data()};
+      auto ff = cohesion_evaluator();
       pair_pass<3>(ff_pf_list_, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
     }
     if (ph.s_sf > 0.0 && fw_pf_list_.pairs() > 0) {
@@ -375,26 +371,23 @@ void Engine::compute_forces() {
 }
 
 Engine::Virial Engine::virial() const {
-  // Pressure force on i from j: F = -m_i m_j (P_i/rho_i^2 + P_j/rho_j^2) (1/r dW/dr) r_ij.
-  // An owned-ghost pair is listed from both owned sides: weight 1/2 each.
+  // The force on i from j is m_i times the evaluator's out_i, so the virial uses the same
+  // formulas as the time step. An owned-ghost pair is listed from both owned sides: weight 1/2.
   Virial v;
   const std::size_t nf = fluid_.n_owned();
-  auto tally = [&](const NeighborList& list, double cutoff, auto&& scalar, std::array<double, 3>& out) {
+  auto tally = [&](const NeighborList& list, double cutoff, const auto& eval, std::array<double, 3>& out) {
     for_each_listed_pair(list, fluid_, fluid_, cutoff,
                          [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
-      const double w = (j < nf ? 1.0 : 0.5) * scalar(i, j, std::sqrt(r2));   // F = w r_ij
-      out[0] += w * rx * rx;
-      out[1] += w * ry * ry;
-      out[2] += w * rz * rz;
+      double oi[3], oj[3];
+      eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
+      const double w = (j < nf ? 1.0 : 0.5) * fluid_.m[i];
+      out[0] += w * rx * oi[0];
+      out[1] += w * ry * oi[1];
+      out[2] += w * rz * oi[2];
     });
   };
-  tally(ff_list_, kernel_.h, [&](std::size_t i, std::size_t j, double r) {
-    return -fluid_.m[i] * fluid_.m[j] * (fluid_.p_over_rho2[i] + fluid_.p_over_rho2[j]) * kernel_.grad_over_r(r);
-  }, v.pressure);
-  if (cohesion_ && case_.physics.s_ff > 0.0)
-    tally(ff_pf_list_, pf_profile_.range(), [&](std::size_t, std::size_t, double r) {
-      return case_.physics.s_ff * pf_profile_.value(r) / r;
-    }, v.pair);
+  tally(ff_list_, kernel_.h, pressure_evaluator(), v.pressure);
+  if (cohesion_ && case_.physics.s_ff > 0.0) tally(ff_pf_list_, pf_profile_.range(), cohesion_evaluator(), v.pair);
   for (int c = 0; c < 3; ++c) {
     v.pressure[c] = comm_->sum(v.pressure[c]);
     v.pair[c] = comm_->sum(v.pair[c]);
@@ -406,14 +399,28 @@ std::vector<double> Engine::pair_virial_per_particle() const {
   const std::size_t nf = fluid_.n_owned();
   std::vector<double> w(nf, 0.0);
   if (!cohesion_ || case_.physics.s_ff <= 0.0) return w;
+  const auto eval = cohesion_evaluator();
   for_each_listed_pair(ff_pf_list_, fluid_, fluid_, pf_profile_.range(),
-                       [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
-    const double r = std::sqrt(r2);
-    const double half = 0.5 * case_.physics.s_ff * pf_profile_.value(r) * r;   // (1/2) r . F
+                       [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
+    double oi[3], oj[3];
+    eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
+    const double half = 0.5 * fluid_.m[i] * (rx * oi[0] + ry * oi[1] + rz * oi[2]);   // (1/2) r . F
     w[i] += half;
     if (j < nf) w[j] += half;
   });
   return w;
+}
+
+PressureViscosity<true, false> Engine::pressure_evaluator() const {
+  return {kernel_,
+          {fluid_.vex.data(), fluid_.vey.data(), fluid_.vez.data(), fluid_.inv_rho.data(), fluid_.p_over_rho2.data(),
+           fluid_.m.data()},
+          {fluid_.vex.data(), fluid_.vey.data(), fluid_.vez.data(), fluid_.inv_rho.data(), fluid_.p_over_rho2.data(),
+           fluid_.m.data()}};
+}
+
+PairForceTartakovsky Engine::cohesion_evaluator() const {
+  return {pf_profile_, case_.physics.s_ff, fluid_.m.data(), fluid_.m.data()};
 }
 
 std::array<double, 2> Engine::pair_force_estimates() const {
@@ -599,14 +606,12 @@ std::int64_t Engine::apply_bounce_back() {
     fluid_.y[i] += dd * ny;
     fluid_.z[i] += dd * nz;
     // No velocity into the wall: drop the inward normal component (of v and of v_est).
-    const double vn = fluid_.vx[i] * nx + fluid_.vy[i] * ny + fluid_.vz[i] * nz;
-    if (vn < 0.0) {
-      fluid_.vx[i] -= vn * nx; fluid_.vy[i] -= vn * ny; fluid_.vz[i] -= vn * nz;
-    }
-    const double ven = fluid_.vex[i] * nx + fluid_.vey[i] * ny + fluid_.vez[i] * nz;
-    if (ven < 0.0) {
-      fluid_.vex[i] -= ven * nx; fluid_.vey[i] -= ven * ny; fluid_.vez[i] -= ven * nz;
-    }
+    auto drop_inward = [&](double& ux, double& uy, double& uz) {
+      const double un = ux * nx + uy * ny + uz * nz;
+      if (un < 0.0) { ux -= un * nx; uy -= un * ny; uz -= un * nz; }
+    };
+    drop_inward(fluid_.vx[i], fluid_.vy[i], fluid_.vz[i]);
+    drop_inward(fluid_.vex[i], fluid_.vey[i], fluid_.vez[i]);
     const double dx = fluid_.x[i] - x_at_build_[i], dy = fluid_.y[i] - y_at_build_[i], dz = fluid_.z[i] - z_at_build_[i];
     max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
     ++moved;

@@ -27,6 +27,7 @@
 #include "fracsph/physics/eos_tait.hpp"
 #include "fracsph/physics/pair_force_tartakovsky.hpp"
 #include "fracsph/physics/pair_loop.hpp"
+#include "fracsph/physics/pressure_viscosity.hpp"
 
 namespace fracsph {
 
@@ -131,6 +132,9 @@ private:
   void maybe_output();
   void progress(bool force);
   void check_initial_spacing() const;
+  /// The time step's own evaluators, reused by the analyses (one formula for each force).
+  PressureViscosity<true, false> pressure_evaluator() const;
+  PairForceTartakovsky cohesion_evaluator() const;
 
   Case case_;
   std::shared_ptr<Communicator> comm_;

@@ -22,6 +22,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "fracsph/core/case.hpp"
+
 namespace fracsph {
 
 struct PairForceProfile {
@@ -38,6 +40,16 @@ struct PairForceProfile {
     else if (name == "attractive_only") { p.a = 1.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
     else if (name == "cosine") { p.cosine = true; }
     else throw std::invalid_argument("unknown pair-force profile '" + name + "'");
+    return p;
+  }
+
+  /// The profile a case asks for: physics.pair_force, then its A, B, h1/h, h2/h overrides.
+  static PairForceProfile from(const PhysicsParams& ph) {
+    PairForceProfile p = named(ph.pair_force, ph.h());
+    if (ph.pair_force_A) p.a = *ph.pair_force_A;
+    if (ph.pair_force_B) p.b = *ph.pair_force_B;
+    if (ph.pair_force_h1) p.a1 = *ph.pair_force_h1;
+    if (ph.pair_force_h2) p.a2 = *ph.pair_force_h2;
     return p;
   }
 
