@@ -45,6 +45,10 @@ public:
   }
 
 private:
+  /// f(first, last): the occupied cells [first, last) of each x-column around c (key order).
+  template <class F>
+  void for_each_neighbor_cell_run(const std::array<std::int64_t, 3>& c, F&& f) const;
+
   double cell_ = 1.0, inv_cell_ = 1.0;
   std::array<double, 3> origin_{0, 0, 0};
   std::vector<std::uint64_t> keys_;         // sorted keys of occupied cells
@@ -53,32 +57,29 @@ private:
 };
 
 template <class F>
-void CellGrid::for_each_neighbor_column(const std::array<std::int64_t, 3>& c, F&& f) const {
+void CellGrid::for_each_neighbor_cell_run(const std::array<std::int64_t, 3>& c, F&& f) const {
   for (std::int64_t dz = -1; dz <= 1; ++dz) {
     for (std::int64_t dy = -1; dy <= 1; ++dy) {
       const std::uint64_t k_lo = pack(c[0] - 1, c[1] + dy, c[2] + dz);
       const std::uint64_t k_hi = k_lo + 2;
-      auto it = std::lower_bound(keys_.begin(), keys_.end(), k_lo);
-      if (it == keys_.end() || *it > k_hi) continue;
-      auto first = static_cast<std::size_t>(it - keys_.begin());
+      auto first = static_cast<std::size_t>(std::lower_bound(keys_.begin(), keys_.end(), k_lo) - keys_.begin());
       std::size_t last = first;
-      while (last + 1 < keys_.size() && keys_[last + 1] <= k_hi) ++last;
-      f(Range{start_[first], start_[last + 1]});
+      while (last < keys_.size() && keys_[last] <= k_hi) ++last;
+      if (last > first) f(first, last);
     }
   }
 }
 
 template <class F>
+void CellGrid::for_each_neighbor_column(const std::array<std::int64_t, 3>& c, F&& f) const {
+  for_each_neighbor_cell_run(c, [&](std::size_t first, std::size_t last) { f(Range{start_[first], start_[last]}); });
+}
+
+template <class F>
 void CellGrid::for_each_neighbor_cell(const std::array<std::int64_t, 3>& c, F&& f) const {
-  for (std::int64_t dz = -1; dz <= 1; ++dz) {
-    for (std::int64_t dy = -1; dy <= 1; ++dy) {
-      const std::uint64_t k_lo = pack(c[0] - 1, c[1] + dy, c[2] + dz);
-      const std::uint64_t k_hi = k_lo + 2;
-      auto it = std::lower_bound(keys_.begin(), keys_.end(), k_lo);
-      for (auto m = static_cast<std::size_t>(it - keys_.begin()); m < keys_.size() && keys_[m] <= k_hi; ++m)
-        f(Range{start_[m], start_[m + 1]});
-    }
-  }
+  for_each_neighbor_cell_run(c, [&](std::size_t first, std::size_t last) {
+    for (std::size_t m = first; m < last; ++m) f(Range{start_[m], start_[m + 1]});
+  });
 }
 
 }  // namespace fracsph
