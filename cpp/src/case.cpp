@@ -51,6 +51,7 @@ const std::vector<SectionSpec>& schema() {
            {"rho_wall", KeyType::number, false, 0.0, 0, inf, false, true, "kg/m^3", "wall reference density; 0 means rho0"},
            {"bounce_back", KeyType::boolean, false, true, -inf, inf, true, true, "", "move fluid that penetrated a wall back out (Holmes et al. 2011; physics.md s4)"},
            {"bounce_back_beta", KeyType::number, false, 2.0, 0, 10, true, false, "1", "bounce-back distance factor beta: dd = beta dx (phi_s/0.5 - 1)"},
+           {"bounce_back_velocity", KeyType::string, false, "remove_inward", -inf, inf, true, true, "", "velocity into the wall at a bounce-back: remove_inward drops it (the wall absorbs that momentum), keep leaves it (a position-only move; momentum untouched)", "remove_inward,keep"},
            {"walls_in_density", KeyType::boolean, false, true, -inf, inf, true, true, "", "walls enter the fluid density sum and carry an EOS pressure"},
            {"pair_force", KeyType::string, false, "none", -inf, inf, true, true, "", "cohesion/adhesion pair-force profile (physics.md s3)", "none,literal,literal_core,repulsive_core,attractive_only,cosine"},
            {"pair_force_A", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override A of F/s = A w(r/h1) - B w(r/h2)"},
@@ -308,6 +309,7 @@ Case parse_case(const Json& document) {
   c.physics.walls_in_density = p["walls_in_density"];
   c.physics.bounce_back = p["bounce_back"];
   c.physics.bounce_back_beta = p["bounce_back_beta"];
+  c.physics.bounce_back_keep_velocity = p["bounce_back_velocity"].get<std::string>() == "keep";
   c.physics.surface_tension_hint = p["surface_tension_hint"];
   c.physics.pair_force = p["pair_force"].get<std::string>();
   c.physics.s_ff = p["s_ff"];

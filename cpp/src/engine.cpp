@@ -71,6 +71,7 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   ghost_cutoff_ = std::max(cutoff_, pf_cutoff_);
   quiet_ = case_.output.quiet;
   lattice_n0_ = lattice_number_density(kernel_, ph.dx);
+  phi_inside_ = half_space_number_density(kernel_, ph.dx, -0.5 * ph.dx) / lattice_n0_;
 
   std::uint64_t max_id = 0;
   for (std::size_t i = 0; i < init.size(); ++i) {
@@ -92,6 +93,7 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   setup_walls();
   rebuild_neighbors();
   check_initial_spacing();
+  check_initial_wall_overlap();
   if (cohesion_ && !quiet_ && comm_->rank() == 0) {
     const auto est = pair_force_estimates();
     std::fprintf(stderr,
@@ -523,10 +525,10 @@ void Engine::step() {
     for (std::size_t i = 0; i < nf; ++i) {
       const double v = std::sqrt(fluid_.vx[i] * fluid_.vx[i] + fluid_.vy[i] * fluid_.vy[i] + fluid_.vz[i] * fluid_.vz[i]);
       if (v * dt > jump_limit)
-        throw SimulationError({"too-fast", comm_->rank(), step_, time_, fluid_.id[i], "velocity", v,
-                               "moved " + fmt("%.3g", v * dt / kernel_.h) +
-                                   " h in one step (limit 0.5 h): dt = " + fmt("%.3e", dt) + " s is too large (" +
-                                   dt_limit_ + ")"});
+        stop_run({"too-fast", comm_->rank(), step_, time_, fluid_.id[i], "velocity", v,
+                  "moved " + fmt("%.3g", v * dt / kernel_.h) + " h in one step (limit 0.5 h): dt = " + fmt("%.3e", dt) +
+                      " s is too large (" + dt_limit_ + ")"},
+                 i);
     }
   }
   // NaN displacement compares false: a non-finite position also forces a rebuild, and
@@ -610,11 +612,29 @@ std::int64_t Engine::apply_bounce_back() {
       const double un = ux * nx + uy * ny + uz * nz;
       if (un < 0.0) { ux -= un * nx; uy -= un * ny; uz -= un * nz; }
     };
-    drop_inward(fluid_.vx[i], fluid_.vy[i], fluid_.vz[i]);
-    drop_inward(fluid_.vex[i], fluid_.vey[i], fluid_.vez[i]);
+    if (!ph.bounce_back_keep_velocity) {
+      drop_inward(fluid_.vx[i], fluid_.vy[i], fluid_.vz[i]);
+      drop_inward(fluid_.vex[i], fluid_.vey[i], fluid_.vez[i]);
+    }
     const double dx = fluid_.x[i] - x_at_build_[i], dy = fluid_.y[i] - y_at_build_[i], dz = fluid_.z[i] - z_at_build_[i];
     max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
     ++moved;
+    // Still deeper than 0.5 dx behind the wall surface after the move: the bounce-back could not
+    // get it out (an impact far faster than the time step allows). Stop instead of going on with
+    // fluid inside the wall.
+    double ns_after = 0.0;
+    for (std::uint32_t k = fw_list_.offset[i]; k < fw_list_.offset[i + 1]; ++k) {
+      const std::uint32_t j = fw_list_.index[k];
+      const double rx = fluid_.x[i] - active_.x[j], ry = fluid_.y[i] - active_.y[j], rz = fluid_.z[i] - active_.z[j];
+      const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
+      if (r < kernel_.h) ns_after += kernel_.w(r);
+    }
+    const double phi_after = ns_after / lattice_n0_;
+    if (phi_after > phi_inside_)
+      stop_run({"inside-wall", comm_->rank(), step_, time_, fluid_.id[i], "solid_fraction", phi_after,
+                "solid fraction " + fmt("%.3f", phi_after) + " after the bounce-back (" + fmt("%.3f", phi) +
+                    " before; " + fmt("%.3f", phi_inside_) + " is 0.5 dx behind a flat wall surface)"},
+               i);
   }
   const std::int64_t total = comm_->sum(moved);
   bounce_backs_ += total;
@@ -624,6 +644,35 @@ std::int64_t Engine::apply_bounce_back() {
     else fluid_.forward_kinematics();
   }
   return total;
+}
+
+void Engine::stop_run(GuardReport report, std::size_t fluid_index) {
+  if (fluid_index == static_cast<std::size_t>(-1)) throw SimulationError(std::move(report));
+  // Centre: the particle's position, or where it was at the last list build if that is not finite.
+  double c[3] = {fluid_.x[fluid_index], fluid_.y[fluid_index], fluid_.z[fluid_index]};
+  if (!(std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])))
+    c[0] = x_at_build_[fluid_index], c[1] = y_at_build_[fluid_index], c[2] = z_at_build_[fluid_index];
+  const double reach2 = (kernel_.h + skin_) * (kernel_.h + skin_);
+  auto near = [&](const ParticleStore& s, std::vector<std::size_t>& rows) {
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const double dx = s.x[k] - c[0], dy = s.y[k] - c[1], dz = s.z[k] - c[2];
+      if (dx * dx + dy * dy + dz * dz <= reach2 || (&s == &fluid_ && k == fluid_index)) rows.push_back(k);
+    }
+  };
+  std::vector<std::size_t> fluid_rows, wall_rows;
+  near(fluid_, fluid_rows);
+  near(active_, wall_rows);
+  const std::string dir = writer_ ? writer_->directory() : (case_.output.directory.empty() ? std::string(".") : case_.output.directory);
+  const std::string path = dir + "/fracsph-guard-rank" + std::to_string(report.rank) + "-step" + std::to_string(report.step) +
+                           "-id" + std::to_string(report.particle_id) + ".h5";
+  try {
+    write_guard_dump(path, fluid_, fluid_rows, active_, wall_rows, report, case_.source.dump());
+    report.detail += std::string(report.detail.empty() ? "" : "; ") + "dump " + path + " (" +
+                     std::to_string(fluid_rows.size()) + " fluid, " + std::to_string(wall_rows.size()) + " wall particles)";
+  } catch (const std::exception& e) {
+    report.detail += std::string(report.detail.empty() ? "" : "; ") + "no dump: " + e.what();
+  }
+  throw SimulationError(std::move(report));
 }
 
 void Engine::check_state() {
@@ -639,7 +688,7 @@ void Engine::check_state() {
     const auto& v = *f.v;
     for (std::size_t i = 0; i < nf; ++i) {
       if (!std::isfinite(v[i]))
-        throw SimulationError({"nonfinite", comm_->rank(), step_, time_, fluid_.id[i], f.name, v[i], ""});
+        stop_run({"nonfinite", comm_->rank(), step_, time_, fluid_.id[i], f.name, v[i], ""}, i);
     }
   }
   const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
@@ -649,8 +698,27 @@ void Engine::check_state() {
     const auto& c = *coord[a];
     for (std::size_t i = 0; i < nf; ++i)
       if (c[i] < d.lower[a] || c[i] >= d.upper[a])
-        throw SimulationError({"left-domain", comm_->rank(), step_, time_, fluid_.id[i], axis_names[a], c[i],
-                               "outside [" + fmt("%.6g", d.lower[a]) + ", " + fmt("%.6g", d.upper[a]) + ")"});
+        stop_run({"left-domain", comm_->rank(), step_, time_, fluid_.id[i], axis_names[a], c[i],
+                  "outside [" + fmt("%.6g", d.lower[a]) + ", " + fmt("%.6g", d.upper[a]) + ")"},
+                 i);
+  }
+}
+
+void Engine::check_initial_wall_overlap() {
+  // Fluid on the interstitial sites of a wall lattice passes the spacing check (0.87 dx from its
+  // nearest wall particles) but sits inside the wall: refuse it by its solid fraction instead.
+  std::vector<double> ns, gx, gy, gz;
+  wall_proximity(ns, gx, gy, gz);
+  for (std::size_t i = 0; i < ns.size(); ++i) {
+    const double phi = ns[i] / lattice_n0_;
+    if (phi > phi_inside_) {
+      std::ostringstream o;
+      o.precision(9);
+      o << "fluid particle id " << fluid_.id[i] << " at (" << fluid_.x[i] << ", " << fluid_.y[i] << ", " << fluid_.z[i]
+        << ") is inside a wall at t = 0: solid fraction " << phi << " > " << phi_inside_
+        << " (0.5 dx behind a flat wall surface); particles overlap the wall";
+      throw CaseError("particles.position", std::to_string(phi), "solid fraction <= " + std::to_string(phi_inside_), o.str());
+    }
   }
 }
 

@@ -24,20 +24,30 @@ namespace {
 const char* kUnits =
     "SI: position m, velocity m/s, density kg/m^3, pressure Pa, mass kg, time s; kind 0 fluid, 1 wall";
 
-void write_store(h5::File& f, const ParticleStore& s) {
-  const std::size_t n = s.n_owned();
+// Writes the store's fields with any of `flags` under `group`: every owned particle, or only
+// `rows` (a guard dump). One routine for frames, walls and dumps keeps the layout identical.
+void write_store(h5::File& f, const ParticleStore& s, const std::string& group = "/particles",
+                 const std::vector<std::size_t>* rows = nullptr, unsigned flags = ParticleStore::kOutput) {
+  const std::size_t n = rows ? rows->size() : s.n_owned();
+  auto row = [&](std::size_t k) { return rows ? (*rows)[k] : k; };
   std::vector<double> buf;
   for (const auto& field : ParticleStore::real_fields()) {
-    if (!(field.flags & ParticleStore::kOutput)) continue;
+    if (!(field.flags & flags)) continue;
     buf.resize(n * field.components);
     for (int c = 0; c < field.components; ++c) {
       const auto& a = s.*field.comp[c];
-      for (std::size_t i = 0; i < n; ++i) buf[i * field.components + c] = a[i];
+      for (std::size_t k = 0; k < n; ++k) buf[k * field.components + c] = a[row(k)];
     }
-    f.write(std::string("/particles/") + field.name, buf, n, field.components);
+    f.write(group + "/" + field.name, buf, n, field.components);
   }
-  f.write("/particles/id", std::vector<std::uint64_t>(s.id.begin(), s.id.begin() + static_cast<std::ptrdiff_t>(n)));
-  f.write("/particles/kind", std::vector<std::uint8_t>(s.kind.begin(), s.kind.begin() + static_cast<std::ptrdiff_t>(n)));
+  std::vector<std::uint64_t> id(n);
+  std::vector<std::uint8_t> kind(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    id[k] = s.id[row(k)];
+    kind[k] = s.kind[row(k)];
+  }
+  f.write(group + "/id", id);
+  f.write(group + "/kind", kind);
 }
 
 void common_attributes(h5::File& f, const std::string& case_json) {
@@ -143,6 +153,27 @@ void write_particles(const std::string& path, const InitialParticles& p, const s
       f.write("/particles/depth", p.depth, n, 1);
     }
     common_attributes(f, case_json);
+  });
+}
+
+void write_guard_dump(const std::string& path, const ParticleStore& fluid, const std::vector<std::size_t>& fluid_rows,
+                      const ParticleStore& walls, const std::vector<std::size_t>& wall_rows, const GuardReport& report,
+                      const std::string& case_json) {
+  h5::write_atomically(path, [&](h5::File& f) {
+    // Every real field (acceleration and the half-step velocity too): the state the guard saw.
+    const unsigned all = ParticleStore::kOutput | ParticleStore::kForward | ParticleStore::kCheckpoint;
+    f.group("/particles");
+    write_store(f, fluid, "/particles", &fluid_rows, all);
+    f.group("/walls");
+    write_store(f, walls, "/walls", &wall_rows, all);
+    common_attributes(f, case_json);
+    f.attribute("/", "guard_kind", report.kind);
+    f.attribute("/", "guard_line", report.line());
+    f.attribute("/", "step", report.step);
+    f.attribute("/", "time", report.time);
+    f.attribute("/", "particle_id", static_cast<std::int64_t>(report.particle_id));
+    f.attribute("/", "field", report.field);
+    f.attribute("/", "value", report.value);
   });
 }
 

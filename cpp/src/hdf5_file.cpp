@@ -116,14 +116,15 @@ void File::attribute(const std::string& object, const std::string& name, std::in
   if (a.id < 0 || H5Awrite(a.id, H5T_NATIVE_INT64, &v) < 0) fail("cannot write attribute " + name, path_);
 }
 void File::attribute(const std::string& object, const std::string& name, const std::string& v) {
+  // Variable-length UTF-8: h5py reads it back as str (a fixed-length string would come back as bytes).
   Handle obj{open_object(id_, object), H5Oclose};
   Handle type{H5Tcopy(H5T_C_S1), H5Tclose};
-  H5Tset_size(type.id, v.empty() ? 1 : v.size());
-  H5Tset_strpad(type.id, H5T_STR_NULLPAD);
+  H5Tset_size(type.id, H5T_VARIABLE);
+  H5Tset_cset(type.id, H5T_CSET_UTF8);
   Handle space{H5Screate(H5S_SCALAR), H5Sclose};
   Handle a{H5Acreate2(obj.id, name.c_str(), type.id, space.id, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
-  const char* data = v.empty() ? "" : v.data();
-  if (a.id < 0 || H5Awrite(a.id, type.id, data) < 0) fail("cannot write attribute " + name, path_);
+  const char* data = v.c_str();
+  if (a.id < 0 || H5Awrite(a.id, type.id, &data) < 0) fail("cannot write attribute " + name, path_);
 }
 
 bool File::has(const std::string& name) const {
@@ -147,7 +148,19 @@ std::string File::read_string_attribute(const std::string& object, const std::st
   Handle a{H5Aopen(obj.id, name.c_str(), H5P_DEFAULT), H5Aclose};
   if (a.id < 0) fail("missing attribute " + name, path_);
   Handle type{H5Aget_type(a.id), H5Tclose};
-  std::size_t n = H5Tget_size(type.id);
+  if (H5Tis_variable_str(type.id) > 0) {
+    // What fracsph writes: a variable-length string; HDF5 allocates it, we free it.
+    Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
+    H5Tset_size(mem.id, H5T_VARIABLE);
+    H5Tset_cset(mem.id, H5Tget_cset(type.id));
+    char* text = nullptr;
+    if (H5Aread(a.id, mem.id, &text) < 0) fail("cannot read attribute " + name, path_);
+    std::string out = text ? text : "";
+    Handle space{H5Aget_space(a.id), H5Sclose};
+    H5Dvlen_reclaim(mem.id, space.id, H5P_DEFAULT, &text);
+    return out;
+  }
+  std::size_t n = H5Tget_size(type.id);   // fixed-length (files written by other tools)
   std::string out(n, '\0');
   Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
   H5Tset_size(mem.id, n);

@@ -79,6 +79,11 @@ TEST_CASE("solid fraction against distance to a flat wall (physics.md section 4)
   REQUIRE(phi_at(0.0) == Approx(0.5).margin(0.03));
   REQUIRE(phi_at(-0.5 * dx) == Approx(0.709).margin(0.03));
   REQUIRE(phi_at(0.5 * dx) < 0.35);
+  // The guard's "inside" threshold: the laterally averaged half-space lattice agrees with the
+  // 3-layer sum at 0.5 dx inside (the 4th layer is 3 dx away), and is 1/2 at the surface.
+  REQUIRE(half_space_number_density(k, dx, 0.0) / n0 == Approx(0.5).margin(0.03));
+  REQUIRE(half_space_number_density(k, dx, -0.5 * dx) / n0 == Approx(phi_at(-0.5 * dx)).margin(0.02));
+  REQUIRE(half_space_number_density(k, dx, -1.5 * dx) / n0 > half_space_number_density(k, dx, -0.5 * dx) / n0);
 }
 
 TEST_CASE("bounce-back moves a penetrated particle out and never moves a bulk particle", "[walls]") {

@@ -79,6 +79,16 @@ def test_fluid_overlapping_a_wall_writes_nothing(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_fluid_on_the_interstitial_sites_of_a_wall_is_refused(tmp_path):
+    """0.87 dx from every wall particle passes the spacing check, but it is inside the wall."""
+    sim = sim_with_output(tmp_path)
+    sim.add_wall_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 5e-4))
+    sim.add_fluid_points([[1e-4, 1e-4, 2e-4]])     # the centre of a wall lattice cell
+    with pytest.raises(CaseError, match="inside a wall at t = 0"):
+        sim.run(steps=1)
+    assert not (tmp_path / "out").exists()
+
+
 def test_nan_position_is_refused(tmp_path):
     sim = sim_with_output(tmp_path)
     pts = np.array([[1e-4, 1e-4, 1e-4], [np.nan, 2e-4, 2e-4]])
@@ -154,12 +164,18 @@ def test_executable_reports_bad_input_with_exit_code_2(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path):
+def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path, monkeypatch):
     """A time step far above the stability limit: fracsph-run stops with exit code 3 and a
-    FRACSPH-ERROR line naming kind, step, time, particle and field; Python raises SimulationError."""
+    FRACSPH-ERROR line naming kind, step, time, particle and field; Python raises SimulationError.
+    Both write a dump of the offending particle and its neighbours (into the output folder, or the
+    working folder when the run has none)."""
     import os
     import subprocess
     import sys
+
+    import h5py
+
+    monkeypatch.chdir(tmp_path)
 
     def scene():
         sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(),
@@ -169,8 +185,16 @@ def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path):
 
     with pytest.raises(fracsph.SimulationError) as e:
         scene().run(steps=1000)
-    assert e.value.report["kind"] in ("too-fast", "nonfinite")
-    assert e.value.report["step"] >= 0
+    report = e.value.report
+    assert report["kind"] in ("too-fast", "nonfinite")
+    assert report["step"] >= 0
+    dumps = sorted(tmp_path.glob("fracsph-guard-*.h5"))
+    assert len(dumps) == 1 and str(dumps[0].name) in report["detail"]
+    with h5py.File(dumps[0], "r") as f:
+        assert f.attrs["guard_kind"] == report["kind"]
+        ids = f["particles/id"][:]
+        assert report["particle_id"] in ids and len(ids) > 1      # the particle and its neighbours
+        assert f["particles/acceleration"].shape == (len(ids), 3)
     path = scene().write_case(tmp_path / "c.json", steps=1000)
     exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
     r = subprocess.run([exe, path, "-o", str(tmp_path / "out")], capture_output=True, text=True)
@@ -179,3 +203,4 @@ def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path):
     assert len(lines) == 1
     for field in ("kind=", "rank=", "step=", "time=", "particle_id=", "field=", "value="):
         assert field in lines[0]
+    assert len(list((tmp_path / "out").glob("fracsph-guard-*.h5"))) == 1

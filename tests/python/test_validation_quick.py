@@ -24,9 +24,10 @@ def test_couette_coarse(tmp_path):
 def test_hydrostatic_coarse(tmp_path):
     rep = validation.run("hydrostatic", tmp_path, quick=True, plot=False)
     run = rep["runs"][0]
-    assert run["steps"] == 10000
-    assert run["error_rel"] < 0.08              # measured 0.028 at 10 layers
-    assert run["slope_over_rho_g"] == pytest.approx(1.0, abs=0.2)  # measured 1.01 at 10 layers
+    assert run["n_layers"] == 20 and run["steps"] == 10000
+    assert run["error_rel"] < 0.08              # measured 0.030 at 20 layers (0.006 at 40)
+    assert run["slope_over_rho_g"] == pytest.approx(1.0, abs=0.2)  # measured 1.06 at 20 layers
+    assert set(rep["bars_met"]) == {"bottom_pressure", "no_particle_inside_wall", "min_pair_distance"}
     assert run["particles_inside_wall"] == 0    # held by the bounce-back
     assert run["max_depth_below_surface_dx"] < 0.1
 

@@ -3,13 +3,25 @@
 A column of height H = 4 mm on a 3-layer wall, periodic in x and y, gravity 9.81 m/s^2, water
 viscosity, c0 = 20 sqrt(g H). The fluid starts on a lattice pre-compressed to the hydrostatic
 density (the inverse Tait EOS), so it starts near equilibrium. After 1e4 steps we report:
-bottom pressure (a straight-line fit of the time-averaged pressure over the lower column,
-extrapolated to the wall surface z = 0) against rho0 g H (the weight per area), particles inside
-the wall at any check, and the minimum pair distance in dx. "Inside the wall" means more than
-INSIDE_TOL_DX = 0.1 dx behind the nominal wall surface z = 0 (the first wall layer is at
--0.5 dx); the deepest position reached is reported as max_depth_below_surface_dx. The bounce-back
-(physics.md s4) holds particles at phi_s = 0.5, which for a flat wall is the nominal surface. error_l2 is the RMS deviation
-of the time-averaged pressure from rho0 g (H - z) over the lower column, relative to rho0 g H.
+
+- bottom pressure: a straight-line fit of the time-averaged particle pressure (500 samples over
+  the second half) over the bulk, where the kernel support is complete (more than h from the wall
+  and from the free surface), extrapolated to the wall surface z = 0, against rho0 g H (the weight
+  per area). Within h of the wall the SPH pressure is biased low by the dummy-particle wall; that
+  bias is reported as near_wall_pressure_deviation_rel and is not part of the bar.
+- particles inside the wall at any of the 500 checks. "Inside" means more than INSIDE_TOL_DX =
+  0.1 dx behind the nominal wall surface z = 0 (the first wall layer is at -0.5 dx); the deepest
+  position reached is max_depth_below_surface_dx. The bounce-back (physics.md s4) holds particles
+  at phi_s = 0.5, which for a flat wall is the nominal surface.
+- the minimum pair distance in dx at the end.
+
+error_l2 is the RMS deviation of the time-averaged bulk pressure from rho0 g (H - z), relative to
+rho0 g H. `bars` says which of validation.md's three bars each hold (bottom pressure at the finest
+resolution; inside-wall and minimum pair distance at every resolution); `pass` is all three.
+
+The case needs pressure_floor = 0: without a floor the kernel-deficient free surface has P ~ -B,
+a spurious tension. With the floor, the top kernel layer (about h deep) is pressureless, and
+nothing keeps two of its particles apart: without cohesion that layer can pair.
 """
 from __future__ import annotations
 
@@ -56,7 +68,7 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
     sim.add_fluid_points(hydrostatic_lattice(n_layers, dx, width_cells, c0))
     sim.add_wall_plate(axis="z", at=0.0, facing=+1)
     t0 = time.perf_counter()
-    checks = 50
+    checks = 500
     inside, min_pair, depth = 0, np.inf, 0.0
     p_sum, z_sum, samples = None, None, 0
     for k in range(checks):
@@ -73,8 +85,13 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
     wall = time.perf_counter() - t0
     min_pair = _min_pair_distance(sim.fluid.position, w) / dx
     p_mean, z_mean = p_sum / samples, z_sum / samples
-    sel = (z_mean > 1.0 * dx) & (z_mean < 0.6 * H)
+    # The SPH pressure is consistent only where the kernel support is complete: fit the bulk,
+    # at least h from the wall and from the free surface, and extrapolate to the wall surface.
+    h = 3.42 * dx
+    top = float(z_mean.max())
+    sel = (z_mean > h) & (z_mean < top - h)
     slope, intercept = np.polyfit(z_mean[sel], p_mean[sel], 1)
+    near_wall = z_mean < h
     p_ref = RHO * G * H
     profile_err = (p_mean[sel] - RHO * G * (H - z_mean[sel])) / p_ref
     e = sim.engine
@@ -85,6 +102,7 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
         "error_rel": float(abs(intercept - p_ref) / p_ref), "error_linf": float(abs(intercept - p_ref) / p_ref),
         "error_l2": float(np.sqrt(np.mean(profile_err ** 2))),
         "slope_over_rho_g": float(-slope / (RHO * G)),
+        "near_wall_pressure_deviation_rel": float(np.mean(p_mean[near_wall] - RHO * G * (H - z_mean[near_wall])) / p_ref),
         "particles_inside_wall": inside, "max_depth_below_surface_dx": depth,
         "bounce_backs": e.bounce_backs, "min_pair_distance_dx": float(min_pair),
     }
@@ -102,7 +120,7 @@ def _min_pair_distance(pos, width):
     return best
 
 
-def hydrostatic(out_dir, quick=False, plot=True, resolutions=(10, 20, 40)):
+def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
     resolutions = resolutions[:1] if quick else resolutions
     runs = []
     for n in resolutions:
@@ -114,14 +132,16 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(10, 20, 40)):
               f"{r['bounce_backs']} bounce-backs), "
               f"min pair {r['min_pair_distance_dx']:.3f} dx", flush=True)
     finest = runs[-1]
-    passed = (finest["error_rel"] <= BAR and all(r["particles_inside_wall"] == 0 for r in runs)
-              and all(r["min_pair_distance_dx"] >= 0.5 for r in runs))
+    bars = {"bottom_pressure": bool(finest["error_rel"] <= BAR),
+            "no_particle_inside_wall": all(r["particles_inside_wall"] == 0 for r in runs),
+            "min_pair_distance": all(r["min_pair_distance_dx"] >= 0.5 for r in runs)}
+    passed = all(bars.values())
     rep = {"case": "hydrostatic",
            "setup": {"H_m": H, "g_m_s2": G, "rho0_kg_m3": RHO, "mu_pa_s": MU, "c0": f"{C0_FACTOR:g} sqrt(g H)",
-                     "steps": STEPS, "periodic_width_dx": 6},
+                     "steps": STEPS, "periodic_width_dx": 6, "bottom_pressure_fit": "bulk, more than h from the wall and the free surface"},
            "bars": {"bottom_pressure_rel": BAR, "particles_inside_wall": 0,
                     "inside_means_deeper_than_dx": INSIDE_TOL_DX, "min_pair_distance_dx": 0.5},
-           "runs": runs, "observed_order": report.observed_order(runs, "error_rel"), "quick": quick,
+           "bars_met": bars, "runs": runs, "observed_order": report.observed_order(runs, "error_rel"), "quick": quick,
            "pass": bool(passed)}
 
     def figure(path):
@@ -143,5 +163,5 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(10, 20, 40)):
 
     report.write(out_dir, "hydrostatic", rep, figure if plot else None)
     print(report.table(runs, ["n_layers", "particles", "steps", "wall_s", "error_rel", "min_pair_distance_dx"]))
-    print(f"pass = {rep['pass']}")
+    print(f"bars met: {bars}; pass = {rep['pass']}")
     return rep

@@ -42,6 +42,7 @@ struct PhysicsParams {
   bool walls_in_density = true;     ///< walls enter the fluid density sum and carry an EOS pressure
   bool bounce_back = true;          ///< move fluid that penetrated a wall back out (physics.md s4)
   double bounce_back_beta = 2.0;    ///< dd = beta dx (phi_s / 0.5 - 1)
+  bool bounce_back_keep_velocity = false;  ///< true: position-only move (momentum untouched)
   double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
   /// Pair force (physics.md s3): "none", "literal" (default reading, range 2h), "literal_core"
   /// (the same plus a repulsive core of range h), "repulsive_core",

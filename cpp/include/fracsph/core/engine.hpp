@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "fracsph/core/case.hpp"
+#include "fracsph/core/errors.hpp"
 #include "fracsph/kernels/wendland_c2.hpp"
 #include "fracsph/neighbors/cell_grid.hpp"
 #include "fracsph/neighbors/neighbor_list.hpp"
@@ -129,9 +130,13 @@ private:
                       std::vector<double>& gz);
   double choose_dt();
   void check_state();
+  /// Writes the guard dump (particle `fluid_index` and everything within h + skin of it) and
+  /// throws the report, its detail naming the dump file. `fluid_index` npos: no dump.
+  [[noreturn]] void stop_run(GuardReport report, std::size_t fluid_index);
   void maybe_output();
   void progress(bool force);
   void check_initial_spacing() const;
+  void check_initial_wall_overlap();
   /// The time step's own evaluators, reused by the analyses (one formula for each force).
   PressureViscosity<true, false> pressure_evaluator() const;
   PairForceTartakovsky cohesion_evaluator() const;
@@ -159,6 +164,7 @@ private:
   PairAccumulator<3> acc_force_fluid_, acc_force_wall_;
   PairAccumulator<4> acc_proximity_, acc_proximity_unused_;
   double lattice_n0_ = 0.0;
+  double phi_inside_ = 1.0;   ///< solid fraction 0.5 dx behind a flat wall surface: "inside" (guard)
   std::int64_t bounce_backs_ = 0;
 
   double time_ = 0, dt_ = 0;

@@ -18,6 +18,7 @@ namespace fracsph {
 
 class ParticleStore;
 struct InitialParticles;
+struct GuardReport;
 
 class FrameWriter {
 public:
@@ -43,6 +44,12 @@ private:
 void write_particles(const std::string& path, const InitialParticles& p, const std::string& case_json);
 /// Reads a particle file written by write_particles or a frame (fluid and walls).
 InitialParticles read_particles(const std::string& path);
+
+/// A guard's dump file: the offending particle and its neighbours (fluid under /particles, walls
+/// under /walls, every field) with the guard's report as attributes. Written atomically.
+void write_guard_dump(const std::string& path, const ParticleStore& fluid, const std::vector<std::size_t>& fluid_rows,
+                      const ParticleStore& walls, const std::vector<std::size_t>& wall_rows, const GuardReport& report,
+                      const std::string& case_json);
 
 const char* version_string();
 

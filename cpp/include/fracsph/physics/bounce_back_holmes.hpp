@@ -46,4 +46,23 @@ inline double lattice_number_density(const WendlandC2& kernel, double dx) {
   return n;
 }
 
+/// Number density that a half-space simple cubic wall lattice (spacing dx, surface dx/2 above its
+/// first layer, as deep as the kernel reaches) gives at height z above its surface, averaged over
+/// a 4 x 4 grid of lateral offsets within one lattice cell. z = -dx/2 is half a spacing inside.
+inline double half_space_number_density(const WendlandC2& kernel, double dx, double z) {
+  const int reach = static_cast<int>(kernel.h / dx) + 2;
+  double total = 0.0;
+  for (int ox = 0; ox < 4; ++ox)
+    for (int oy = 0; oy < 4; ++oy) {
+      const double px = (ox + 0.5) * 0.25 * dx, py = (oy + 0.5) * 0.25 * dx;
+      for (int a = -reach; a <= reach; ++a)
+        for (int b = -reach; b <= reach; ++b)
+          for (int layer = 0; layer <= reach; ++layer) {
+            const double wx = a * dx - px, wy = b * dx - py, wz = -(layer + 0.5) * dx - z;
+            total += kernel.w(std::sqrt(wx * wx + wy * wy + wz * wz));
+          }
+    }
+  return total / 16.0;
+}
+
 }  // namespace fracsph
