@@ -166,6 +166,10 @@ PYBIND11_MODULE(_fracsph, m) {
       .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())
       .def("fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"))
       .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
+      .def("set_fluid_velocity", [](Engine& e, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
+        if (v.ndim() != 2 || v.shape(1) != 3) throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");
+        e.set_fluid_velocity(v.data(), static_cast<std::size_t>(v.shape(0)));
+      }, py::arg("velocity"), "Replaces every fluid velocity (store order, as fluid('velocity') returns it)")
       .def_property_readonly("time", &Engine::time)
       .def_property_readonly("dt", &Engine::dt)
       .def_property_readonly("step_count", &Engine::step_count)

@@ -53,7 +53,7 @@ const std::vector<SectionSpec>& schema() {
            {"bounce_back_beta", KeyType::number, false, 2.0, 0, 10, true, false, "1", "bounce-back distance factor beta: dd = beta dx (phi_s/0.5 - 1)"},
            {"bounce_back_velocity", KeyType::string, false, "remove_inward", -inf, inf, true, true, "", "velocity into the wall at a bounce-back: remove_inward drops it (the wall absorbs that momentum), keep leaves it (a position-only move; momentum untouched)", "remove_inward,keep"},
            {"walls_in_density", KeyType::boolean, false, true, -inf, inf, true, true, "", "walls enter the fluid density sum and carry an EOS pressure"},
-           {"pair_force", KeyType::string, false, "none", -inf, inf, true, true, "", "cohesion/adhesion pair-force profile (physics.md s3)", "none,literal,literal_core,repulsive_core,attractive_only,cosine"},
+           {"pair_force", KeyType::string, false, "literal_core", -inf, inf, true, true, "", "cohesion/adhesion pair-force profile (physics.md s3); acts only where s_ff or s_sf > 0. Default literal_core: the literal range-2h attraction plus a repulsive core of range h, the reading measured to hold drops and films (fracsph validate static-drop)", "none,literal,literal_core,repulsive_core,attractive_only,cosine"},
            {"pair_force_A", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override A of F/s = A w(r/h1) - B w(r/h2)"},
            {"pair_force_B", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override B"},
            {"pair_force_h1_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h1/h"},

@@ -60,7 +60,11 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   kernel_ = WendlandC2(ph.h());
   const double floor = ph.pressure_floor.value_or(-std::numeric_limits<double>::infinity());
   eos_fluid_ = EosTait(ph.rho0, ph.c0, ph.gamma, ph.p0, floor);
-  eos_wall_ = EosTait(ph.wall_rho0(), ph.c0, ph.gamma, ph.p0, floor);
+  // A wall's pressure is never a tension. Its surface layer has a half-empty kernel, so its
+  // summed density is ~40 % low and an unclamped Tait EOS gives P ~ -B: the wall would suck
+  // fluid into its lattice (measured: a drop on a dry wall drained through all 3 layers in 300
+  // steps). Walls push; attraction to walls is the pair force's job (s_sf).
+  eos_wall_ = EosTait(ph.wall_rho0(), ph.c0, ph.gamma, ph.p0, std::max(floor, 0.0));
   skin_ = case_.neighbors.skin_over_h * ph.h();
   cutoff_ = ph.h() + skin_;
   cohesion_ = ph.has_pair_force();
@@ -559,6 +563,23 @@ void Engine::step() {
   check_state();
   maybe_output();
   progress(false);
+}
+
+void Engine::set_fluid_velocity(const double* v, std::size_t n) {
+  if (n != fluid_.n_owned())
+    throw CaseError("velocity", std::to_string(n) + " rows", std::to_string(fluid_.n_owned()) + " rows",
+                    "set_fluid_velocity: " + std::to_string(n) + " rows given for " + std::to_string(fluid_.n_owned()) +
+                        " fluid particles");
+  for (std::size_t i = 0; i < 3 * n; ++i)
+    if (!std::isfinite(v[i]))
+      throw CaseError("velocity", std::to_string(v[i]), "finite", "set_fluid_velocity: row " + std::to_string(i / 3) +
+                                                                       " is not finite");
+  for (std::size_t i = 0; i < n; ++i) {
+    fluid_.vx[i] = fluid_.vex[i] = v[3 * i];
+    fluid_.vy[i] = fluid_.vey[i] = v[3 * i + 1];
+    fluid_.vz[i] = fluid_.vez[i] = v[3 * i + 2];
+  }
+  fluid_.forward_kinematics();
 }
 
 void Engine::wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,

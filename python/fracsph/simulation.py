@@ -247,6 +247,23 @@ class Simulation:
         e.finish_output()
         return self
 
+    def set_fluid_velocity(self, velocity):
+        """Replaces every fluid velocity [m/s], an (n, 3) array in the order `fluid.velocity`
+        returns (also the half-step estimate). The simulation must have started (run once)."""
+        if self._engine is None:
+            raise CaseError("set_fluid_velocity: the simulation has not started; give velocities to add_fluid_*",
+                            key="velocity", value="before the first run", allowed="after run()")
+        self._engine.set_fluid_velocity(np.asarray(velocity, float))
+
+    def relax(self, *, steps, every=10):
+        """Settles a scene: runs `steps` steps and removes all fluid velocity every `every` steps
+        (kinetic-energy damping; time advances). Use it to let a lattice start find its
+        equilibrium shape before measuring; returns self."""
+        for _ in range(max(1, steps // every)):
+            self.run(steps=every)
+            self.set_fluid_velocity(np.zeros((self._engine.n_fluid, 3)))
+        return self
+
     # ---- state -------------------------------------------------------------------------
     def _field(self, kind, name):
         if self._engine is not None:

@@ -123,3 +123,23 @@ def test_schema_lists_units_and_defaults():
     s = fracsph.schema()
     assert s["physics"]["h_over_dx"]["default"] == pytest.approx(3.42)
     assert s["physics"]["dx"]["unit"] == "m"
+
+
+def test_set_fluid_velocity_and_relax():
+    sim = fracsph.Simulation(physics=fracsph.Physics(dx=1e-4, rho0=1000.0, c0=0.1),
+                             domain=fracsph.Domain(lower=(0, 0, 0), upper=(1e-3,) * 3, periodic=(True,) * 3),
+                             output=fracsph.Output(quiet=True))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3,) * 3, velocity=(1e-3, 0, 0))
+    with pytest.raises(fracsph.CaseError, match="not started"):
+        sim.set_fluid_velocity(np.zeros((len(sim.fluid), 3)))
+    sim.run(steps=2)
+    n = sim.engine.n_fluid
+    with pytest.raises(fracsph.CaseError, match="rows"):
+        sim.set_fluid_velocity(np.zeros((n - 1, 3)))
+    with pytest.raises(fracsph.CaseError, match="finite"):
+        sim.set_fluid_velocity(np.full((n, 3), np.nan))
+    v = np.tile([0.0, 2e-3, 0.0], (n, 1))
+    sim.set_fluid_velocity(v)
+    assert np.array_equal(sim.fluid.velocity, v) and np.array_equal(sim.fluid.velocity_extrapolated, v)
+    sim.relax(steps=20, every=10)
+    assert np.all(sim.fluid.velocity == 0.0) and sim.step == 22

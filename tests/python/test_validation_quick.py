@@ -48,3 +48,44 @@ def test_slab_tension_of_the_literal_reading():
     assert 0.25 < r["sigma_measured"] < 0.45
     assert r["sigma_pair_part"] > 0 > r["sigma_pressure_part"]
     assert 1100 < r["equilibrium_density"] < 1300          # physics.md: about 1190
+
+
+def test_static_drop_default_profile_holds_its_arrangement(tmp_path):
+    rep = validation.run("static-drop", tmp_path, quick=True, plot=False)
+    run = rep["runs"][0]
+    assert run["profile"] == "literal_core" and run["status"] == "stable"
+    assert run["nn_p01_dx"] >= 0.5                 # measured 0.86 dx after 1000 + 500 steps
+    assert run["error_rel"] < 1.0                  # peak speed below the capillary speed
+    assert run["density_error_rel"] < 0.1          # measured 0.025
+
+
+def test_stability_table_stops_an_overlapping_drop_with_its_reason(tmp_path):
+    rep = validation.run("stability", tmp_path, quick=True, plot=False)
+    by = {r["case"]: r for r in rep["runs"]}
+    assert by["c0=1.5"]["status"] == "stable"
+    assert by["drop overlapping a wall"]["status"] == "stopped"
+    assert "inside a wall" in by["drop overlapping a wall"]["message"] or "overlap" in by["drop overlapping a wall"]["message"]
+    assert rep["pass"]
+
+
+def test_contact_angle_of_one_ratio():
+    """s_sf/s_ff = 0.3 (the paper's) gives about 82 deg after 1000 + 500 steps; a short run must be
+    a cap between full wetting and non-wetting, on the wall and not inside it."""
+    from fracsph.validation import wetting
+
+    r = wetting.run_ratio(0.3, relax_steps=300, free_steps=100)
+    assert r["status"] == "ran"
+    assert 50.0 < r["theta_deg"] < 130.0
+    assert r["nn_p01_dx"] >= 0.5
+
+
+def test_cap_angle_formula():
+    from fracsph.validation import wetting
+    import numpy as np
+
+    # A hemisphere of radius 1: height 1, volume 2 pi / 3 -> 90 deg; a cap of angle 60 deg.
+    assert wetting.cap_angle_deg(1.0, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-9)
+    R, th = 1.0, np.radians(60.0)
+    H = R * (1 - np.cos(th))
+    V = np.pi * H * H * (3 * R - H) / 3
+    assert wetting.cap_angle_deg(H, V) == pytest.approx(60.0, abs=1e-9)

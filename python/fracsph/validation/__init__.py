@@ -4,7 +4,7 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, hydrostatic, laplace, pairforce_map, slab
+from . import channel, drops, hydrostatic, laplace, pairforce_map, slab, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
@@ -13,6 +13,9 @@ CASES = {
     "slab": slab.slab,
     "laplace": laplace.laplace,
     "pair-force-map": pairforce_map.pairforce_map,
+    "static-drop": drops.static_drop,
+    "stability": drops.stability,
+    "contact-angle": wetting.contact_angle,
 }
 
 

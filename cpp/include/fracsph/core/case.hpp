@@ -44,10 +44,12 @@ struct PhysicsParams {
   double bounce_back_beta = 2.0;    ///< dd = beta dx (phi_s / 0.5 - 1)
   bool bounce_back_keep_velocity = false;  ///< true: position-only move (momentum untouched)
   double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
-  /// Pair force (physics.md s3): "none", "literal" (default reading, range 2h), "literal_core"
-  /// (the same plus a repulsive core of range h), "repulsive_core",
+  /// Pair force (physics.md s3): "none", "literal" (physics.md's reading, range 2h),
+  /// "literal_core" (the same plus a repulsive core of range h; the default, because the literal
+  /// reading alone lets drops pair: fracsph validate static-drop), "repulsive_core",
   /// "attractive_only" (both range h) or "cosine" (Tartakovsky & Meakin 2005, range h).
-  std::string pair_force = "none";
+  /// Acts only where s_ff or s_sf > 0.
+  std::string pair_force = "literal_core";
   /// Overrides of the profile's A, B, h1/h, h2/h (F/s = A w(r/h1) - B w(r/h2)).
   std::optional<double> pair_force_A, pair_force_B, pair_force_h1, pair_force_h2;
   double s_ff = 0.0;                ///< fluid-fluid strength [N]

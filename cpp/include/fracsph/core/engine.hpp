@@ -80,6 +80,10 @@ public:
   std::int64_t step_count() const { return step_; }
   const std::string& dt_limit() const { return dt_limit_; }
   const ParticleStore& fluid() const { return fluid_; }
+  /// Replaces the velocity of every owned fluid particle (store order, n x 3, m/s); the half-step
+  /// velocity estimate is set to the same value. For initial conditions and relaxation (settling
+  /// a scene by removing its kinetic energy); positions, densities and forces are untouched.
+  void set_fluid_velocity(const double* v, std::size_t n);
   const ParticleStore& walls() const { return walls_; }
   std::size_t active_walls() const { return active_.n_owned(); }
   const PhaseTimes& phase_times() const { return times_; }

@@ -1,0 +1,289 @@
+"""Free cohesive drops: the static-drop quality study and the stability table (issue 3).
+
+Both start from `free_drop`: a sphere of fluid on a lattice at the cohesive equilibrium density of
+its physics (fracsph.analysis.equilibrium_density), centred in a closed box with a margin of
+several kernel supports, no gravity unless a case adds it.
+
+Parameters follow the paper's low-res set (rho0 930 kg/m^3, c0 1.5 m/s, s_ff 3e-5 N at dx = 0.5
+mm) with s_ff scaled in proportion to dx: the pair-force tension scales as s_ff n^2 h^5 ~ s_ff/dx
+(physics.md s3, Fowler estimate), so s_ff ~ dx keeps sigma fixed across resolutions (the paper's
+two sets follow the same rule: 3e-5 at 0.5 mm, 6.5e-6 at 0.1 mm).
+
+static-drop: peak spurious speed, density error and nearest-neighbour distances of a drop at rest
+over 1e4 steps after 1000 steps of relaxation (velocities removed every 10 steps, so the lattice
+sphere settles into its shape first), three resolutions (R = 5, 7, 10 spacings of a 2.5 mm drop), every pair-force
+profile. The peak speed is the largest particle speed over the second half of the 1e4 steps (the
+first half is the decaying release transient; its peak is reported too). error_rel = peak speed /
+capillary speed sqrt(sigma_pair / (rho R)), sigma_pair being the
+start-up estimate (physics.md s3).
+
+stability: the default profile on stiff and extreme cases (c0 from 1.5 to 100 m/s, dt above its
+limit, sigma x 10, a drop thrown at a wall, a drop overlapping a wall): each ends `stable`,
+`unstable` (ran to the end but the arrangement collapsed or the energy grew) or `stopped` (a guard
+or an input check ended it with its message).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import Domain, Output, Physics, Simulation, Time
+from .. import analysis
+from ..errors import CaseError, SimulationError
+from . import report
+
+PROFILES = ("literal_core", "literal", "repulsive_core", "attractive_only", "cosine")
+LOW_RES = dict(dx=5e-4, rho0=930.0, rho_wall=1000.0, c0=1.5, s_ff=3.0e-5, s_sf=8.0e-6)
+DROP_RADIUS = 2.5e-3
+RADIUS_CELLS = (5, 7, 10)
+STEPS = 10000
+RELAX_STEPS = 1000
+NN_BAR_DX = 0.5
+
+
+def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **overrides):
+    """The paper's low-res set at spacing dx (s_ff, s_sf scaled by dx / 0.5 mm and by s_factor)."""
+    scale = dx / LOW_RES["dx"] * s_factor
+    kw = dict(dx=dx, rho0=LOW_RES["rho0"], rho_wall=LOW_RES["rho_wall"], c0=LOW_RES["c0"], mu=1e-3, pair_force=profile,
+              s_ff=LOW_RES["s_ff"] * scale, s_sf=LOW_RES["s_sf"] * scale)
+    kw.update(overrides)
+    return Physics(**kw)
+
+
+def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
+              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0)):
+    """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
+    `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall)."""
+    eq = analysis.equilibrium_density(physics)
+    a = eq["spacing"]
+    h = 3.42 * float(physics.get("dx"))
+    half = radius + margin_h * h
+    lower = [-half, -half, -half]
+    upper = [half, half, half]
+    if wall_below is not None:
+        lower[2] = -(radius + wall_below) - 4 * float(physics.get("dx"))
+    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper)), output=Output(quiet=True))
+    if time_section is not None:
+        kw["time"] = time_section
+    sim = Simulation(**kw)
+    sim.add_fluid_sphere(center=tuple(center_offset), radius=radius, spacing=a, velocity=velocity)
+    if wall_below is not None:
+        sim.add_wall_plate(axis="z", at=-(radius + wall_below), facing=+1)
+    return sim, eq
+
+
+def _kinetic(sim):
+    v = sim.fluid.velocity
+    return float(0.5 * np.sum(sim.fluid.mass * np.sum(v * v, axis=1)))
+
+
+def observe(sim, eq, steps, checks=50, relax_steps=0):
+    """Settles the drop for `relax_steps` (Simulation.relax: the lattice sphere finds its shape),
+    then runs `steps` in `checks` chunks; returns the drop's figures over those steps (peak speed,
+    density error, kinetic energy series, nearest-neighbour distances in dx)."""
+    dx = float(sim.physics.get("dx"))
+    if relax_steps:
+        sim.relax(steps=relax_steps, every=10)
+    peaks, dens_err, ke = [], 0.0, []
+    chunk = max(1, steps // checks)
+    done = 0
+    t0 = time.perf_counter()
+    while done < steps:
+        n = min(chunk, steps - done)
+        sim.run(steps=n)
+        done += n
+        v = np.linalg.norm(sim.fluid.velocity, axis=1)
+        peaks.append(float(v.max()))
+        pos = sim.fluid.position
+        rr = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
+        core = rr < 0.5 * np.percentile(rr, 99)
+        if core.any():
+            dens_err = max(dens_err, float(abs(sim.fluid.density[core].mean() - eq["density"]) / eq["density"]))
+        ke.append(_kinetic(sim))
+    wall = time.perf_counter() - t0
+    nn = analysis.nearest_neighbour_stats(sim.fluid.position)
+    # The release from relaxation starts a transient that decays; the spurious currents proper are
+    # what is left in the second half.
+    return {"wall_s": wall, "peak_speed_m_s": max(peaks[len(peaks) // 2:]), "peak_speed_whole_run_m_s": max(peaks),
+            "density_error_rel": dens_err,
+            "kinetic_energy_j": {"first": ke[0], "max": max(ke), "last": ke[-1]},
+            "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx}
+
+
+def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, **overrides):
+    dx = radius / radius_cells
+    physics = low_res_physics(dx, profile, **overrides)
+    row = {"profile": profile, "radius_cells": radius_cells, "dx": dx, "steps_asked": steps}
+    try:
+        sim, eq = free_drop(physics, radius)
+        est = sim.engine.pair_force_estimates()
+        row.update(particles=sim.engine.n_fluid, equilibrium_density=eq["density"],
+                   sigma_pair_estimate_n_m=est["sigma_pair_n_m"])
+        row.update(observe(sim, eq, steps, relax_steps=RELAX_STEPS))
+        row["steps"] = sim.engine.step_count - RELAX_STEPS
+        row["relax_steps"] = RELAX_STEPS
+        u_cap = np.sqrt(max(est["sigma_pair_n_m"], 1e-12) / (eq["density"] * radius))
+        row["capillary_speed_m_s"] = float(u_cap)
+        row["error_rel"] = row["peak_speed_m_s"] / float(u_cap)
+        row["status"] = "stable" if row["nn_p01_dx"] >= NN_BAR_DX else "unstable"
+    except (CaseError, SimulationError) as err:
+        row.update(status="stopped", message=str(err), steps=0, wall_s=0.0, particles=row.get("particles", 0))
+    return row
+
+
+def static_drop(out_dir, quick=False, plot=True, profiles=PROFILES):
+    steps = 500 if quick else STEPS
+    cells = RADIUS_CELLS[:1] if quick else RADIUS_CELLS
+    profiles = profiles[:1] if quick else profiles
+    runs = []
+    for prof in profiles:
+        for rc in cells:
+            r = run_static(prof, rc, steps)
+            runs.append(r)
+            if r["status"] == "stopped":
+                print(f"fracsph validate static-drop: {prof}, R = {rc} dx: stopped: {r['message']}", flush=True)
+                continue
+            print(f"fracsph validate static-drop: {prof}, R = {rc} dx, {r['particles']} particles, {r['steps']} steps, "
+                  f"{r['wall_s']:.1f} s: peak speed {r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the "
+                  f"capillary speed), density error {r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, "
+                  f"p01 {r['nn_p01_dx']:.2f} dx: {r['status']}", flush=True)
+    default = [r for r in runs if r["profile"] == profiles[0]]
+    passed = all(r["status"] == "stable" for r in default)
+    rep = {"case": "static-drop", "setup": {"radius_m": DROP_RADIUS, "steps": steps, "parameters": "low-res set, s ~ dx",
+                                            "gravity": False},
+           "bars": {"nn_p01_dx_at_least": NN_BAR_DX, "applies_to": profiles[0]},
+           "runs": runs, "quick": quick, "pass": bool(passed)}
+
+    def figure(path):
+        import matplotlib.pyplot as plt
+
+        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+        for prof in profiles:
+            rs = [r for r in runs if r["profile"] == prof and r["status"] != "stopped"]
+            if not rs:
+                continue
+            a.loglog([r["wall_s"] for r in rs], [max(r["error_rel"], 1e-9) for r in rs], "o-", label=prof)
+            b.plot([r["radius_cells"] for r in rs], [r["nn_p01_dx"] for r in rs], "o-", label=prof)
+        a.set_xlabel("wall time [s]")
+        a.set_ylabel("peak spurious speed / capillary speed")
+        a.set_title("static drop: error against run time")
+        b.axhline(NN_BAR_DX, color="k", lw=0.8)
+        b.set_xlabel("drop radius [spacings]")
+        b.set_ylabel("1st percentile nearest neighbour [dx]")
+        b.legend(fontsize=7)
+        report.save_figure(fig, path)
+
+    report.write(out_dir, "static-drop", rep, figure if plot else None)
+    print(f"pass = {rep['pass']}")
+    return rep
+
+
+# ---------------------------------------------------------------------------------------------
+# Stability table
+
+STAB_CELLS = 5
+STAB_STEPS = 2000
+STAB_RELAX = 500
+
+
+def _stable_dt(physics, radius):
+    """The adaptive step the engine chooses for this drop after one step (its stable limit)."""
+    sim, _ = free_drop(physics, radius)
+    sim.run(steps=1)
+    return sim.dt
+
+
+def _classify(row, ke_growth_bar=10.0):
+    grew = row["kinetic_energy_j"]["last"] > ke_growth_bar * max(row["kinetic_energy_j"]["first"], 1e-30)
+    collapsed = row["nn_p01_dx"] < NN_BAR_DX
+    row["energy_grew"] = bool(grew)
+    return "unstable" if (grew or collapsed) else "stable"
+
+
+def stability_case(name, steps=STAB_STEPS, profile="literal_core"):
+    """One row of the stability table."""
+    dx = DROP_RADIUS / STAB_CELLS
+    radius = DROP_RADIUS
+    row = {"case": name, "profile": profile, "dx": dx, "steps_asked": steps}
+    kw = {}
+    try:
+        if name.startswith("c0="):
+            physics = low_res_physics(dx, profile, c0=float(name[3:]))
+            sim, eq = free_drop(physics, radius)
+        elif name.startswith("dt="):
+            factor = float(name[3:].rstrip("x"))
+            physics = low_res_physics(dx, profile)
+            dt = factor * _stable_dt(physics, radius)
+            row["dt_s"] = dt
+            sim, eq = free_drop(physics, radius, time_section=Time(dt=dt))
+        elif name == "sigma x 10":
+            physics = low_res_physics(dx, profile, s_factor=10.0)
+            sim, eq = free_drop(physics, radius)
+        elif name == "0.1 mL drop thrown at a wall at 1 m/s":
+            radius = (3 * 1e-7 / (4 * np.pi)) ** (1 / 3)
+            physics = low_res_physics(dx, profile, body_force=(0.0, 0.0, -9.81))
+            sim, eq = free_drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=10.0)
+        elif name == "drop overlapping a wall":
+            physics = low_res_physics(dx, profile)
+            sim, eq = free_drop(physics, radius, wall_below=-0.5 * radius)
+        else:
+            raise ValueError(f"unknown stability case {name!r}")
+        row["particles"] = sim.engine.n_fluid
+        relax = 0 if "thrown" in name else STAB_RELAX
+        row["relax_steps"] = relax
+        row.update(observe(sim, eq, steps, checks=20, relax_steps=relax))
+        row["steps"] = sim.engine.step_count - relax
+        row["status"] = _classify(row)
+    except (CaseError, SimulationError) as err:
+        row.update(status="stopped", message=str(err), steps=row.get("steps", 0))
+    return row
+
+
+STABILITY_CASES = ("c0=1.5", "c0=4", "c0=20", "c0=100", "dt=1x", "dt=1.5x", "dt=2x", "sigma x 10",
+                   "0.1 mL drop thrown at a wall at 1 m/s", "drop overlapping a wall")
+
+
+def stability(out_dir, quick=False, plot=True):
+    cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
+    steps = 300 if quick else STAB_STEPS
+    runs = []
+    for name in cases:
+        r = stability_case(name, steps)
+        runs.append(r)
+        if r["status"] == "stopped":
+            print(f"fracsph validate stability: {name}: stopped: {r['message']}", flush=True)
+        else:
+            print(f"fracsph validate stability: {name}: {r['status']}, {r['steps']} steps, {r['wall_s']:.1f} s, "
+                  f"density error {r['density_error_rel']:.4f}, kinetic energy first/max/last "
+                  f"{r['kinetic_energy_j']['first']:.2e}/{r['kinetic_energy_j']['max']:.2e}/"
+                  f"{r['kinetic_energy_j']['last']:.2e} J, peak speed {r['peak_speed_m_s']:.3f} m/s, "
+                  f"p01 {r['nn_p01_dx']:.2f} dx", flush=True)
+    # Pass: nothing ends silently wrong. Every run is stable, or was stopped with a message that
+    # names what happened (a FRACSPH-ERROR guard line or an input error naming its key).
+    def clear(r):
+        return r["status"] == "stable" or (r["status"] == "stopped" and
+                                          ("FRACSPH-ERROR" in r["message"] or "particles." in r["message"]
+                                           or "overlap" in r["message"]))
+    passed = all(clear(r) for r in runs)
+    rep = {"case": "stability", "runs": runs, "quick": quick, "pass": bool(passed),
+           "setup": {"radius_m": DROP_RADIUS, "radius_cells": STAB_CELLS, "steps": steps, "parameters": "low-res set"}}
+
+    def figure(path):
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(9, 4))
+        names = [r["case"] for r in runs]
+        vals = [r.get("nn_p01_dx", 0.0) for r in runs]
+        colours = {"stable": "tab:green", "unstable": "tab:orange", "stopped": "tab:red"}
+        ax.bar(range(len(runs)), vals, color=[colours[r["status"]] for r in runs])
+        ax.set_xticks(range(len(runs)))
+        ax.set_xticklabels(names, rotation=30, ha="right", fontsize=7)
+        ax.axhline(NN_BAR_DX, color="k", lw=0.8)
+        ax.set_ylabel("1st percentile nearest neighbour [dx]")
+        ax.set_title("stability: green stable, orange unstable, red stopped (0: never ran)")
+        report.save_figure(fig, path)
+
+    report.write(out_dir, "stability", rep, figure if plot else None)
+    print(f"pass = {rep['pass']}")
+    return rep

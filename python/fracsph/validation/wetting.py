@@ -1,0 +1,143 @@
+"""Wetting: the contact angle of small sessile drops against s_sf / s_ff (physics.md s3, s4).
+
+A drop of radius 2.5 mm (5 lattice spacings at dx = 0.5 mm, the paper's low-res set) is placed
+half a spacing above a 3-layer wall with gravity; the Bond number rho g R^2 / sigma is below 0.3
+for the tensions this model gives, so the drop is a spherical cap. It is settled with
+Simulation.relax (velocities removed every 10 steps: the drop slides down its energy landscape to
+the static angle rather than ringing about it), then run free, and the angle is averaged over the
+free part. The angle comes from the cap's height H above the wall surface and its volume V
+(particle count x mass / equilibrium density), which needs no fit of the contact line:
+
+    V = (pi H / 6)(3 a^2 + H^2)  ->  base radius a,    tan(theta / 2) = H / a.
+
+H is the highest particle's height plus half a spacing (the drop surface lies half a spacing out).
+error_rel of a run says how far the drop is from the spherical cap the angle assumes: the base
+radius measured from the particles within one spacing of the wall (plus half a spacing) against
+the cap's a, |a_measured - a| / a. The table must fall monotonically with s_sf / s_ff (within 1
+degree of noise), and the ratio giving 65 degrees is interpolated from it.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import analysis
+from ..errors import CaseError, SimulationError
+from . import drops, report
+
+RATIOS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+RADIUS = 2.5e-3
+RELAX_STEPS = 2000
+FREE_STEPS = 1000
+THETA_TARGET = 65.0
+
+
+def cap_angle_deg(height, volume):
+    """Contact angle [deg] of a spherical cap of `height` and `volume`."""
+    a2 = (6.0 * volume / (np.pi * height) - height * height) / 3.0
+    if a2 <= 0:
+        return 180.0
+    return float(np.degrees(2.0 * np.arctan(height / np.sqrt(a2))))
+
+
+def measure_angle(sim, eq, wall_surface_z):
+    """(theta [deg], cap height [m], cap error): the angle from height and volume, and the
+    relative mismatch of the measured base radius against the cap's."""
+    pos = sim.fluid.position
+    spacing = eq["spacing"]
+    height = float(pos[:, 2].max()) + 0.5 * spacing - wall_surface_z
+    volume = len(pos) * float(sim.fluid.mass[0]) / eq["density"]
+    theta = cap_angle_deg(height, volume)
+    a2 = (6.0 * volume / (np.pi * height) - height * height) / 3.0
+    bottom = pos[:, 2] < wall_surface_z + spacing
+    centre = pos[:, :2].mean(axis=0)
+    if a2 <= 0 or not bottom.any():
+        return theta, height, 1.0
+    base = float(np.linalg.norm(pos[bottom, :2] - centre, axis=1).max()) + 0.5 * spacing
+    return theta, height, abs(base - np.sqrt(a2)) / np.sqrt(a2)
+
+
+def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
+              **overrides):
+    """One sessile drop at s_sf = ratio * s_ff; returns its row."""
+    base = drops.low_res_physics(dx, **overrides)
+    s_ff = float(base.get("s_ff"))
+    physics = drops.low_res_physics(dx, s_sf=ratio * s_ff, body_force=(0.0, 0.0, -9.81), **overrides)
+    gap = 0.5 * dx
+    row = {"ratio_s_sf_over_s_ff": ratio, "s_ff": s_ff, "s_sf": ratio * s_ff, "dx": dx}
+    t0 = time.perf_counter()
+    try:
+        sim, eq = drops.free_drop(physics, radius, wall_below=gap, margin_h=6.0)
+        surface = -(radius + gap)
+        sim.relax(steps=relax_steps, every=10)
+        angles, cap_err = [], []
+        chunk = max(1, free_steps // 10)
+        for _ in range(10):
+            sim.run(steps=chunk)
+            th, height, err = measure_angle(sim, eq, surface)
+            angles.append(th)
+            cap_err.append(err)
+        nn = analysis.nearest_neighbour_stats(sim.fluid.position)
+        est = sim.engine.pair_force_estimates()
+        bond = float(eq["density"] * 9.81 * radius ** 2 / max(est["sigma_pair_n_m"], 1e-12))
+        row.update(status="ran", particles=sim.engine.n_fluid + sim.engine.n_walls, fluid_particles=sim.engine.n_fluid,
+                   steps=sim.engine.step_count, theta_deg=float(np.mean(angles[len(angles) // 2:])),
+                   theta_std_deg=float(np.std(angles[len(angles) // 2:])), height_m=height,
+                   bond_pair_estimate=bond, error_rel=float(np.mean(cap_err[len(cap_err) // 2:])), nn_min_dx=nn["min"] / dx, nn_p01_dx=nn["p01"] / dx,
+                   bounce_backs=sim.engine.bounce_backs)
+    except (CaseError, SimulationError) as err:
+        row.update(status="stopped", message=str(err), steps=0)
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def ratio_for_angle(runs, theta=THETA_TARGET):
+    """s_sf / s_ff giving `theta` by linear interpolation in a table that falls with the ratio."""
+    pts = sorted((r["ratio_s_sf_over_s_ff"], r["theta_deg"]) for r in runs if r["status"] == "ran")
+    for (x0, t0), (x1, t1) in zip(pts, pts[1:]):
+        if (t0 - theta) * (t1 - theta) <= 0 and t0 != t1:
+            return float(x0 + (theta - t0) * (x1 - x0) / (t1 - t0))
+    return None
+
+
+def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
+    ratios = (0.3,) if quick else ratios
+    relax = 300 if quick else RELAX_STEPS
+    free = 100 if quick else FREE_STEPS
+    runs = []
+    for q in ratios:
+        r = run_ratio(q, relax_steps=relax, free_steps=free)
+        runs.append(r)
+        if r["status"] == "stopped":
+            print(f"fracsph validate contact-angle: s_sf/s_ff = {q:g}: stopped: {r['message']}", flush=True)
+        else:
+            print(f"fracsph validate contact-angle: s_sf/s_ff = {q:g}: theta = {r['theta_deg']:.1f} "
+                  f"+- {r['theta_std_deg']:.1f} deg, {r['fluid_particles']} fluid particles, {r['steps']} steps, "
+                  f"{r['wall_s']:.1f} s, cap error {r['error_rel']:.3f}, nn p01 {r['nn_p01_dx']:.2f} dx", flush=True)
+    ran = [r for r in runs if r["status"] == "ran"]
+    thetas = [r["theta_deg"] for r in ran]
+    monotone = len(ran) == len(runs) and all(b <= a + 1.0 for a, b in zip(thetas, thetas[1:]))  # 1 deg noise
+    q65 = ratio_for_angle(runs)
+    rep = {"case": "contact-angle", "setup": {"radius_m": RADIUS, "dx": drops.LOW_RES["dx"], "relax_steps": relax,
+                                              "free_steps": free, "gravity_m_s2": 9.81, "parameters": "low-res set"},
+           "runs": runs, "monotone": bool(monotone), "ratio_for_65_deg": q65, "quick": quick,
+           "pass": bool(monotone and (quick or q65 is not None))}
+    print(f"theta falls monotonically with s_sf/s_ff: {monotone}; s_sf/s_ff for {THETA_TARGET:g} deg: {q65}")
+
+    def figure(path):
+        import matplotlib.pyplot as plt
+
+        fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+        a.plot([r["ratio_s_sf_over_s_ff"] for r in ran], thetas, "o-")
+        a.axhline(THETA_TARGET, color="k", lw=0.8)
+        a.set_xlabel("s_sf / s_ff")
+        a.set_ylabel("contact angle [deg]")
+        a.set_title("spherical-cap angle of small sessile drops")
+        b.plot([r["wall_s"] for r in ran], [r["theta_std_deg"] for r in ran], "o")
+        b.set_xlabel("wall time [s]")
+        b.set_ylabel("angle fluctuation [deg]")
+        report.save_figure(fig, path)
+
+    report.write(out_dir, "contact-angle", rep, figure if plot else None)
+    return rep
