@@ -184,6 +184,10 @@ PYBIND11_MODULE(_fracsph, m) {
         auto v = e.pair_virial_per_particle();
         return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
       }, "(1/2) sum_j r_ij . F_ij of the pair force per fluid particle [J] (order of fluid('id'))")
+      .def("pressure_virial_per_particle", [](const Engine& e) {
+        auto v = e.pressure_virial_per_particle();
+        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+      }, "(1/2) sum_j r_ij . F_ij of the SPH pressure force per fluid particle [J] (order of fluid('id'))")
       .def("virial", [](const Engine& e) {
         auto v = e.virial();
         py::dict d;

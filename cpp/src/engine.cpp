@@ -401,12 +401,13 @@ Engine::Virial Engine::virial() const {
   return v;
 }
 
-std::vector<double> Engine::pair_virial_per_particle() const {
+template <class Eval>
+std::vector<double> Engine::per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const {
+  // Each owned particle's share of sum r_ij . F_ij: half of every pair it is in. A pair with a
+  // ghost is listed from both owned sides, so each side adds its half once.
   const std::size_t nf = fluid_.n_owned();
   std::vector<double> w(nf, 0.0);
-  if (!cohesion_ || case_.physics.s_ff <= 0.0) return w;
-  const auto eval = cohesion_evaluator();
-  for_each_listed_pair(ff_pf_list_, fluid_, fluid_, pf_profile_.range(),
+  for_each_listed_pair(list, fluid_, fluid_, cutoff,
                        [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
     double oi[3], oj[3];
     eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
@@ -415,6 +416,15 @@ std::vector<double> Engine::pair_virial_per_particle() const {
     if (j < nf) w[j] += half;
   });
   return w;
+}
+
+std::vector<double> Engine::pair_virial_per_particle() const {
+  if (!cohesion_ || case_.physics.s_ff <= 0.0) return std::vector<double>(fluid_.n_owned(), 0.0);
+  return per_particle_virial(ff_pf_list_, pf_profile_.range(), cohesion_evaluator());
+}
+
+std::vector<double> Engine::pressure_virial_per_particle() const {
+  return per_particle_virial(ff_list_, kernel_.h, pressure_evaluator());
 }
 
 PressureViscosity<true, false> Engine::pressure_evaluator() const {

@@ -4,6 +4,7 @@
     fracsph validate NAME [--out DIR] [--quick]       NAME: poiseuille, couette, hydrostatic, slab,
                                                       laplace, pair-force-map
     fracsph bench NAME [--json FILE]                  NAME: tank
+    fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 [--h-over-dx 3.42] [--json FILE] [--store NAME]
 Exit codes: 0 done, 2 bad input, 3 run-time guard, 1 anything else.
 """
 from __future__ import annotations
@@ -55,6 +56,35 @@ def _bench(args):
     return 0
 
 
+def _calibrate(args):
+    from . import calibration
+
+    res = calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
+                                profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
+                                film_steps=args.film_steps, drop_relax=args.drop_relax, drop_free=args.drop_free,
+                                max_iterations=args.max_iterations)
+    print(f"fracsph calibrate: dx = {args.dx:g} m, {args.pair_force}: s_ff = {res['s_ff']:.5e} N, "
+          f"s_sf = {res['s_sf']:.5e} N (s_sf/s_ff = {res['ratio_s_sf_over_s_ff']:.4f}); measured sigma = "
+          f"{res['sigma_measured']:.4f} N/m (target {args.sigma:g}), theta = {res['theta_measured']:.1f} deg "
+          f"(target {args.theta:g}); {res['wall_s']:.0f} s")
+    if args.json:
+        tmp = args.json + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(res, f, indent=2)
+            f.write("\n")
+        import os
+
+        os.replace(tmp, args.json)
+    if args.store:
+        path = calibration.store(args.store, res)
+        print(f"fracsph calibrate: stored as '{args.store}' at dx = {args.dx:g} m in {path}; use "
+              f"fracsph.Physics(**fracsph.calibrated('{args.store}', dx={args.dx:g}))")
+    ok = res["sigma_within_tolerance"] and res["theta_within_tolerance"]
+    if not ok:
+        print("fracsph calibrate: a target was not reached within its tolerance (see the lines above)", file=sys.stderr)
+    return 0 if ok else 4
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="fracsph", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -81,6 +111,22 @@ def main(argv=None):
     b.add_argument("--variants", default="plain",
                    help="tank variants, comma separated: plain, cohesion, idle_walls")
     b.set_defaults(func=_bench)
+    c = sub.add_parser("calibrate", help="find s_ff and s_sf for a surface tension and contact angle by simulation")
+    c.add_argument("--sigma", type=float, default=0.07, help="target surface tension [N/m]")
+    c.add_argument("--theta", type=float, default=65.0, help="target contact angle [deg]")
+    c.add_argument("--dx", type=float, default=5e-4, help="lattice spacing [m]")
+    c.add_argument("--h-over-dx", type=float, default=3.42)
+    c.add_argument("--pair-force", default="literal_core")
+    c.add_argument("--c0", type=float, default=1.5, help="speed of sound [m/s]")
+    c.add_argument("--rho0", type=float, default=930.0, help="fluid reference density [kg/m^3]")
+    c.add_argument("--rho-wall", type=float, default=1000.0, help="wall density [kg/m^3]")
+    c.add_argument("--film-steps", type=int, default=1500)
+    c.add_argument("--drop-relax", type=int, default=2000)
+    c.add_argument("--drop-free", type=int, default=1000)
+    c.add_argument("--max-iterations", type=int, default=6)
+    c.add_argument("--json", help="write s_ff, s_sf, sigma_measured, theta_measured (and the rest) to FILE")
+    c.add_argument("--store", metavar="NAME", help="store the result under NAME for fracsph.calibrated(NAME, dx=)")
+    c.set_defaults(func=_calibrate)
     args = p.parse_args(argv)
     try:
         return args.func(args)

@@ -3,8 +3,9 @@
 Drops of radius R = 8, 10, 12, 16 lattice spacings at the cohesive equilibrium density, in a
 periodic box large enough that no image interacts, no gravity. P_in is the mean mechanical
 pressure of the particles within R/2 of the centre of mass, averaged over the second half of the
-run: the EOS pressure plus the pair force's share of the local virial, (rho_i / 3 m_i) w_i. Outside
-is vacuum (P_out = 0). A straight-line fit of P_in against 1/R gives sigma = slope / 2; its
+run: each particle's share of the virial of the SPH pressure force and of the pair force,
+(rho_i / 3 m_i) (w_i^press + w_i^pair), the same forces the slab's Kirkwood-Buff sum counts. R is
+the equimolar radius (the sphere holding the drop's mass at its interior density). Outside is vacuum (P_out = 0). A straight-line fit of P_in against 1/R gives sigma = slope / 2; its
 intercept is the bulk pressure (about zero at the equilibrium density). The slab's Kirkwood-Buff
 sigma is the second measurement it must agree with (within 5 %).
 """
@@ -40,13 +41,17 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
             rr = np.sqrt(((pos - c) ** 2).sum(axis=1))
             r_drop = np.percentile(rr, 99)
             core = rr < 0.5 * r_drop
-            w = sim.engine.pair_virial_per_particle()
-            p_mech = sim.fluid.pressure + sim.fluid.density / (3 * sim.fluid.mass) * w
-            samples.append((float(p_mech[core].mean()), float(r_drop)))
+            e = sim.engine
+            w = e.pressure_virial_per_particle() + e.pair_virial_per_particle()
+            rho = sim.fluid.density
+            p_mech = rho / (3 * sim.fluid.mass) * w
+            # Equimolar radius: the sphere holding the drop's mass at its interior density.
+            r_equimolar = (3 * float(sim.fluid.mass.sum()) / (4 * np.pi * float(rho[core].mean()))) ** (1 / 3)
+            samples.append((float(p_mech[core].mean()), r_equimolar))
     wall = time.perf_counter() - t0
     e = sim.engine
     p_in = float(np.mean([s[0] for s in samples]))
-    r_eff = float(np.mean([s[1] for s in samples])) + 0.5 * a     # surface half a spacing out
+    r_eff = float(np.mean([s[1] for s in samples]))
     nn = analysis.nearest_neighbour_stats(sim.fluid.position)
     return {"set": set_name, "profile": profile, "s_factor": s_factor, "radius_cells": radius_cells,
             "radius_m": r_eff, "dx": p["dx"], "particles": e.n_fluid, "steps": e.step_count, "wall_s": wall,

@@ -36,14 +36,14 @@ def physics_for(set_name, profile="literal", s_factor=1.0, **overrides):
     return p, Physics(**kw)
 
 
-def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, thickness=16, **overrides):
-    """One film at the equilibrium density of its parameters."""
-    p, physics = physics_for(set_name, profile, s_factor, **overrides)
+def measure_film(physics, steps=2000, lateral=10, thickness=16):
+    """Kirkwood-Buff sigma of a film of `physics` at its equilibrium density (any dx)."""
+    dx = float(physics.get("dx"))
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     w = lateral * a
     t = thickness * a
-    margin = 12 * p["dx"] * 3.42
+    margin = 12 * dx * float(physics.get("h_over_dx") or 3.42)
     sim = Simulation(physics=physics,
                      domain=Domain(lower=(0, 0, -margin), upper=(w, w, t + margin), periodic=(True, True, False)),
                      output=Output(quiet=True))
@@ -61,8 +61,7 @@ def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, t
     nn = analysis.nearest_neighbour_stats(sim.fluid.position, periodic_lengths=(w, w, np.inf))
     e = sim.engine
     return {
-        "set": set_name, "profile": profile, "s_ff": p["s_ff"], "s_factor": s_factor, "dx": p["dx"],
-        "overrides": overrides,
+        "dx": dx, "s_ff": float(physics.get("s_ff")),
         "particles": e.n_fluid, "steps": e.step_count, "wall_s": wall,
         "equilibrium_density": eq["density"], "mean_density": float(np.mean(sim.fluid.density)),
         "sigma_measured": float(sig.mean()), "sigma_std": float(sig.std()),
@@ -70,9 +69,17 @@ def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, t
         "sigma_pair_part": float(np.mean([s["sigma_pair_part"] for s in samples])),
         "normal_stress_n_m": float(normal.mean()),
         "sigma_pair_estimate": e.pair_force_estimates()["sigma_pair_n_m"],
-        "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"],
-        "error_rel": float(abs(sig.mean() - SIGMA_PAPER) / SIGMA_PAPER),
+        "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx,
     }
+
+
+def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, thickness=16, **overrides):
+    """One film of a paper parameter set read with `profile`, at its equilibrium density."""
+    p, physics = physics_for(set_name, profile, s_factor, **overrides)
+    r = measure_film(physics, steps, lateral, thickness)
+    r.update({"set": set_name, "profile": profile, "s_factor": s_factor, "overrides": overrides,
+              "error_rel": float(abs(r["sigma_measured"] - SIGMA_PAPER) / SIGMA_PAPER)})
+    return r
 
 
 def slab(out_dir, quick=False, plot=True):

@@ -59,13 +59,16 @@ def measure_angle(sim, eq, wall_surface_z):
 
 
 def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
-              **overrides):
-    """One sessile drop at s_sf = ratio * s_ff; returns its row."""
+              gravity=9.81, **overrides):
+    """One sessile drop at s_sf = ratio * s_ff (gravity [m/s^2] along -z); returns its row.
+    `overrides` are Physics keywords (s_ff=..., c0=...) replacing the low-res set's."""
     base = drops.low_res_physics(dx, **overrides)
     s_ff = float(base.get("s_ff"))
-    physics = drops.low_res_physics(dx, s_sf=ratio * s_ff, body_force=(0.0, 0.0, -9.81), **overrides)
+    overrides = {k: v for k, v in overrides.items() if k != "s_sf"}
+    physics = drops.low_res_physics(dx, **{**overrides, "s_sf": ratio * s_ff, "body_force": (0.0, 0.0, -gravity)})
     gap = 0.5 * dx
-    row = {"ratio_s_sf_over_s_ff": ratio, "s_ff": s_ff, "s_sf": ratio * s_ff, "dx": dx}
+    row = {"ratio_s_sf_over_s_ff": ratio, "s_ff": s_ff, "s_sf": ratio * s_ff, "dx": dx, "gravity_m_s2": gravity,
+           "radius_m": radius}
     t0 = time.perf_counter()
     try:
         sim, eq = drops.free_drop(physics, radius, wall_below=gap, margin_h=6.0)
@@ -80,7 +83,7 @@ def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps
             cap_err.append(err)
         nn = analysis.nearest_neighbour_stats(sim.fluid.position)
         est = sim.engine.pair_force_estimates()
-        bond = float(eq["density"] * 9.81 * radius ** 2 / max(est["sigma_pair_n_m"], 1e-12))
+        bond = float(eq["density"] * gravity * radius ** 2 / max(est["sigma_pair_n_m"], 1e-12))
         row.update(status="ran", particles=sim.engine.n_fluid + sim.engine.n_walls, fluid_particles=sim.engine.n_fluid,
                    steps=sim.engine.step_count, theta_deg=float(np.mean(angles[len(angles) // 2:])),
                    theta_std_deg=float(np.std(angles[len(angles) // 2:])), height_m=height,

@@ -113,6 +113,9 @@ public:
   /// (rho_i / m_i) times a third of it is the pair force's contribution to the local pressure,
   /// so P_i + (rho_i / (3 m_i)) w_i is the mechanical pressure at i (physics.md s6, Laplace test).
   std::vector<double> pair_virial_per_particle() const;
+  /// The same for the SPH pressure force between fluid particles: (rho_i / 3 m_i) times it is the
+  /// particle's mechanical pressure from that force (about P_i in a full kernel).
+  std::vector<double> pressure_virial_per_particle() const;
   /// Pairs in the pair-force lists (0 without a pair force).
   std::size_t pair_force_pairs() const { return ff_pf_list_.pairs() + fw_pf_list_.pairs(); }
   /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.
@@ -133,6 +136,8 @@ private:
   void wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
                       std::vector<double>& gz);
   double choose_dt();
+  template <class Eval>
+  std::vector<double> per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const;
   void check_state();
   /// Writes the guard dump (particle `fluid_index` and everything within h + skin of it) and
   /// throws the report, its detail naming the dump file. `fluid_index` npos: no dump.

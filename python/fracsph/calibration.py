@@ -1,0 +1,203 @@
+"""Calibration of the pair-force strengths to a surface tension and a contact angle, by simulation.
+
+physics.md s3: the printed s_ff, s_sf give neither the paper's sigma nor its angle under any
+reading, so both are measured and fitted:
+
+1. s_ff to sigma: the Kirkwood-Buff tension of a film (validation.slab.measure_film). The pair
+   tension scales as s_ff n^2 h^5 (Fowler), so the first guess is s_ff proportional to dx and to
+   the target, from one reference measurement (literal_core: 0.198 N/m at the printed low-res
+   s_ff = 3e-5 N, dx = 0.5 mm); then proportional updates s <- s * target / sigma(s), and a secant
+   once two points exist, until sigma is within the tolerance (3 %).
+2. s_sf to theta, with that s_ff: the spherical-cap angle of a sessile drop of 6 spacings radius
+   without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio). theta
+   falls with q = s_sf/s_ff; cos(theta) is close to linear in q (measured slope about 1 at the
+   low-res set), so a secant in (q, cos theta) from q = 0.3, until theta is within 2 degrees.
+
+The result can be stored under a name and recalled in a script:
+
+    fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 --store water-pmma
+    phys = fracsph.Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
+
+Stored calibrations live in the user registry ($FRACSPH_CALIBRATIONS, else
+~/.local/share/fracsph/calibrations.json); fracsph ships its own in the package
+(fracsph/calibrations.json), which the user registry overrides entry by entry.
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import time
+
+from .errors import CaseError, SimulationError
+
+# literal_core at the printed low-res set (s_ff = 3e-5 N, dx = 0.5 mm, c0 = 1.5 m/s): Kirkwood-Buff
+# sigma 0.198 N/m over 3000 steps (fracsph validate slab). Only the first guess uses it.
+REFERENCE_SIGMA = {"literal_core": 0.198, "literal": 0.356, "repulsive_core": 0.105}
+REFERENCE_S_FF = 3.0e-5
+REFERENCE_DX = 5e-4
+DROP_CELLS = 6
+
+
+def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
+    from .validation import drops
+
+    return drops.low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff,
+                                 s_sf=s_sf)
+
+
+def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
+              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_relax=2000, drop_free=1000,
+              max_iterations=6, log=print):
+    """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
+    s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time."""
+    from .validation import slab, wetting
+
+    if not (0.0 < theta < 180.0):
+        raise CaseError(f"calibrate: theta = {theta!r} deg; allowed (0, 180)", key="theta", value=repr(theta),
+                        allowed="(0, 180) deg")
+    if not (sigma > 0.0):
+        raise CaseError(f"calibrate: sigma = {sigma!r} N/m; allowed > 0", key="sigma", value=repr(sigma),
+                        allowed="> 0 N/m")
+    if not (dx > 0.0):
+        raise CaseError(f"calibrate: dx = {dx!r} m; allowed > 0", key="dx", value=repr(dx), allowed="> 0 m")
+    t_start = time.perf_counter()
+    history = {"sigma": [], "theta": []}
+
+    # 1. s_ff -> sigma
+    s = REFERENCE_S_FF * (dx / REFERENCE_DX) * sigma / REFERENCE_SIGMA.get(profile, 0.2)
+    pts = []
+    film = None
+    for it in range(max_iterations):
+        phys = _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s, 0.0)
+        try:
+            film = slab.measure_film(phys, steps=film_steps)
+        except (CaseError, SimulationError) as err:
+            raise CaseError(f"calibrate: the film at s_ff = {s:.4e} N did not hold ({err}); try a larger c0",
+                            key="c0", value=repr(c0), allowed="a stiffer EOS") from err
+        got = film["sigma_measured"]
+        history["sigma"].append({"s_ff": s, "sigma": got, "sigma_std": film["sigma_std"], "nn_p01_dx": film["nn_p01_dx"],
+                                 "wall_s": film["wall_s"]})
+        log(f"fracsph calibrate: s_ff = {s:.4e} N -> sigma = {got:.4f} +- {film['sigma_std']:.4f} N/m "
+            f"(target {sigma:g}), film p01 {film['nn_p01_dx']:.2f} dx, {film['wall_s']:.1f} s")
+        pts.append((s, got))
+        if abs(got - sigma) <= sigma_tol * sigma:
+            break
+        if len(pts) >= 2 and pts[-1][1] != pts[-2][1]:
+            (s0, g0), (s1, g1) = pts[-2], pts[-1]
+            nxt = s1 + (sigma - g1) * (s1 - s0) / (g1 - g0)
+            s = nxt if nxt > 0 else s1 * sigma / max(g1, 1e-9)
+        else:
+            s = s * sigma / max(got, 1e-9) if got > 0 else s * 2.0
+    s_ff = pts[-1][0]
+    sigma_measured = pts[-1][1]
+    sigma_ok = abs(sigma_measured - sigma) <= sigma_tol * sigma
+
+    # 2. s_sf -> theta
+    target_cos = math.cos(math.radians(theta))
+    q = 0.3
+    qpts = []
+    drop = None
+    for it in range(max_iterations):
+        drop = wetting.run_ratio(q, dx=dx, relax_steps=drop_relax, free_steps=drop_free, radius=DROP_CELLS * dx,
+                                 gravity=0.0, s_ff=s_ff, c0=c0, rho0=rho0, rho_wall=rho_wall, h_over_dx=h_over_dx,
+                                 profile=profile)
+        if drop["status"] != "ran":
+            raise CaseError(f"calibrate: the sessile drop at s_sf/s_ff = {q:.3f} stopped: {drop.get('message')}",
+                            key="s_sf", value=repr(q * s_ff), allowed="a drop that holds")
+        got = drop["theta_deg"]
+        history["theta"].append({"ratio": q, "s_sf": q * s_ff, "theta_deg": got, "theta_std_deg": drop["theta_std_deg"],
+                                 "nn_p01_dx": drop["nn_p01_dx"], "wall_s": drop["wall_s"]})
+        log(f"fracsph calibrate: s_sf/s_ff = {q:.4f} -> theta = {got:.1f} +- {drop['theta_std_deg']:.1f} deg "
+            f"(target {theta:g}), drop p01 {drop['nn_p01_dx']:.2f} dx, {drop['wall_s']:.1f} s")
+        qpts.append((q, math.cos(math.radians(got))))
+        if abs(got - theta) <= theta_tol_deg:
+            break
+        if len(qpts) >= 2 and qpts[-1][1] != qpts[-2][1]:
+            (q0, c0_), (q1, c1) = qpts[-2], qpts[-1]
+            q = q1 + (target_cos - c1) * (q1 - q0) / (c1 - c0_)
+        else:
+            q = q + (target_cos - qpts[-1][1]) / 1.0       # measured d cos(theta) / dq ~ 1
+        q = min(max(q, 0.01), 3.0)
+    ratio = qpts[-1][0]
+    theta_measured = history["theta"][-1]["theta_deg"]
+    theta_ok = abs(theta_measured - theta) <= theta_tol_deg
+    result = {
+        "s_ff": s_ff, "s_sf": ratio * s_ff, "ratio_s_sf_over_s_ff": ratio,
+        "sigma_target": sigma, "sigma_measured": sigma_measured, "theta_target": theta, "theta_measured": theta_measured,
+        "sigma_within_tolerance": bool(sigma_ok), "theta_within_tolerance": bool(theta_ok),
+        "tolerances": {"sigma_rel": sigma_tol, "theta_deg": theta_tol_deg},
+        "film_p01_dx": film["nn_p01_dx"] if film else None, "drop_p01_dx": drop["nn_p01_dx"] if drop else None,
+        "physics": {"dx": dx, "h_over_dx": h_over_dx, "pair_force": profile, "c0": c0, "rho0": rho0,
+                    "rho_wall": rho_wall, "mu": 1e-3},
+        "evaluations": history, "wall_s": time.perf_counter() - t_start,
+        "date": datetime.date.today().isoformat(),
+    }
+    return result
+
+
+# ---- registry -------------------------------------------------------------------------------
+
+def _builtin_path():
+    return os.path.join(os.path.dirname(__file__), "calibrations.json")
+
+
+def user_registry_path():
+    return os.environ.get("FRACSPH_CALIBRATIONS") or os.path.join(
+        os.path.expanduser("~"), ".local", "share", "fracsph", "calibrations.json")
+
+
+def _load(path):
+    if not os.path.exists(path):
+        return {}
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError) as err:
+        raise CaseError(f"calibration registry {path}: unreadable ({err})", key="calibrations", value=path,
+                        allowed="a JSON file written by fracsph calibrate") from err
+    return data.get("calibrations", {})
+
+
+def _key(dx):
+    return f"{dx:.6g}"
+
+
+def store(name, result, path=None):
+    """Adds `result` (from calibrate) under `name` at its dx to the user registry (atomically)."""
+    path = path or user_registry_path()
+    entries = _load(path)
+    entries.setdefault(name, {})[_key(result["physics"]["dx"])] = result
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump({"calibrations": entries}, f, indent=2)
+        f.write("\n")
+    os.replace(tmp, path)
+    return path
+
+
+def available():
+    """{name: [dx, ...]} of every stored calibration (built-in and the user's)."""
+    out = {}
+    for src in (_load(_builtin_path()), _load(user_registry_path())):
+        for name, by_dx in src.items():
+            out.setdefault(name, set()).update(float(k) for k in by_dx)
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def calibrated(name, *, dx):
+    """Physics keywords of calibration `name` at spacing `dx` [m]: pass them to fracsph.Physics.
+    Raises CaseError naming what is stored when there is no such calibration."""
+    for src in (_load(user_registry_path()), _load(_builtin_path())):
+        entry = src.get(name, {}).get(_key(dx))
+        if entry is not None:
+            kw = dict(entry["physics"])
+            kw.update(s_ff=entry["s_ff"], s_sf=entry["s_sf"])
+            return kw
+    have = available()
+    raise CaseError(f"no calibration '{name}' at dx = {dx:g} m; stored: "
+                    + (", ".join(f"{k} at dx = {v}" for k, v in have.items()) or "none")
+                    + f". Make one: fracsph calibrate --dx {dx:g} --store {name}",
+                    key="calibration", value=f"{name}@{dx:g}", allowed=", ".join(have) or "none stored")

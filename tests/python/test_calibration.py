@@ -1,0 +1,47 @@
+"""Calibration: the search, its registry round trip and its refusals."""
+import json
+
+import pytest
+
+import fracsph
+from fracsph import CaseError, calibration
+
+
+def test_calibration_round_trip(tmp_path, monkeypatch):
+    """A short calibration (few steps, two iterations each) stores its result; the registry gives
+    back Physics keywords with the same s_ff and s_sf, and fracsph.Physics accepts them."""
+    monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "reg.json"))
+    lines = []
+    res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_relax=200, drop_free=100,
+                                max_iterations=2, log=lines.append)
+    assert len(res["evaluations"]["sigma"]) >= 1 and len(res["evaluations"]["theta"]) >= 1
+    assert res["s_ff"] > 0 and res["s_sf"] > 0
+    assert res["sigma_measured"] > 0 and 0 < res["theta_measured"] < 180
+    # The first guess scales the reference: within a factor 2 of the target after one film.
+    assert 0.035 < res["evaluations"]["sigma"][0]["sigma"] < 0.14
+    assert any("sigma =" in l for l in lines) and any("theta =" in l for l in lines)
+    path = calibration.store("test-water", res)
+    kw = fracsph.calibrated("test-water", dx=5e-4)
+    assert kw["s_ff"] == res["s_ff"] and kw["s_sf"] == res["s_sf"] and kw["pair_force"] == "literal_core"
+    fracsph.Physics(**kw)
+    assert json.load(open(path))["calibrations"]["test-water"]
+    assert "test-water" in calibration.available()
+
+
+def test_unknown_calibration_names_what_is_stored(tmp_path, monkeypatch):
+    monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "none.json"))
+    with pytest.raises(CaseError, match="no calibration 'nope' at dx = 0.0005"):
+        fracsph.calibrated("nope", dx=5e-4)
+
+
+@pytest.mark.parametrize("kw,key", [({"theta": 190.0}, "theta"), ({"sigma": -1.0}, "sigma"), ({"dx": 0.0}, "dx")])
+def test_calibrate_refuses_bad_targets(kw, key):
+    with pytest.raises(CaseError) as e:
+        calibration.calibrate(**kw)
+    assert e.value.key == key
+
+
+def test_cli_calibrate_rejects_a_bad_angle():
+    from fracsph.cli import main
+
+    assert main(["calibrate", "--theta", "200"]) == 2
