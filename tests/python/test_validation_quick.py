@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+import fracsph
 from fracsph import validation
 
 
@@ -89,3 +90,44 @@ def test_cap_angle_formula():
     H = R * (1 - np.cos(th))
     V = np.pi * H * H * (3 * R - H) / 3
     assert wetting.cap_angle_deg(H, V) == pytest.approx(60.0, abs=1e-9)
+
+
+def test_sessile_reference_and_initial_cap():
+    import numpy as np
+
+    from fracsph.validation import sessile
+
+    table = sessile.reference_table()
+    assert sessile.reference_height(table, 0.1, 65.0) == pytest.approx(2.3424e-3)
+    mid = sessile.reference_height(table, 0.1, 55.0)
+    assert mid == pytest.approx(0.5 * (1.7724e-3 + 2.3424e-3))
+    with pytest.raises(fracsph.CaseError, match="outside the reference table"):
+        sessile.reference_height(table, 0.1, 120.0)
+    a = 2.5e-4
+    pts, height, base = sessile.cap_points(0.05e-6, 65.0, a)
+    assert len(pts) * a ** 3 == pytest.approx(0.05e-6, rel=0.05)   # the lattice fills the cap's volume
+    assert pts[:, 2].min() > 0 and pts[:, 2].max() < height
+    assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
+
+
+def test_cap_angle_from_centroid_inverts_the_cap():
+    import numpy as np
+
+    from fracsph.validation import wetting
+
+    for th in (20.0, 65.0, 90.0, 140.0):
+        c = np.cos(np.radians(th))
+        R = 1.3e-3
+        V = np.pi * R ** 3 / 3 * (2 + c) * (1 - c) ** 2
+        zc = R * (3 * (1 + c) ** 2 / (4 * (2 + c)) - c)
+        assert wetting.cap_angle_from_centroid(zc, V) == pytest.approx(th, abs=1e-6)
+    # hemisphere: centroid at 3R/8
+    assert wetting.cap_angle_from_centroid(3 / 8, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-6)
+    # independent of the formula: a cap filled with lattice points, its centroid measured
+    from fracsph.validation import sessile
+
+    a = 1e-4
+    for th in (45.0, 65.0, 120.0):
+        pts, _, _ = sessile.cap_points(0.05e-6, th, a)
+        got = wetting.cap_angle_from_centroid(pts[:, 2].mean(), len(pts) * a ** 3)
+        assert got == pytest.approx(th, abs=1.5)

@@ -4,7 +4,7 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, drops, hydrostatic, laplace, pairforce_map, slab, wetting
+from . import channel, drops, hydrostatic, laplace, pairforce_map, sessile, slab, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
@@ -16,6 +16,7 @@ CASES = {
     "static-drop": drops.static_drop,
     "stability": drops.stability,
     "contact-angle": wetting.contact_angle,
+    "sessile": sessile.sessile,
 }
 
 

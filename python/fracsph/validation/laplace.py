@@ -1,6 +1,6 @@
 """Laplace test: free cohesive drops without gravity, P_in - P_out = 2 sigma / R (physics.md s6).
 
-Drops of radius R = 8, 10, 12, 16 lattice spacings at the cohesive equilibrium density, in a
+Drops of radius R = 8, 12, 16, 20 lattice spacings at the cohesive equilibrium density, in a
 periodic box large enough that no image interacts, no gravity. P_in is the mean mechanical
 pressure of the particles within R/2 of the centre of mass, averaged over the second half of the
 run: each particle's share of the virial of the SPH pressure force and of the pair force,
@@ -19,7 +19,7 @@ from .. import Domain, Output, Simulation
 from .. import analysis
 from . import report, slab
 
-RADII = (8, 10, 12, 16)
+RADII = (8, 12, 16, 20)
 
 
 def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, **overrides):
@@ -58,11 +58,11 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
             "pressure_inside_pa": p_in, "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"]}
 
 
-def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="literal", s_factor=1.0, **overrides):
+def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="literal_core", s_factor=1.0, **overrides):
     radii = RADII[:2] if quick else RADII
     runs = []
     for rc in radii:
-        r = run_one(set_name, rc, profile, s_factor, steps=200 if quick else 400, **overrides)
+        r = run_one(set_name, rc, profile, s_factor, steps=200 if quick else 600, **overrides)
         runs.append(r)
         print(f"fracsph validate laplace: R = {rc} spacings ({r['radius_m'] * 1e3:.3f} mm), {r['particles']} "
               f"particles: P_in = {r['pressure_inside_pa']:.2f} Pa, nn min {r['nn_min_dx']:.2f} dx, "
@@ -71,7 +71,7 @@ def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="litera
     p_in = np.array([r["pressure_inside_pa"] for r in runs])
     slope, intercept = np.polyfit(inv_r, p_in, 1)
     sigma = 0.5 * slope
-    kb = slab.run_one(set_name, profile, s_factor, steps=600 if quick else 2000, **overrides)
+    kb = slab.run_one(set_name, profile, s_factor, steps=600 if quick else 3000, **overrides)
     agree = abs(sigma - kb["sigma_measured"]) / abs(kb["sigma_measured"])
     for r in runs:
         r["error_rel"] = float(abs(r["pressure_inside_pa"] - (2 * kb["sigma_measured"] / r["radius_m"] + intercept))

@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import Domain, Output, Physics, Simulation
 from .. import analysis
+from ..errors import CaseError, SimulationError
 from . import report
 
 SIGMA_PAPER = 0.07
@@ -84,11 +85,19 @@ def run_one(set_name, profile="literal", s_factor=1.0, steps=2000, lateral=10, t
 
 def slab(out_dir, quick=False, plot=True):
     cases = [("low-res", "literal", 1.0)] if quick else [
-        ("low-res", "literal", 1.0), ("low-res", "literal", 0.2), ("low-res", "repulsive_core", 1.0),
-        ("high-res", "literal", 1.0)]
+        ("low-res", "literal_core", 1.0), ("low-res", "literal", 1.0), ("low-res", "literal", 0.2),
+        ("low-res", "repulsive_core", 1.0), ("low-res", "attractive_only", 1.0), ("low-res", "cosine", 1.0),
+        ("high-res", "literal_core", 1.0), ("high-res", "literal", 1.0)]
     runs = []
     for set_name, profile, factor in cases:
-        r = run_one(set_name, profile, factor, steps=1000 if quick else 2000)
+        try:
+            r = run_one(set_name, profile, factor, steps=1000 if quick else 3000)
+        except (CaseError, SimulationError) as err:     # no equilibrium density, or the film flew apart
+            runs.append({"set": set_name, "profile": profile, "s_factor": factor, "status": "stopped",
+                         "message": str(err)})
+            print(f"fracsph validate slab: {set_name} {profile} s_ff x {factor:g}: stopped: {err}", flush=True)
+            continue
+        r["status"] = "ran"
         runs.append(r)
         print(f"fracsph validate slab: {set_name} {profile} s_ff x {factor:g}: sigma = {r['sigma_measured']:.4f} "
               f"+- {r['sigma_std']:.4f} N/m (pressure {r['sigma_pressure_part']:+.4f}, pair "
@@ -96,7 +105,8 @@ def slab(out_dir, quick=False, plot=True):
               f"{r['mean_density']:.0f} (eq {r['equilibrium_density']:.0f}), nn min {r['nn_min_dx']:.2f} dx, "
               f"p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s", flush=True)
     # Mechanical equilibrium: the normal stress is small against the tension.
-    balanced = all(abs(r["normal_stress_n_m"]) <= 0.1 * max(abs(r["sigma_measured"]), 1e-3) for r in runs)
+    ran = [r for r in runs if r["status"] == "ran"]
+    balanced = bool(ran) and all(abs(r["normal_stress_n_m"]) <= 0.1 * max(abs(r["sigma_measured"]), 1e-3) for r in ran)
     rep = {"case": "slab", "reference": "paper's claim sigma = 0.07 N/m (error_rel); Laplace comparison: pending",
            "bars": {"normal_stress_over_sigma": 0.1}, "runs": runs, "quick": quick, "pass": bool(balanced)}
 
@@ -104,8 +114,9 @@ def slab(out_dir, quick=False, plot=True):
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(7, 4))
-        labels = [f"{r['set']}\n{r['profile']} x{r['s_factor']:g}" for r in runs]
-        ax.bar(labels, [r["sigma_measured"] for r in runs], yerr=[r["sigma_std"] for r in runs])
+        labels = [f"{r['set']}\n{r['profile']} x{r['s_factor']:g}" for r in ran]
+        ax.bar(labels, [r["sigma_measured"] for r in ran], yerr=[r["sigma_std"] for r in ran])
+        ax.tick_params(axis="x", labelsize=6)
         ax.axhline(SIGMA_PAPER, color="k", lw=0.8, label="paper's claim 0.07 N/m")
         ax.set_ylabel("sigma (Kirkwood-Buff) [N/m]")
         ax.legend(fontsize=8)

@@ -5,16 +5,16 @@ half a spacing above a 3-layer wall with gravity; the Bond number rho g R^2 / si
 for the tensions this model gives, so the drop is a spherical cap. It is settled with
 Simulation.relax (velocities removed every 10 steps: the drop slides down its energy landscape to
 the static angle rather than ringing about it), then run free, and the angle is averaged over the
-free part. The angle comes from the cap's height H above the wall surface and its volume V
-(particle count x mass / equilibrium density), which needs no fit of the contact line:
+free part. The angle comes from the height of the drop's centroid above the wall surface and its
+volume V (particle count x mass / equilibrium density): for a spherical cap of angle theta,
+z_c / V^(1/3) is a monotonic function of theta (cap_centroid_ratio), inverted by bisection. The
+centroid averages every particle, so the angle is not at the mercy of the single highest particle
+(an apex-height estimate fluctuated by +-12 deg on a 6-spacing drop).
 
-    V = (pi H / 6)(3 a^2 + H^2)  ->  base radius a,    tan(theta / 2) = H / a.
-
-H is the highest particle's height plus half a spacing (the drop surface lies half a spacing out).
-error_rel of a run says how far the drop is from the spherical cap the angle assumes: the base
-radius measured from the particles within one spacing of the wall (plus half a spacing) against
-the cap's a, |a_measured - a| / a. The table must fall monotonically with s_sf / s_ff (within 1
-degree of noise), and the ratio giving 65 degrees is interpolated from it.
+error_rel of a run says how far the drop is from the spherical cap the angle assumes: the apex
+height (highest particle plus half a spacing) against the height of the cap of that angle and
+volume. The table must fall monotonically with s_sf / s_ff (within 1 degree of noise), and the
+ratio giving 65 degrees is interpolated from it.
 """
 from __future__ import annotations
 
@@ -41,21 +41,47 @@ def cap_angle_deg(height, volume):
     return float(np.degrees(2.0 * np.arctan(height / np.sqrt(a2))))
 
 
+def cap_centroid_ratio(theta_deg):
+    """Centroid height above the base over V^(1/3) of a spherical cap of contact angle theta.
+    With c = cos(theta), sphere radius R: z_c / R = 3 (1 + c)^2 / (4 (2 + c)) - c and
+    V = (pi R^3 / 3)(2 + c)(1 - c)^2. It rises monotonically from 0 (a film) to 0.62 (a sphere)."""
+    c = np.cos(np.radians(theta_deg))
+    zc_over_r = 3 * (1 + c) ** 2 / (4 * (2 + c)) - c
+    v_over_r3 = np.pi / 3 * (2 + c) * (1 - c) ** 2
+    return zc_over_r / v_over_r3 ** (1 / 3)
+
+
+def cap_angle_from_centroid(centroid_height, volume):
+    """Contact angle [deg] of the spherical cap whose centroid is `centroid_height` above its base."""
+    target = centroid_height / volume ** (1 / 3)
+    lo, hi = 0.5, 179.5
+    if target <= cap_centroid_ratio(lo):
+        return lo
+    if target >= cap_centroid_ratio(hi):
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if cap_centroid_ratio(mid) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
 def measure_angle(sim, eq, wall_surface_z):
-    """(theta [deg], cap height [m], cap error): the angle from height and volume, and the
-    relative mismatch of the measured base radius against the cap's."""
+    """(theta [deg], apex height [m], cap error). theta comes from the centroid height of all the
+    particles and the drop's volume (a sum over every particle, so it is not at the mercy of the
+    single highest one); the cap error is the relative mismatch of the apex height (highest
+    particle plus half a spacing) against the height of the cap of that angle and volume."""
     pos = sim.fluid.position
     spacing = eq["spacing"]
-    height = float(pos[:, 2].max()) + 0.5 * spacing - wall_surface_z
     volume = len(pos) * float(sim.fluid.mass[0]) / eq["density"]
-    theta = cap_angle_deg(height, volume)
-    a2 = (6.0 * volume / (np.pi * height) - height * height) / 3.0
-    bottom = pos[:, 2] < wall_surface_z + spacing
-    centre = pos[:, :2].mean(axis=0)
-    if a2 <= 0 or not bottom.any():
-        return theta, height, 1.0
-    base = float(np.linalg.norm(pos[bottom, :2] - centre, axis=1).max()) + 0.5 * spacing
-    return theta, height, abs(base - np.sqrt(a2)) / np.sqrt(a2)
+    theta = cap_angle_from_centroid(float(pos[:, 2].mean()) - wall_surface_z, volume)
+    apex = float(pos[:, 2].max()) + 0.5 * spacing - wall_surface_z
+    c = np.cos(np.radians(theta))
+    radius = (3 * volume / (np.pi * (2 + c) * (1 - c) ** 2)) ** (1 / 3)
+    cap_height = radius * (1 - c)
+    return theta, apex, abs(apex - cap_height) / cap_height
 
 
 def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
@@ -75,8 +101,8 @@ def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps
         surface = -(radius + gap)
         sim.relax(steps=relax_steps, every=10)
         angles, cap_err = [], []
-        chunk = max(1, free_steps // 10)
-        for _ in range(10):
+        chunk = max(1, free_steps // 20)
+        for _ in range(20):
             sim.run(steps=chunk)
             th, height, err = measure_angle(sim, eq, surface)
             angles.append(th)

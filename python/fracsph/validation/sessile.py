@@ -1,0 +1,193 @@
+"""The paper's Fig. 2: apex heights of sessile drops from 0.005 to 2 mL on a horizontal wall.
+
+Each drop uses the calibrated parameters at its resolution (fracsph.calibrated(CALIBRATION, dx=),
+made by `fracsph calibrate --sigma 0.07 --theta 65 --dx DX --store water-pmma`), gravity 9.81
+m/s^2 and a 3-layer wall. It starts as the spherical cap of its volume at the calibrated angle
+(the zero-gravity shape, at the cohesive equilibrium density), is settled with Simulation.relax
+(velocities removed every 10 steps) while gravity flattens it, then runs free; the apex height
+(highest particle plus half a spacing, above the wall surface) is averaged over the free part.
+
+The reference is sessile_drop_heights.csv (a copy, shipped with the package, of the project's
+../shared/reference table: axisymmetric Young-Laplace, rho 930 kg/m^3, sigma 0.07 N/m), interpolated linearly in theta to the angle the calibration measured.
+error_rel = |H - H_ref| / H_ref; the bar is 5 % for every drop at the finer resolution. The plot is
+Fig. 2: height against volume with the puddle limit 2 lambda_c sin(theta / 2),
+lambda_c = sqrt(sigma / (rho g)).
+"""
+from __future__ import annotations
+
+import csv
+import os
+import time
+
+import numpy as np
+
+from .. import Domain, Output, Physics, Simulation
+from .. import analysis
+from ..calibration import calibrated, _load, _builtin_path, user_registry_path, _key
+from ..errors import CaseError, SimulationError
+from . import report
+
+CALIBRATION = "water-pmma"
+VOLUMES_ML = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
+RESOLUTIONS = (5e-4, 2.5e-4)
+RELAX_STEPS = 3000
+FREE_STEPS = 1000
+BAR = 0.05
+G = 9.81
+
+
+def reference_table(path=None):
+    """Rows of the reference CSV as dicts of floats."""
+    if path is None:
+        here = os.path.dirname(os.path.abspath(__file__))
+        candidates = [os.environ.get("FRACSPH_SESSILE_REFERENCE", ""), os.path.join(here, "sessile_drop_heights.csv")]
+        path = next((c for c in candidates if c and os.path.exists(c)), None)
+        if path is None:
+            raise CaseError("sessile: reference table sessile_drop_heights.csv not found; set "
+                            "FRACSPH_SESSILE_REFERENCE", key="FRACSPH_SESSILE_REFERENCE", value="unset",
+                            allowed="path of sessile_drop_heights.csv")
+    with open(path) as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def reference_height(table, volume_ml, theta_deg):
+    """Apex height [m] for `volume_ml` at `theta_deg`, interpolated linearly in theta between the
+    table's angles (the volumes must be in the table)."""
+    thetas = sorted({r["theta_deg"] for r in table})
+    if not thetas[0] <= theta_deg <= thetas[-1]:
+        raise CaseError(f"sessile: theta = {theta_deg:.1f} deg outside the reference table "
+                        f"[{thetas[0]:g}, {thetas[-1]:g}]", key="theta", value=f"{theta_deg:.1f}",
+                        allowed=f"[{thetas[0]:g}, {thetas[-1]:g}] deg")
+
+    def at(th):
+        rows = [r for r in table if r["theta_deg"] == th and abs(r["volume_mL"] - volume_ml) < 1e-12]
+        if not rows:
+            raise CaseError(f"sessile: no reference row for {volume_ml} mL at {th} deg", key="volume_mL",
+                            value=repr(volume_ml), allowed="the table's volumes")
+        return rows[0]["height_mm"] * 1e-3
+
+    lo = max(t for t in thetas if t <= theta_deg)
+    hi = min(t for t in thetas if t >= theta_deg)
+    if lo == hi:
+        return at(lo)
+    w = (theta_deg - lo) / (hi - lo)
+    return (1 - w) * at(lo) + w * at(hi)
+
+
+def calibration_entry(dx, name=CALIBRATION):
+    for src in (_load(user_registry_path()), _load(_builtin_path())):
+        e = src.get(name, {}).get(_key(dx))
+        if e is not None:
+            return e
+    calibrated(name, dx=dx)   # raises the CaseError that names what is stored
+
+
+def cap_points(volume, theta_deg, spacing):
+    """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
+    z = 0, axis along z; the lattice is centred on the axis."""
+    th = np.radians(theta_deg)
+    # V = (pi R^3 / 3)(2 + cos th)(1 - cos th)^2 for a cap of sphere radius R.
+    radius = (3 * volume / (np.pi * (2 + np.cos(th)) * (1 - np.cos(th)) ** 2)) ** (1 / 3)
+    centre_z = -radius * np.cos(th)
+    height = radius + centre_z
+    base = radius * np.sin(th) if theta_deg <= 90 else radius
+    n = int(np.ceil(base / spacing)) + 1
+    xs = (np.arange(-n, n + 1)) * spacing
+    zs = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
+    gx, gy, gz = np.meshgrid(xs, xs, zs, indexing="ij")
+    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    inside = (pts[:, 0] ** 2 + pts[:, 1] ** 2 + (pts[:, 2] - centre_z) ** 2 <= radius ** 2) & (pts[:, 2] > 0)
+    return pts[inside], height, base
+
+
+def run_drop(volume_ml, dx, relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, table=None, name=CALIBRATION):
+    entry = calibration_entry(dx, name)
+    kw = calibrated(name, dx=dx)
+    kw["body_force"] = (0.0, 0.0, -G)
+    physics = Physics(**kw)
+    theta = entry["theta_measured"]
+    table = table or reference_table()
+    h_ref = reference_height(table, volume_ml, theta)
+    row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref}
+    t0 = time.perf_counter()
+    try:
+        eq = analysis.equilibrium_density(physics)
+        a = eq["spacing"]
+        volume = volume_ml * 1e-6      # filled at the equilibrium spacing: the volume at that density
+        pts, h0, base0 = cap_points(volume, theta, a)
+        h = float(kw.get("h_over_dx", 3.42)) * dx
+        half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
+        top = h0 + 6 * h
+        sim = Simulation(physics=physics, domain=Domain(lower=(-half, -half, -4 * dx), upper=(half, half, top)),
+                         output=Output(quiet=True))
+        sim.add_fluid_points(pts)
+        sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+        sim.relax(steps=relax_steps, every=10)
+        heights = []
+        chunk = max(1, free_steps // 10)
+        for _ in range(10):
+            sim.run(steps=chunk)
+            heights.append(float(sim.fluid.position[:, 2].max()) + 0.5 * a)
+        hm = float(np.mean(heights[len(heights) // 2:]))
+        nn = analysis.nearest_neighbour_stats(sim.fluid.position)
+        row.update(status="ran", particles=sim.engine.n_fluid + sim.engine.n_walls, fluid_particles=sim.engine.n_fluid,
+                   active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
+                   height_std_m=float(np.std(heights[len(heights) // 2:])), start_height_m=h0,
+                   error_rel=float(abs(hm - h_ref) / h_ref), nn_p01_dx=nn["p01"] / dx)
+    except (CaseError, SimulationError) as err:
+        row.update(status="stopped", message=str(err), steps=0, error_rel=None)
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS):
+    if quick:
+        volumes, resolutions = (0.05,), (5e-4,)
+    table = reference_table()
+    runs = []
+    for dx in resolutions:
+        for v in volumes:
+            r = run_drop(v, dx, relax_steps=600 if quick else RELAX_STEPS, free_steps=200 if quick else FREE_STEPS,
+                         table=table)
+            runs.append(r)
+            if r["status"] == "stopped":
+                print(f"fracsph validate sessile: {v:g} mL at dx = {dx * 1e3:g} mm: stopped: {r['message']}", flush=True)
+            else:
+                print(f"fracsph validate sessile: {v:g} mL at dx = {dx * 1e3:g} mm: height {r['height_m'] * 1e3:.3f} mm "
+                      f"(reference {r['height_reference_m'] * 1e3:.3f} mm at {r['theta_calibrated_deg']:.1f} deg), "
+                      f"error {r['error_rel']:.3f}, {r['fluid_particles']} fluid particles, {r['steps']} steps, "
+                      f"{r['wall_s']:.0f} s", flush=True)
+    finest = min(resolutions)
+    fine = [r for r in runs if r["dx"] == finest]
+    passed = bool(fine) and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
+    rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
+           "setup": {"volumes_ml": list(volumes), "resolutions_m": list(resolutions), "relax_steps": RELAX_STEPS,
+                     "free_steps": FREE_STEPS, "gravity_m_s2": G},
+           "runs": runs, "quick": quick, "pass": passed}
+
+    def figure(path):
+        import matplotlib.pyplot as plt
+
+        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+        theta = next((r["theta_calibrated_deg"] for r in runs), 65.0)
+        vv = np.array(sorted({row["volume_mL"] for row in table}))
+        a.semilogx(vv, [reference_height(table, v, theta) * 1e3 for v in vv], "k-", label=f"Young-Laplace, {theta:.0f} deg")
+        lam = np.sqrt(0.07 / (930 * G))
+        a.axhline(2 * lam * np.sin(np.radians(theta) / 2) * 1e3, color="k", ls=":", label="puddle limit 2 lambda_c sin(theta/2)")
+        for dx in resolutions:
+            rs = [r for r in runs if r["dx"] == dx and r["status"] == "ran"]
+            a.semilogx([r["volume_ml"] for r in rs], [r["height_m"] * 1e3 for r in rs], "o", label=f"fracsph dx = {dx * 1e3:g} mm")
+            b.loglog([r["wall_s"] for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o", label=f"dx = {dx * 1e3:g} mm")
+        a.set_xlabel("drop volume [mL]")
+        a.set_ylabel("apex height [mm]")
+        a.set_title("sessile drops (paper Fig. 2)")
+        a.legend(fontsize=7)
+        b.axhline(BAR, color="k", lw=0.8)
+        b.set_xlabel("wall time [s]")
+        b.set_ylabel("|H - H_ref| / H_ref")
+        b.legend(fontsize=7)
+        report.save_figure(fig, path)
+
+    report.write(out_dir, "sessile", rep, figure if plot else None)
+    print(f"pass = {rep['pass']}")
+    return rep
