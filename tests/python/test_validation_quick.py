@@ -11,7 +11,7 @@ def test_poiseuille_coarse(tmp_path):
     rep = validation.run("poiseuille", tmp_path, quick=True, plot=False)
     run = rep["runs"][0]
     assert run["n_across"] == 10
-    assert run["error_linf"] < 0.08            # measured 0.046 at 10 across (0.011 at 40)
+    assert run["error_linf"] < 0.08            # measured 0.035 at 10 across (0.0059 at 40)
     assert max(run["error_linf_at"].values()) < 0.08
     saved = json.load(open(tmp_path / "poiseuille.json"))
     assert saved["runs"][0]["steps"] == run["steps"] and "pass" in saved
@@ -19,7 +19,7 @@ def test_poiseuille_coarse(tmp_path):
 
 def test_couette_coarse(tmp_path):
     rep = validation.run("couette", tmp_path, quick=True, plot=False)
-    assert rep["runs"][0]["error_linf"] < 0.15  # measured 0.094 at 10 across (0.0065 at 40)
+    assert rep["runs"][0]["error_linf"] < 0.05  # measured 0.0097 at 10 across (0.0028 at 40)
 
 
 def test_hydrostatic_coarse(tmp_path):

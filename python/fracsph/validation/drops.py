@@ -34,6 +34,11 @@ from ..errors import CaseError, SimulationError
 from . import report
 
 PROFILES = ("literal_core", "literal", "repulsive_core", "attractive_only", "cosine")
+# (profile, s_ff factor on the printed low-res value): every profile at the printed strength, and
+# the two range-2h readings at the strength that gives sigma ~ 0.07 N/m (literal_core: 0.271 from
+# fracsph calibrate at dx = 0.5 mm; literal: 0.25, from its Kirkwood-Buff sigma 0.057 N/m at 0.2).
+STATIC_ROWS = (("literal_core", 1.0), ("literal_core", 0.271), ("literal", 1.0), ("literal", 0.25),
+               ("repulsive_core", 1.0), ("attractive_only", 1.0), ("cosine", 1.0))
 LOW_RES = dict(dx=5e-4, rho0=930.0, rho_wall=1000.0, c0=1.5, s_ff=3.0e-5, s_sf=8.0e-6)
 DROP_RADIUS = 2.5e-3
 RADIUS_CELLS = (5, 7, 10)
@@ -111,10 +116,10 @@ def observe(sim, eq, steps, checks=50, relax_steps=0):
             "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx}
 
 
-def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, **overrides):
+def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=1.0, **overrides):
     dx = radius / radius_cells
-    physics = low_res_physics(dx, profile, **overrides)
-    row = {"profile": profile, "radius_cells": radius_cells, "dx": dx, "steps_asked": steps}
+    physics = low_res_physics(dx, profile, s_factor, **overrides)
+    row = {"profile": profile, "s_factor": s_factor, "radius_cells": radius_cells, "dx": dx, "steps_asked": steps}
     try:
         sim, eq = free_drop(physics, radius)
         est = sim.engine.pair_force_estimates()
@@ -132,35 +137,37 @@ def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, **overrid
     return row
 
 
-def static_drop(out_dir, quick=False, plot=True, profiles=PROFILES):
+def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
     steps = 500 if quick else STEPS
     cells = RADIUS_CELLS[:1] if quick else RADIUS_CELLS
-    profiles = profiles[:1] if quick else profiles
+    rows = rows[:1] if quick else rows
     runs = []
-    for prof in profiles:
+    for prof, factor in rows:
         for rc in cells:
-            r = run_static(prof, rc, steps)
+            r = run_static(prof, rc, steps, s_factor=factor)
             runs.append(r)
+            label = f"{prof} (s_ff x {factor:g})"
             if r["status"] == "stopped":
-                print(f"fracsph validate static-drop: {prof}, R = {rc} dx: stopped: {r['message']}", flush=True)
+                print(f"fracsph validate static-drop: {label}, R = {rc} dx: stopped: {r['message']}", flush=True)
                 continue
-            print(f"fracsph validate static-drop: {prof}, R = {rc} dx, {r['particles']} particles, {r['steps']} steps, "
+            print(f"fracsph validate static-drop: {label}, R = {rc} dx, {r['particles']} particles, {r['steps']} steps, "
                   f"{r['wall_s']:.1f} s: peak speed {r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the "
                   f"capillary speed), density error {r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, "
                   f"p01 {r['nn_p01_dx']:.2f} dx: {r['status']}", flush=True)
-    default = [r for r in runs if r["profile"] == profiles[0]]
+    default = [r for r in runs if r["profile"] == rows[0][0]]
     passed = all(r["status"] == "stable" for r in default)
     rep = {"case": "static-drop", "setup": {"radius_m": DROP_RADIUS, "steps": steps, "parameters": "low-res set, s ~ dx",
-                                            "gravity": False},
-           "bars": {"nn_p01_dx_at_least": NN_BAR_DX, "applies_to": profiles[0]},
+                                            "relax_steps": RELAX_STEPS, "gravity": False},
+           "bars": {"nn_p01_dx_at_least": NN_BAR_DX, "applies_to": rows[0][0]},
            "runs": runs, "quick": quick, "pass": bool(passed)}
+    profiles = list(dict.fromkeys(f"{p} x{f:g}" for p, f in rows))
 
     def figure(path):
         import matplotlib.pyplot as plt
 
         fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
         for prof in profiles:
-            rs = [r for r in runs if r["profile"] == prof and r["status"] != "stopped"]
+            rs = [r for r in runs if f"{r['profile']} x{r['s_factor']:g}" == prof and r["status"] != "stopped"]
             if not rs:
                 continue
             a.loglog([r["wall_s"] for r in rs], [max(r["error_rel"], 1e-9) for r in rs], "o-", label=prof)
