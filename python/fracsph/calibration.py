@@ -48,7 +48,7 @@ def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
 
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
-              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_relax=2000, drop_free=1000,
+              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_settle=1500, drop_free=500,
               max_iterations=6, log=print):
     """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
     s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time."""
@@ -100,7 +100,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     qpts = []
     drop = None
     for it in range(max_iterations):
-        drop = wetting.run_ratio(q, dx=dx, relax_steps=drop_relax, free_steps=drop_free, radius=DROP_CELLS * dx,
+        drop = wetting.run_ratio(q, dx=dx, settle_steps=drop_settle, free_steps=drop_free, radius=DROP_CELLS * dx,
                                  gravity=0.0, s_ff=s_ff, c0=c0, rho0=rho0, rho_wall=rho_wall, h_over_dx=h_over_dx,
                                  profile=profile)
         if drop["status"] != "ran":

@@ -70,11 +70,11 @@ def test_stability_table_stops_an_overlapping_drop_with_its_reason(tmp_path):
 
 
 def test_contact_angle_of_one_ratio():
-    """s_sf/s_ff = 0.3 (the paper's) gives about 82 deg after 1000 + 500 steps; a short run must be
-    a cap between full wetting and non-wetting, on the wall and not inside it."""
+    """s_sf/s_ff = 0.3 (the paper's) at the printed low-res s_ff: a short run must be a cap between
+    full wetting and non-wetting, on the wall and not inside it."""
     from fracsph.validation import wetting
 
-    r = wetting.run_ratio(0.3, relax_steps=300, free_steps=100)
+    r = wetting.run_ratio(0.3, settle_steps=600, free_steps=100)
     assert r["status"] == "ran"
     assert 50.0 < r["theta_deg"] < 130.0
     assert r["nn_p01_dx"] >= 0.5

@@ -3,9 +3,11 @@
 Each drop uses the calibrated parameters at its resolution (fracsph.calibrated(CALIBRATION, dx=),
 made by `fracsph calibrate --sigma 0.07 --theta 65 --dx DX --store water-pmma`), gravity 9.81
 m/s^2 and a 3-layer wall. It starts as the spherical cap of its volume at the calibrated angle
-(the zero-gravity shape, at the cohesive equilibrium density), is settled with Simulation.relax
-(velocities removed every 10 steps) while gravity flattens it, then runs free; the apex height
-(highest particle plus half a spacing, above the wall surface) is averaged over the free part.
+(the zero-gravity shape, at the cohesive equilibrium density) and settles while gravity flattens
+it. Heights are static, and statics do not depend on the viscosity: the run uses mu = 0.05 Pa s
+(validation.wetting.MU_STATICS), which damps the drop in hundreds of steps instead of the ~1e5 a
+water drop rings for. The apex height (highest particle plus half a spacing, above the wall
+surface) is averaged over the last `free_steps`.
 
 The reference is sessile_drop_heights.csv (a copy, shipped with the package, of the project's
 ../shared/reference table: axisymmetric Young-Laplace, rho 930 kg/m^3, sigma 0.07 N/m), interpolated linearly in theta to the angle the calibration measured.
@@ -25,12 +27,12 @@ from .. import Domain, Output, Physics, Simulation
 from .. import analysis
 from ..calibration import calibrated, _load, _builtin_path, user_registry_path, _key
 from ..errors import CaseError, SimulationError
-from . import report
+from . import report, wetting
 
 CALIBRATION = "water-pmma"
 VOLUMES_ML = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 RESOLUTIONS = (5e-4, 2.5e-4)
-RELAX_STEPS = 3000
+SETTLE_STEPS = 3000
 FREE_STEPS = 1000
 BAR = 0.05
 G = 9.81
@@ -100,10 +102,11 @@ def cap_points(volume, theta_deg, spacing):
     return pts[inside], height, base
 
 
-def run_drop(volume_ml, dx, relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, table=None, name=CALIBRATION):
+def run_drop(volume_ml, dx, settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, table=None, name=CALIBRATION):
     entry = calibration_entry(dx, name)
     kw = calibrated(name, dx=dx)
     kw["body_force"] = (0.0, 0.0, -G)
+    kw["mu"] = wetting.MU_STATICS
     physics = Physics(**kw)
     theta = entry["theta_measured"]
     table = table or reference_table()
@@ -122,7 +125,7 @@ def run_drop(volume_ml, dx, relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, tabl
                          output=Output(quiet=True))
         sim.add_fluid_points(pts)
         sim.add_wall_plate(axis="z", at=0.0, facing=+1)
-        sim.relax(steps=relax_steps, every=10)
+        sim.run(steps=settle_steps)
         heights = []
         chunk = max(1, free_steps // 10)
         for _ in range(10):
@@ -147,7 +150,7 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     runs = []
     for dx in resolutions:
         for v in volumes:
-            r = run_drop(v, dx, relax_steps=600 if quick else RELAX_STEPS, free_steps=200 if quick else FREE_STEPS,
+            r = run_drop(v, dx, settle_steps=600 if quick else SETTLE_STEPS, free_steps=200 if quick else FREE_STEPS,
                          table=table)
             runs.append(r)
             if r["status"] == "stopped":
@@ -161,7 +164,7 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     fine = [r for r in runs if r["dx"] == finest]
     passed = bool(fine) and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
     rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
-           "setup": {"volumes_ml": list(volumes), "resolutions_m": list(resolutions), "relax_steps": RELAX_STEPS,
+           "setup": {"volumes_ml": list(volumes), "resolutions_m": list(resolutions), "settle_steps": SETTLE_STEPS, "mu_pa_s": wetting.MU_STATICS,
                      "free_steps": FREE_STEPS, "gravity_m_s2": G},
            "runs": runs, "quick": quick, "pass": passed}
 

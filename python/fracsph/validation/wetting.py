@@ -1,11 +1,12 @@
 """Wetting: the contact angle of small sessile drops against s_sf / s_ff (physics.md s3, s4).
 
 A drop of radius 2.5 mm (5 lattice spacings at dx = 0.5 mm, the paper's low-res set) is placed
-half a spacing above a 3-layer wall with gravity; the Bond number rho g R^2 / sigma is below 0.3
-for the tensions this model gives, so the drop is a spherical cap. It is settled with
-Simulation.relax (velocities removed every 10 steps: the drop slides down its energy landscape to
-the static angle rather than ringing about it), then run free, and the angle is averaged over the
-free part. The angle comes from the height of the drop's centroid above the wall surface and its
+half a spacing above a 3-layer wall without gravity (Bond number 0, so the static drop is exactly
+a spherical cap). The angle is a static property, and statics do not depend on the viscosity: the
+measurement runs at mu = MU_STATICS = 0.05 Pa s (Ohnesorge number about 3), where the drop settles
+in about 600 steps; at water's 1e-3 Pa s (Oh 0.07) it rings for ~1e5 steps (measured: +-20 deg
+swings after 3000 steps, against 90.2-90.3 deg steady at 0.05 Pa s). After `settle_steps` the
+angle is averaged over `free_steps`. The angle comes from the height of the drop's centroid above the wall surface and its
 volume V (particle count x mass / equilibrium density): for a spherical cap of angle theta,
 z_c / V^(1/3) is a monotonic function of theta (cap_centroid_ratio), inverted by bisection. The
 centroid averages every particle, so the angle is not at the mercy of the single highest particle
@@ -28,8 +29,9 @@ from . import drops, report
 
 RATIOS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 RADIUS = 2.5e-3
-RELAX_STEPS = 2000
-FREE_STEPS = 1000
+SETTLE_STEPS = 1500
+FREE_STEPS = 500
+MU_STATICS = 0.05
 THETA_TARGET = 65.0
 
 
@@ -84,10 +86,11 @@ def measure_angle(sim, eq, wall_surface_z):
     return theta, apex, abs(apex - cap_height) / cap_height
 
 
-def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
-              gravity=9.81, **overrides):
+def run_ratio(ratio, dx=drops.LOW_RES["dx"], settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
+              gravity=0.0, **overrides):
     """One sessile drop at s_sf = ratio * s_ff (gravity [m/s^2] along -z); returns its row.
     `overrides` are Physics keywords (s_ff=..., c0=...) replacing the low-res set's."""
+    overrides.setdefault("mu", MU_STATICS)
     base = drops.low_res_physics(dx, **overrides)
     s_ff = float(base.get("s_ff"))
     overrides = {k: v for k, v in overrides.items() if k != "s_sf"}
@@ -99,7 +102,7 @@ def run_ratio(ratio, dx=drops.LOW_RES["dx"], relax_steps=RELAX_STEPS, free_steps
     try:
         sim, eq = drops.free_drop(physics, radius, wall_below=gap, margin_h=6.0)
         surface = -(radius + gap)
-        sim.relax(steps=relax_steps, every=10)
+        sim.run(steps=settle_steps)
         angles, cap_err = [], []
         chunk = max(1, free_steps // 20)
         for _ in range(20):
@@ -132,11 +135,11 @@ def ratio_for_angle(runs, theta=THETA_TARGET):
 
 def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
     ratios = (0.3,) if quick else ratios
-    relax = 300 if quick else RELAX_STEPS
+    settle = 600 if quick else SETTLE_STEPS
     free = 100 if quick else FREE_STEPS
     runs = []
     for q in ratios:
-        r = run_ratio(q, relax_steps=relax, free_steps=free)
+        r = run_ratio(q, settle_steps=settle, free_steps=free)
         runs.append(r)
         if r["status"] == "stopped":
             print(f"fracsph validate contact-angle: s_sf/s_ff = {q:g}: stopped: {r['message']}", flush=True)
@@ -148,8 +151,8 @@ def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
     thetas = [r["theta_deg"] for r in ran]
     monotone = len(ran) == len(runs) and all(b <= a + 1.0 for a, b in zip(thetas, thetas[1:]))  # 1 deg noise
     q65 = ratio_for_angle(runs)
-    rep = {"case": "contact-angle", "setup": {"radius_m": RADIUS, "dx": drops.LOW_RES["dx"], "relax_steps": relax,
-                                              "free_steps": free, "gravity_m_s2": 9.81, "parameters": "low-res set"},
+    rep = {"case": "contact-angle", "setup": {"radius_m": RADIUS, "dx": drops.LOW_RES["dx"], "settle_steps": settle, "mu_pa_s": MU_STATICS,
+                                              "free_steps": free, "gravity_m_s2": 0.0, "parameters": "low-res set"},
            "runs": runs, "monotone": bool(monotone), "ratio_for_65_deg": q65, "quick": quick,
            "pass": bool(monotone and (quick or q65 is not None))}
     print(f"theta falls monotonically with s_sf/s_ff: {monotone}; s_sf/s_ff for {THETA_TARGET:g} deg: {q65}")
