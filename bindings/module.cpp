@@ -10,6 +10,7 @@
 #include "fracsph/core/engine.hpp"
 #include "fracsph/core/errors.hpp"
 #include "fracsph/io/case_file.hpp"
+#include "fracsph/io/checkpoint.hpp"
 #include "fracsph/io/frame_writer.hpp"
 
 namespace py = pybind11;
@@ -144,6 +145,16 @@ PYBIND11_MODULE(_fracsph, m) {
   m.def("read_particles", [](const std::string& path) { return initial_to_dict(read_particles(path)); });
   m.def("set_threads", [](int n) { omp_set_num_threads(n); });
   m.def("get_threads", []() { return omp_get_max_threads(); });
+  m.def("restart_engine", [](const std::string& case_json, const std::string& restart) {
+        std::vector<std::string> notes;
+        std::unique_ptr<Engine> e;
+        {
+          py::gil_scoped_release release;
+          e = restart_engine(parse_case(Json::parse(case_json)), restart, notes);
+        }
+        return py::make_tuple(std::move(e), notes);
+      }, py::arg("case_json"), py::arg("restart"),
+      "(Engine, notes): continue case_json from 'latest' or a checkpoint file (io/checkpoint.hpp)");
 
   py::class_<Engine>(m, "Engine")
       .def(py::init([](const std::string& json, py::array_t<double> position, py::array_t<double> velocity,
@@ -163,6 +174,11 @@ PYBIND11_MODULE(_fracsph, m) {
            py::call_guard<py::gil_scoped_release>())
       .def("finish_output", &Engine::finish_output, py::call_guard<py::gil_scoped_release>())
       .def("run", &Engine::run, py::call_guard<py::gil_scoped_release>())
+      .def("write_checkpoint", &Engine::write_checkpoint, py::call_guard<py::gil_scoped_release>(),
+           "Writes a restart checkpoint into OUT/checkpoints; returns its path")
+      .def("stop_on_sigterm_or_walltime", &Engine::stop_on_sigterm_or_walltime, py::arg("walltime_s"))
+      .def_property_readonly("stopped_early", &Engine::stopped_early)
+      .def_property_readonly("stop_reason", &Engine::stop_reason)
       .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())
       .def("fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"))
       .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))

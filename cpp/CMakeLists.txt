@@ -1,6 +1,7 @@
 add_library(fracsph_core STATIC
   src/case.cpp
   src/case_file.cpp
+  src/checkpoint.cpp
   src/engine.cpp
   src/frame_writer.cpp
   src/hdf5_file.cpp

@@ -3,6 +3,7 @@
 // 1 anything else.
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <string>
 
 #include <omp.h>
@@ -11,6 +12,7 @@
 #include "fracsph/core/engine.hpp"
 #include "fracsph/core/errors.hpp"
 #include "fracsph/io/case_file.hpp"
+#include "fracsph/io/checkpoint.hpp"
 #include "fracsph/io/frame_writer.hpp"
 
 int main(int argc, char** argv) {
@@ -20,11 +22,15 @@ int main(int argc, char** argv) {
   double t_end = -1;
   int threads = 0;
   bool quiet = false, verbose = false;
+  std::string restart;
+  double walltime = -1;
   app.add_option("case", case_path, "case JSON file (written by fracsph Simulation.write_case)")->required();
   app.add_option("-o,--out", out_dir, "output folder (overrides output.directory of the case)");
   app.add_option("--steps", steps, "number of steps (overrides the case's time control)");
   app.add_option("--t-end", t_end, "simulated end time in s (overrides the case's time control)");
   app.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS)");
+  app.add_option("--restart", restart, "continue from a checkpoint: 'latest' (newest usable one in OUT/checkpoints) or a file");
+  app.add_option("--walltime", walltime, "wall-clock limit in s: write a checkpoint and exit 0 when reached");
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   app.add_flag("-v,--verbose", verbose, "progress lines even if the case says output.quiet");
   app.set_version_flag("--version", fracsph::version_string());
@@ -32,6 +38,7 @@ int main(int argc, char** argv) {
 
   try {
     if (threads > 0) omp_set_num_threads(threads);
+    if (walltime == 0 || walltime < -1) throw fracsph::CaseError("--walltime", std::to_string(walltime), "> 0 s", "--walltime must be > 0 s");
     auto [c, init] = fracsph::load_case(case_path);
     fracsph::Json doc = c.source;
     if (!out_dir.empty()) doc["output"]["directory"] = out_dir;
@@ -40,8 +47,29 @@ int main(int argc, char** argv) {
     if (steps >= 0) { doc["time"].erase("t_end"); doc["time"]["steps"] = steps; }
     if (t_end >= 0) { doc["time"].erase("steps"); doc["time"]["t_end"] = t_end; }
     fracsph::Case run_case = fracsph::parse_case(doc);
-    fracsph::Engine engine(run_case, init);
+    std::unique_ptr<fracsph::Engine> engine_ptr;
+    if (!restart.empty()) {
+      std::vector<std::string> notes;
+      engine_ptr = fracsph::restart_engine(run_case, restart, notes);
+      for (const auto& n : notes) std::fprintf(stderr, "fracsph-run: %s\n", n.c_str());
+    } else {
+      engine_ptr = std::make_unique<fracsph::Engine>(run_case, init);
+    }
+    fracsph::Engine& engine = *engine_ptr;
+    engine.stop_on_sigterm_or_walltime(walltime);
     engine.run();
+    if (engine.stopped_early()) {
+      const char* why = engine.stop_reason().c_str();
+      if (run_case.output.directory.empty()) {
+        std::fprintf(stderr, "fracsph-run: %s at step %lld; no output.directory, so no checkpoint\n", why,
+                     static_cast<long long>(engine.step_count()));
+      } else {
+        const std::string path = engine.write_checkpoint();
+        std::fprintf(stderr, "fracsph-run: %s at step %lld: checkpoint %s; continue with --restart latest\n", why,
+                     static_cast<long long>(engine.step_count()), path.c_str());
+      }
+      return 0;
+    }
     if (!quiet)
       std::fprintf(stderr, "fracsph-run: done, %lld steps, t = %.6e s\n",
                    static_cast<long long>(engine.step_count()), engine.time());

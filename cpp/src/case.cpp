@@ -89,6 +89,8 @@ const std::vector<SectionSpec>& schema() {
            {"every_time", KeyType::number, false, nullptr, 0, inf, true, true, "s", "frame interval in simulated time"},
            {"every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "frame interval in steps"},
            {"progress_interval_s", KeyType::number, false, 5.0, 0, inf, true, true, "s", "wall seconds between progress lines"},
+           {"checkpoint_every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "write a restart checkpoint (OUT/checkpoints) every this many steps"},
+           {"checkpoint_keep", KeyType::integer, false, 2, 1, 1000, false, false, "1", "newest checkpoints kept on disk"},
            {"quiet", KeyType::boolean, false, false, -inf, inf, true, true, "", "no progress lines"},
        }},
   };
@@ -360,6 +362,12 @@ Case parse_case(const Json& document) {
     throw CaseError("output.every_steps", o["every_steps"].dump(), "either every_time or every_steps",
                     "give either output.every_time or output.every_steps, not both");
   c.output.progress_interval_s = o["progress_interval_s"];
+  if (o.contains("checkpoint_every_steps")) c.output.checkpoint_every_steps = o["checkpoint_every_steps"].get<std::int64_t>();
+  c.output.checkpoint_keep = o["checkpoint_keep"].get<int>();
+  if (c.output.checkpoint_every_steps && c.output.directory.empty())
+    throw CaseError("output.checkpoint_every_steps", std::to_string(*c.output.checkpoint_every_steps),
+                    "an output.directory to write into",
+                    "output.checkpoint_every_steps needs output.directory: checkpoints go to OUT/checkpoints");
   c.output.quiet = o["quiet"];
   c.source = full;
   return c;

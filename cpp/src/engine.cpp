@@ -1,13 +1,17 @@
 #include "fracsph/core/engine.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 #include <unordered_set>
 
 #include "fracsph/core/errors.hpp"
+#include "fracsph/io/checkpoint.hpp"
 #include "fracsph/io/frame_writer.hpp"
 #include "fracsph/parallel/periodic_images.hpp"
 #include "fracsph/physics/bounce_back_holmes.hpp"
@@ -55,6 +59,88 @@ std::string fmt(const char* f, double v) {
 
 Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicator> comm)
     : case_(std::move(c)), comm_(std::move(comm)) {
+  setup(init);
+  check_initial_spacing();
+  check_initial_wall_overlap();
+  const auto& ph = case_.physics;
+  if (cohesion_ && !quiet_ && comm_->rank() == 0) {
+    const auto est = pair_force_estimates();
+    std::fprintf(stderr,
+                 "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N, range %.3g h: mean-field scale "
+                 "sigma_pair = %.4g N/m, cohesive pressure = %.4g Pa (estimates; measure sigma)\n",
+                 ph.pair_force.c_str(), ph.s_ff, ph.s_sf, pf_profile_.range() / ph.h(), est[0], est[1]);
+  }
+
+  if (!case_.output.directory.empty()) writer_ = std::make_unique<FrameWriter>(case_);
+  compute_density();
+  compute_forces();
+  check_state();
+  if (writer_) {
+    writer_->write_walls(walls_);
+    write_frame();
+  }
+  if (case_.output.every_time) next_output_time_ = *case_.output.every_time;
+  if (case_.output.every_steps) next_output_step_ = *case_.output.every_steps;
+  wall_start_ = last_progress_ = Clock::now();
+}
+
+Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
+    : case_(std::move(c)), comm_(std::move(comm)) {
+  // The checkpoint was written right after a list rebuild, in cell order; adding the particles in
+  // that order and rebuilding again reproduces the same order, ghosts and lists bitwise. Fields
+  // the next step reads before recomputing them (v_est, a) and the output fields are restored,
+  // not recomputed: a recomputation would sum in another order than the run that wrote them.
+  const RestartState& st = cp.state;
+  rebuilds_ = st.rebuilds - 1;   // setup() rebuilds once more, landing on the checkpoint's count
+  setup(cp.particles);
+  if (fluid_.n_owned() != cp.n_fluid)
+    throw CaseError("restart", std::to_string(fluid_.n_owned()), std::to_string(cp.n_fluid),
+                    "checkpoint holds " + std::to_string(cp.n_fluid) + " fluid particles, restored " +
+                        std::to_string(fluid_.n_owned()));
+  // Map by id: robust even if the cell sort were not the identity on sorted input.
+  std::vector<std::size_t> row_of(fluid_.n_owned());
+  {
+    std::vector<std::pair<std::uint64_t, std::size_t>> by_id(cp.n_fluid);
+    for (std::size_t k = 0; k < cp.n_fluid; ++k) by_id[k] = {cp.particles.id[k], k};
+    std::sort(by_id.begin(), by_id.end());
+    for (std::size_t i = 0; i < fluid_.n_owned(); ++i) {
+      auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(fluid_.id[i], std::size_t(0)));
+      row_of[i] = it->second;
+    }
+  }
+  for (std::size_t i = 0; i < fluid_.n_owned(); ++i) {
+    const std::size_t k = row_of[i];
+    fluid_.vex[i] = cp.velocity_extrapolated[3 * k];
+    fluid_.vey[i] = cp.velocity_extrapolated[3 * k + 1];
+    fluid_.vez[i] = cp.velocity_extrapolated[3 * k + 2];
+    fluid_.ax[i] = cp.acceleration[3 * k];
+    fluid_.ay[i] = cp.acceleration[3 * k + 1];
+    fluid_.az[i] = cp.acceleration[3 * k + 2];
+    fluid_.rho[i] = cp.particles.density[k];
+    fluid_.p[i] = cp.pressure[k];
+  }
+  fluid_.forward_kinematics();
+  step_ = st.step;
+  time_ = st.time;
+  dt_ = st.dt;
+  dt_limit_ = st.dt_limit;
+  next_id_ = st.next_id;
+  bounce_backs_ = st.bounce_backs;
+  next_output_time_ = st.next_output_time;
+  next_output_step_ = st.next_output_step;
+  if (!case_.output.directory.empty()) {
+    writer_ = std::make_unique<FrameWriter>(case_);
+    writer_->restore_frames(st.frames_json);
+    writer_->write_walls(walls_);
+  }
+  if (!quiet_ && comm_->rank() == 0)
+    std::fprintf(stderr, "fracsph: restarted at step %lld, t = %.6e s, %zu fluid particles\n",
+                 static_cast<long long>(step_), time_, fluid_.n_owned());
+  wall_start_ = last_progress_ = Clock::now();
+}
+
+void Engine::setup(const InitialParticles& init) {
+  // Parameters, particles, walls and the first lists: shared by a fresh start and a restart.
   const auto& ph = case_.physics;
   validate_initial(init);
   kernel_ = WendlandC2(ph.h());
@@ -96,27 +182,6 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
 
   setup_walls();
   rebuild_neighbors();
-  check_initial_spacing();
-  check_initial_wall_overlap();
-  if (cohesion_ && !quiet_ && comm_->rank() == 0) {
-    const auto est = pair_force_estimates();
-    std::fprintf(stderr,
-                 "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N, range %.3g h: mean-field scale "
-                 "sigma_pair = %.4g N/m, cohesive pressure = %.4g Pa (estimates; measure sigma)\n",
-                 ph.pair_force.c_str(), ph.s_ff, ph.s_sf, pf_profile_.range() / ph.h(), est[0], est[1]);
-  }
-
-  if (!case_.output.directory.empty()) writer_ = std::make_unique<FrameWriter>(case_);
-  compute_density();
-  compute_forces();
-  check_state();
-  if (writer_) {
-    writer_->write_walls(walls_);
-    write_frame();
-  }
-  if (case_.output.every_time) next_output_time_ = *case_.output.every_time;
-  if (case_.output.every_steps) next_output_step_ = *case_.output.every_steps;
-  wall_start_ = last_progress_ = Clock::now();
 }
 
 Engine::~Engine() = default;
@@ -572,7 +637,100 @@ void Engine::step() {
   ++step_;
   check_state();
   maybe_output();
+  if (case_.output.checkpoint_every_steps && step_ % *case_.output.checkpoint_every_steps == 0) write_checkpoint();
   progress(false);
+}
+
+namespace {
+std::atomic<bool> g_sigterm{false};
+extern "C" void fracsph_on_sigterm(int) { g_sigterm = true; }
+}  // namespace
+
+void Engine::stop_on_sigterm_or_walltime(double walltime_s) {
+  std::signal(SIGTERM, fracsph_on_sigterm);
+  const auto t0 = Clock::now();
+  stop_request_ = [this, t0, walltime_s] {
+    if (g_sigterm) {
+      stop_reason_ = "SIGTERM";
+      return true;
+    }
+    if (walltime_s > 0 && seconds_since(t0) >= walltime_s) {
+      stop_reason_ = "wall-time limit " + fmt("%.6g", walltime_s) + " s reached";
+      return true;
+    }
+    return false;
+  };
+}
+
+std::string Engine::write_checkpoint() {
+  if (case_.output.directory.empty())
+    throw CaseError("output.directory", "\"\"", "an output folder",
+                    "write_checkpoint needs output.directory: checkpoints go to OUT/checkpoints");
+  ScopedTimer timer(times_.output);
+  rebuild_neighbors();   // the restart rebuilds from this order: do it here too, so both agree
+  Checkpoint cp;
+  const std::size_t nf = fluid_.n_owned(), nw = walls_.n_owned();
+  cp.n_fluid = nf;
+  auto& P = cp.particles;
+  const std::size_t n = nf + nw;
+  P.position.resize(3 * n);
+  P.velocity.resize(3 * n);
+  P.normal.resize(3 * n);
+  P.mass.resize(n);
+  P.density.resize(n);
+  P.depth.resize(n);
+  P.id.resize(n);
+  P.kind.resize(n);
+  auto put = [&](const ParticleStore& st, std::size_t i, std::size_t row) {
+    P.position[3 * row] = st.x[i], P.position[3 * row + 1] = st.y[i], P.position[3 * row + 2] = st.z[i];
+    P.velocity[3 * row] = st.vx[i], P.velocity[3 * row + 1] = st.vy[i], P.velocity[3 * row + 2] = st.vz[i];
+    P.normal[3 * row] = st.nx[i], P.normal[3 * row + 1] = st.ny[i], P.normal[3 * row + 2] = st.nz[i];
+    P.mass[row] = st.m[i];
+    P.density[row] = st.rho[i];
+    P.depth[row] = st.depth[i];
+    P.id[row] = st.id[i];
+    P.kind[row] = st.kind[i];
+  };
+  for (std::size_t i = 0; i < nf; ++i) put(fluid_, i, i);
+  for (std::size_t i = 0; i < nw; ++i) put(walls_, i, nf + i);
+  cp.velocity_extrapolated.resize(3 * nf);
+  cp.acceleration.resize(3 * nf);
+  cp.pressure.resize(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    cp.velocity_extrapolated[3 * i] = fluid_.vex[i], cp.velocity_extrapolated[3 * i + 1] = fluid_.vey[i],
+    cp.velocity_extrapolated[3 * i + 2] = fluid_.vez[i];
+    cp.acceleration[3 * i] = fluid_.ax[i], cp.acceleration[3 * i + 1] = fluid_.ay[i],
+    cp.acceleration[3 * i + 2] = fluid_.az[i];
+    cp.pressure[i] = fluid_.p[i];
+  }
+  RestartState& st = cp.state;
+  st.step = step_;
+  st.rebuilds = rebuilds_;
+  st.bounce_backs = bounce_backs_;
+  st.time = time_;
+  st.dt = dt_;
+  st.dt_limit = dt_limit_;
+  st.next_id = next_id_;
+  st.next_output_time = next_output_time_;
+  st.next_output_step = next_output_step_;
+  st.frames_json = writer_ ? writer_->frames_json() : "[]";
+  cp.case_json = case_.source.dump();
+  char name[64];
+  std::snprintf(name, sizeof name, "checkpoint_%012lld.h5", static_cast<long long>(step_));
+  const std::string dir = case_.output.directory + "/checkpoints";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/" + name;
+  write_checkpoint_file(path, cp);
+  // Keep the newest `checkpoint_keep`: list the folder (a restarted run sees the older ones too).
+  std::vector<std::string> all;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("checkpoint_", 0) == 0 && f.size() > 3 && f.substr(f.size() - 3) == ".h5") all.push_back(e.path().string());
+  }
+  std::sort(all.begin(), all.end());
+  const std::size_t keep = static_cast<std::size_t>(case_.output.checkpoint_keep);
+  for (std::size_t k = 0; k + keep < all.size(); ++k) std::filesystem::remove(all[k]);
+  return path;
 }
 
 void Engine::set_fluid_velocity(const double* v, std::size_t n) {
@@ -830,7 +988,10 @@ void Engine::run_steps(std::int64_t n) {
   progress_step0_ = step_;
   run_step_end_ = step_ + n;
   try {
-    for (std::int64_t k = 0; k < n; ++k) step();
+    for (std::int64_t k = 0; k < n; ++k) {
+      step();
+      if (stop_request_ && stop_request_()) { stopped_early_ = true; break; }
+    }
   } catch (...) {
     run_step_end_ = -1;
     throw;
@@ -844,7 +1005,10 @@ void Engine::run_until(double t_end, std::int64_t max_steps) {
   run_t_end_ = t_end;
   const std::int64_t stop = max_steps >= 0 ? step_ + max_steps : -1;
   try {
-    while (time_ < t_end * (1.0 - 1e-14) && (stop < 0 || step_ < stop)) step();
+    while (time_ < t_end * (1.0 - 1e-14) && (stop < 0 || step_ < stop)) {
+      step();
+      if (stop_request_ && stop_request_()) { stopped_early_ = true; break; }
+    }
   } catch (...) {
     run_t_end_ = -1;
     throw;
@@ -853,7 +1017,8 @@ void Engine::run_until(double t_end, std::int64_t max_steps) {
 }
 
 void Engine::run() {
-  if (case_.time.steps) run_steps(*case_.time.steps);
+  // time.steps counts from step 0, so a restarted run stops where the uninterrupted one would.
+  if (case_.time.steps) run_steps(std::max<std::int64_t>(0, *case_.time.steps - step_));
   else if (case_.time.t_end) run_until(*case_.time.t_end);
   else
     throw CaseError("time.t_end", "", "time.t_end or time.steps",

@@ -104,6 +104,19 @@ void FrameWriter::finish(const ParticleStore& fluid, double time, std::int64_t s
   if (frames_.empty() || frames_.back().step != step) write_frame(fluid, time, step, dt);
 }
 
+std::string FrameWriter::frames_json() const {
+  Json a = Json::array();
+  for (const auto& f : frames_) a.push_back({{"file", f.file}, {"time", f.time}, {"n", f.n}, {"step", f.step}});
+  return a.dump();
+}
+
+void FrameWriter::restore_frames(const std::string& json) {
+  frames_.clear();
+  for (const auto& f : Json::parse(json))
+    frames_.push_back({f["file"].get<std::string>(), f["time"].get<double>(), f["n"].get<std::size_t>(),
+                       f["step"].get<std::int64_t>()});
+}
+
 void FrameWriter::write_index() {
   // XDMF 3: a static walls grid and a temporal collection of point clouds (Polyvertex).
   std::ostringstream x;

@@ -1,6 +1,6 @@
 """The `fracsph` command line.
 
-    fracsph run CASE.json [-o OUT] [--steps N | --t-end T] [-q | -v]
+    fracsph run CASE.json [-o OUT] [--steps N | --t-end T] [--restart latest|FILE] [--walltime S] [-q | -v]
     fracsph validate NAME [--out DIR] [--quick]       NAME: poiseuille, couette, hydrostatic, slab,
                                                       laplace, pair-force-map
     fracsph bench NAME [--json FILE]                  NAME: tank
@@ -32,8 +32,26 @@ def _run(args):
     if args.t_end is not None:
         doc["time"].pop("steps", None)
         doc["time"]["t_end"] = args.t_end
-    engine = _fracsph.Engine(json.dumps(doc), **particles)
+    if args.restart:
+        engine, notes = _fracsph.restart_engine(json.dumps(doc), args.restart)
+        for n in notes:
+            print(f"fracsph run: {n}", file=sys.stderr)
+    else:
+        engine = _fracsph.Engine(json.dumps(doc), **particles)
+    if args.walltime is not None and not args.walltime > 0:
+        raise CaseError(f"--walltime {args.walltime}: must be > 0 s", key="--walltime", value=repr(args.walltime),
+                        allowed="> 0 s")
+    engine.stop_on_sigterm_or_walltime(args.walltime or -1.0)
     engine.run()
+    if engine.stopped_early:
+        if doc["output"].get("directory"):
+            path = engine.write_checkpoint()
+            print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}: checkpoint {path}; continue "
+                  f"with --restart latest", file=sys.stderr)
+        else:
+            print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}; no output directory, so no "
+                  f"checkpoint", file=sys.stderr)
+        return 0
     if not args.quiet:
         print(f"fracsph run: done, {engine.step_count} steps, t = {engine.time:.6e} s", file=sys.stderr)
     return 0
@@ -95,6 +113,10 @@ def main(argv=None):
     r.add_argument("--t-end", type=float)
     r.add_argument("-q", "--quiet", action="store_true")
     r.add_argument("-v", "--verbose", action="store_true", help="progress lines even if the case says quiet")
+    r.add_argument("--restart", metavar="latest|FILE",
+                   help="continue from the newest usable checkpoint in OUT/checkpoints, or from FILE")
+    r.add_argument("--walltime", type=float, metavar="SECONDS",
+                   help="wall-clock limit: write a checkpoint and exit 0 when reached (SIGTERM does the same)")
     r.set_defaults(func=_run)
     v = sub.add_parser("validate", help="run a validation case and write DIR/<name>.json and .png")
     v.add_argument("name")

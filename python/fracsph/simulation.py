@@ -255,6 +255,15 @@ class Simulation:
                             key="velocity", value="before the first run", allowed="after run()")
         self._engine.set_fluid_velocity(np.asarray(velocity, float))
 
+    def checkpoint(self) -> str:
+        """Writes a restart checkpoint into OUT/checkpoints (needs an Output directory); returns
+        its path. `fracsph run CASE.json -o OUT --restart latest` (or fracsph-run) continues from
+        it bitwise at the same thread count."""
+        if self._engine is None:
+            raise CaseError("checkpoint: the simulation has not started", key="checkpoint", value="before run()",
+                            allowed="after run()")
+        return self._engine.write_checkpoint()
+
     def relax(self, *, steps, every=10):
         """Settles a scene: runs `steps` steps and removes all fluid velocity every `every` steps
         (kinetic-energy damping; time advances). Use it to let a lattice start find its

@@ -91,6 +91,8 @@ struct OutputParams {
   std::optional<std::int64_t> every_steps;
   double progress_interval_s = 5.0;    ///< wall seconds between progress lines
   bool quiet = false;
+  std::optional<std::int64_t> checkpoint_every_steps;   ///< restart checkpoints in OUT/checkpoints
+  int checkpoint_keep = 2;             ///< newest checkpoints kept
 };
 
 struct Case {

@@ -33,6 +33,16 @@
 namespace fracsph {
 
 class FrameWriter;
+struct Checkpoint;
+
+/// Scalar state of a run beyond its particles: what a restart needs to continue bitwise.
+struct RestartState {
+  std::int64_t step = 0, rebuilds = 0, bounce_backs = 0, next_output_step = 0;
+  double time = 0, dt = 0, next_output_time = 0;
+  std::string dt_limit = "none";
+  std::uint64_t next_id = 0;
+  std::string frames_json = "[]";   ///< frames written so far (the XDMF index continues)
+};
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.
 struct InitialParticles {
@@ -56,6 +66,10 @@ class Engine {
 public:
   Engine(Case c, const InitialParticles& init,
          std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
+  /// Continues a run from a checkpoint (io/checkpoint.hpp) with case `c` (the checkpoint's case,
+  /// or the same physics with another end time or output folder). Restores every field instead
+  /// of recomputing it, so the run continues bitwise as if never stopped (same thread count).
+  Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
   ~Engine();
   Engine(const Engine&) = delete;
   Engine& operator=(const Engine&) = delete;
@@ -71,6 +85,17 @@ public:
   void run();
   /// Writes an output frame now (no-op without an output directory).
   void write_frame();
+  /// Writes a restart checkpoint into OUT/checkpoints now and returns its path. Lists are rebuilt
+  /// (particles re-sorted) first, in this run and, identically, in a run restarted from it.
+  std::string write_checkpoint();
+  /// A function asked after every step of run()/run_steps()/run_until(); when it returns true
+  /// the loop stops after that step (SIGTERM, a wall-time limit). stopped_early() then says so.
+  void set_stop_request(std::function<bool()> f) { stop_request_ = std::move(f); }
+  bool stopped_early() const { return stopped_early_; }
+  /// The stop request fracsph-run and `fracsph run` use: SIGTERM (from then on), or `walltime_s`
+  /// wall-clock seconds from now (<= 0: no limit). Returns a text naming what stopped the run.
+  void stop_on_sigterm_or_walltime(double walltime_s);
+  const std::string& stop_reason() const { return stop_reason_; }
   /// Writes the last frame (unless the latest is at this step) and the final index.
   void finish_output();
 
@@ -125,6 +150,7 @@ public:
   std::uint64_t next_id() const { return next_id_; }
 
 private:
+  void setup(const InitialParticles& init);
   void validate_initial(const InitialParticles& init) const;
   void setup_walls();
   void rebuild_neighbors();
@@ -190,6 +216,10 @@ private:
   std::int64_t progress_step0_ = 0;
   double run_t_end_ = -1;
   std::int64_t run_step_end_ = -1;
+  std::function<bool()> stop_request_;
+  bool stopped_early_ = false;
+  std::string stop_reason_;
+  std::vector<std::string> checkpoints_written_;
 };
 
 }  // namespace fracsph

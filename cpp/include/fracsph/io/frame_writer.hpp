@@ -29,6 +29,9 @@ public:
   /// Writes a last frame unless the latest one is at this step.
   void finish(const ParticleStore& fluid, double time, std::int64_t step, double dt);
   const std::string& directory() const { return dir_; }
+  /// The frames written so far as JSON (checkpointed), and their restoration on restart.
+  std::string frames_json() const;
+  void restore_frames(const std::string& json);
 
 private:
   void write_index();

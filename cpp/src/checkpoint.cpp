@@ -1,0 +1,179 @@
+#include "fracsph/io/checkpoint.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "fracsph/core/errors.hpp"
+#include "fracsph/io/frame_writer.hpp"
+#include "fracsph/io/hdf5_file.hpp"
+
+namespace fracsph {
+namespace fs = std::filesystem;
+
+namespace {
+
+// FNV-1a, 64 bit, over raw bytes: cheap, and any changed, missing or truncated array changes it.
+struct Fnv {
+  std::uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= c[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <class T> void vec(const std::vector<T>& v) {
+    const std::uint64_t n = v.size();
+    bytes(&n, sizeof n);
+    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
+  }
+  void text(const std::string& s) { vec(std::vector<char>(s.begin(), s.end())); }
+};
+
+std::string state_json(const RestartState& s) {
+  Json j = {{"step", s.step}, {"rebuilds", s.rebuilds}, {"bounce_backs", s.bounce_backs},
+            {"next_output_step", s.next_output_step}, {"time", s.time}, {"dt", s.dt},
+            {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
+            {"frames", Json::parse(s.frames_json)}};
+  return j.dump();
+}
+
+RestartState parse_state(const std::string& text) {
+  const Json j = Json::parse(text);
+  RestartState s;
+  s.step = j.at("step").get<std::int64_t>();
+  s.rebuilds = j.at("rebuilds").get<std::int64_t>();
+  s.bounce_backs = j.at("bounce_backs").get<std::int64_t>();
+  s.next_output_step = j.at("next_output_step").get<std::int64_t>();
+  s.time = j.at("time").get<double>();
+  s.dt = j.at("dt").get<double>();
+  s.next_output_time = j.at("next_output_time").get<double>();
+  s.dt_limit = j.at("dt_limit").get<std::string>();
+  s.next_id = j.at("next_id").get<std::uint64_t>();
+  s.frames_json = j.at("frames").dump();
+  return s;
+}
+
+std::string checksum(const Checkpoint& cp, const std::string& state) {
+  Fnv f;
+  const auto& p = cp.particles;
+  f.vec(p.position), f.vec(p.velocity), f.vec(p.mass), f.vec(p.density), f.vec(p.id), f.vec(p.kind);
+  f.vec(p.normal), f.vec(p.depth);
+  f.vec(cp.velocity_extrapolated), f.vec(cp.acceleration), f.vec(cp.pressure);
+  f.text(state), f.text(cp.case_json);
+  char b[32];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(f.h));
+  return b;
+}
+
+}  // namespace
+
+void write_checkpoint_file(const std::string& path, const Checkpoint& cp) {
+  const std::string state = state_json(cp.state);
+  const std::size_t n = cp.particles.size(), nf = cp.n_fluid;
+  h5::write_atomically(path, [&](h5::File& f) {
+    f.group("/particles");
+    f.write("/particles/position", cp.particles.position, n, 3);
+    f.write("/particles/velocity", cp.particles.velocity, n, 3);
+    f.write("/particles/mass", cp.particles.mass, n, 1);
+    f.write("/particles/density", cp.particles.density, n, 1);
+    f.write("/particles/id", cp.particles.id);
+    f.write("/particles/kind", cp.particles.kind);
+    f.write("/particles/normal", cp.particles.normal, n, 3);
+    f.write("/particles/depth", cp.particles.depth, n, 1);
+    f.group("/state");
+    f.write("/state/velocity_extrapolated", cp.velocity_extrapolated, nf, 3);
+    f.write("/state/acceleration", cp.acceleration, nf, 3);
+    f.write("/state/pressure", cp.pressure, nf, 1);
+    f.attribute("/", "n_fluid", static_cast<std::int64_t>(nf));
+    f.attribute("/", "state", state);
+    f.attribute("/", "case", cp.case_json);
+    f.attribute("/", "version", std::string(version_string()));
+    f.attribute("/", "units", std::string("SI; a fracsph restart checkpoint (fracsph-run --restart)"));
+    f.attribute("/", "checksum", checksum(cp, state));
+  });
+}
+
+Checkpoint read_checkpoint_file(const std::string& path) {
+  auto refuse = [&](const std::string& why) -> CaseError {
+    return CaseError("restart", path, "a complete fracsph checkpoint", "checkpoint " + path + " refused: " + why);
+  };
+  if (!fs::exists(path)) throw refuse("no such file");
+  Checkpoint cp;
+  std::string state, stored;
+  try {
+    h5::File f = h5::File::open_read(path);
+    std::size_t rows = 0, cols = 0;
+    auto& p = cp.particles;
+    p.position = f.read_double("/particles/position", rows, cols);
+    p.velocity = f.read_double("/particles/velocity", rows, cols);
+    p.mass = f.read_double("/particles/mass", rows, cols);
+    p.density = f.read_double("/particles/density", rows, cols);
+    p.id = f.read_u64("/particles/id");
+    p.kind = f.read_u8("/particles/kind");
+    p.normal = f.read_double("/particles/normal", rows, cols);
+    p.depth = f.read_double("/particles/depth", rows, cols);
+    cp.velocity_extrapolated = f.read_double("/state/velocity_extrapolated", rows, cols);
+    cp.acceleration = f.read_double("/state/acceleration", rows, cols);
+    cp.pressure = f.read_double("/state/pressure", rows, cols);
+    cp.n_fluid = rows;
+    state = f.read_string_attribute("/", "state");
+    cp.case_json = f.read_string_attribute("/", "case");
+    stored = f.read_string_attribute("/", "checksum");
+  } catch (const std::exception& e) {
+    throw refuse(std::string("unreadable (") + e.what() + "); truncated or not a checkpoint");
+  }
+  const std::string got = checksum(cp, state);
+  if (got != stored) throw refuse("checksum " + got + " does not match the stored " + stored + " (altered or damaged)");
+  try {
+    cp.state = parse_state(state);
+  } catch (const std::exception& e) {
+    throw refuse(std::string("bad state record (") + e.what() + ")");
+  }
+  if (cp.n_fluid > cp.particles.size()) throw refuse("more fluid rows than particles");
+  return cp;
+}
+
+std::string find_latest_checkpoint(const std::string& directory, std::vector<std::string>& notes) {
+  fs::path dir = fs::path(directory) / "checkpoints";
+  if (!fs::is_directory(dir)) dir = fs::path(directory);
+  if (!fs::is_directory(dir)) return "";
+  std::vector<std::string> all;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("checkpoint_", 0) == 0 && f.size() > 3 && f.substr(f.size() - 3) == ".h5") all.push_back(e.path().string());
+  }
+  std::sort(all.rbegin(), all.rend());   // newest (highest step) first
+  for (const auto& path : all) {
+    try {
+      read_checkpoint_file(path);
+      return path;
+    } catch (const CaseError& e) {
+      notes.push_back(std::string(e.what()) + "; trying the previous checkpoint");
+    }
+  }
+  return "";
+}
+
+std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes) {
+  std::string path = restart;
+  if (restart == "latest") {
+    path = find_latest_checkpoint(run_case.output.directory, notes);
+    if (path.empty())
+      throw CaseError("restart", "latest", "a usable checkpoint",
+                      "--restart latest: no usable checkpoint in " + run_case.output.directory + "/checkpoints");
+  }
+  const Checkpoint cp = read_checkpoint_file(path);
+  const Json saved = Json::parse(cp.case_json);
+  for (const char* section : {"physics", "domain", "neighbors"})
+    if (saved.at(section) != run_case.source.at(section))
+      throw CaseError(std::string("restart.") + section, path, std::string("the same ") + section + " as the checkpoint",
+                      "checkpoint " + path + " was written with another '" + section +
+                          "' section than this case: a restart continues the same run");
+  notes.push_back("restarting from " + path);
+  return std::make_unique<Engine>(run_case, cp);
+}
+
+}  // namespace fracsph

@@ -1,0 +1,150 @@
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "fracsph/core/engine.hpp"
+#include "fracsph/core/errors.hpp"
+#include "fracsph/io/checkpoint.hpp"
+#include "test_support.hpp"
+
+using namespace fracsph;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A cohesive, wetting block over a 3-layer wall under gravity: every restored path is used
+// (fluid-fluid and fluid-wall lists, pair force, bounce-back, active walls, periodic ghosts).
+Json scene_case(const std::string& out, double dx, int n) {
+  Json j = test::basic_case(dx, n * dx, true);
+  j["domain"]["lower"] = {0.0, 0.0, -4 * dx};
+  j["domain"]["upper"] = {n * dx, n * dx, 3.0 * n * dx};
+  j["domain"]["periodic"] = {true, true, false};
+  j["physics"]["body_force"] = {0.0, 0.0, -9.81};
+  j["physics"]["c0"] = 1.5;
+  j["physics"]["s_ff"] = 8e-6;
+  j["physics"]["s_sf"] = 4e-6;
+  j["output"]["directory"] = out;
+  return j;
+}
+
+InitialParticles scene_particles(double dx, int n) {
+  InitialParticles p = test::jittered_box(n, dx, 0.05, 0.01, 7);
+  std::uint64_t id = p.id.size();
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int l = 0; l < 3; ++l) {
+        p.position.insert(p.position.end(), {(i + 0.5) * dx, (j + 0.5) * dx, -(l + 0.5) * dx});
+        p.velocity.insert(p.velocity.end(), {0.0, 0.0, 0.0});
+        p.mass.push_back(1000.0 * dx * dx * dx);
+        p.density.push_back(1000.0);
+        p.id.push_back(id++);
+        p.kind.push_back(1);
+      }
+  return p;
+}
+
+std::string temp_dir(const char* name) {
+  const auto d = fs::temp_directory_path() / (std::string("fracsph-test-") + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+}  // namespace
+
+TEST_CASE("a restart continues bitwise as if the run had never stopped", "[checkpoint]") {
+  const double dx = 5e-4;
+  const int n = 6;
+  const std::string out = temp_dir("restart");
+  Engine a(parse_case(scene_case(out, dx, n)), scene_particles(dx, n));
+  a.run_steps(60);
+  const std::string path = a.write_checkpoint();
+  a.run_steps(60);
+
+  Engine b(parse_case(scene_case(out, dx, n)), read_checkpoint_file(path));
+  REQUIRE(b.step_count() == 60);
+  b.run_steps(60);
+  REQUIRE(b.step_count() == a.step_count());
+  REQUIRE(b.time() == a.time());
+  REQUIRE(b.dt() == a.dt());
+  REQUIRE(b.list_rebuilds() == a.list_rebuilds());
+  const auto& fa = a.fluid();
+  const auto& fb = b.fluid();
+  REQUIRE(fa.n_owned() == fb.n_owned());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < fa.n_owned(); ++i)
+    differ += fa.id[i] != fb.id[i] || fa.x[i] != fb.x[i] || fa.y[i] != fb.y[i] || fa.z[i] != fb.z[i] ||
+              fa.vx[i] != fb.vx[i] || fa.vy[i] != fb.vy[i] || fa.vz[i] != fb.vz[i] || fa.rho[i] != fb.rho[i] ||
+              fa.p[i] != fb.p[i];
+  REQUIRE(differ == 0);
+  REQUIRE(b.pair_force_pairs() == a.pair_force_pairs());
+}
+
+TEST_CASE("checkpoints are kept two at a time, and a damaged one is refused and the previous one used",
+          "[checkpoint]") {
+  const double dx = 5e-4;
+  const int n = 5;
+  const std::string out = temp_dir("keep");
+  Json j = scene_case(out, dx, n);
+  j["output"]["checkpoint_every_steps"] = 10;
+  Engine e(parse_case(j), scene_particles(dx, n));
+  e.run_steps(50);
+  std::vector<std::string> files;
+  for (const auto& f : fs::directory_iterator(out + "/checkpoints")) files.push_back(f.path().filename().string());
+  std::sort(files.begin(), files.end());
+  REQUIRE(files == std::vector<std::string>{"checkpoint_000000000040.h5", "checkpoint_000000000050.h5"});
+
+  std::vector<std::string> notes;
+  REQUIRE(find_latest_checkpoint(out, notes) == out + "/checkpoints/checkpoint_000000000050.h5");
+  REQUIRE(notes.empty());
+
+  // Truncate the newest: refused with its name and reason, and the search falls back.
+  const std::string newest = out + "/checkpoints/checkpoint_000000000050.h5";
+  fs::resize_file(newest, fs::file_size(newest) / 2);
+  REQUIRE_THROWS_WITH(read_checkpoint_file(newest), Catch::Contains("checkpoint_000000000050.h5 refused"));
+  REQUIRE(find_latest_checkpoint(out, notes) == out + "/checkpoints/checkpoint_000000000040.h5");
+  REQUIRE(notes.size() == 1);
+  REQUIRE(notes[0].find("checkpoint_000000000050.h5") != std::string::npos);
+
+  // Flip one byte in the middle of the older one's data: the checksum refuses it.
+  const std::string older = out + "/checkpoints/checkpoint_000000000040.h5";
+  {
+    std::fstream f(older, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(0, std::ios::end);
+    const auto size = static_cast<long long>(f.tellg());
+    bool refused = false;
+    // Find a byte whose change the checksum sees (metadata bytes may make the file unreadable:
+    // that is a refusal too).
+    for (long long off = size / 2; off < size && !refused; off += 97) {
+      f.seekg(off);
+      char c;
+      f.read(&c, 1);
+      f.seekp(off);
+      const char flipped = static_cast<char>(c ^ 0x5a);
+      f.write(&flipped, 1);
+      f.flush();
+      try {
+        read_checkpoint_file(older);
+      } catch (const CaseError& err) {
+        refused = std::string(err.what()).find("refused") != std::string::npos;
+      }
+      if (!refused) {   // an unused byte: put it back and try another
+        f.seekp(off);
+        f.write(&c, 1);
+        f.flush();
+      }
+    }
+    REQUIRE(refused);
+  }
+  notes.clear();
+  REQUIRE(find_latest_checkpoint(out, notes).empty());
+  REQUIRE(notes.size() == 2);
+}
+
+TEST_CASE("checkpoints need an output folder", "[checkpoint][case]") {
+  Json j = test::basic_case(5e-4, 3e-3, true);
+  j["output"]["checkpoint_every_steps"] = 10;
+  REQUIRE_THROWS_AS(parse_case(j), CaseError);
+}
