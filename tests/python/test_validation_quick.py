@@ -131,3 +131,14 @@ def test_cap_angle_from_centroid_inverts_the_cap():
         pts, _, _ = sessile.cap_points(0.05e-6, th, a)
         got = wetting.cap_angle_from_centroid(pts[:, 2].mean(), len(pts) * a ** 3)
         assert got == pytest.approx(th, abs=1.5)
+
+
+def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
+    """0.05 mL at dx = 0.5 mm with the shipped calibration: 1.83 mm against 2.01 mm (the drop is
+    4 spacings high; 0.1 mL, 6 spacings, is within 4 %)."""
+    rep = validation.run("sessile", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran"
+    assert r["error_rel"] < 0.2
+    assert r["nn_p01_dx"] >= 0.5
+    assert json.load(open(tmp_path / "sessile.json"))["runs"][0]["volume_ml"] == 0.05
