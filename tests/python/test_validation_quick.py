@@ -153,3 +153,4 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
     assert r["error_rel"] < 0.2
     assert r["nn_p01_dx"] >= 0.5
     assert json.load(open(tmp_path / "sessile.json"))["runs"][0]["volume_ml"] == 0.05
+

@@ -7,7 +7,9 @@ run: each particle's share of the virial of the SPH pressure force and of the pa
 (rho_i / 3 m_i) (w_i^press + w_i^pair), the same forces the slab's Kirkwood-Buff sum counts. R is
 the equimolar radius (the sphere holding the drop's mass at its interior density). Outside is vacuum (P_out = 0). A straight-line fit of P_in against 1/R gives sigma = slope / 2; its
 intercept is the bulk pressure (about zero at the equilibrium density). The slab's Kirkwood-Buff
-sigma is the second measurement it must agree with (within 5 %).
+sigma is the second measurement it must agree with (within 5 %). Both run at mu = 0.05 Pa s
+(validation.wetting.MU_STATICS): the pressure jump and the film tension are static, and the
+overdamped drop settles instead of ringing through its shape modes.
 """
 from __future__ import annotations
 
@@ -59,6 +61,11 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
 
 
 def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="literal_core", s_factor=1.0, **overrides):
+    # Statics do not depend on the viscosity; at 0.05 Pa s the lattice sphere settles in tens of
+    # steps instead of ringing through its shape modes (~400-step periods at R = 10 spacings).
+    from .wetting import MU_STATICS
+
+    overrides.setdefault("mu", MU_STATICS)
     radii = RADII[:2] if quick else RADII
     runs = []
     for rc in radii:
