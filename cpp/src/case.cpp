@@ -86,6 +86,7 @@ const std::vector<SectionSpec>& schema() {
       {"output",
        {
            {"directory", KeyType::string, false, "", -inf, inf, true, true, "", "output folder (empty: no output)"},
+           {"dump_directory", KeyType::string, false, "", -inf, inf, true, true, "", "folder for guard dump files (empty: the output folder, else the working folder)"},
            {"every_time", KeyType::number, false, nullptr, 0, inf, true, true, "s", "frame interval in simulated time"},
            {"every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "frame interval in steps"},
            {"progress_interval_s", KeyType::number, false, 5.0, 0, inf, true, true, "s", "wall seconds between progress lines"},
@@ -356,6 +357,7 @@ Case parse_case(const Json& document) {
 
   const Json& o = full["output"];
   c.output.directory = o["directory"];
+  c.output.dump_directory = o["dump_directory"];
   if (o.contains("every_time")) c.output.every_time = o["every_time"].get<double>();
   if (o.contains("every_steps")) c.output.every_steps = o["every_steps"].get<std::int64_t>();
   if (c.output.every_time && c.output.every_steps)

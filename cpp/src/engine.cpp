@@ -851,7 +851,10 @@ void Engine::stop_run(GuardReport report, std::size_t fluid_index) {
   std::vector<std::size_t> fluid_rows, wall_rows;
   near(fluid_, fluid_rows);
   near(active_, wall_rows);
-  const std::string dir = writer_ ? writer_->directory() : (case_.output.directory.empty() ? std::string(".") : case_.output.directory);
+  const auto& o = case_.output;
+  const std::string dir = !o.dump_directory.empty() ? o.dump_directory : !o.directory.empty() ? o.directory : std::string(".");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
   const std::string path = dir + "/fracsph-guard-rank" + std::to_string(report.rank) + "-step" + std::to_string(report.step) +
                            "-id" + std::to_string(report.particle_id) + ".h5";
   try {

@@ -195,6 +195,13 @@ def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path, monkeypatch)
         ids = f["particles/id"][:]
         assert report["particle_id"] in ids and len(ids) > 1      # the particle and its neighbours
         assert f["particles/acceleration"].shape == (len(ids), 3)
+    # output.dump_directory sends them elsewhere (created if missing)
+    sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(), time=fracsph.Time(dt=1e-2),
+                             output=fracsph.Output(quiet=True, dump_directory=str(tmp_path / "dumps")))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3), velocity=(0.5, 0.2, 0.1))
+    with pytest.raises(fracsph.SimulationError):
+        sim.run(steps=1000)
+    assert len(list((tmp_path / "dumps").glob("fracsph-guard-*.h5"))) == 1
     path = scene().write_case(tmp_path / "c.json", steps=1000)
     exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
     r = subprocess.run([exe, path, "-o", str(tmp_path / "out")], capture_output=True, text=True)

@@ -56,6 +56,9 @@ def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **ov
     return Physics(**kw)
 
 
+DUMPS = {"directory": ""}   # guard dumps of validation runs go to the validation's output folder
+
+
 def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
               velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0)):
     """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
@@ -68,7 +71,8 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     upper = [half, half, half]
     if wall_below is not None:
         lower[2] = -(radius + wall_below) - 4 * float(physics.get("dx"))
-    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper)), output=Output(quiet=True))
+    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper)),
+              output=Output(quiet=True, dump_directory=DUMPS["directory"]))
     if time_section is not None:
         kw["time"] = time_section
     sim = Simulation(**kw)
@@ -138,6 +142,7 @@ def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=
 
 
 def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
+    DUMPS["directory"] = str(out_dir)
     steps = 500 if quick else STEPS
     cells = RADIUS_CELLS[:1] if quick else RADIUS_CELLS
     rows = rows[:1] if quick else rows
@@ -252,6 +257,7 @@ STABILITY_CASES = ("c0=1.5", "c0=4", "c0=20", "c0=100", "dt=1x", "dt=1.5x", "dt=
 
 
 def stability(out_dir, quick=False, plot=True):
+    DUMPS["directory"] = str(out_dir)
     cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
     runs = []

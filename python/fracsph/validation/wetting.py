@@ -134,6 +134,7 @@ def ratio_for_angle(runs, theta=THETA_TARGET):
 
 
 def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
+    drops.DUMPS["directory"] = str(out_dir)
     ratios = (0.3,) if quick else ratios
     settle = 600 if quick else SETTLE_STEPS
     free = 100 if quick else FREE_STEPS

@@ -87,6 +87,7 @@ struct NeighborParams {
 
 struct OutputParams {
   std::string directory;               ///< empty: no output
+  std::string dump_directory;          ///< guard dumps; empty: directory, else the working folder
   std::optional<double> every_time;    ///< write a frame every this many simulated seconds
   std::optional<std::int64_t> every_steps;
   double progress_interval_s = 5.0;    ///< wall seconds between progress lines
