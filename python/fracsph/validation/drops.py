@@ -17,7 +17,8 @@ first half is the decaying release transient; its peak is reported too). error_r
 capillary speed sqrt(sigma_pair / (rho R)), sigma_pair being the
 start-up estimate (physics.md s3).
 
-stability: the default profile on stiff and extreme cases (c0 from 1.5 to 100 m/s, dt above its
+stability: the default profile at the shipped calibration (what users run; `strength="printed"`
+for the paper's printed values) on stiff and extreme cases (c0 from 1.5 to 100 m/s, dt above its
 limit, sigma x 10, a drop thrown at a wall, a drop overlapping a wall): each ends `stable`,
 `unstable` (ran to the end but the arrangement collapsed or the energy grew) or `stopped` (a guard
 or an input check ended it with its message).
@@ -213,31 +214,45 @@ def _classify(row, ke_growth_bar=10.0):
     return "unstable" if (grew or collapsed) else "stable"
 
 
-def stability_case(name, steps=STAB_STEPS, profile="literal_core"):
+def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
+    """The stability table's physics: the shipped water-pmma calibration at dx ("calibrated", what
+    users run) or the paper's printed low-res strength ("printed"), s_ff and s_sf times s_scale."""
+    if strength == "printed":
+        return low_res_physics(dx, "literal_core", s_scale, **overrides)
+    from ..calibration import calibrated
+
+    kw = calibrated("water-pmma", dx=dx)
+    kw["s_ff"] *= s_scale
+    kw["s_sf"] *= s_scale
+    kw.update(overrides)
+    return Physics(**kw)
+
+
+def stability_case(name, steps=STAB_STEPS, strength="calibrated"):
     """One row of the stability table."""
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
-    row = {"case": name, "profile": profile, "dx": dx, "steps_asked": steps}
-    kw = {}
+    row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps}
     try:
         if name.startswith("c0="):
-            physics = low_res_physics(dx, profile, c0=float(name[3:]))
+            physics = stability_physics(dx, strength, c0=float(name[3:]))
             sim, eq = free_drop(physics, radius)
         elif name.startswith("dt="):
             factor = float(name[3:].rstrip("x"))
-            physics = low_res_physics(dx, profile)
+            physics = stability_physics(dx, strength)
             dt = factor * _stable_dt(physics, radius)
             row["dt_s"] = dt
             sim, eq = free_drop(physics, radius, time_section=Time(dt=dt))
         elif name == "sigma x 10":
-            physics = low_res_physics(dx, profile, s_factor=10.0)
+            physics = stability_physics(dx, strength, s_scale=10.0)
             sim, eq = free_drop(physics, radius)
         elif name == "0.1 mL drop thrown at a wall at 1 m/s":
             radius = (3 * 1e-7 / (4 * np.pi)) ** (1 / 3)
-            physics = low_res_physics(dx, profile, body_force=(0.0, 0.0, -9.81))
-            sim, eq = free_drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=10.0)
+            physics = stability_physics(dx, strength, body_force=(0.0, 0.0, -9.81))
+            # The splash spreads to several drop diameters: a wide box (empty space costs nothing).
+            sim, eq = free_drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=30.0)
         elif name == "drop overlapping a wall":
-            physics = low_res_physics(dx, profile)
+            physics = stability_physics(dx, strength)
             sim, eq = free_drop(physics, radius, wall_below=-0.5 * radius)
         else:
             raise ValueError(f"unknown stability case {name!r}")
@@ -256,13 +271,13 @@ STABILITY_CASES = ("c0=1.5", "c0=4", "c0=20", "c0=100", "dt=1x", "dt=1.5x", "dt=
                    "0.1 mL drop thrown at a wall at 1 m/s", "drop overlapping a wall")
 
 
-def stability(out_dir, quick=False, plot=True):
+def stability(out_dir, quick=False, plot=True, strength="calibrated"):
     DUMPS["directory"] = str(out_dir)
     cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
     runs = []
     for name in cases:
-        r = stability_case(name, steps)
+        r = stability_case(name, steps, strength)
         runs.append(r)
         if r["status"] == "stopped":
             print(f"fracsph validate stability: {name}: stopped: {r['message']}", flush=True)
@@ -280,7 +295,9 @@ def stability(out_dir, quick=False, plot=True):
                                            or "overlap" in r["message"]))
     passed = all(clear(r) for r in runs)
     rep = {"case": "stability", "runs": runs, "quick": quick, "pass": bool(passed),
-           "setup": {"radius_m": DROP_RADIUS, "radius_cells": STAB_CELLS, "steps": steps, "parameters": "low-res set"}}
+           "setup": {"radius_m": DROP_RADIUS, "radius_cells": STAB_CELLS, "steps": steps,
+                     "parameters": "water-pmma calibration at dx = 0.5 mm" if strength == "calibrated" else
+                     "printed low-res set"}}
 
     def figure(path):
         import matplotlib.pyplot as plt
