@@ -177,6 +177,7 @@ PYBIND11_MODULE(_fracsph, m) {
       .def("write_checkpoint", &Engine::write_checkpoint, py::call_guard<py::gil_scoped_release>(),
            "Writes a restart checkpoint into OUT/checkpoints; returns its path")
       .def("stop_on_sigterm_or_walltime", &Engine::stop_on_sigterm_or_walltime, py::arg("walltime_s"))
+      .def_static("validate_walltime", &Engine::validate_walltime, py::arg("walltime_s"))
       .def_property_readonly("stopped_early", &Engine::stopped_early)
       .def_property_readonly("stop_reason", &Engine::stop_reason)
       .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())

@@ -3,6 +3,7 @@
 // 1 anything else.
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -23,7 +24,7 @@ int main(int argc, char** argv) {
   int threads = 0;
   bool quiet = false, verbose = false;
   std::string restart;
-  double walltime = -1;
+  double walltime = std::numeric_limits<double>::infinity();
   app.add_option("case", case_path, "case JSON file (written by fracsph Simulation.write_case)")->required();
   app.add_option("-o,--out", out_dir, "output folder (overrides output.directory of the case)");
   app.add_option("--steps", steps, "number of steps (overrides the case's time control)");
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
 
   try {
     if (threads > 0) omp_set_num_threads(threads);
-    if (walltime == 0 || walltime < -1) throw fracsph::CaseError("--walltime", std::to_string(walltime), "> 0 s", "--walltime must be > 0 s");
+    fracsph::Engine::validate_walltime(walltime);
     auto [c, init] = fracsph::load_case(case_path);
     fracsph::Json doc = c.source;
     if (!out_dir.empty()) doc["output"]["directory"] = out_dir;

@@ -136,20 +136,30 @@ Checkpoint read_checkpoint_file(const std::string& path) {
   return cp;
 }
 
-std::string find_latest_checkpoint(const std::string& directory, std::vector<std::string>& notes) {
-  fs::path dir = fs::path(directory) / "checkpoints";
-  if (!fs::is_directory(dir)) dir = fs::path(directory);
-  if (!fs::is_directory(dir)) return "";
+std::vector<std::string> list_checkpoints(const std::string& dir) {
   std::vector<std::string> all;
+  if (!fs::is_directory(dir)) return all;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string f = e.path().filename().string();
     if (f.rfind("checkpoint_", 0) == 0 && f.size() > 3 && f.substr(f.size() - 3) == ".h5") all.push_back(e.path().string());
   }
-  std::sort(all.rbegin(), all.rend());   // newest (highest step) first
-  for (const auto& path : all) {
+  std::sort(all.begin(), all.end());
+  return all;
+}
+
+void prune_checkpoints(const std::string& dir, std::size_t keep) {
+  const auto all = list_checkpoints(dir);
+  for (std::size_t k = 0; k + keep < all.size(); ++k) fs::remove(all[k]);
+}
+
+std::string find_latest_checkpoint(const std::string& directory, std::vector<std::string>& notes) {
+  fs::path dir = fs::path(directory) / "checkpoints";
+  if (!fs::is_directory(dir)) dir = fs::path(directory);
+  auto all = list_checkpoints(dir.string());
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {   // newest (highest step) first
     try {
-      read_checkpoint_file(path);
-      return path;
+      read_checkpoint_file(*it);
+      return *it;
     } catch (const CaseError& e) {
       notes.push_back(std::string(e.what()) + "; trying the previous checkpoint");
     }

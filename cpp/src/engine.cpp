@@ -646,7 +646,14 @@ std::atomic<bool> g_sigterm{false};
 extern "C" void fracsph_on_sigterm(int) { g_sigterm = true; }
 }  // namespace
 
+void Engine::validate_walltime(double walltime_s) {
+  // The one check of the limit, for both front ends; +infinity is "no limit".
+  if (!(walltime_s > 0.0))
+    throw CaseError("--walltime", fmt("%g", walltime_s), "> 0 s", "--walltime must be > 0 s");
+}
+
 void Engine::stop_on_sigterm_or_walltime(double walltime_s) {
+  validate_walltime(walltime_s);
   std::signal(SIGTERM, fracsph_on_sigterm);
   const auto t0 = Clock::now();
   stop_request_ = [this, t0, walltime_s] {
@@ -654,7 +661,7 @@ void Engine::stop_on_sigterm_or_walltime(double walltime_s) {
       stop_reason_ = "SIGTERM";
       return true;
     }
-    if (walltime_s > 0 && seconds_since(t0) >= walltime_s) {
+    if (std::isfinite(walltime_s) && seconds_since(t0) >= walltime_s) {
       stop_reason_ = "wall-time limit " + fmt("%.6g", walltime_s) + " s reached";
       return true;
     }
@@ -721,15 +728,7 @@ std::string Engine::write_checkpoint() {
   std::filesystem::create_directories(dir);
   const std::string path = dir + "/" + name;
   write_checkpoint_file(path, cp);
-  // Keep the newest `checkpoint_keep`: list the folder (a restarted run sees the older ones too).
-  std::vector<std::string> all;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    const std::string f = e.path().filename().string();
-    if (f.rfind("checkpoint_", 0) == 0 && f.size() > 3 && f.substr(f.size() - 3) == ".h5") all.push_back(e.path().string());
-  }
-  std::sort(all.begin(), all.end());
-  const std::size_t keep = static_cast<std::size_t>(case_.output.checkpoint_keep);
-  for (std::size_t k = 0; k + keep < all.size(); ++k) std::filesystem::remove(all[k]);
+  prune_checkpoints(dir, static_cast<std::size_t>(case_.output.checkpoint_keep));
   return path;
 }
 
@@ -782,6 +781,7 @@ std::int64_t Engine::apply_bounce_back() {
   ScopedTimer timer(times_.walls);
   std::vector<double> ns, gx, gy, gz;
   wall_proximity(ns, gx, gy, gz);
+  const WallProximity proximity{kernel_, active_.m.data(), 1.0 / ph.wall_rho0()};   // the n^s formula
   const std::size_t nf = fluid_.n_owned();
   std::int64_t moved = 0;
   double max_disp2 = 0.0;
@@ -816,7 +816,11 @@ std::int64_t Engine::apply_bounce_back() {
       const std::uint32_t j = fw_list_.index[k];
       const double rx = fluid_.x[i] - active_.x[j], ry = fluid_.y[i] - active_.y[j], rz = fluid_.z[i] - active_.z[j];
       const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
-      if (r < kernel_.h) ns_after += kernel_.w(r);
+      double out_i[4], out_j[4];
+      if (r < kernel_.h) {
+        proximity(static_cast<std::uint32_t>(i), j, rx, ry, rz, r, out_i, out_j);
+        ns_after += out_i[0];
+      }
     }
     const double phi_after = ns_after / lattice_n0_;
     if (phi_after > phi_inside_)

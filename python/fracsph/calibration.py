@@ -187,17 +187,24 @@ def available():
     return {k: sorted(v) for k, v in out.items()}
 
 
-def calibrated(name, *, dx):
-    """Physics keywords of calibration `name` at spacing `dx` [m]: pass them to fracsph.Physics.
-    Raises CaseError naming what is stored when there is no such calibration."""
+def entry(name, *, dx):
+    """The whole stored calibration `name` at spacing `dx` [m] (the user's registry first, then
+    the package's): physics, s_ff, s_sf, the measured sigma and theta, the evaluations. Raises
+    CaseError naming what is stored when there is no such calibration."""
     for src in (_load(user_registry_path()), _load(_builtin_path())):
-        entry = src.get(name, {}).get(_key(dx))
-        if entry is not None:
-            kw = dict(entry["physics"])
-            kw.update(s_ff=entry["s_ff"], s_sf=entry["s_sf"])
-            return kw
+        found = src.get(name, {}).get(_key(dx))
+        if found is not None:
+            return found
     have = available()
     raise CaseError(f"no calibration '{name}' at dx = {dx:g} m; stored: "
                     + (", ".join(f"{k} at dx = {v}" for k, v in have.items()) or "none")
                     + f". Make one: fracsph calibrate --dx {dx:g} --store {name}",
                     key="calibration", value=f"{name}@{dx:g}", allowed=", ".join(have) or "none stored")
+
+
+def calibrated(name, *, dx):
+    """Physics keywords of calibration `name` at spacing `dx` [m]: pass them to fracsph.Physics."""
+    found = entry(name, dx=dx)
+    kw = dict(found["physics"])
+    kw.update(s_ff=found["s_ff"], s_sf=found["s_sf"])
+    return kw

@@ -32,16 +32,15 @@ def _run(args):
     if args.t_end is not None:
         doc["time"].pop("steps", None)
         doc["time"]["t_end"] = args.t_end
+    walltime = float("inf") if args.walltime is None else args.walltime
+    _fracsph.Engine.validate_walltime(walltime)      # before anything is written
     if args.restart:
         engine, notes = _fracsph.restart_engine(json.dumps(doc), args.restart)
         for n in notes:
             print(f"fracsph run: {n}", file=sys.stderr)
     else:
         engine = _fracsph.Engine(json.dumps(doc), **particles)
-    if args.walltime is not None and not args.walltime > 0:
-        raise CaseError(f"--walltime {args.walltime}: must be > 0 s", key="--walltime", value=repr(args.walltime),
-                        allowed="> 0 s")
-    engine.stop_on_sigterm_or_walltime(args.walltime or -1.0)
+    engine.stop_on_sigterm_or_walltime(walltime)
     engine.run()
     if engine.stopped_early:
         if doc["output"].get("directory"):

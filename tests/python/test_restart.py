@@ -118,3 +118,12 @@ def test_a_damaged_checkpoint_is_refused_and_the_previous_used(tmp_path):
     json.dump(doc, open(bad, "w"))
     r = subprocess.run([EXE, str(bad), "-o", str(out), "--restart", "latest"], capture_output=True, text=True, env=ENV)
     assert r.returncode == 2 and "another 'physics' section" in r.stderr
+
+
+def test_a_bad_walltime_is_refused_before_anything_is_written(tmp_path):
+    case = write_scene(tmp_path, steps=10)
+    for cmd in ([EXE, case, "-o", str(tmp_path / "a"), "--walltime", "0"],
+                [FRACSPH, "run", case, "-o", str(tmp_path / "b"), "--walltime", "-1"]):
+        r = subprocess.run(cmd, capture_output=True, text=True, env=ENV)
+        assert r.returncode == 2 and "--walltime must be > 0 s" in r.stderr
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

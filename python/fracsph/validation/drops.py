@@ -25,6 +25,7 @@ or an input check ended it with its message).
 """
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -57,13 +58,11 @@ def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **ov
     return Physics(**kw)
 
 
-DUMPS = {"directory": ""}   # guard dumps of validation runs go to the validation's output folder
-
-
 def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
-              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0)):
+              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory=""):
     """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
-    `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall)."""
+    `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall);
+    `dump_directory`: where guard dumps go (a validation's output folder)."""
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     h = 3.42 * float(physics.get("dx"))
@@ -73,7 +72,7 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     if wall_below is not None:
         lower[2] = -(radius + wall_below) - 4 * float(physics.get("dx"))
     kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper)),
-              output=Output(quiet=True, dump_directory=DUMPS["directory"]))
+              output=Output(quiet=True, dump_directory=str(dump_directory)))
     if time_section is not None:
         kw["time"] = time_section
     sim = Simulation(**kw)
@@ -121,12 +120,12 @@ def observe(sim, eq, steps, checks=50, relax_steps=0):
             "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx}
 
 
-def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=1.0, **overrides):
+def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=1.0, dump_directory="", **overrides):
     dx = radius / radius_cells
     physics = low_res_physics(dx, profile, s_factor, **overrides)
     row = {"profile": profile, "s_factor": s_factor, "radius_cells": radius_cells, "dx": dx, "steps_asked": steps}
     try:
-        sim, eq = free_drop(physics, radius)
+        sim, eq = free_drop(physics, radius, dump_directory=dump_directory)
         est = sim.engine.pair_force_estimates()
         row.update(particles=sim.engine.n_fluid, equilibrium_density=eq["density"],
                    sigma_pair_estimate_n_m=est["sigma_pair_n_m"])
@@ -143,23 +142,18 @@ def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=
 
 
 def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
-    DUMPS["directory"] = str(out_dir)
     steps = 500 if quick else STEPS
     cells = RADIUS_CELLS[:1] if quick else RADIUS_CELLS
     rows = rows[:1] if quick else rows
     runs = []
     for prof, factor in rows:
         for rc in cells:
-            r = run_static(prof, rc, steps, s_factor=factor)
+            r = run_static(prof, rc, steps, s_factor=factor, dump_directory=out_dir)
             runs.append(r)
-            label = f"{prof} (s_ff x {factor:g})"
-            if r["status"] == "stopped":
-                print(f"fracsph validate static-drop: {label}, R = {rc} dx: stopped: {r['message']}", flush=True)
-                continue
-            print(f"fracsph validate static-drop: {label}, R = {rc} dx, {r['particles']} particles, {r['steps']} steps, "
-                  f"{r['wall_s']:.1f} s: peak speed {r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the "
-                  f"capillary speed), density error {r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, "
-                  f"p01 {r['nn_p01_dx']:.2f} dx: {r['status']}", flush=True)
+            report.progress("static-drop", f"{prof} (s_ff x {factor:g}), R = {rc} dx", r, lambda r: (
+                f"{r['particles']} particles, {r['steps']} steps, {r['wall_s']:.1f} s: peak speed "
+                f"{r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the capillary speed), density error "
+                f"{r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx: {r['status']}"))
     default = [r for r in runs if r["profile"] == rows[0][0]]
     passed = all(r["status"] == "stable" for r in default)
     rep = {"case": "static-drop", "setup": {"radius_m": DROP_RADIUS, "steps": steps, "parameters": "low-res set, s ~ dx",
@@ -228,32 +222,33 @@ def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
     return Physics(**kw)
 
 
-def stability_case(name, steps=STAB_STEPS, strength="calibrated"):
+def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory=""):
     """One row of the stability table."""
+    drop = functools.partial(free_drop, dump_directory=dump_directory)
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
     row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps}
     try:
         if name.startswith("c0="):
             physics = stability_physics(dx, strength, c0=float(name[3:]))
-            sim, eq = free_drop(physics, radius)
+            sim, eq = drop(physics, radius)
         elif name.startswith("dt="):
             factor = float(name[3:].rstrip("x"))
             physics = stability_physics(dx, strength)
             dt = factor * _stable_dt(physics, radius)
             row["dt_s"] = dt
-            sim, eq = free_drop(physics, radius, time_section=Time(dt=dt))
+            sim, eq = drop(physics, radius, time_section=Time(dt=dt))
         elif name == "sigma x 10":
             physics = stability_physics(dx, strength, s_scale=10.0)
-            sim, eq = free_drop(physics, radius)
+            sim, eq = drop(physics, radius)
         elif name == "0.1 mL drop thrown at a wall at 1 m/s":
             radius = (3 * 1e-7 / (4 * np.pi)) ** (1 / 3)
             physics = stability_physics(dx, strength, body_force=(0.0, 0.0, -9.81))
             # The splash spreads to several drop diameters: a wide box (empty space costs nothing).
-            sim, eq = free_drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=30.0)
+            sim, eq = drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=30.0)
         elif name == "drop overlapping a wall":
             physics = stability_physics(dx, strength)
-            sim, eq = free_drop(physics, radius, wall_below=-0.5 * radius)
+            sim, eq = drop(physics, radius, wall_below=-0.5 * radius)
         else:
             raise ValueError(f"unknown stability case {name!r}")
         row["particles"] = sim.engine.n_fluid
@@ -272,21 +267,16 @@ STABILITY_CASES = ("c0=1.5", "c0=4", "c0=20", "c0=100", "dt=1x", "dt=1.5x", "dt=
 
 
 def stability(out_dir, quick=False, plot=True, strength="calibrated"):
-    DUMPS["directory"] = str(out_dir)
     cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
     runs = []
     for name in cases:
-        r = stability_case(name, steps, strength)
+        r = stability_case(name, steps, strength, dump_directory=out_dir)
         runs.append(r)
-        if r["status"] == "stopped":
-            print(f"fracsph validate stability: {name}: stopped: {r['message']}", flush=True)
-        else:
-            print(f"fracsph validate stability: {name}: {r['status']}, {r['steps']} steps, {r['wall_s']:.1f} s, "
-                  f"density error {r['density_error_rel']:.4f}, kinetic energy first/max/last "
-                  f"{r['kinetic_energy_j']['first']:.2e}/{r['kinetic_energy_j']['max']:.2e}/"
-                  f"{r['kinetic_energy_j']['last']:.2e} J, peak speed {r['peak_speed_m_s']:.3f} m/s, "
-                  f"p01 {r['nn_p01_dx']:.2f} dx", flush=True)
+        report.progress("stability", name, r, lambda r: (
+            f"{r['status']}, {r['steps']} steps, {r['wall_s']:.1f} s, density error {r['density_error_rel']:.4f}, "
+            f"kinetic energy first/max/last {r['kinetic_energy_j']['first']:.2e}/{r['kinetic_energy_j']['max']:.2e}/"
+            f"{r['kinetic_energy_j']['last']:.2e} J, peak speed {r['peak_speed_m_s']:.3f} m/s, p01 {r['nn_p01_dx']:.2f} dx"))
     # Pass: nothing ends silently wrong. Every run is stable, or was stopped with a message that
     # names what happened (a FRACSPH-ERROR guard line or an input error naming its key).
     def clear(r):

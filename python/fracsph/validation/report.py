@@ -22,6 +22,13 @@ def observed_order(runs, key="error_linf"):
     return float(np.polyfit(x, y, 1)[0])
 
 
+def progress(case, label, row, describe):
+    """Prints one line for a finished run of a validation case: `describe(row)` (its figures), or,
+    for a run whose status is "stopped", the message that stopped it."""
+    text = f"stopped: {row['message']}" if row.get("status") == "stopped" else describe(row)
+    print(f"fracsph validate {case}: {label}: {text}", flush=True)
+
+
 def write(out_dir, name, report, figure=None):
     """Writes the JSON report atomically; `figure(path)` draws the PNG when matplotlib exists."""
     os.makedirs(out_dir, exist_ok=True)

@@ -25,7 +25,7 @@ import numpy as np
 
 from .. import Domain, Output, Physics, Simulation
 from .. import analysis
-from ..calibration import calibrated, _load, _builtin_path, user_registry_path, _key
+from ..calibration import calibrated, entry as calibration_entry
 from ..errors import CaseError, SimulationError
 from . import report, wetting
 
@@ -76,14 +76,6 @@ def reference_height(table, volume_ml, theta_deg):
     return (1 - w) * at(lo) + w * at(hi)
 
 
-def calibration_entry(dx, name=CALIBRATION):
-    for src in (_load(user_registry_path()), _load(_builtin_path())):
-        e = src.get(name, {}).get(_key(dx))
-        if e is not None:
-            return e
-    calibrated(name, dx=dx)   # raises the CaseError that names what is stored
-
-
 def cap_points(volume, theta_deg, spacing):
     """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
     z = 0, axis along z; the lattice is centred on the axis."""
@@ -103,7 +95,7 @@ def cap_points(volume, theta_deg, spacing):
 
 
 def run_drop(volume_ml, dx, settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, table=None, name=CALIBRATION):
-    entry = calibration_entry(dx, name)
+    entry = calibration_entry(name, dx=dx)
     kw = calibrated(name, dx=dx)
     kw["body_force"] = (0.0, 0.0, -G)
     kw["mu"] = wetting.MU_STATICS
@@ -153,13 +145,10 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
             r = run_drop(v, dx, settle_steps=600 if quick else SETTLE_STEPS, free_steps=200 if quick else FREE_STEPS,
                          table=table)
             runs.append(r)
-            if r["status"] == "stopped":
-                print(f"fracsph validate sessile: {v:g} mL at dx = {dx * 1e3:g} mm: stopped: {r['message']}", flush=True)
-            else:
-                print(f"fracsph validate sessile: {v:g} mL at dx = {dx * 1e3:g} mm: height {r['height_m'] * 1e3:.3f} mm "
-                      f"(reference {r['height_reference_m'] * 1e3:.3f} mm at {r['theta_calibrated_deg']:.1f} deg), "
-                      f"error {r['error_rel']:.3f}, {r['fluid_particles']} fluid particles, {r['steps']} steps, "
-                      f"{r['wall_s']:.0f} s", flush=True)
+            report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
+                f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
+                f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, {r['fluid_particles']} fluid "
+                f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
     finest = min(resolutions)
     fine = [r for r in runs if r["dx"] == finest]
     passed = bool(fine) and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)

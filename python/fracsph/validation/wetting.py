@@ -87,7 +87,7 @@ def measure_angle(sim, eq, wall_surface_z):
 
 
 def run_ratio(ratio, dx=drops.LOW_RES["dx"], settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
-              gravity=0.0, **overrides):
+              gravity=0.0, dump_directory="", **overrides):
     """One sessile drop at s_sf = ratio * s_ff (gravity [m/s^2] along -z); returns its row.
     `overrides` are Physics keywords (s_ff=..., c0=...) replacing the low-res set's."""
     overrides.setdefault("mu", MU_STATICS)
@@ -100,7 +100,7 @@ def run_ratio(ratio, dx=drops.LOW_RES["dx"], settle_steps=SETTLE_STEPS, free_ste
            "radius_m": radius}
     t0 = time.perf_counter()
     try:
-        sim, eq = drops.free_drop(physics, radius, wall_below=gap, margin_h=6.0)
+        sim, eq = drops.free_drop(physics, radius, wall_below=gap, margin_h=6.0, dump_directory=dump_directory)
         surface = -(radius + gap)
         sim.run(steps=settle_steps)
         angles, cap_err = [], []
@@ -134,20 +134,16 @@ def ratio_for_angle(runs, theta=THETA_TARGET):
 
 
 def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
-    drops.DUMPS["directory"] = str(out_dir)
     ratios = (0.3,) if quick else ratios
     settle = 600 if quick else SETTLE_STEPS
     free = 100 if quick else FREE_STEPS
     runs = []
     for q in ratios:
-        r = run_ratio(q, settle_steps=settle, free_steps=free)
+        r = run_ratio(q, settle_steps=settle, free_steps=free, dump_directory=out_dir)
         runs.append(r)
-        if r["status"] == "stopped":
-            print(f"fracsph validate contact-angle: s_sf/s_ff = {q:g}: stopped: {r['message']}", flush=True)
-        else:
-            print(f"fracsph validate contact-angle: s_sf/s_ff = {q:g}: theta = {r['theta_deg']:.1f} "
-                  f"+- {r['theta_std_deg']:.1f} deg, {r['fluid_particles']} fluid particles, {r['steps']} steps, "
-                  f"{r['wall_s']:.1f} s, cap error {r['error_rel']:.3f}, nn p01 {r['nn_p01_dx']:.2f} dx", flush=True)
+        report.progress("contact-angle", f"s_sf/s_ff = {q:g}", r, lambda r: (
+            f"theta = {r['theta_deg']:.1f} +- {r['theta_std_deg']:.1f} deg, {r['fluid_particles']} fluid particles, "
+            f"{r['steps']} steps, {r['wall_s']:.1f} s, cap error {r['error_rel']:.3f}, nn p01 {r['nn_p01_dx']:.2f} dx"))
     ran = [r for r in runs if r["status"] == "ran"]
     thetas = [r["theta_deg"] for r in ran]
     monotone = len(ran) == len(runs) and all(b <= a + 1.0 for a, b in zip(thetas, thetas[1:]))  # 1 deg noise

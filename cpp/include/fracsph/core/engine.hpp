@@ -93,8 +93,11 @@ public:
   void set_stop_request(std::function<bool()> f) { stop_request_ = std::move(f); }
   bool stopped_early() const { return stopped_early_; }
   /// The stop request fracsph-run and `fracsph run` use: SIGTERM (from then on), or `walltime_s`
-  /// wall-clock seconds from now (<= 0: no limit). Returns a text naming what stopped the run.
+  /// wall-clock seconds from now (+infinity: no limit; not > 0 is a CaseError). stop_reason()
+  /// then names what stopped the run.
   void stop_on_sigterm_or_walltime(double walltime_s);
+  /// The check stop_on_sigterm_or_walltime makes, for front ends to call before any work.
+  static void validate_walltime(double walltime_s);
   const std::string& stop_reason() const { return stop_reason_; }
   /// Writes the last frame (unless the latest is at this step) and the final index.
   void finish_output();

@@ -32,6 +32,10 @@ struct Checkpoint {
 void write_checkpoint_file(const std::string& path, const Checkpoint& cp);
 /// Reads and verifies a checkpoint; CaseError naming the file and the reason if it is unusable.
 Checkpoint read_checkpoint_file(const std::string& path);
+/// Checkpoint files (checkpoint_*.h5) in `dir`, oldest first: the zero-padded step sorts them.
+std::vector<std::string> list_checkpoints(const std::string& dir);
+/// Removes all but the newest `keep` checkpoints in `dir`.
+void prune_checkpoints(const std::string& dir, std::size_t keep);
 /// The newest readable checkpoint in `directory`/checkpoints (or `directory` itself); for each
 /// newer one that is refused, a line on `notes` says which and why. Empty if there is none.
 std::string find_latest_checkpoint(const std::string& directory, std::vector<std::string>& notes);
