@@ -18,6 +18,16 @@ using namespace fracsph;
 
 namespace {
 
+/// The engine's communicator for an mpi4py communicator (through its Fortran handle, so the
+/// module needs no mpi4py headers), or the single-rank one for None.
+std::shared_ptr<Communicator> communicator_of(const py::object& comm) {
+  if (comm.is_none()) return std::make_shared<Communicator>();
+  if (!py::hasattr(comm, "py2f"))
+    throw CaseError("comm", py::str(py::type::of(comm)).cast<std::string>(), "an mpi4py communicator or None",
+                    "comm must be an mpi4py communicator (e.g. mpi4py.MPI.COMM_WORLD) or None");
+  return communicator_from_fortran(comm.attr("py2f")().cast<long>());
+}
+
 template <class T>
 py::array_t<T> copy_rows(const std::vector<T>* comps[], int ncomp, std::size_t n) {
   std::vector<py::ssize_t> shape = ncomp == 1 ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n)}
@@ -145,29 +155,33 @@ PYBIND11_MODULE(_fracsph, m) {
   m.def("read_particles", [](const std::string& path) { return initial_to_dict(read_particles(path)); });
   m.def("set_threads", [](int n) { omp_set_num_threads(n); });
   m.def("get_threads", []() { return omp_get_max_threads(); });
-  m.def("restart_engine", [](const std::string& case_json, const std::string& restart) {
+  m.attr("built_with_mpi") = built_with_mpi();
+  m.def("restart_engine", [](const std::string& case_json, const std::string& restart, py::object comm) {
         std::vector<std::string> notes;
         std::unique_ptr<Engine> e;
+        auto c = communicator_of(comm);
         {
           py::gil_scoped_release release;
-          e = restart_engine(parse_case(Json::parse(case_json)), restart, notes);
+          e = restart_engine(parse_case(Json::parse(case_json)), restart, notes, c);
         }
         return py::make_tuple(std::move(e), notes);
-      }, py::arg("case_json"), py::arg("restart"),
+      }, py::arg("case_json"), py::arg("restart"), py::arg("comm") = py::none(),
       "(Engine, notes): continue case_json from 'latest' or a checkpoint file (io/checkpoint.hpp)");
 
   py::class_<Engine>(m, "Engine")
       .def(py::init([](const std::string& json, py::array_t<double> position, py::array_t<double> velocity,
                        py::array_t<double> mass, py::array_t<double> density, py::array_t<std::uint64_t> id,
-                       py::array_t<std::uint8_t> kind, py::object normal, py::object depth) {
+                       py::array_t<std::uint8_t> kind, py::object normal, py::object depth, py::object comm) {
              Case c = parse_case(Json::parse(json));
              auto init = to_initial(position, velocity, mass, density, id, kind, normal, depth);
+             auto cm = communicator_of(comm);
              py::gil_scoped_release release;
-             return std::make_unique<Engine>(std::move(c), init);
+             return std::make_unique<Engine>(std::move(c), init, cm);
            }),
            py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
            py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
-           py::arg("depth") = py::none())
+           py::arg("depth") = py::none(), py::arg("comm") = py::none(),
+           "comm: an mpi4py communicator (every rank passes all particles; each keeps its share), or None")
       .def("step", &Engine::step, py::call_guard<py::gil_scoped_release>())
       .def("run_steps", &Engine::run_steps, py::arg("n"), py::call_guard<py::gil_scoped_release>())
       .def("run_until", &Engine::run_until, py::arg("t_end"), py::arg("max_steps") = -1,
@@ -181,7 +195,26 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("stopped_early", &Engine::stopped_early)
       .def_property_readonly("stop_reason", &Engine::stop_reason)
       .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())
-      .def("fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"))
+      .def("fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"),
+           "A field of this rank's fluid particles (store order)")
+      .def("gather_fluid", [](const Engine& e, const std::vector<std::string>& fields) {
+        ParticleStore all;
+        {
+          py::gil_scoped_release release;
+          all = e.gather_fluid();
+        }
+        py::dict d;
+        if (e.rank() == 0)
+          for (const auto& f : fields) d[py::str(f)] = field_of(all, f);
+        return d;
+      }, py::arg("fields"), "Collective: {field: array} of every rank's fluid sorted by id, on rank 0 ({} elsewhere)")
+      .def_property_readonly("ranks", &Engine::ranks)
+      .def_property_readonly("rank", &Engine::rank)
+      .def_property_readonly("fluid_count", &Engine::fluid_count, "fluid particles on all ranks")
+      .def_property_readonly("imbalance", &Engine::imbalance, "max/mean work over ranks at the last list rebuild")
+      .def_property_readonly("imbalance_after_balance", &Engine::imbalance_after_balance)
+      .def_property_readonly("rebalances", &Engine::rebalances)
+      .def_property_readonly("remote_ghosts", &Engine::remote_ghosts)
       .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
       .def("set_fluid_velocity", [](Engine& e, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
         if (v.ndim() != 2 || v.shape(1) != 3) throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");
@@ -239,7 +272,7 @@ PYBIND11_MODULE(_fracsph, m) {
         py::dict d;
         d["neighbors"] = t.neighbors; d["density"] = t.density; d["forces"] = t.forces;
         d["cohesion"] = t.cohesion; d["walls"] = t.walls; d["integration"] = t.integration;
-        d["output"] = t.output;
+        d["output"] = t.output; d["communication"] = t.communication;
         return d;
       })
       .def("reset_phase_times", &Engine::reset_phase_times);

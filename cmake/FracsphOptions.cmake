@@ -1,6 +1,6 @@
 # Build switches. The pip build (pyproject.toml) and the plain CMake test build use these
 # same options; only FRACSPH_BUILD_PYTHON / FRACSPH_BUILD_TESTS differ between them.
-option(FRACSPH_WITH_MPI "Build the MPI communicator (domain decomposition)" OFF)
+option(FRACSPH_WITH_MPI "Build the MPI communicator (domain decomposition; off: one rank only)" ON)
 option(FRACSPH_BUILD_PYTHON "Build the _fracsph pybind11 module" OFF)
 option(FRACSPH_BUILD_TESTS "Build the Catch2 tests" OFF)
 # On by default: fracsph is built from source on the machine that runs it (pip install .), and the

@@ -7,7 +7,9 @@ add_library(fracsph_core STATIC
   src/hdf5_file.cpp
   src/neighbors.cpp
   src/particle_store.cpp
-  src/periodic_images.cpp
+  src/halo.cpp
+  src/communicator.cpp
+  src/rcb.cpp
 )
 target_include_directories(fracsph_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(fracsph_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -3,7 +3,7 @@
 # packages into .venv via pip) and builds and installs fracsph itself into .venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-packages=(g++ cmake ninja-build pkg-config libeigen3-dev catch2 libhdf5-dev nlohmann-json3-dev
+packages=(g++ cmake ninja-build pkg-config libeigen3-dev catch2 libhdf5-dev nlohmann-json3-dev libopenmpi-dev openmpi-bin
           libcli11-dev python3-venv python3-dev)
 missing=()
 for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done

@@ -1,5 +1,6 @@
 // fracsph-run: runs a case (CASE.json + its particle file) with the same core as the Python
-// module. Exit codes: 0 done, 2 bad input (CaseError), 3 run-time guard (SimulationError),
+// module, on one rank or under mpirun (every rank reads the case; rank 0 writes the output).
+// Exit codes: 0 done, 2 bad input (CaseError), 3 run-time guard (SimulationError),
 // 1 anything else.
 #include <cstdio>
 #include <exception>
@@ -15,8 +16,35 @@
 #include "fracsph/io/case_file.hpp"
 #include "fracsph/io/checkpoint.hpp"
 #include "fracsph/io/frame_writer.hpp"
+#include "fracsph/parallel/communicator.hpp"
+
+#ifdef FRACSPH_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace {
+
+// MPI_Init before anything else, MPI_Finalize on every way out (an exception included), so
+// mpirun sees a clean exit code from every rank.
+struct MpiSession {
+  MpiSession(int& argc, char**& argv) {
+#ifdef FRACSPH_HAVE_MPI
+    MPI_Init(&argc, &argv);
+#endif
+  }
+  ~MpiSession() {
+#ifdef FRACSPH_HAVE_MPI
+    MPI_Finalize();
+#endif
+  }
+};
+
+}  // namespace
 
 int main(int argc, char** argv) {
+  MpiSession mpi(argc, argv);
+  const auto comm = fracsph::world_communicator();
+  const bool root = comm->rank() == 0;
   CLI::App app{"fracsph-run: pairwise-force SPH for water in unsaturated fractured rock"};
   std::string case_path, out_dir;
   std::int64_t steps = -1;
@@ -35,7 +63,11 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   app.add_flag("-v,--verbose", verbose, "progress lines even if the case says output.quiet");
   app.set_version_flag("--version", fracsph::version_string());
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return root ? app.exit(e) : (e.get_exit_code());
+  }
 
   try {
     if (threads > 0) omp_set_num_threads(threads);
@@ -51,10 +83,11 @@ int main(int argc, char** argv) {
     std::unique_ptr<fracsph::Engine> engine_ptr;
     if (!restart.empty()) {
       std::vector<std::string> notes;
-      engine_ptr = fracsph::restart_engine(run_case, restart, notes);
-      for (const auto& n : notes) std::fprintf(stderr, "fracsph-run: %s\n", n.c_str());
+      engine_ptr = fracsph::restart_engine(run_case, restart, notes, comm);
+      if (root)
+        for (const auto& n : notes) std::fprintf(stderr, "fracsph-run: %s\n", n.c_str());
     } else {
-      engine_ptr = std::make_unique<fracsph::Engine>(run_case, init);
+      engine_ptr = std::make_unique<fracsph::Engine>(run_case, init, comm);
     }
     fracsph::Engine& engine = *engine_ptr;
     engine.stop_on_sigterm_or_walltime(walltime);
@@ -62,24 +95,25 @@ int main(int argc, char** argv) {
     if (engine.stopped_early()) {
       const char* why = engine.stop_reason().c_str();
       if (run_case.output.directory.empty()) {
-        std::fprintf(stderr, "fracsph-run: %s at step %lld; no output.directory, so no checkpoint\n", why,
+        if (root) std::fprintf(stderr, "fracsph-run: %s at step %lld; no output.directory, so no checkpoint\n", why,
                      static_cast<long long>(engine.step_count()));
       } else {
         const std::string path = engine.write_checkpoint();
-        std::fprintf(stderr, "fracsph-run: %s at step %lld: checkpoint %s; continue with --restart latest\n", why,
+        if (root) std::fprintf(stderr, "fracsph-run: %s at step %lld: checkpoint %s; continue with --restart latest\n", why,
                      static_cast<long long>(engine.step_count()), path.c_str());
       }
       return 0;
     }
-    if (!quiet)
+    if (!quiet && root)
       std::fprintf(stderr, "fracsph-run: done, %lld steps, t = %.6e s\n",
                    static_cast<long long>(engine.step_count()), engine.time());
     return 0;
   } catch (const fracsph::CaseError& e) {
-    std::fprintf(stderr, "fracsph-run: bad input: %s\n", e.what());
+    // Raised on every rank alike (the engine's checks are collective): rank 0 reports it.
+    if (root) std::fprintf(stderr, "fracsph-run: bad input: %s\n", e.what());
     return 2;
   } catch (const fracsph::SimulationError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
+    if (root) std::fprintf(stderr, "%s\n", e.what());
     return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fracsph-run: error: %s\n", e.what());

@@ -82,6 +82,7 @@ const std::vector<SectionSpec>& schema() {
        {
            {"skin_over_h", KeyType::number, false, 0.2, 0, 1, true, false, "1", "Verlet skin / h"},
            {"sort_every", KeyType::integer, false, 1, 0, 1e9, false, false, "1", "re-sort by cell every N list rebuilds (0: never)"},
+           {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1", "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
        }},
       {"output",
        {
@@ -354,6 +355,7 @@ Case parse_case(const Json& document) {
   const Json& n = full["neighbors"];
   c.neighbors.skin_over_h = n["skin_over_h"];
   c.neighbors.sort_every = n["sort_every"];
+  c.neighbors.rebalance_threshold = n["rebalance_threshold"];
 
   const Json& o = full["output"];
   c.output.directory = o["directory"];

@@ -36,7 +36,8 @@ std::string state_json(const RestartState& s) {
   Json j = {{"step", s.step}, {"rebuilds", s.rebuilds}, {"bounce_backs", s.bounce_backs},
             {"next_output_step", s.next_output_step}, {"time", s.time}, {"dt", s.dt},
             {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
-            {"frames", Json::parse(s.frames_json)}};
+            {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
+            {"partition", s.partition}};
   return j.dump();
 }
 
@@ -53,6 +54,10 @@ RestartState parse_state(const std::string& text) {
   s.dt_limit = j.at("dt_limit").get<std::string>();
   s.next_id = j.at("next_id").get<std::uint64_t>();
   s.frames_json = j.at("frames").dump();
+  // The decomposition the fluid rows were written in (rank order); absent: one rank.
+  s.ranks = j.value("ranks", std::int64_t{1});
+  if (j.contains("rank_counts")) s.rank_counts = j.at("rank_counts").get<std::vector<std::int64_t>>();
+  if (j.contains("partition")) s.partition = j.at("partition").get<std::vector<double>>();
   return s;
 }
 
@@ -167,7 +172,8 @@ std::string find_latest_checkpoint(const std::string& directory, std::vector<std
   return "";
 }
 
-std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes) {
+std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes,
+                                       std::shared_ptr<Communicator> comm) {
   std::string path = restart;
   if (restart == "latest") {
     path = find_latest_checkpoint(run_case.output.directory, notes);
@@ -183,7 +189,7 @@ std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& 
                       "checkpoint " + path + " was written with another '" + section +
                           "' section than this case: a restart continues the same run");
   notes.push_back("restarting from " + path);
-  return std::make_unique<Engine>(run_case, cp);
+  return std::make_unique<Engine>(run_case, cp, std::move(comm));
 }
 
 }  // namespace fracsph

@@ -13,7 +13,7 @@
 #include "fracsph/core/errors.hpp"
 #include "fracsph/io/checkpoint.hpp"
 #include "fracsph/io/frame_writer.hpp"
-#include "fracsph/parallel/periodic_images.hpp"
+#include "fracsph/parallel/halo.hpp"
 #include "fracsph/physics/bounce_back_holmes.hpp"
 #include "fracsph/physics/density_summation.hpp"
 #include "fracsph/physics/pressure_viscosity.hpp"
@@ -59,7 +59,7 @@ std::string fmt(const char* f, double v) {
 
 Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicator> comm)
     : case_(std::move(c)), comm_(std::move(comm)) {
-  setup(init);
+  setup(init, nullptr);
   check_initial_spacing();
   check_initial_wall_overlap();
   const auto& ph = case_.physics;
@@ -71,12 +71,12 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
                  ph.pair_force.c_str(), ph.s_ff, ph.s_sf, pf_profile_.range() / ph.h(), est[0], est[1]);
   }
 
-  if (!case_.output.directory.empty()) writer_ = std::make_unique<FrameWriter>(case_);
+  open_writer();
   compute_density();
   compute_forces();
   check_state();
-  if (writer_) {
-    writer_->write_walls(walls_);
+  if (has_output_) {
+    if (writer_) writer_->write_walls(walls_);
     write_frame();
   }
   if (case_.output.every_time) next_output_time_ = *case_.output.every_time;
@@ -92,11 +92,11 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   // not recomputed: a recomputation would sum in another order than the run that wrote them.
   const RestartState& st = cp.state;
   rebuilds_ = st.rebuilds - 1;   // setup() rebuilds once more, landing on the checkpoint's count
-  setup(cp.particles);
-  if (fluid_.n_owned() != cp.n_fluid)
-    throw CaseError("restart", std::to_string(fluid_.n_owned()), std::to_string(cp.n_fluid),
+  setup(cp.particles, &st);
+  if (n_fluid_total_ != static_cast<std::int64_t>(cp.n_fluid))
+    throw CaseError("restart", std::to_string(n_fluid_total_), std::to_string(cp.n_fluid),
                     "checkpoint holds " + std::to_string(cp.n_fluid) + " fluid particles, restored " +
-                        std::to_string(fluid_.n_owned()));
+                        std::to_string(n_fluid_total_));
   // Map by id: robust even if the cell sort were not the identity on sorted input.
   std::vector<std::size_t> row_of(fluid_.n_owned());
   {
@@ -119,7 +119,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
     fluid_.rho[i] = cp.particles.density[k];
     fluid_.p[i] = cp.pressure[k];
   }
-  fluid_.forward_kinematics();
+  forward_kinematics();
   step_ = st.step;
   time_ = st.time;
   dt_ = st.dt;
@@ -128,19 +128,22 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   bounce_backs_ = st.bounce_backs;
   next_output_time_ = st.next_output_time;
   next_output_step_ = st.next_output_step;
-  if (!case_.output.directory.empty()) {
-    writer_ = std::make_unique<FrameWriter>(case_);
+  open_writer();
+  if (writer_) {
     writer_->restore_frames(st.frames_json);
     writer_->write_walls(walls_);
   }
   if (!quiet_ && comm_->rank() == 0)
-    std::fprintf(stderr, "fracsph: restarted at step %lld, t = %.6e s, %zu fluid particles\n",
-                 static_cast<long long>(step_), time_, fluid_.n_owned());
+    std::fprintf(stderr, "fracsph: restarted at step %lld, t = %.6e s, %lld fluid particles on %d rank(s)%s\n",
+                 static_cast<long long>(step_), time_, static_cast<long long>(n_fluid_total_), comm_->size(),
+                 st.ranks == comm_->size() ? "" : " (re-cut: the checkpoint was written on another rank count)");
   wall_start_ = last_progress_ = Clock::now();
 }
 
-void Engine::setup(const InitialParticles& init) {
+void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   // Parameters, particles, walls and the first lists: shared by a fresh start and a restart.
+  // Every rank is handed all particles; it keeps every wall (walls are static: no rank ever
+  // sends one) and a share of the fluid, which the first list rebuild moves to its owner.
   const auto& ph = case_.physics;
   validate_initial(init);
   kernel_ = WendlandC2(ph.h());
@@ -163,7 +166,27 @@ void Engine::setup(const InitialParticles& init) {
   lattice_n0_ = lattice_number_density(kernel_, ph.dx);
   phi_inside_ = half_space_number_density(kernel_, ph.dx, -0.5 * ph.dx) / lattice_n0_;
 
+  const int ranks = comm_->size(), me = comm_->rank();
+  std::size_t n_fluid_all = 0;
+  for (std::size_t i = 0; i < init.size(); ++i) n_fluid_all += init.kind[i] == static_cast<std::uint8_t>(Kind::fluid);
+  std::size_t first = 0, last = n_fluid_all;
+  const RcbBox box = domain_box(case_.domain);
+  if (restore && restore->ranks == ranks && restore->rank_counts.size() == static_cast<std::size_t>(ranks) &&
+      !restore->partition.empty()) {
+    // Same rank count: each rank takes back its own rows and cuts (a bitwise continuation).
+    for (int r = 0; r < me; ++r) first += static_cast<std::size_t>(restore->rank_counts[static_cast<std::size_t>(r)]);
+    last = first + static_cast<std::size_t>(restore->rank_counts[static_cast<std::size_t>(me)]);
+    partition_ = std::make_unique<RcbPartition>(RcbPartition::deserialize(restore->partition, box));
+    force_rebalance_ = false;
+  } else {
+    // A contiguous share now; the first rebuild cuts the domain over the work and migrates.
+    first = n_fluid_all * static_cast<std::size_t>(me) / static_cast<std::size_t>(ranks);
+    last = n_fluid_all * static_cast<std::size_t>(me + 1) / static_cast<std::size_t>(ranks);
+    partition_ = std::make_unique<RcbPartition>(box);
+    force_rebalance_ = ranks > 1;
+  }
   std::uint64_t max_id = 0;
+  std::size_t fluid_row = 0;
   for (std::size_t i = 0; i < init.size(); ++i) {
     const std::array<double, 3> pos{init.position[3 * i], init.position[3 * i + 1], init.position[3 * i + 2]};
     const std::array<double, 3> vel{init.velocity[3 * i], init.velocity[3 * i + 1], init.velocity[3 * i + 2]};
@@ -174,14 +197,30 @@ void Engine::setup(const InitialParticles& init) {
       normal = {init.normal[3 * i], init.normal[3 * i + 1], init.normal[3 * i + 2]};
       depth = init.depth[i];
     }
+    max_id = std::max(max_id, init.id[i]);
+    if (!wall && !(fluid_row >= first && fluid_row < last)) {
+      ++fluid_row;
+      continue;
+    }
+    fluid_row += !wall;
     (wall ? walls_ : fluid_).add(pos, vel, init.mass[i], init.density[i], init.id[i],
                                  static_cast<Kind>(init.kind[i]), normal, depth);
-    max_id = std::max(max_id, init.id[i]);
   }
   next_id_ = init.size() ? max_id + 1 : 0;
+  // A wall's density sums the fluid within h of it, and the wall may be h away from this rank's
+  // fluid: on many ranks the ghosts must reach 2h (+ skin), not h, or a wall at a rank boundary
+  // would miss fluid on the far side. (One rank needs no more: its walls see all fluid.)
+  if (ranks > 1 && walls_.n_owned() > 0 && ph.walls_in_density) ghost_cutoff_ = std::max(ghost_cutoff_, kernel_.h + cutoff_);
 
   setup_walls();
+  const bool first_cut = force_rebalance_;
   rebuild_neighbors();
+  if (first_cut) {
+    // The first cut could weigh fluid only (which walls are within reach of fluid is known
+    // only once the lists exist): cut again now that it is, and rebuild on that.
+    force_rebalance_ = true;
+    rebuild_neighbors();
+  }
 }
 
 Engine::~Engine() = default;
@@ -265,8 +304,20 @@ void Engine::setup_walls() {
 }
 
 void Engine::rebuild_neighbors() {
-  ScopedTimer timer(times_.neighbors);
+  const auto t_start = Clock::now();
+  double t_comm = 0.0;
+  const int ranks = comm_->size();
   wrap_periodic(fluid_, case_.domain);
+  bool rebalanced = false;
+  if (ranks > 1) {
+    const auto t0 = Clock::now();
+    if (force_rebalance_ || imbalance_ > case_.neighbors.rebalance_threshold) {
+      rebalance();
+      rebalanced = true;
+    }
+    migrate(fluid_, *partition_, *comm_);
+    t_comm += seconds_since(t0);
+  }
   const int sort_every = case_.neighbors.sort_every;
   if (sort_every > 0 && rebuilds_ % sort_every == 0 && fluid_.n_owned() > 1) {
     // Cell order keeps neighbours close in memory; the grid's order is that permutation.
@@ -275,7 +326,11 @@ void Engine::rebuild_neighbors() {
     g.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.n_owned(), cutoff_, case_.domain.lower);
     fluid_.permute(g.order());
   }
-  build_periodic_ghosts(fluid_, case_.domain, ghost_cutoff_);
+  {
+    const auto t0 = Clock::now();
+    halo_.build(fluid_, case_.domain, *partition_, ghost_cutoff_, *comm_);
+    t_comm += seconds_since(t0);
+  }
   fluid_grid_.build(fluid_.x.data(), fluid_.y.data(), fluid_.z.data(), fluid_.size(), cutoff_, case_.domain.lower);
   build_half_list(fluid_, fluid_grid_, cutoff_, ff_list_);
   if (cohesion_) {
@@ -331,9 +386,66 @@ void Engine::rebuild_neighbors() {
   y_at_build_.assign(fluid_.y.begin(), fluid_.y.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
   z_at_build_.assign(fluid_.z.begin(), fluid_.z.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
   ++rebuilds_;
+
+  const auto t0 = Clock::now();
+  n_fluid_total_ = comm_->sum(static_cast<std::int64_t>(fluid_.n_owned()));
+  if (ranks > 1) {
+    const double work = measure_work();
+    const double busiest = comm_->max(work), total = comm_->sum(work);
+    imbalance_ = total > 0.0 ? busiest / (total / ranks) : 1.0;
+  }
+  if (rebalanced) {
+    imbalance_after_balance_ = imbalance_;
+    ++rebalances_;
+  }
+  t_comm += seconds_since(t0);
+  times_.communication += t_comm;
+  times_.neighbors += seconds_since(t_start) - t_comm;
+}
+
+double Engine::measure_work() {
+  // The work of a fluid particle is the pairs it is in: fluid-fluid (both members of an owned
+  // pair count it), fluid-wall, and the pair-force lists. Walls are listed from the fluid side
+  // and computed by the rank of the fluid near them, so a wall within reach of fluid adds to
+  // that fluid's work and an idle wall (in no list) adds nothing.
+  const std::size_t nf = fluid_.n_owned();
+  work_weight_.assign(nf, 1.0);
+  for (const NeighborList* l : {&ff_list_, &ff_pf_list_, &fw_list_, &fw_pf_list_}) {
+    const bool same_store = l == &ff_list_ || l == &ff_pf_list_;
+    for (std::size_t i = 0; i < std::min(nf, l->n_sources()); ++i) {
+      work_weight_[i] += l->offset[i + 1] - l->offset[i];
+      if (same_store)
+        for (std::uint32_t k = l->offset[i]; k < l->offset[i + 1]; ++k)
+          if (l->index[k] < nf) work_weight_[l->index[k]] += 1.0;
+    }
+  }
+  double work = 0.0;
+  for (double w : work_weight_) work += w;
+  return work;
+}
+
+void Engine::rebalance() {
+  // This rank's fluid, weighted by its work at the last rebuild (1 each before any lists); the
+  // cut is collective.
+  std::vector<double> xyz, weight;
+  const std::size_t nf = fluid_.n_owned();
+  xyz.reserve(3 * nf);
+  weight.reserve(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    xyz.insert(xyz.end(), {fluid_.x[i], fluid_.y[i], fluid_.z[i]});
+    weight.push_back(work_weight_.size() == nf ? work_weight_[i] : 1.0);
+  }
+  *partition_ = RcbPartition(xyz, weight, comm_->size(), domain_box(case_.domain), *comm_);
+  force_rebalance_ = false;
+}
+
+void Engine::forward_kinematics() {
+  ScopedTimer timer(times_.communication);
+  halo_.forward_kinematics(fluid_, *comm_);
 }
 
 void Engine::compute_density() {
+  {
   ScopedTimer timer(times_.density);
   const int threads = omp_get_max_threads();
   const std::size_t nf = fluid_.n_owned(), na = active_.n_owned();
@@ -361,8 +473,10 @@ void Engine::compute_density() {
   for (std::size_t k = 0; k < na; ++k) active_.p[k] = eos_wall_.pressure(active_.rho[k]);
   fluid_.update_force_factors();
   active_.update_force_factors();
-  fluid_.forward_density_pressure();
   active_.forward_density_pressure();
+  }
+  ScopedTimer comm_timer(times_.communication);
+  halo_.forward_density_pressure(fluid_, *comm_);
 }
 
 namespace {
@@ -601,23 +715,26 @@ void Engine::step() {
   // valid in (the time step is far above its limit): stop rather than continue with garbage.
   const double jump_limit = 0.5 * kernel_.h;
   if (comm_->max(max_step2) > jump_limit * jump_limit) {
+    // Every rank is here (the maximum is global); the one holding the particle reports it.
     for (std::size_t i = 0; i < nf; ++i) {
       const double v = std::sqrt(fluid_.vx[i] * fluid_.vx[i] + fluid_.vy[i] * fluid_.vy[i] + fluid_.vz[i] * fluid_.vz[i]);
-      if (v * dt > jump_limit)
-        stop_run({"too-fast", comm_->rank(), step_, time_, fluid_.id[i], "velocity", v,
-                  "moved " + fmt("%.3g", v * dt / kernel_.h) + " h in one step (limit 0.5 h): dt = " + fmt("%.3e", dt) +
-                      " s is too large (" + dt_limit_ + ")"},
-                 i);
+      if (v * dt > jump_limit) {
+        const GuardReport r{"too-fast", comm_->rank(), step_, time_, fluid_.id[i], "velocity", v,
+                            "moved " + fmt("%.3g", v * dt / kernel_.h) + " h in one step (limit 0.5 h): dt = " +
+                                fmt("%.3e", dt) + " s is too large (" + dt_limit_ + ")"};
+        stop_if_any(&r, i);
+      }
     }
+    stop_if_any(nullptr, 0);
   }
-  // NaN displacement compares false: a non-finite position also forces a rebuild, and
-  // check_state() then reports it.
-  if (comm_->max(max_disp2) > 0.25 * skin_ * skin_ || !std::isfinite(max_disp2)) {
+  // NaN displacement compares false: a non-finite position (on any rank) also forces a
+  // rebuild, and check_state() then reports it.
+  const bool nonfinite = comm_->max(static_cast<std::int64_t>(!std::isfinite(max_disp2))) > 0;
+  if (nonfinite || comm_->max(std::isfinite(max_disp2) ? max_disp2 : 0.0) > 0.25 * skin_ * skin_) {
     check_state();
     rebuild_neighbors();
   } else {
-    ScopedTimer timer(times_.neighbors);
-    fluid_.forward_kinematics();
+    forward_kinematics();
   }
   apply_bounce_back();
   compute_density();
@@ -625,8 +742,10 @@ void Engine::step() {
   {
     ScopedTimer timer(times_.integration);
     const double half = 0.5 * dt;
+    // The rebuild above may have migrated particles in or out: kick the ones owned now.
+    const std::size_t n_now = fluid_.n_owned();
 #pragma omp parallel for schedule(static)
-    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(nf); ++ii) {
+    for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_now); ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       fluid_.vx[i] += half * fluid_.ax[i];
       fluid_.vy[i] += half * fluid_.ay[i];
@@ -675,78 +794,92 @@ std::string Engine::write_checkpoint() {
                     "write_checkpoint needs output.directory: checkpoints go to OUT/checkpoints");
   ScopedTimer timer(times_.output);
   rebuild_neighbors();   // the restart rebuilds from this order: do it here too, so both agree
-  Checkpoint cp;
-  const std::size_t nf = fluid_.n_owned(), nw = walls_.n_owned();
-  cp.n_fluid = nf;
-  auto& P = cp.particles;
-  const std::size_t n = nf + nw;
-  P.position.resize(3 * n);
-  P.velocity.resize(3 * n);
-  P.normal.resize(3 * n);
-  P.mass.resize(n);
-  P.density.resize(n);
-  P.depth.resize(n);
-  P.id.resize(n);
-  P.kind.resize(n);
-  auto put = [&](const ParticleStore& st, std::size_t i, std::size_t row) {
-    P.position[3 * row] = st.x[i], P.position[3 * row + 1] = st.y[i], P.position[3 * row + 2] = st.z[i];
-    P.velocity[3 * row] = st.vx[i], P.velocity[3 * row + 1] = st.vy[i], P.velocity[3 * row + 2] = st.vz[i];
-    P.normal[3 * row] = st.nx[i], P.normal[3 * row + 1] = st.ny[i], P.normal[3 * row + 2] = st.nz[i];
-    P.mass[row] = st.m[i];
-    P.density[row] = st.rho[i];
-    P.depth[row] = st.depth[i];
-    P.id[row] = st.id[i];
-    P.kind[row] = st.kind[i];
-  };
-  for (std::size_t i = 0; i < nf; ++i) put(fluid_, i, i);
-  for (std::size_t i = 0; i < nw; ++i) put(walls_, i, nf + i);
-  cp.velocity_extrapolated.resize(3 * nf);
-  cp.acceleration.resize(3 * nf);
-  cp.pressure.resize(nf);
-  for (std::size_t i = 0; i < nf; ++i) {
-    cp.velocity_extrapolated[3 * i] = fluid_.vex[i], cp.velocity_extrapolated[3 * i + 1] = fluid_.vey[i],
-    cp.velocity_extrapolated[3 * i + 2] = fluid_.vez[i];
-    cp.acceleration[3 * i] = fluid_.ax[i], cp.acceleration[3 * i + 1] = fluid_.ay[i],
-    cp.acceleration[3 * i + 2] = fluid_.az[i];
-    cp.pressure[i] = fluid_.p[i];
+  // Fluid rows: every rank's particles in rank order (not sorted), so a restart on as many ranks
+  // takes each rank's rows back in the order it had them. Walls: every rank holds them all.
+  std::vector<std::int64_t> counts;
+  const ParticleStore all = gather_owned(fluid_, *comm_, 0, false, &counts);
+  std::string path;
+  if (comm_->rank() == 0) {
+    Checkpoint cp;
+    const std::size_t nf = all.n_owned(), nw = walls_.n_owned();
+    cp.n_fluid = nf;
+    auto& P = cp.particles;
+    const std::size_t n = nf + nw;
+    P.position.resize(3 * n);
+    P.velocity.resize(3 * n);
+    P.normal.resize(3 * n);
+    P.mass.resize(n);
+    P.density.resize(n);
+    P.depth.resize(n);
+    P.id.resize(n);
+    P.kind.resize(n);
+    auto put = [&](const ParticleStore& st, std::size_t i, std::size_t row) {
+      P.position[3 * row] = st.x[i], P.position[3 * row + 1] = st.y[i], P.position[3 * row + 2] = st.z[i];
+      P.velocity[3 * row] = st.vx[i], P.velocity[3 * row + 1] = st.vy[i], P.velocity[3 * row + 2] = st.vz[i];
+      P.normal[3 * row] = st.nx[i], P.normal[3 * row + 1] = st.ny[i], P.normal[3 * row + 2] = st.nz[i];
+      P.mass[row] = st.m[i];
+      P.density[row] = st.rho[i];
+      P.depth[row] = st.depth[i];
+      P.id[row] = st.id[i];
+      P.kind[row] = st.kind[i];
+    };
+    for (std::size_t i = 0; i < nf; ++i) put(all, i, i);
+    for (std::size_t i = 0; i < nw; ++i) put(walls_, i, nf + i);
+    cp.velocity_extrapolated.resize(3 * nf);
+    cp.acceleration.resize(3 * nf);
+    cp.pressure.resize(nf);
+    for (std::size_t i = 0; i < nf; ++i) {
+      cp.velocity_extrapolated[3 * i] = all.vex[i], cp.velocity_extrapolated[3 * i + 1] = all.vey[i],
+      cp.velocity_extrapolated[3 * i + 2] = all.vez[i];
+      cp.acceleration[3 * i] = all.ax[i], cp.acceleration[3 * i + 1] = all.ay[i], cp.acceleration[3 * i + 2] = all.az[i];
+      cp.pressure[i] = all.p[i];
+    }
+    RestartState& st = cp.state;
+    st.step = step_;
+    st.rebuilds = rebuilds_;
+    st.bounce_backs = bounce_backs_;
+    st.time = time_;
+    st.dt = dt_;
+    st.dt_limit = dt_limit_;
+    st.next_id = next_id_;
+    st.next_output_time = next_output_time_;
+    st.next_output_step = next_output_step_;
+    st.frames_json = writer_ ? writer_->frames_json() : "[]";
+    st.ranks = comm_->size();
+    st.rank_counts = counts;
+    st.partition = partition_->serialize();
+    cp.case_json = case_.source.dump();
+    char name[64];
+    std::snprintf(name, sizeof name, "checkpoint_%012lld.h5", static_cast<long long>(step_));
+    const std::string dir = case_.output.directory + "/checkpoints";
+    std::filesystem::create_directories(dir);
+    path = dir + "/" + name;
+    write_checkpoint_file(path, cp);
+    prune_checkpoints(dir, static_cast<std::size_t>(case_.output.checkpoint_keep));
   }
-  RestartState& st = cp.state;
-  st.step = step_;
-  st.rebuilds = rebuilds_;
-  st.bounce_backs = bounce_backs_;
-  st.time = time_;
-  st.dt = dt_;
-  st.dt_limit = dt_limit_;
-  st.next_id = next_id_;
-  st.next_output_time = next_output_time_;
-  st.next_output_step = next_output_step_;
-  st.frames_json = writer_ ? writer_->frames_json() : "[]";
-  cp.case_json = case_.source.dump();
-  char name[64];
-  std::snprintf(name, sizeof name, "checkpoint_%012lld.h5", static_cast<long long>(step_));
-  const std::string dir = case_.output.directory + "/checkpoints";
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/" + name;
-  write_checkpoint_file(path, cp);
-  prune_checkpoints(dir, static_cast<std::size_t>(case_.output.checkpoint_keep));
+  // Every rank returns once the file is complete on disk.
+  comm_->broadcast(path, 0);
   return path;
 }
 
 void Engine::set_fluid_velocity(const double* v, std::size_t n) {
+  // Rows are this rank's particles (fluid() order); a bad call on one rank fails on all.
+  std::unique_ptr<CaseError> error;
   if (n != fluid_.n_owned())
-    throw CaseError("velocity", std::to_string(n) + " rows", std::to_string(fluid_.n_owned()) + " rows",
+    error = std::make_unique<CaseError>("velocity", std::to_string(n) + " rows", std::to_string(fluid_.n_owned()) + " rows",
                     "set_fluid_velocity: " + std::to_string(n) + " rows given for " + std::to_string(fluid_.n_owned()) +
-                        " fluid particles");
-  for (std::size_t i = 0; i < 3 * n; ++i)
+                        " fluid particles (on rank " + std::to_string(comm_->rank()) + ")");
+  for (std::size_t i = 0; !error && i < 3 * n; ++i)
     if (!std::isfinite(v[i]))
-      throw CaseError("velocity", std::to_string(v[i]), "finite", "set_fluid_velocity: row " + std::to_string(i / 3) +
-                                                                       " is not finite");
+      error = std::make_unique<CaseError>("velocity", std::to_string(v[i]), "finite",
+                                          "set_fluid_velocity: row " + std::to_string(i / 3) + " is not finite");
+  raise_if_any(error.get());
   for (std::size_t i = 0; i < n; ++i) {
     fluid_.vx[i] = fluid_.vex[i] = v[3 * i];
     fluid_.vy[i] = fluid_.vey[i] = v[3 * i + 1];
     fluid_.vz[i] = fluid_.vez[i] = v[3 * i + 2];
   }
-  fluid_.forward_kinematics();
+  forward_kinematics();
 }
 
 void Engine::wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
@@ -777,7 +910,7 @@ std::vector<double> Engine::solid_fraction() {
 
 std::int64_t Engine::apply_bounce_back() {
   const auto& ph = case_.physics;
-  if (!ph.bounce_back || fw_list_.pairs() == 0) return 0;
+  if (!ph.bounce_back) return 0;   // (a rank without wall pairs still joins the reductions below)
   ScopedTimer timer(times_.walls);
   std::vector<double> ns, gx, gy, gz;
   wall_proximity(ns, gx, gy, gz);
@@ -785,7 +918,9 @@ std::int64_t Engine::apply_bounce_back() {
   const std::size_t nf = fluid_.n_owned();
   std::int64_t moved = 0;
   double max_disp2 = 0.0;
-  for (std::size_t i = 0; i < nf; ++i) {
+  std::unique_ptr<GuardReport> inside;
+  std::size_t inside_index = 0;
+  for (std::size_t i = 0; i < nf && !inside; ++i) {
     const double phi = ns[i] / lattice_n0_;
     if (!(phi > 0.5)) continue;
     const double g = std::sqrt(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i]);
@@ -823,24 +958,44 @@ std::int64_t Engine::apply_bounce_back() {
       }
     }
     const double phi_after = ns_after / lattice_n0_;
-    if (phi_after > phi_inside_)
-      stop_run({"inside-wall", comm_->rank(), step_, time_, fluid_.id[i], "solid_fraction", phi_after,
-                "solid fraction " + fmt("%.3f", phi_after) + " after the bounce-back (" + fmt("%.3f", phi) +
-                    " before; " + fmt("%.3f", phi_inside_) + " is 0.5 dx behind a flat wall surface)"},
-               i);
+    if (phi_after > phi_inside_) {
+      inside = std::make_unique<GuardReport>(GuardReport{
+          "inside-wall", comm_->rank(), step_, time_, fluid_.id[i], "solid_fraction", phi_after,
+          "solid fraction " + fmt("%.3f", phi_after) + " after the bounce-back (" + fmt("%.3f", phi) + " before; " +
+              fmt("%.3f", phi_inside_) + " is 0.5 dx behind a flat wall surface)"});
+      inside_index = i;
+    }
   }
+  stop_if_any(inside.get(), inside_index);
   const std::int64_t total = comm_->sum(moved);
   bounce_backs_ += total;
   if (total > 0) {
     // A move can exceed what the Verlet skin covers: rebuild then, else refresh the ghosts.
     if (comm_->max(max_disp2) > 0.25 * skin_ * skin_) rebuild_neighbors();
-    else fluid_.forward_kinematics();
+    else forward_kinematics();
   }
   return total;
 }
 
-void Engine::stop_run(GuardReport report, std::size_t fluid_index) {
-  if (fluid_index == static_cast<std::size_t>(-1)) throw SimulationError(std::move(report));
+void Engine::stop_if_any(const GuardReport* mine, std::size_t fluid_index) {
+  const int who = comm_->first_rank_with(mine != nullptr);
+  if (who < 0) return;
+  std::string text;
+  if (comm_->rank() == who) {
+    GuardReport report = *mine;
+    if (fluid_index != static_cast<std::size_t>(-1)) write_guard_dump_for(report, fluid_index);
+    text = Json{{"kind", report.kind}, {"rank", report.rank}, {"step", report.step}, {"time", report.time},
+                {"particle_id", report.particle_id}, {"field", report.field}, {"value", report.value},
+                {"detail", report.detail}}
+               .dump();
+  }
+  comm_->broadcast(text, who);
+  const Json j = Json::parse(text);
+  throw SimulationError(GuardReport{j["kind"], j["rank"], j["step"], j["time"], j["particle_id"], j["field"],
+                                    j["value"], j["detail"]});
+}
+
+void Engine::write_guard_dump_for(GuardReport& report, std::size_t fluid_index) {
   // Centre: the particle's position, or where it was at the last list build if that is not finite.
   double c[3] = {fluid_.x[fluid_index], fluid_.y[fluid_index], fluid_.z[fluid_index]};
   if (!(std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2])))
@@ -868,11 +1023,51 @@ void Engine::stop_run(GuardReport report, std::size_t fluid_index) {
   } catch (const std::exception& e) {
     report.detail += std::string(report.detail.empty() ? "" : "; ") + "no dump: " + e.what();
   }
-  throw SimulationError(std::move(report));
 }
 
+void Engine::raise_if_any(const CaseError* error) const {
+  const int who = comm_->first_rank_with(error != nullptr);
+  if (who < 0) return;
+  std::string text;
+  if (comm_->rank() == who)
+    text = Json{{"key", error->key()}, {"value", error->value()}, {"allowed", error->allowed()}, {"message", error->what()}}.dump();
+  comm_->broadcast(text, who);
+  const Json j = Json::parse(text);
+  throw CaseError(j["key"].get<std::string>(), j["value"].get<std::string>(), j["allowed"].get<std::string>(),
+                  j["message"].get<std::string>());
+}
+
+bool Engine::stop_requested() {
+  if (!stop_request_) return false;   // set on every rank alike by the front end, or on none
+  const bool mine = stop_request_();
+  if (comm_->max(static_cast<std::int64_t>(mine)) == 0) return false;
+  if (stop_reason_.empty()) stop_reason_ = "stop requested on another rank";
+  return true;
+}
+
+void Engine::open_writer() {
+  has_output_ = !case_.output.directory.empty();
+  if (!has_output_) return;
+  std::unique_ptr<CaseError> error;
+  if (comm_->rank() == 0) {
+    try {
+      writer_ = std::make_unique<FrameWriter>(case_);
+    } catch (const CaseError& e) {
+      error = std::make_unique<CaseError>(e);
+    }
+  }
+  raise_if_any(error.get());
+}
+
+ParticleStore Engine::gather_fluid() const { return gather_owned(fluid_, *comm_, 0, true); }
+
 void Engine::check_state() {
-  // Stops the run at the first non-finite field or a particle outside a closed domain face.
+  // Stops the run at the first non-finite field or a particle outside a closed domain face
+  // (on any rank: the check is collective).
+  stop_if_any(first_bad_state().get(), first_bad_index_);
+}
+
+std::unique_ptr<GuardReport> Engine::first_bad_state() {
   const std::size_t nf = fluid_.n_owned();
   const auto& d = case_.domain;
   struct FieldRef { const char* name; const std::vector<double>* v; };
@@ -883,8 +1078,10 @@ void Engine::check_state() {
   for (const auto& f : fields) {
     const auto& v = *f.v;
     for (std::size_t i = 0; i < nf; ++i) {
-      if (!std::isfinite(v[i]))
-        stop_run({"nonfinite", comm_->rank(), step_, time_, fluid_.id[i], f.name, v[i], ""}, i);
+      if (!std::isfinite(v[i])) {
+        first_bad_index_ = i;
+        return std::make_unique<GuardReport>(GuardReport{"nonfinite", comm_->rank(), step_, time_, fluid_.id[i], f.name, v[i], ""});
+      }
     }
   }
   const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
@@ -893,11 +1090,15 @@ void Engine::check_state() {
     if (d.periodic[a]) continue;
     const auto& c = *coord[a];
     for (std::size_t i = 0; i < nf; ++i)
-      if (c[i] < d.lower[a] || c[i] >= d.upper[a])
-        stop_run({"left-domain", comm_->rank(), step_, time_, fluid_.id[i], axis_names[a], c[i],
-                  "outside [" + fmt("%.6g", d.lower[a]) + ", " + fmt("%.6g", d.upper[a]) + ")"},
-                 i);
+      if (c[i] < d.lower[a] || c[i] >= d.upper[a]) {
+        first_bad_index_ = i;
+        return std::make_unique<GuardReport>(GuardReport{"left-domain", comm_->rank(), step_, time_, fluid_.id[i],
+                                                         axis_names[a], c[i],
+                                                         "outside [" + fmt("%.6g", d.lower[a]) + ", " +
+                                                             fmt("%.6g", d.upper[a]) + ")"});
+      }
   }
+  return nullptr;
 }
 
 void Engine::check_initial_wall_overlap() {
@@ -905,7 +1106,8 @@ void Engine::check_initial_wall_overlap() {
   // nearest wall particles) but sits inside the wall: refuse it by its solid fraction instead.
   std::vector<double> ns, gx, gy, gz;
   wall_proximity(ns, gx, gy, gz);
-  for (std::size_t i = 0; i < ns.size(); ++i) {
+  std::unique_ptr<CaseError> error;
+  for (std::size_t i = 0; i < ns.size() && !error; ++i) {
     const double phi = ns[i] / lattice_n0_;
     if (phi > phi_inside_) {
       std::ostringstream o;
@@ -913,9 +1115,11 @@ void Engine::check_initial_wall_overlap() {
       o << "fluid particle id " << fluid_.id[i] << " at (" << fluid_.x[i] << ", " << fluid_.y[i] << ", " << fluid_.z[i]
         << ") is inside a wall at t = 0: solid fraction " << phi << " > " << phi_inside_
         << " (0.5 dx behind a flat wall surface); particles overlap the wall";
-      throw CaseError("particles.position", std::to_string(phi), "solid fraction <= " + std::to_string(phi_inside_), o.str());
+      error = std::make_unique<CaseError>("particles.position", std::to_string(phi),
+                                          "solid fraction <= " + std::to_string(phi_inside_), o.str());
     }
   }
+  raise_if_any(error.get());
 }
 
 void Engine::check_initial_spacing() const {
@@ -933,19 +1137,25 @@ void Engine::check_initial_spacing() const {
       throw CaseError("particles.position", std::to_string(r), ">= 0.5 dx", o.str());
     });
   };
-  scan(ff_list_, fluid_, "fluid particle");
-  scan(fw_list_, active_, "wall particle");
+  std::unique_ptr<CaseError> error;
+  try {
+    scan(ff_list_, fluid_, "fluid particle");
+    scan(fw_list_, active_, "wall particle");
+  } catch (const CaseError& e) {
+    error = std::make_unique<CaseError>(e);
+  }
+  raise_if_any(error.get());
 }
 
 double Engine::mean_neighbours() const {
   const std::size_t nf = fluid_.n_owned();
-  if (nf == 0) return 0.0;
   std::int64_t count = 0;
   for_each_listed_pair(ff_list_, fluid_, fluid_, kernel_.h,
                        [&](std::size_t, std::uint32_t j, double, double, double, double) { count += j < nf ? 2 : 1; });
   for_each_listed_pair(fw_list_, fluid_, active_, kernel_.h,
                        [&](std::size_t, std::uint32_t, double, double, double, double) { ++count; });
-  return static_cast<double>(comm_->sum(count)) / comm_->sum(static_cast<std::int64_t>(nf));
+  const std::int64_t pairs = comm_->sum(count), total = comm_->sum(static_cast<std::int64_t>(nf));
+  return total > 0 ? static_cast<double>(pairs) / static_cast<double>(total) : 0.0;
 }
 
 std::size_t Engine::bytes() const {
@@ -954,13 +1164,16 @@ std::size_t Engine::bytes() const {
 }
 
 void Engine::write_frame() {
-  if (!writer_) return;
+  // One frame for all ranks: gathered on rank 0 and sorted by id, so its layout does not depend
+  // on the rank count.
+  if (!has_output_) return;
   ScopedTimer timer(times_.output);
-  writer_->write_frame(fluid_, time_, step_, dt_);
+  const ParticleStore all = gather_fluid();
+  if (writer_) writer_->write_frame(all, time_, step_, dt_);
 }
 
 void Engine::maybe_output() {
-  if (!writer_) return;
+  if (!has_output_) return;
   const auto& o = case_.output;
   if (o.every_time && time_ >= next_output_time_ * (1.0 - 1e-12)) {
     write_frame();
@@ -977,14 +1190,15 @@ void Engine::progress(bool force) {
   if (!force && since < case_.output.progress_interval_s) return;
   const double elapsed = seconds_since(wall_start_);
   const double steps_done = static_cast<double>(step_ - progress_step0_);
-  const double rate = elapsed > 0 ? steps_done * static_cast<double>(fluid_.n_owned()) / elapsed : 0.0;
+  const double rate = elapsed > 0 ? steps_done * static_cast<double>(n_fluid_total_) / elapsed : 0.0;
   double eta = -1;
   if (steps_done > 0 && elapsed > 0) {
     if (run_step_end_ >= 0) eta = (run_step_end_ - step_) * elapsed / steps_done;
     else if (run_t_end_ >= 0 && time_ > 0) eta = (run_t_end_ - time_) / dt_ * elapsed / steps_done;
   }
-  std::fprintf(stderr, "fracsph: step %lld  t = %.6e s  dt = %.3e s (%s)  fluid = %zu  %.3e particle-steps/s",
-               static_cast<long long>(step_), time_, dt_, dt_limit_.c_str(), fluid_.n_owned(), rate);
+  std::fprintf(stderr, "fracsph: step %lld  t = %.6e s  dt = %.3e s (%s)  fluid = %lld  %.3e particle-steps/s",
+               static_cast<long long>(step_), time_, dt_, dt_limit_.c_str(), static_cast<long long>(n_fluid_total_), rate);
+  if (comm_->size() > 1) std::fprintf(stderr, "  ranks %d, imbalance %.3f", comm_->size(), imbalance_);
   if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s", eta);
   std::fprintf(stderr, "\n");
   last_progress_ = Clock::now();
@@ -997,7 +1211,7 @@ void Engine::run_steps(std::int64_t n) {
   try {
     for (std::int64_t k = 0; k < n; ++k) {
       step();
-      if (stop_request_ && stop_request_()) { stopped_early_ = true; break; }
+      if (stop_requested()) { stopped_early_ = true; break; }
     }
   } catch (...) {
     run_step_end_ = -1;
@@ -1014,7 +1228,7 @@ void Engine::run_until(double t_end, std::int64_t max_steps) {
   try {
     while (time_ < t_end * (1.0 - 1e-14) && (stop < 0 || step_ < stop)) {
       step();
-      if (stop_request_ && stop_request_()) { stopped_early_ = true; break; }
+      if (stop_requested()) { stopped_early_ = true; break; }
     }
   } catch (...) {
     run_t_end_ = -1;
@@ -1035,7 +1249,9 @@ void Engine::run() {
 }
 
 void Engine::finish_output() {
-  if (writer_) writer_->finish(fluid_, time_, step_, dt_);
+  if (!has_output_) return;
+  const ParticleStore all = gather_fluid();
+  if (writer_) writer_->finish(all, time_, step_, dt_);
 }
 
 }  // namespace fracsph

@@ -1,5 +1,6 @@
 #include "fracsph/particles/particle_store.hpp"
 
+#include <cstring>
 #include <stdexcept>
 
 namespace fracsph {
@@ -23,6 +24,47 @@ const std::vector<PS::RealField>& PS::real_fields() {
       {"depth", 1, {&PS::depth, nullptr, nullptr}, kForward | kCheckpoint},
   };
   return fields;
+}
+
+std::size_t PS::packed_size() {
+  static const std::size_t n = [] {
+    std::size_t k = 2;   // id, kind
+    for (const auto& f : real_fields()) k += static_cast<std::size_t>(f.components);
+    return k;
+  }();
+  return n;
+}
+
+void PS::pack(std::size_t i, const std::array<double, 3>& shift, std::vector<double>& out) const {
+  for (const auto& f : real_fields())
+    for (int c = 0; c < f.components; ++c) out.push_back((this->*f.comp[c])[i]);
+  // position is the first field
+  const std::size_t base = out.size() - packed_size() + 2;
+  out[base] += shift[0];
+  out[base + 1] += shift[1];
+  out[base + 2] += shift[2];
+  double idbits;
+  static_assert(sizeof(double) == sizeof(std::uint64_t), "ids travel as the bits of a double");
+  std::memcpy(&idbits, &id[i], sizeof idbits);
+  out.push_back(idbits);
+  out.push_back(static_cast<double>(kind[i]));
+}
+
+void PS::append_packed(const double* record, bool as_ghost) {
+  if (!as_ghost && n_ghost() != 0) throw std::logic_error("ParticleStore::append_packed (owned) with ghosts present");
+  const std::size_t i = size();
+  resize(i + 1);
+  std::size_t k = 0;
+  for (const auto& f : real_fields())
+    for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[i] = record[k++];
+  std::memcpy(&id[i], &record[k++], sizeof(std::uint64_t));
+  kind[i] = static_cast<std::uint8_t>(record[k]);
+  if (as_ghost) {
+    ghost_source.push_back(kRemoteGhost);
+    for (int c = 0; c < 3; ++c) ghost_shift.push_back(0.0);
+  } else {
+    n_owned_ = i + 1;
+  }
 }
 
 void PS::resize(std::size_t n) {
@@ -123,6 +165,7 @@ void PS::update_force_factors() {
 void PS::forward_density_pressure() {
   for (std::size_t g = 0; g < n_ghost(); ++g) {
     const std::size_t i = n_owned_ + g, s = ghost_source[g];
+    if (s == kRemoteGhost) continue;
     rho[i] = rho[s];
     p[i] = p[s];
     inv_rho[i] = inv_rho[s];
@@ -133,6 +176,7 @@ void PS::forward_density_pressure() {
 void PS::forward_kinematics() {
   for (std::size_t g = 0; g < n_ghost(); ++g) {
     const std::size_t i = n_owned_ + g, s = ghost_source[g];
+    if (s == kRemoteGhost) continue;
     x[i] = x[s] + ghost_shift[3 * g];
     y[i] = y[s] + ghost_shift[3 * g + 1];
     z[i] = z[s] + ghost_shift[3 * g + 2];

@@ -13,7 +13,7 @@ import argparse
 import json
 import sys
 
-from . import _fracsph
+from . import _fracsph, parallel
 from .errors import CaseError, SimulationError
 
 
@@ -34,24 +34,26 @@ def _run(args):
         doc["time"]["t_end"] = args.t_end
     walltime = float("inf") if args.walltime is None else args.walltime
     _fracsph.Engine.validate_walltime(walltime)      # before anything is written
+    comm = parallel.world()                          # COMM_WORLD under mpirun, else one rank
+    root = parallel.rank(comm) == 0
     if args.restart:
-        engine, notes = _fracsph.restart_engine(json.dumps(doc), args.restart)
-        for n in notes:
+        engine, notes = _fracsph.restart_engine(json.dumps(doc), args.restart, comm=comm)
+        for n in notes if root else []:
             print(f"fracsph run: {n}", file=sys.stderr)
     else:
-        engine = _fracsph.Engine(json.dumps(doc), **particles)
+        engine = _fracsph.Engine(json.dumps(doc), **particles, comm=comm)
     engine.stop_on_sigterm_or_walltime(walltime)
     engine.run()
     if engine.stopped_early:
         if doc["output"].get("directory"):
             path = engine.write_checkpoint()
-            print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}: checkpoint {path}; continue "
+            root and print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}: checkpoint {path}; continue "
                   f"with --restart latest", file=sys.stderr)
         else:
-            print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}; no output directory, so no "
+            root and print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}; no output directory, so no "
                   f"checkpoint", file=sys.stderr)
         return 0
-    if not args.quiet:
+    if not args.quiet and root:
         print(f"fracsph run: done, {engine.step_count} steps, t = {engine.time:.6e} s", file=sys.stderr)
     return 0
 
@@ -149,13 +151,16 @@ def main(argv=None):
     c.add_argument("--store", metavar="NAME", help="store the result under NAME for fracsph.calibrated(NAME, dx=)")
     c.set_defaults(func=_calibrate)
     args = p.parse_args(argv)
+    # Under mpirun every rank raises the same error (the engine's checks are collective): rank 0
+    # reports it.
+    root = parallel.launched_ranks() <= 1 or parallel.rank(parallel.world()) == 0
     try:
         return args.func(args)
     except CaseError as e:
-        print(f"fracsph: bad input: {e}", file=sys.stderr)
+        root and print(f"fracsph: bad input: {e}", file=sys.stderr)
         return 2
     except SimulationError as e:
-        print(str(e), file=sys.stderr)
+        root and print(str(e), file=sys.stderr)
         return 3
 
 

@@ -106,7 +106,7 @@ class Time(Section):
 
 
 class Neighbors(Section):
-    """Neighbour lists: skin_over_h (0.2), sort_every (1)."""
+    """Neighbour lists and decomposition: skin_over_h (0.2), sort_every (1), rebalance_threshold (1.10, MPI)."""
 
     section = "neighbors"
 

@@ -21,7 +21,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from . import _fracsph, geometry
+from . import _fracsph, geometry, parallel
 from .config import Domain, Neighbors, Output, Physics, Time
 from .errors import CaseError
 
@@ -31,7 +31,8 @@ FLUID, WALL = 0, 1
 class ParticleView:
     """Read-only access to one kind of particle: ``view.position``, ``view.velocity``, ...
 
-    Each attribute is a fresh float64 (uint64 for ``id``) numpy copy of the owned particles.
+    Each attribute is a fresh float64 (uint64 for ``id``) numpy copy of the particles this rank
+    owns (all of them on one rank; see ``Simulation.gathered`` under MPI).
     """
 
     FIELDS = ("position", "velocity", "velocity_extrapolated", "acceleration", "density",
@@ -54,10 +55,12 @@ class Simulation:
 
     physics : Physics   domain : Domain   time : Time (optional)   neighbors : Neighbors
     output  : Output (optional; no files are written without it)
+    comm    : an mpi4py communicator; default: COMM_WORLD under an MPI launcher, else one rank
+              (fracsph.parallel). Every rank composes the same scene.
     """
 
     def __init__(self, *, physics: Physics, domain: Domain, time: Optional[Time] = None,
-                 neighbors: Optional[Neighbors] = None, output: Optional[Output] = None):
+                 neighbors: Optional[Neighbors] = None, output: Optional[Output] = None, comm=None):
         for name, obj, cls in (("physics", physics, Physics), ("domain", domain, Domain),
                                ("time", time, Time), ("neighbors", neighbors, Neighbors),
                                ("output", output, Output)):
@@ -76,6 +79,7 @@ class Simulation:
         self._lower, self._upper = lower, upper
         self._pos, self._vel, self._kind, self._normal, self._depth = [], [], [], [], []
         self._engine = None
+        self.comm = comm if comm is not None else parallel.world()
         self.fluid = ParticleView(self, FLUID)
         self.walls = ParticleView(self, WALL)
 
@@ -192,8 +196,8 @@ class Simulation:
                "output": self.output.to_dict() if self.output else {}}
         return json.loads(_fracsph.normalize_case(json.dumps(doc)))
 
-    def _make_engine(self, doc):
-        return _fracsph.Engine(json.dumps(doc), **self.particles())
+    def _make_engine(self, doc, comm=None):
+        return _fracsph.Engine(json.dumps(doc), **self.particles(), comm=comm)
 
     def write_case(self, path, *, t_end=None, steps=None) -> str:
         """Writes PATH (JSON) and the initial particles beside it (same name, .h5), after the whole
@@ -201,8 +205,10 @@ class Simulation:
         doc = self.case(t_end=t_end, steps=steps)
         check = json.loads(json.dumps(doc))
         check["output"] = {"quiet": True}
-        self._make_engine(check)  # full validation; writes nothing
-        _fracsph.save_case(str(path), json.dumps(doc), **self.particles())
+        self._make_engine(check)  # full validation (on this rank alone); writes nothing
+        if parallel.rank(self.comm) == 0:
+            _fracsph.save_case(str(path), json.dumps(doc), **self.particles())
+        parallel.barrier(self.comm)
         return str(path)
 
     # ---- running -----------------------------------------------------------------------
@@ -210,7 +216,7 @@ class Simulation:
     def engine(self):
         """The C++ engine (made, and the case fully validated, on first use)."""
         if self._engine is None:
-            self._engine = self._make_engine(self.case())
+            self._engine = self._make_engine(self.case(), self.comm)
         return self._engine
 
     def run(self, *, t_end: Optional[float] = None, steps: Optional[int] = None,
@@ -274,6 +280,16 @@ class Simulation:
         return self
 
     # ---- state -------------------------------------------------------------------------
+    def gathered(self, *fields) -> dict:
+        """Every rank's fluid, sorted by id: {field: array} on rank 0, {} on the others. Collective
+        under MPI (every rank calls it); on one rank, the fluid sorted by id."""
+        return self.engine.gather_fluid(list(fields or ParticleView.FIELDS))
+
+    @property
+    def rank(self) -> int:
+        """This process's rank (0 on one rank)."""
+        return parallel.rank(self.comm)
+
     def _field(self, kind, name):
         if self._engine is not None:
             return self._engine.fluid(name) if kind == FLUID else self._engine.walls(name)

@@ -20,3 +20,19 @@ add_executable(fracsph_tests
 target_link_libraries(fracsph_tests PRIVATE fracsph_core Catch2::Catch2)
 target_compile_options(fracsph_tests PRIVATE ${FRACSPH_WARNINGS})
 catch_discover_tests(fracsph_tests)
+
+# The MPI tests: one executable, run by ctest at 1, 2, 3 and 4 ranks (oversubscribed on small
+# machines; Open MPI refuses root without the two variables; no core binding so OpenMP works).
+if(FRACSPH_WITH_MPI)
+  add_executable(fracsph_mpi_tests test_mpi.cpp mpi_main.cpp)
+  target_link_libraries(fracsph_mpi_tests PRIVATE fracsph_core Catch2::Catch2 MPI::MPI_CXX)
+  target_compile_options(fracsph_mpi_tests PRIVATE ${FRACSPH_WARNINGS})
+  foreach(ranks 1 2 3 4)
+    add_test(NAME mpi_tests_on_${ranks}_ranks
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe --bind-to none
+                     $<TARGET_FILE:fracsph_mpi_tests>)
+    set_tests_properties(mpi_tests_on_${ranks}_ranks PROPERTIES
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1"
+      TIMEOUT 600 PROCESSORS ${ranks})
+  endforeach()
+endif()

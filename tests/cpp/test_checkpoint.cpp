@@ -14,37 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A cohesive, wetting block over a 3-layer wall under gravity: every restored path is used
-// (fluid-fluid and fluid-wall lists, pair force, bounce-back, active walls, periodic ghosts).
-Json scene_case(const std::string& out, double dx, int n) {
-  Json j = test::basic_case(dx, n * dx, true);
-  j["domain"]["lower"] = {0.0, 0.0, -4 * dx};
-  j["domain"]["upper"] = {n * dx, n * dx, 3.0 * n * dx};
-  j["domain"]["periodic"] = {true, true, false};
-  j["physics"]["body_force"] = {0.0, 0.0, -9.81};
-  j["physics"]["c0"] = 1.5;
-  j["physics"]["s_ff"] = 8e-6;
-  j["physics"]["s_sf"] = 4e-6;
-  j["output"]["directory"] = out;
-  return j;
-}
-
-InitialParticles scene_particles(double dx, int n) {
-  InitialParticles p = test::jittered_box(n, dx, 0.05, 0.01, 7);
-  std::uint64_t id = p.id.size();
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int l = 0; l < 3; ++l) {
-        p.position.insert(p.position.end(), {(i + 0.5) * dx, (j + 0.5) * dx, -(l + 0.5) * dx});
-        p.velocity.insert(p.velocity.end(), {0.0, 0.0, 0.0});
-        p.mass.push_back(1000.0 * dx * dx * dx);
-        p.density.push_back(1000.0);
-        p.id.push_back(id++);
-        p.kind.push_back(1);
-      }
-  return p;
-}
-
 std::string temp_dir(const char* name) {
   const auto d = fs::temp_directory_path() / (std::string("fracsph-test-") + name);
   fs::remove_all(d);
@@ -58,12 +27,12 @@ TEST_CASE("a restart continues bitwise as if the run had never stopped", "[check
   const double dx = 5e-4;
   const int n = 6;
   const std::string out = temp_dir("restart");
-  Engine a(parse_case(scene_case(out, dx, n)), scene_particles(dx, n));
+  Engine a(parse_case(test::scene_case(out, dx, n)), test::scene_particles(dx, n));
   a.run_steps(60);
   const std::string path = a.write_checkpoint();
   a.run_steps(60);
 
-  Engine b(parse_case(scene_case(out, dx, n)), read_checkpoint_file(path));
+  Engine b(parse_case(test::scene_case(out, dx, n)), read_checkpoint_file(path));
   REQUIRE(b.step_count() == 60);
   b.run_steps(60);
   REQUIRE(b.step_count() == a.step_count());
@@ -87,9 +56,9 @@ TEST_CASE("checkpoints are kept two at a time, and a damaged one is refused and 
   const double dx = 5e-4;
   const int n = 5;
   const std::string out = temp_dir("keep");
-  Json j = scene_case(out, dx, n);
+  Json j = test::scene_case(out, dx, n);
   j["output"]["checkpoint_every_steps"] = 10;
-  Engine e(parse_case(j), scene_particles(dx, n));
+  Engine e(parse_case(j), test::scene_particles(dx, n));
   e.run_steps(50);
   std::vector<std::string> files;
   for (const auto& f : fs::directory_iterator(out + "/checkpoints")) files.push_back(f.path().filename().string());

@@ -7,7 +7,7 @@
 
 #include "fracsph/neighbors/cell_grid.hpp"
 #include "fracsph/neighbors/neighbor_list.hpp"
-#include "fracsph/parallel/periodic_images.hpp"
+#include "fracsph/parallel/halo.hpp"
 #include "fracsph/particles/particle_store.hpp"
 
 using namespace fracsph;

@@ -39,4 +39,35 @@ inline InitialParticles jittered_box(int n, double dx, double jitter, double vsc
   return p;
 }
 
+// A cohesive, wetting block over a 3-layer wall under gravity: every restored path is used
+// (fluid-fluid and fluid-wall lists, pair force, bounce-back, active walls, periodic ghosts).
+inline Json scene_case(const std::string& out, double dx, int n) {
+  Json j = basic_case(dx, n * dx, true);
+  j["domain"]["lower"] = {0.0, 0.0, -4 * dx};
+  j["domain"]["upper"] = {n * dx, n * dx, 3.0 * n * dx};
+  j["domain"]["periodic"] = {true, true, false};
+  j["physics"]["body_force"] = {0.0, 0.0, -9.81};
+  j["physics"]["c0"] = 1.5;
+  j["physics"]["s_ff"] = 8e-6;
+  j["physics"]["s_sf"] = 4e-6;
+  j["output"]["directory"] = out;
+  return j;
+}
+
+inline InitialParticles scene_particles(double dx, int n, double vscale = 0.01, bool with_fluid = true) {
+  InitialParticles p = with_fluid ? jittered_box(n, dx, 0.05, vscale, 7) : InitialParticles{};
+  std::uint64_t id = p.id.size();
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int l = 0; l < 3; ++l) {
+        p.position.insert(p.position.end(), {(i + 0.5) * dx, (j + 0.5) * dx, -(l + 0.5) * dx});
+        p.velocity.insert(p.velocity.end(), {0.0, 0.0, 0.0});
+        p.mass.push_back(1000.0 * dx * dx * dx);
+        p.density.push_back(1000.0);
+        p.id.push_back(id++);
+        p.kind.push_back(1);
+      }
+  return p;
+}
+
 }  // namespace fracsph::test

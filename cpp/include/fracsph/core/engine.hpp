@@ -24,6 +24,8 @@
 #include "fracsph/neighbors/cell_grid.hpp"
 #include "fracsph/neighbors/neighbor_list.hpp"
 #include "fracsph/parallel/communicator.hpp"
+#include "fracsph/parallel/halo.hpp"
+#include "fracsph/parallel/rcb.hpp"
 #include "fracsph/particles/particle_store.hpp"
 #include "fracsph/physics/eos_tait.hpp"
 #include "fracsph/physics/pair_force_tartakovsky.hpp"
@@ -42,6 +44,12 @@ struct RestartState {
   std::string dt_limit = "none";
   std::uint64_t next_id = 0;
   std::string frames_json = "[]";   ///< frames written so far (the XDMF index continues)
+  /// The decomposition: the fluid rows are each rank's particles in rank order (rank_counts),
+  /// cut by `partition` (RcbPartition::serialize). A restart on as many ranks takes its own rows
+  /// back in the same order (bitwise continuation); on another count it re-cuts.
+  std::int64_t ranks = 1;
+  std::vector<std::int64_t> rank_counts;
+  std::vector<double> partition;
 };
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.
@@ -59,7 +67,10 @@ struct InitialParticles {
 
 struct PhaseTimes {
   double neighbors = 0, density = 0, forces = 0, cohesion = 0, walls = 0, integration = 0, output = 0;
-  double total() const { return neighbors + density + forces + cohesion + walls + integration + output; }
+  /// Ghost exchange, ghost refresh, migration and rebalancing (MPI; ~0 on one rank). Not part
+  /// of `neighbors`, which is the cell sort and list build alone.
+  double communication = 0;
+  double total() const { return neighbors + density + forces + cohesion + walls + integration + output + communication; }
 };
 
 class Engine {
@@ -152,8 +163,42 @@ public:
   /// The id the next inserted particle gets (ids are never reused).
   std::uint64_t next_id() const { return next_id_; }
 
+  // Domain decomposition (parallel/rcb.hpp, parallel/halo.hpp). fluid() holds this rank's
+  // particles; these figures are the same on every rank (reduced at each list rebuild).
+  int ranks() const { return comm_->size(); }
+  int rank() const { return comm_->rank(); }
+  /// Fluid particles on all ranks.
+  std::int64_t fluid_count() const { return n_fluid_total_; }
+  /// max / mean work over ranks at the last list rebuild (work: the pairs of this rank's fluid,
+  /// fluid-fluid, fluid-wall and pair force: walls within reach of fluid add to it, idle walls
+  /// nothing); 1 on one rank.
+  double imbalance() const { return imbalance_; }
+  /// The imbalance measured right after the last re-cut (1 before any), and the re-cuts so far.
+  double imbalance_after_balance() const { return imbalance_after_balance_; }
+  std::int64_t rebalances() const { return rebalances_; }
+  /// Ghosts this rank received from other ranks at the last list rebuild.
+  std::size_t remote_ghosts() const { return halo_.remote_ghosts(); }
+  const RcbPartition& partition() const { return *partition_; }
+  /// Every rank's owned fluid, sorted by id, on rank 0 (an empty store elsewhere). Collective.
+  ParticleStore gather_fluid() const;
+
 private:
-  void setup(const InitialParticles& init);
+  /// `restore`: the decomposition of a checkpoint (its fluid rows in rank order), or null.
+  void setup(const InitialParticles& init, const RestartState* restore);
+  /// Re-cuts the domain over the current work (collective).
+  void rebalance();
+  /// This rank's work from the lists (see engine.cpp), per fluid particle into work_weight_.
+  double measure_work();
+  std::vector<double> work_weight_;
+  /// Ghost refresh of positions and velocities (collective).
+  void forward_kinematics();
+  /// Whether the stop request asks to stop on any rank (collective when a request is set).
+  bool stop_requested();
+  /// Throws `*error` on every rank when some rank has one (the lowest rank's). Collective.
+  void raise_if_any(const CaseError* error) const;
+  /// Creates the frame writer on rank 0 when the case has an output folder (collective: a
+  /// folder that cannot be written is a CaseError on every rank).
+  void open_writer();
   void validate_initial(const InitialParticles& init) const;
   void setup_walls();
   void rebuild_neighbors();
@@ -168,9 +213,15 @@ private:
   template <class Eval>
   std::vector<double> per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const;
   void check_state();
-  /// Writes the guard dump (particle `fluid_index` and everything within h + skin of it) and
-  /// throws the report, its detail naming the dump file. `fluid_index` npos: no dump.
-  [[noreturn]] void stop_run(GuardReport report, std::size_t fluid_index);
+  /// The first non-finite field or escaped particle on this rank (index in first_bad_index_).
+  std::unique_ptr<GuardReport> first_bad_state();
+  std::size_t first_bad_index_ = 0;
+  /// Collective guard: when some rank has a report (the lowest such rank's wins), that rank
+  /// writes the guard dump (particle `fluid_index` and everything within h + skin of it; npos:
+  /// no dump) and every rank throws the report, its detail naming the dump file.
+  void stop_if_any(const GuardReport* report, std::size_t fluid_index);
+  /// Writes the dump of stop_if_any on this rank and names it in the report's detail.
+  void write_guard_dump_for(GuardReport& report, std::size_t fluid_index);
   void maybe_output();
   void progress(bool force);
   void check_initial_spacing() const;
@@ -212,7 +263,14 @@ private:
   PhaseTimes times_;
   bool quiet_ = false;
 
-  std::unique_ptr<FrameWriter> writer_;
+  std::unique_ptr<RcbPartition> partition_;
+  Halo halo_;
+  bool force_rebalance_ = false;
+  double imbalance_ = 1.0, imbalance_after_balance_ = 1.0;
+  std::int64_t rebalances_ = 0, n_fluid_total_ = 0;
+
+  bool has_output_ = false;                 ///< output.directory set (frames are gathered then)
+  std::unique_ptr<FrameWriter> writer_;     ///< rank 0 only
   double next_output_time_ = 0;
   std::int64_t next_output_step_ = 0;
   std::chrono::steady_clock::time_point wall_start_, last_progress_;

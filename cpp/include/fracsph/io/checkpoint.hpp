@@ -43,7 +43,9 @@ std::string find_latest_checkpoint(const std::string& directory, std::vector<std
 /// An engine continuing `run_case` from `restart` ("latest": the newest usable checkpoint in
 /// run_case.output.directory, or a checkpoint file). The checkpoint must have been written with
 /// the same physics, domain and neighbours sections (CaseError otherwise); refused newer
-/// checkpoints are described on `notes`.
-std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes);
+/// checkpoints are described on `notes`. Every rank of `comm` reads the file; the run continues
+/// on `comm` (on as many ranks as wrote it: bitwise; on another count: re-cut).
+std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes,
+                                       std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
 
 }  // namespace fracsph

@@ -1,9 +1,11 @@
 #pragma once
 // Structure-of-arrays particle store with a field table.
 //
-// Layout: [0, n_owned) are the particles this rank owns; [n_owned, size()) are ghosts (periodic
-// images now, images from other ranks once MPI lands). Each ghost remembers its source (a local
-// index) and the shift added to the source position, so "forward" (owner -> ghost) is a copy.
+// Layout: [0, n_owned) are the particles this rank owns; [n_owned, size()) are ghosts: first the
+// periodic images of this rank's own particles, then copies received from other ranks (MPI). A
+// local ghost remembers its source (a local index) and the shift added to the source position,
+// so "forward" (owner -> ghost) is a copy; a remote ghost's source is kRemoteGhost and the Halo
+// (parallel/halo.hpp) forwards it by message.
 // The field table says, per field, whether it is forwarded to ghosts each step, written to
 // output frames and written to checkpoints: resize, permute and remove go through it, so a new
 // field cannot be forgotten by one of them.
@@ -48,6 +50,14 @@ public:
   std::vector<double> ghost_shift;    // 3 per ghost
 
   static const std::vector<RealField>& real_fields();
+  /// ghost_source of a ghost received from another rank.
+  static constexpr std::uint32_t kRemoteGhost = 0xFFFFFFFFu;
+  /// Doubles per particle in a packed record: every real field, then id (bit copy) and kind.
+  static std::size_t packed_size();
+  /// Appends particle i (owned or ghost) to `out` as a packed record, position shifted by `shift`.
+  void pack(std::size_t i, const std::array<double, 3>& shift, std::vector<double>& out) const;
+  /// Appends a packed record as an owned particle (no ghosts may be present) or as a remote ghost.
+  void append_packed(const double* record, bool as_ghost);
 
   std::size_t size() const { return x.size(); }
   std::size_t n_owned() const { return n_owned_; }

@@ -1,0 +1,192 @@
+#include "fracsph/parallel/halo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "fracsph/particles/particle_store.hpp"
+
+namespace fracsph {
+
+RcbBox domain_box(const DomainParams& domain) { return {domain.lower, domain.upper}; }
+
+void Halo::build(ParticleStore& s, const DomainParams& domain, const RcbPartition& partition, double cutoff,
+                 const Communicator& comm) {
+  s.clear_ghosts();
+  const int P = comm.size(), me = comm.rank();
+  send_index_.assign(static_cast<std::size_t>(P), {});
+  send_shift_.assign(static_cast<std::size_t>(P), {});
+  const auto len = domain.length();
+  int images[3];
+  for (int a = 0; a < 3; ++a) images[a] = domain.periodic[a] ? static_cast<int>(std::ceil(cutoff / len[a])) : 0;
+  const std::vector<double>* coord[3] = {&s.x, &s.y, &s.z};
+  std::vector<int> near;
+  const std::size_t n = s.n_owned();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int kx = -images[0]; kx <= images[0]; ++kx)
+      for (int ky = -images[1]; ky <= images[1]; ++ky)
+        for (int kz = -images[2]; kz <= images[2]; ++kz) {
+          const int k[3] = {kx, ky, kz};
+          std::array<double, 3> shift{0, 0, 0}, at{0, 0, 0};
+          bool inside = true;
+          for (int a = 0; a < 3; ++a) {
+            shift[a] = k[a] * len[a];
+            at[a] = (*coord[a])[i] + shift[a];
+            // An image is kept only where it lands within the cutoff of the box.
+            if (k[a] != 0 && !(at[a] >= domain.lower[a] - cutoff && at[a] < domain.upper[a] + cutoff)) inside = false;
+          }
+          if (!inside) continue;
+          const bool image = kx != 0 || ky != 0 || kz != 0;
+          near.clear();
+          if (P == 1) near.push_back(0);
+          else partition.parts_near(at, cutoff, near);
+          for (int r : near) {
+            if (r == me) {
+              if (image) s.add_ghost(static_cast<std::uint32_t>(i), shift);
+            } else {
+              send_index_[static_cast<std::size_t>(r)].push_back(static_cast<std::uint32_t>(i));
+              auto& sh = send_shift_[static_cast<std::size_t>(r)];
+              sh.insert(sh.end(), shift.begin(), shift.end());
+            }
+          }
+        }
+  }
+  remote_ = 0;
+  recv_begin_.assign(static_cast<std::size_t>(P), s.size());
+  recv_count_.assign(static_cast<std::size_t>(P), 0);
+  if (P == 1) return;
+  const std::size_t rec = ParticleStore::packed_size();
+  std::vector<std::vector<double>> send(static_cast<std::size_t>(P)), recv;
+  for (std::size_t r = 0; r < send.size(); ++r) {
+    send[r].reserve(send_index_[r].size() * rec);
+    for (std::size_t e = 0; e < send_index_[r].size(); ++e)
+      s.pack(send_index_[r][e], {send_shift_[r][3 * e], send_shift_[r][3 * e + 1], send_shift_[r][3 * e + 2]}, send[r]);
+  }
+  comm.exchange(send, recv);
+  for (std::size_t r = 0; r < recv.size(); ++r) {
+    recv_begin_[r] = s.size();
+    recv_count_[r] = recv[r].size() / rec;
+    for (std::size_t k = 0; k < recv_count_[r]; ++k) s.append_packed(&recv[r][k * rec], true);
+    remote_ += recv_count_[r];
+  }
+}
+
+std::size_t Halo::sent_copies() const {
+  std::size_t n = 0;
+  for (const auto& v : send_index_) n += v.size();
+  return n;
+}
+
+template <int K, class Pack, class Unpack>
+void Halo::forward(ParticleStore& s, const Communicator& comm, Pack pack, Unpack unpack) const {
+  const std::size_t P = send_index_.size();
+  if (P <= 1) return;
+  std::vector<std::vector<double>> send(P), recv(P);
+  for (std::size_t r = 0; r < P; ++r) {
+    send[r].resize(send_index_[r].size() * K);
+    for (std::size_t e = 0; e < send_index_[r].size(); ++e) pack(send_index_[r][e], &send_shift_[r][3 * e], &send[r][K * e]);
+    recv[r].resize(recv_count_[r] * K);
+  }
+  comm.exchange(send, recv, true);
+  for (std::size_t r = 0; r < P; ++r)
+    for (std::size_t k = 0; k < recv_count_[r]; ++k) unpack(recv_begin_[r] + k, &recv[r][K * k]);
+}
+
+void Halo::forward_kinematics(ParticleStore& s, const Communicator& comm) const {
+  s.forward_kinematics();
+  forward<9>(s, comm,
+             [&s](std::size_t i, const double* sh, double* o) {
+               o[0] = s.x[i] + sh[0], o[1] = s.y[i] + sh[1], o[2] = s.z[i] + sh[2];
+               o[3] = s.vx[i], o[4] = s.vy[i], o[5] = s.vz[i];
+               o[6] = s.vex[i], o[7] = s.vey[i], o[8] = s.vez[i];
+             },
+             [&s](std::size_t g, const double* v) {
+               s.x[g] = v[0], s.y[g] = v[1], s.z[g] = v[2];
+               s.vx[g] = v[3], s.vy[g] = v[4], s.vz[g] = v[5];
+               s.vex[g] = v[6], s.vey[g] = v[7], s.vez[g] = v[8];
+             });
+}
+
+void Halo::forward_density_pressure(ParticleStore& s, const Communicator& comm) const {
+  s.forward_density_pressure();
+  forward<4>(s, comm,
+             [&s](std::size_t i, const double*, double* o) {
+               o[0] = s.rho[i], o[1] = s.p[i], o[2] = s.inv_rho[i], o[3] = s.p_over_rho2[i];
+             },
+             [&s](std::size_t g, const double* v) {
+               s.rho[g] = v[0], s.p[g] = v[1], s.inv_rho[g] = v[2], s.p_over_rho2[g] = v[3];
+             });
+}
+
+void build_periodic_ghosts(ParticleStore& s, const DomainParams& domain, double cutoff) {
+  Halo halo;
+  halo.build(s, domain, RcbPartition(domain_box(domain)), cutoff, Communicator{});
+}
+
+void wrap_periodic(ParticleStore& s, const DomainParams& domain) {
+  const auto len = domain.length();
+  std::vector<double>* coord[3] = {&s.x, &s.y, &s.z};
+  for (int a = 0; a < 3; ++a) {
+    if (!domain.periodic[a]) continue;
+    auto& c = *coord[a];
+    for (std::size_t i = 0; i < s.n_owned(); ++i) {
+      if (c[i] < domain.lower[a] || c[i] >= domain.upper[a]) {
+        double w = domain.lower[a] + std::fmod(c[i] - domain.lower[a], len[a]);
+        if (w < domain.lower[a]) w += len[a];
+        if (w >= domain.upper[a]) w -= len[a];
+        c[i] = w;
+      }
+    }
+  }
+}
+
+std::size_t migrate(ParticleStore& s, const RcbPartition& partition, const Communicator& comm) {
+  s.clear_ghosts();
+  const int P = comm.size(), me = comm.rank();
+  if (P == 1) return 0;
+  std::vector<std::vector<double>> send(static_cast<std::size_t>(P)), recv;
+  std::vector<char> leaving(s.n_owned(), 0);
+  std::size_t left = 0;
+  for (std::size_t i = 0; i < s.n_owned(); ++i) {
+    const int r = partition.locate({s.x[i], s.y[i], s.z[i]});
+    if (r == me) continue;
+    s.pack(i, {0, 0, 0}, send[static_cast<std::size_t>(r)]);
+    leaving[i] = 1;
+    ++left;
+  }
+  s.remove_if(leaving);
+  comm.exchange(send, recv);
+  const std::size_t rec = ParticleStore::packed_size();
+  for (const auto& buf : recv)
+    for (std::size_t k = 0; k < buf.size() / rec; ++k) s.append_packed(&buf[k * rec], false);
+  return left;
+}
+
+ParticleStore gather_owned(const ParticleStore& s, const Communicator& comm, int root, bool by_id,
+                           std::vector<std::int64_t>* counts) {
+  ParticleStore out;
+  const std::size_t rec = ParticleStore::packed_size();
+  std::vector<double> mine;
+  std::vector<std::int64_t> c;
+  if (comm.size() == 1) {
+    out = s;
+    out.clear_ghosts();
+    c.assign(1, static_cast<std::int64_t>(s.n_owned()));
+  } else {
+    mine.reserve(s.n_owned() * rec);
+    for (std::size_t i = 0; i < s.n_owned(); ++i) s.pack(i, {0, 0, 0}, mine);
+    const std::vector<double> all = comm.gather(mine, root, c);
+    for (auto& v : c) v /= static_cast<std::int64_t>(rec);
+    for (std::size_t k = 0; k < all.size() / rec; ++k) out.append_packed(&all[k * rec], false);
+  }
+  if (counts) *counts = c;
+  if (by_id && out.n_owned() > 1) {
+    std::vector<std::uint32_t> order(out.n_owned());
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return out.id[a] < out.id[b]; });
+    out.permute(order);
+  }
+  return out;
+}
+
+}  // namespace fracsph

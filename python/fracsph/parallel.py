@@ -1,0 +1,46 @@
+"""MPI for the Python front end: which communicator a run uses.
+
+A script started by an MPI launcher (``mpirun -n 4 python case.py``, ``mpirun -n 4 fracsph run
+case.json``) runs on mpi4py's ``COMM_WORLD`` without being told; a plain ``python case.py`` runs on
+one rank and never initialises MPI. Pass ``comm=`` to ``fracsph.Simulation`` to choose another
+communicator (a split one, or ``None`` to force one rank).
+
+Every rank builds the same scene and hands all particles to the engine; each keeps its share of
+the fluid (recursive coordinate bisection over work) and every wall. ``sim.fluid.*`` are this
+rank's particles; ``sim.gathered(...)`` collects every rank's, sorted by id, on rank 0. Output
+frames and checkpoints are written once, by rank 0, in a layout that does not depend on the rank
+count.
+"""
+from __future__ import annotations
+
+import os
+
+_LAUNCHER_SIZE_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS")
+
+
+def launched_ranks() -> int:
+    """The number of ranks an MPI launcher started this process with (1 without a launcher)."""
+    for var in _LAUNCHER_SIZE_VARIABLES:
+        value = os.environ.get(var)
+        if value and value.isdigit():
+            return int(value)
+    return 1
+
+
+def world():
+    """mpi4py's COMM_WORLD when started by an MPI launcher with more than one rank, else None."""
+    if launched_ranks() <= 1:
+        return None
+    from mpi4py import MPI
+
+    return MPI.COMM_WORLD if MPI.COMM_WORLD.Get_size() > 1 else None
+
+
+def rank(comm) -> int:
+    """This process's rank in `comm` (0 for None)."""
+    return 0 if comm is None else comm.Get_rank()
+
+
+def barrier(comm) -> None:
+    if comm is not None:
+        comm.Barrier()
