@@ -1040,8 +1040,12 @@ void Engine::raise_if_any(const CaseError* error) const {
 bool Engine::stop_requested() {
   if (!stop_request_) return false;   // set on every rank alike by the front end, or on none
   const bool mine = stop_request_();
-  if (comm_->max(static_cast<std::int64_t>(mine)) == 0) return false;
-  if (stop_reason_.empty()) stop_reason_ = "stop requested on another rank";
+  const int who = comm_->first_rank_with(mine);
+  if (who < 0) return false;
+  // Every rank stops at this step and names the same reason (the lowest requesting rank's).
+  std::string reason = comm_->rank() == who ? stop_reason_ : std::string();
+  comm_->broadcast(reason, who);
+  stop_reason_ = reason;
   return true;
 }
 
