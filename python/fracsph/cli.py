@@ -2,8 +2,10 @@
 
     fracsph run CASE.json [-o OUT] [--steps N | --t-end T] [--restart latest|FILE] [--walltime S] [-q | -v]
     fracsph validate NAME [--out DIR] [--quick]       NAME: poiseuille, couette, hydrostatic, slab,
-                                                      laplace, pair-force-map
-    fracsph bench NAME [--json FILE]                  NAME: tank
+                                                      laplace, pair-force-map, static-drop, stability,
+                                                      contact-angle, sessile
+    fracsph validate decomposition --ranks 1,2,3,4 [--out DIR]
+    fracsph bench NAME [--json FILE] [--ranks 1,2]    NAME: tank
     fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 [--h-over-dx 3.42] [--json FILE] [--store NAME]
 Exit codes: 0 done, 2 bad input, 3 run-time guard, 1 anything else.
 """
@@ -61,7 +63,14 @@ def _run(args):
 def _validate(args):
     from . import validation
 
-    rep = validation.run(args.name, args.out, quick=args.quick, plot=not args.no_plot)
+    ranks = None
+    if args.ranks:
+        try:
+            ranks = [int(k) for k in args.ranks.split(",") if k.strip()]
+        except ValueError:
+            raise CaseError(f"--ranks {args.ranks}: a comma-separated list of rank counts, e.g. 1,2,3,4",
+                            key="ranks", value=args.ranks, allowed="1,2,...") from None
+    rep = validation.run(args.name, args.out, quick=args.quick, plot=not args.no_plot, ranks=ranks)
     return 0 if rep["pass"] else 4
 
 
@@ -124,11 +133,13 @@ def main(argv=None):
     v.add_argument("--out", default="validation-out")
     v.add_argument("--quick", action="store_true", help="coarsest resolution only")
     v.add_argument("--no-plot", action="store_true")
+    v.add_argument("--ranks", help="rank counts for 'decomposition', e.g. 1,2,3,4 (each run under mpirun)")
     v.set_defaults(func=_validate)
     b = sub.add_parser("bench", help="run a benchmark and print (and write) its figures")
     b.add_argument("name")
     b.add_argument("--json", help="write the results to this JSON file")
-    b.add_argument("--threads", default="1,2", help="thread counts, comma separated")
+    b.add_argument("--threads", default=None, help="thread counts, comma separated (default 1,2; 1 per rank with --ranks)")
+    b.add_argument("--ranks", default=None, help="MPI rank counts, comma separated: each runs under mpirun -n K")
     b.add_argument("--steps", type=int, default=100)
     b.add_argument("--cells", type=int, default=40, help="fluid cells per side")
     b.add_argument("--variants", default="plain",

@@ -193,3 +193,18 @@ def test_bad_case_under_mpirun_fails_on_every_rank_and_is_reported_once(tmp_path
                        timeout=120)
     assert r.returncode == 2
     assert r.stderr.count("--walltime must be > 0 s") == 1
+
+
+def test_validate_decomposition_quick_writes_its_report(tmp_path):
+    from fracsph import validation
+
+    rep = validation.run("decomposition", tmp_path, quick=True, plot=False, ranks=[1, 2])
+    assert rep["pass"], rep["runs"]
+    assert [r["ranks"] for r in rep["runs"]] == [1, 2]
+    two = rep["runs"][1]
+    for key in ("max_position_deviation_dx", "kinetic_energy_deviation_rel", "imbalance", "wall_s"):
+        assert key in two
+    assert two["rebalances"] >= 1 and two["imbalance"] <= 1.05
+    assert (tmp_path / "decomposition.json").exists()
+    with pytest.raises(fracsph.CaseError, match="--ranks is for decomposition"):
+        validation.run("poiseuille", tmp_path, quick=True, plot=False, ranks=[2])

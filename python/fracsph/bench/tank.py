@@ -5,6 +5,11 @@ surface on top, density summation + Tait + Morris, h = 3.42 dx (about 166 neighb
 c0 = 10 sqrt(g H), fixed dt = 0.1 h / c0 as in the LAMMPS input. Each thread count runs in a fresh
 process so its peak resident memory is its own. Reports particle-steps/s, the time per phase and
 bytes per particle.
+
+With ``--ranks 1,2``, each rank count runs under ``mpirun -n K`` (threads per rank from --threads,
+default 1): particle-steps/s of the whole run, the time in communication (ghost exchange and
+refresh, migration, re-cuts; the largest over ranks), the other phases (largest over ranks), and
+the work imbalance after balancing.
 """
 from __future__ import annotations
 
@@ -49,30 +54,46 @@ def build(cells=40, h_over_dx=3.42, variant="plain"):
 
 
 def _worker(threads, steps, cells, variant="plain"):
-    from .. import set_threads
+    """One measurement in this process (on COMM_WORLD under mpirun); the figures on rank 0."""
+    from .. import parallel, set_threads
 
     set_threads(threads)
     sim = build(cells, variant=variant)
     e = sim.engine
     e.run_steps(20)      # warm-up, as the LAMMPS input
     e.reset_phase_times()
+    parallel.barrier(sim.comm)
     t0 = time.perf_counter()
     e.run_steps(steps)
     wall = time.perf_counter() - t0
-    n = e.n_fluid + e.n_walls
+    n = e.fluid_count + e.n_walls
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    return {"variant": variant, "threads": threads, "particles": n, "fluid_particles": e.n_fluid,
+    phases, engine_bytes = e.phase_times(), e.bytes()
+    neighbours = e.mean_neighbours()
+    if sim.comm is not None:
+        from mpi4py import MPI
+
+        # The slowest rank sets the pace: the largest time of each phase, the largest memory.
+        phases = {k: sim.comm.allreduce(v, op=MPI.MAX) for k, v in phases.items()}
+        wall = sim.comm.allreduce(wall, op=MPI.MAX)
+        rss_mb = sim.comm.allreduce(rss_mb, op=MPI.MAX)
+        engine_bytes = sim.comm.allreduce(engine_bytes, op=MPI.MAX)
+    return {"variant": variant, "threads": threads, "ranks": e.ranks, "particles": n, "fluid_particles": e.fluid_count,
+            "imbalance": e.imbalance_after_balance if e.ranks > 1 else 1.0, "rebalances": e.rebalances,
+            "communication_s": phases.get("communication", 0.0),
+            "communication_fraction": phases.get("communication", 0.0) / wall if wall > 0 else 0.0,
             "wall_particles": e.n_walls, "active_walls": e.active_walls, "steps": steps,
-            "fluid_particle_steps_per_s": e.n_fluid * steps / wall, "pair_force_pairs": e.pair_force_pairs,
+            "fluid_particle_steps_per_s": e.fluid_count * steps / wall, "pair_force_pairs": e.pair_force_pairs,
             "wall_s": wall, "particle_steps_per_s": n * steps / wall,
-            "neighbours_mean": e.mean_neighbours(), "list_rebuilds": e.list_rebuilds,
-            "phase_s": e.phase_times(), "engine_bytes": e.bytes(), "peak_rss_mb": rss_mb,
-            "bytes_per_particle_engine": e.bytes() / n,
+            "neighbours_mean": neighbours, "list_rebuilds": e.list_rebuilds,
+            "phase_s": phases, "engine_bytes": engine_bytes, "peak_rss_mb": rss_mb,
+            "bytes_per_particle_engine": engine_bytes / n,
             "bytes_per_particle_peak_rss": rss_mb * 1024 * 1024 / n}
 
 
 def tank(args):
-    threads = [int(t) for t in str(args.threads).split(",") if t]
+    ranks = [int(k) for k in str(args.ranks).split(",") if k] if getattr(args, "ranks", None) else None
+    threads = [int(t) for t in str(args.threads or ("1" if ranks else "1,2")).split(",") if t]
     variants = [v for v in str(getattr(args, "variants", "plain")).split(",") if v]
     for v in variants:
         if v not in VARIANTS:
@@ -81,30 +102,51 @@ def tank(args):
             raise CaseError(f"unknown tank variant '{v}'; known: {', '.join(VARIANTS)}", key="variants",
                             value=v, allowed=", ".join(VARIANTS))
     runs = []
-    for variant, t in [(v, t) for v in variants for t in threads]:
+    for variant, t, k in [(v, t, k) for v in variants for t in threads for k in (ranks or [None])]:
         steps = args.steps if variant != "cohesion" else max(5, args.steps // 10)
-        code = ("import json,sys; from fracsph.bench.tank import _worker; "
-                f"print('RESULT'+json.dumps(_worker({t}, {steps}, {args.cells}, '{variant}')))")
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             env=dict(os.environ, OMP_NUM_THREADS=str(t)))
+        code = ("import json,sys; from fracsph import parallel; from fracsph.bench.tank import _worker; "
+                f"r = _worker({t}, {steps}, {args.cells}, '{variant}'); "
+                "parallel.rank(parallel.world()) == 0 and print('RESULT'+json.dumps(r))")
+        env = dict(os.environ, OMP_NUM_THREADS=str(t))
+        cmd = [sys.executable, "-c", code]
+        if k is not None and k > 1:
+            import shutil
+
+            if shutil.which("mpirun") is None:
+                raise RuntimeError("bench tank --ranks needs mpirun (apt-get install openmpi-bin)")
+            env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                       OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_MCA_hwloc_base_binding_policy="none")
+            cmd = [shutil.which("mpirun"), "-n", str(k)] + cmd
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if out.returncode != 0:
             raise RuntimeError(f"bench worker failed: {out.stderr[-2000:]}")
         line = [l for l in out.stdout.splitlines() if l.startswith("RESULT")][-1]
         r = json.loads(line[len("RESULT"):])
         runs.append(r)
         ph = r["phase_s"]
-        print(f"tank {args.cells}^3 {variant}: {t} thread(s): {r['particle_steps_per_s']:.3e} particle-steps/s "
+        where = f"{r['ranks']} rank(s) x {t} thread(s)" if k is not None else f"{t} thread(s)"
+        print(f"tank {args.cells}^3 {variant}: {where}: {r['particle_steps_per_s']:.3e} particle-steps/s "
               f"({r['fluid_particle_steps_per_s']:.3e} fluid), {r['wall_particles']} walls "
               f"({r['active_walls']} active), "
-              f"{r['neighbours_mean']:.1f} neighbours, peak RSS {r['peak_rss_mb']:.0f} MB, phases "
-              + ", ".join(f"{k} {v:.2f} s" for k, v in ph.items()), flush=True)
+              f"{r['neighbours_mean']:.1f} neighbours, peak RSS {r['peak_rss_mb']:.0f} MB, "
+              f"imbalance {r['imbalance']:.3f}, communication {r['communication_s']:.2f} s "
+              f"({100 * r['communication_fraction']:.1f} %), phases "
+              + ", ".join(f"{name} {v:.2f} s" for name, v in ph.items()), flush=True)
     result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": 3.42, "runs": runs}
-    plain = {r["threads"]: r for r in runs if r["variant"] == "plain"}
+    plain = {r["threads"]: r for r in runs if r["variant"] == "plain" and r["ranks"] == 1}
     for r in runs:
-        if r["variant"] != "plain" and r["threads"] in plain:
+        if r["variant"] != "plain" and r["ranks"] == 1 and r["threads"] in plain:
             r["fluid_throughput_vs_plain"] = r["fluid_particle_steps_per_s"] / plain[r["threads"]]["fluid_particle_steps_per_s"]
             print(f"tank {r['variant']} / plain at {r['threads']} thread(s): "
                   f"{r['fluid_throughput_vs_plain']:.3f} of the plain fluid throughput")
+    if ranks:
+        one = {(r["variant"], r["threads"]): r for r in runs if r["ranks"] == 1}
+        for r in runs:
+            base = one.get((r["variant"], r["threads"]))
+            if base and r["ranks"] > 1:
+                r["speedup_vs_one_rank"] = r["particle_steps_per_s"] / base["particle_steps_per_s"]
+                print(f"tank {r['variant']}: {r['ranks']} ranks / 1 rank at {r['threads']} thread(s) per rank: "
+                      f"{r['speedup_vs_one_rank']:.2f}x")
     if args.json:
         tmp = args.json + ".tmp"
         with open(tmp, "w") as f:

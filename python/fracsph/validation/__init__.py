@@ -4,7 +4,7 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, drops, hydrostatic, laplace, pairforce_map, sessile, slab, wetting
+from . import channel, decomposition, drops, hydrostatic, laplace, pairforce_map, sessile, slab, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
@@ -17,11 +17,15 @@ CASES = {
     "stability": drops.stability,
     "contact-angle": wetting.contact_angle,
     "sessile": sessile.sessile,
+    "decomposition": decomposition.decomposition,
 }
+#: Cases that take a list of rank counts (--ranks).
+TAKES_RANKS = {"decomposition"}
 
 
-def run(name, out_dir, quick=False, plot=True):
-    """Runs validation case `name`, writes out_dir/<name>.json (and .png); returns the report."""
+def run(name, out_dir, quick=False, plot=True, ranks=None):
+    """Runs validation case `name`, writes out_dir/<name>.json (and .png); returns the report.
+    `ranks` (a list of rank counts) only for the cases in TAKES_RANKS."""
     if name not in CASES:
         import difflib
 
@@ -31,4 +35,11 @@ def run(name, out_dir, quick=False, plot=True):
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise CaseError(f"unknown validation case '{name}'{hint} Known: {', '.join(sorted(CASES))}",
                         key="validate", value=name, allowed=", ".join(sorted(CASES)))
+    if name in TAKES_RANKS:
+        return CASES[name](out_dir, quick=quick, plot=plot, ranks=ranks)
+    if ranks is not None:
+        from ..errors import CaseError
+
+        raise CaseError(f"--ranks is for {', '.join(sorted(TAKES_RANKS))}, not '{name}'", key="ranks",
+                        value=str(ranks), allowed="only with " + ", ".join(sorted(TAKES_RANKS)))
     return CASES[name](out_dir, quick=quick, plot=plot)
