@@ -83,6 +83,8 @@ const std::vector<SectionSpec>& schema() {
            {"skin_over_h", KeyType::number, false, 0.2, 0, 1, true, false, "1", "Verlet skin / h"},
            {"sort_every", KeyType::integer, false, 1, 0, 1e9, false, false, "1", "re-sort by cell every N list rebuilds (0: never)"},
            {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1", "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
+           {"collapse_distance_over_dx", KeyType::number, false, 0.25, 0, 1, false, true, "1", "pairing watch: a fluid particle whose nearest neighbour is closer than this many dx counts as collapsed (0: off)"},
+           {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked at list rebuilds)"},
        }},
       {"output",
        {
@@ -356,6 +358,8 @@ Case parse_case(const Json& document) {
   c.neighbors.skin_over_h = n["skin_over_h"];
   c.neighbors.sort_every = n["sort_every"];
   c.neighbors.rebalance_threshold = n["rebalance_threshold"];
+  c.neighbors.collapse_distance_over_dx = n["collapse_distance_over_dx"];
+  c.neighbors.collapse_fraction = n["collapse_fraction"];
 
   const Json& o = full["output"];
   c.output.directory = o["directory"];

@@ -684,7 +684,36 @@ double Engine::choose_dt() {
   return dt_;
 }
 
+void Engine::check_collapse() {
+  // A warning, not a stop: transient close passes (a weakly compressible fluid stirred hard)
+  // reach the same fraction as the pairing of a pair force against a stiff EOS (measured: 4 % of
+  // a randomly stirred box at c0 = 1 m/s, 1 % of a drop at c0 = 4 m/s), so the distance alone
+  // cannot tell them apart. The fraction is kept (collapsed_fraction()) for analyses.
+  const double limit = case_.neighbors.collapse_distance_over_dx * case_.physics.dx;
+  if (!(limit > 0.0)) return;
+  const std::size_t nf = fluid_.n_owned();
+  std::vector<char> close(nf, 0);
+  for_each_listed_pair(ff_list_, fluid_, fluid_, limit, [&](std::size_t i, std::uint32_t j, double, double, double, double) {
+    close[i] = 1;
+    if (j < nf) close[j] = 1;
+  });
+  std::int64_t collapsed = 0;
+  for (char c : close) collapsed += c;
+  const std::int64_t total = comm_->sum(collapsed);
+  collapsed_fraction_ = n_fluid_total_ > 0 ? static_cast<double>(total) / static_cast<double>(n_fluid_total_) : 0.0;
+  if (collapsed_fraction_ > case_.neighbors.collapse_fraction && !collapse_warned_) {
+    collapse_warned_ = true;
+    if (!quiet_ && comm_->rank() == 0)
+      std::fprintf(stderr,
+                   "fracsph: warning at step %lld: %.2f %% of the fluid has a neighbour closer than %.3g dx "
+                   "(pairing? a pair force against a stiff EOS collapses the arrangement: lower c0 or the "
+                   "pair-force strength; fracsph validate stability)\n",
+                   static_cast<long long>(step_), 100.0 * collapsed_fraction_, case_.neighbors.collapse_distance_over_dx);
+  }
+}
+
 void Engine::step() {
+  const std::int64_t rebuilds_before = rebuilds_;
   const double dt = choose_dt();
   const std::size_t nf = fluid_.n_owned();
   double max_disp2 = 0.0, max_step2 = 0.0;
@@ -755,6 +784,7 @@ void Engine::step() {
   time_ += dt;
   ++step_;
   check_state();
+  if (rebuilds_ != rebuilds_before) check_collapse();
   maybe_output();
   if (case_.output.checkpoint_every_steps && step_ % *case_.output.checkpoint_every_steps == 0) write_checkpoint();
   progress(false);

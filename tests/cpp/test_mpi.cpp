@@ -241,15 +241,23 @@ TEST_CASE("a restart on another rank count continues within 1e-10 dx", "[mpi][ch
   std::string path;
   ParticleStore reference;
   std::int64_t writer_ranks = 0;
+  std::string failure;
   if (sub != MPI_COMM_NULL) {
-    Engine a(parse_case(j), init, communicator_from_fortran(MPI_Comm_c2f(sub)));
-    a.run_steps(60);
-    path = a.write_checkpoint();
-    a.run_steps(60);
-    reference = a.gather_fluid();   // on world rank 0, which is the sub-communicator's rank 0
-    writer_ranks = a.ranks();
+    // A failure here must not skip the world collectives below (the other ranks wait in them).
+    try {
+      Engine a(parse_case(j), init, communicator_from_fortran(MPI_Comm_c2f(sub)));
+      a.run_steps(60);
+      path = a.write_checkpoint();
+      a.run_steps(60);
+      reference = a.gather_fluid();   // on world rank 0, which is the sub-communicator's rank 0
+      writer_ranks = a.ranks();
+    } catch (const std::exception& e) {
+      failure = e.what();
+    }
     MPI_Comm_free(&sub);
   }
+  INFO(failure);
+  REQUIRE(comm->sum(static_cast<std::int64_t>(!failure.empty())) == 0);
   comm->broadcast(path, 0);
   Engine b(parse_case(j), read_checkpoint_file(path), comm);
   REQUIRE(b.step_count() == 60);

@@ -86,6 +86,11 @@ struct NeighborParams {
   /// Domain decomposition (MPI): at a list rebuild, the RCB cuts are recomputed when the work of
   /// the busiest rank exceeds this many times the mean (fluid plus walls within reach of fluid).
   double rebalance_threshold = 1.10;
+  /// The pairing watch (at list rebuilds): when more than `collapse_fraction` of the fluid has its
+  /// nearest neighbour closer than `collapse_distance_over_dx` dx, a warning is printed once (the
+  /// pairing of a pair force against a stiff EOS looks like this; so do hard-stirred flows).
+  double collapse_distance_over_dx = 0.25;
+  double collapse_fraction = 0.01;
 };
 
 struct OutputParams {

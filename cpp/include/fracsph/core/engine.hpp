@@ -179,6 +179,10 @@ public:
   /// Ghosts this rank received from other ranks at the last list rebuild.
   std::size_t remote_ghosts() const { return halo_.remote_ghosts(); }
   const RcbPartition& partition() const { return *partition_; }
+  /// Fraction of the fluid whose nearest neighbour was closer than
+  /// neighbors.collapse_distance_over_dx at the last list rebuild after step 0 (a warning is
+  /// printed once when it exceeds neighbors.collapse_fraction).
+  double collapsed_fraction() const { return collapsed_fraction_; }
   /// Every rank's owned fluid, sorted by id, on rank 0 (an empty store elsewhere). Collective.
   ParticleStore gather_fluid() const;
 
@@ -213,6 +217,10 @@ private:
   template <class Eval>
   std::vector<double> per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const;
   void check_state();
+  /// The pairing watch (neighbors.collapse_*), at list rebuilds: a warning. Collective.
+  void check_collapse();
+  double collapsed_fraction_ = 0.0;
+  bool collapse_warned_ = false;
   /// The first non-finite field or escaped particle on this rank (index in first_bad_index_).
   std::unique_ptr<GuardReport> first_bad_state();
   std::size_t first_bad_index_ = 0;
