@@ -208,3 +208,26 @@ def test_validate_decomposition_quick_writes_its_report(tmp_path):
     assert (tmp_path / "decomposition.json").exists()
     with pytest.raises(fracsph.CaseError, match="--ranks is for decomposition"):
         validation.run("poiseuille", tmp_path, quick=True, plot=False, ranks=[2])
+
+
+def test_guard_and_bad_input_on_four_ranks_stop_every_rank_with_one_report(tmp_path):
+    import json
+
+    case = scene(tmp_path, steps=50)
+    doc = json.load(open(case))
+    doc["time"]["dt"] = 5e-3                      # far above the stable step: the too-fast guard
+    doc["output"]["directory"] = str(tmp_path / "guard")
+    bad = tmp_path / "fast.json"
+    bad.write_text(json.dumps(doc))
+    shutil.copy(tmp_path / "case.h5", tmp_path / "fast.h5")
+    r = subprocess.run(mpirun(4, [EXE, str(bad)]), capture_output=True, text=True, env=ENV, timeout=120)
+    assert r.returncode == 3, r.stderr
+    assert r.stderr.count("FRACSPH-ERROR kind=too-fast") == 1
+    dumps = list((tmp_path / "guard").glob("fracsph-guard-rank*-step*-id*.h5"))
+    assert len(dumps) == 1 and dumps[0].name in r.stderr
+    doc["time"].pop("dt")
+    doc["physics"]["c0"] = -1.0                   # bad input: a CaseError on every rank
+    bad.write_text(json.dumps(doc))
+    r = subprocess.run(mpirun(4, [EXE, str(bad)]), capture_output=True, text=True, env=ENV, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.count("physics.c0") >= 1 and r.stderr.count("bad input") == 1
