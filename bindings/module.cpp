@@ -217,7 +217,7 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("remote_ghosts", &Engine::remote_ghosts)
       .def_property_readonly("collapsed_fraction", &Engine::collapsed_fraction,
                              "fraction of the fluid with a neighbour closer than neighbors.collapse_distance_over_dx "
-                             "at the last list rebuild (pairing watch)")
+                             "at the last check, every 10 steps (pairing watch)")
       .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
       .def("set_fluid_velocity", [](Engine& e, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
         if (v.ndim() != 2 || v.shape(1) != 3) throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");

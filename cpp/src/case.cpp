@@ -85,6 +85,8 @@ const std::vector<SectionSpec>& schema() {
            {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1", "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
            {"collapse_distance_over_dx", KeyType::number, false, 0.25, 0, 1, false, true, "1", "pairing watch: a fluid particle whose nearest neighbour is closer than this many dx counts as collapsed (0: off)"},
            {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked at list rebuilds)"},
+           {"collapse_persist_steps", KeyType::integer, false, 200, 1, 1e9, false, false, "1", "pairing watch: act only when the fraction stayed above collapse_fraction for this many steps (checked every 10 steps; a lattice start's transient close passes last tens of steps)"},
+           {"collapse_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "pairing watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=collapse guard, with a dump)", "warn,stop"},
        }},
       {"output",
        {
@@ -360,6 +362,8 @@ Case parse_case(const Json& document) {
   c.neighbors.rebalance_threshold = n["rebalance_threshold"];
   c.neighbors.collapse_distance_over_dx = n["collapse_distance_over_dx"];
   c.neighbors.collapse_fraction = n["collapse_fraction"];
+  c.neighbors.collapse_stop = n["collapse_action"].get<std::string>() == "stop";
+  c.neighbors.collapse_persist_steps = n["collapse_persist_steps"].get<std::int64_t>();
 
   const Json& o = full["output"];
   c.output.directory = o["directory"];

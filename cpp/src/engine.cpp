@@ -685,7 +685,7 @@ double Engine::choose_dt() {
 }
 
 void Engine::check_collapse() {
-  // A warning, not a stop: transient close passes (a weakly compressible fluid stirred hard)
+  // A warning by default, not a stop: transient close passes (a weakly compressible fluid stirred hard)
   // reach the same fraction as the pairing of a pair force against a stiff EOS (measured: 4 % of
   // a randomly stirred box at c0 = 1 m/s, 1 % of a drop at c0 = 4 m/s), so the distance alone
   // cannot tell them apart. The fraction is kept (collapsed_fraction()) for analyses.
@@ -698,22 +698,43 @@ void Engine::check_collapse() {
     if (j < nf) close[j] = 1;
   });
   std::int64_t collapsed = 0;
-  for (char c : close) collapsed += c;
+  std::size_t first = static_cast<std::size_t>(-1);
+  for (std::size_t i = 0; i < nf; ++i) {
+    collapsed += close[i];
+    if (close[i] && first == static_cast<std::size_t>(-1)) first = i;
+  }
   const std::int64_t total = comm_->sum(collapsed);
   collapsed_fraction_ = n_fluid_total_ > 0 ? static_cast<double>(total) / static_cast<double>(n_fluid_total_) : 0.0;
-  if (collapsed_fraction_ > case_.neighbors.collapse_fraction && !collapse_warned_) {
+  const bool over_now = collapsed_fraction_ > case_.neighbors.collapse_fraction;
+  if (!over_now) collapse_since_step_ = -1;
+  else if (collapse_since_step_ < 0) collapse_since_step_ = step_;
+  const bool over = over_now && step_ - collapse_since_step_ >= case_.neighbors.collapse_persist_steps;
+  if (over && case_.neighbors.collapse_stop) {
+    // Global decision; the lowest rank holding a collapsed particle reports one of them.
+    std::unique_ptr<GuardReport> report;
+    if (first != static_cast<std::size_t>(-1))
+      report = std::make_unique<GuardReport>(GuardReport{
+          "collapse", comm_->rank(), step_, time_, fluid_.id[first], "collapsed_fraction", collapsed_fraction_,
+          fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid has a neighbour closer than " +
+              fmt("%.3g", case_.neighbors.collapse_distance_over_dx) +
+              " dx (limit " + fmt("%.3g", 100.0 * case_.neighbors.collapse_fraction) + " %) and has for " +
+              std::to_string(step_ - collapse_since_step_) + " steps: the particle arrangement collapsed (pairing: the pair force against a stiff EOS; lower c0 or the "
+              "pair-force strength)"});
+    stop_if_any(report.get(), first);
+  }
+  if (over && !collapse_warned_) {
     collapse_warned_ = true;
     if (!quiet_ && comm_->rank() == 0)
       std::fprintf(stderr,
-                   "fracsph: warning at step %lld: %.2f %% of the fluid has a neighbour closer than %.3g dx "
-                   "(pairing? a pair force against a stiff EOS collapses the arrangement: lower c0 or the "
-                   "pair-force strength; fracsph validate stability)\n",
-                   static_cast<long long>(step_), 100.0 * collapsed_fraction_, case_.neighbors.collapse_distance_over_dx);
+                   "fracsph: warning at step %lld: %.2f %% of the fluid has had a neighbour closer than %.3g dx "
+                   "for %lld steps (pairing? a pair force against a stiff EOS collapses the arrangement: lower c0 "
+                   "or the pair-force strength; fracsph validate stability)\n",
+                   static_cast<long long>(step_), 100.0 * collapsed_fraction_, case_.neighbors.collapse_distance_over_dx,
+                   static_cast<long long>(step_ - collapse_since_step_));
   }
 }
 
 void Engine::step() {
-  const std::int64_t rebuilds_before = rebuilds_;
   const double dt = choose_dt();
   const std::size_t nf = fluid_.n_owned();
   double max_disp2 = 0.0, max_step2 = 0.0;
@@ -784,7 +805,7 @@ void Engine::step() {
   time_ += dt;
   ++step_;
   check_state();
-  if (rebuilds_ != rebuilds_before) check_collapse();
+  if (step_ % 10 == 0) check_collapse();
   maybe_output();
   if (case_.output.checkpoint_every_steps && step_ % *case_.output.checkpoint_every_steps == 0) write_checkpoint();
   progress(false);

@@ -154,3 +154,25 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
     assert r["nn_p01_dx"] >= 0.5
     assert json.load(open(tmp_path / "sessile.json"))["runs"][0]["volume_ml"] == 0.05
 
+
+
+def test_a_stiff_eos_drop_is_stopped_by_the_pairing_watch_with_a_dump(tmp_path):
+    # c0 = 20 m/s at the c0 = 1.5 calibration: 20 % of the drop paired from step 10 on (measured),
+    # so the watch stops it 200 steps later.
+    from fracsph.validation import drops
+
+    row = drops.stability_case("c0=20", steps=300, dump_directory=str(tmp_path))
+    assert row["status"] == "stopped"
+    assert "FRACSPH-ERROR kind=collapse" in row["message"] and "dump" in row["message"]
+    assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))
+
+
+def test_the_pairing_watch_only_warns_by_default(capfd):
+    from fracsph.validation import drops
+
+    physics = drops.stability_physics(5e-4, c0=20.0)
+    sim, _ = drops.free_drop(physics, 2.5e-3)
+    sim.engine.set_quiet(False)
+    sim.run(steps=300)                            # no exception: the default action is a warning
+    assert sim.engine.collapsed_fraction > 0.01
+    assert "warning" in capfd.readouterr().err

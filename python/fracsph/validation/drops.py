@@ -20,8 +20,10 @@ start-up estimate (physics.md s3).
 stability: the default profile at the shipped calibration (what users run; `strength="printed"`
 for the paper's printed values) on stiff and extreme cases (c0 from 1.5 to 100 m/s, dt above its
 limit, sigma x 10, a drop thrown at a wall, a drop overlapping a wall): each ends `stable`,
-`unstable` (ran to the end but the arrangement collapsed or the energy grew) or `stopped` (a guard
-or an input check ended it with its message).
+`unstable` (ran to the end but the energy grew or the arrangement collapsed unnoticed) or
+`stopped` (a guard or an input check ended it with its message). The runs use the pairing watch
+as a guard (neighbors.collapse_action = "stop"): a drop whose arrangement collapses stops at the
+list rebuild where more than 1 % of it has a neighbour closer than 0.25 dx.
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ import time
 
 import numpy as np
 
-from .. import Domain, Output, Physics, Simulation, Time
+from .. import Domain, Neighbors, Output, Physics, Simulation, Time
 from .. import analysis
 from ..errors import CaseError, SimulationError
 from . import report
@@ -59,10 +61,11 @@ def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **ov
 
 
 def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
-              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory=""):
+              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory="", neighbors=None):
     """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
     `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall);
-    `dump_directory`: where guard dumps go (a validation's output folder)."""
+    `dump_directory`: where guard dumps go (a validation's output folder); `neighbors`: a
+    fracsph.Neighbors section (lists, pairing watch)."""
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     h = 3.42 * float(physics.get("dx"))
@@ -75,6 +78,8 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
               output=Output(quiet=True, dump_directory=str(dump_directory)))
     if time_section is not None:
         kw["time"] = time_section
+    if neighbors is not None:
+        kw["neighbors"] = neighbors
     sim = Simulation(**kw)
     sim.add_fluid_sphere(center=tuple(center_offset), radius=radius, spacing=a, velocity=velocity)
     if wall_below is not None:
@@ -223,8 +228,10 @@ def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
 
 
 def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory=""):
-    """One row of the stability table."""
-    drop = functools.partial(free_drop, dump_directory=dump_directory)
+    """One row of the stability table. The pairing watch stops a run whose arrangement collapses
+    (neighbors.collapse_action = "stop"), so a collapse is reported as such, at the step it
+    happens, instead of a drop that ran to the end in pieces."""
+    drop = functools.partial(free_drop, dump_directory=dump_directory, neighbors=Neighbors(collapse_action="stop"))
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
     row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps}
@@ -259,6 +266,9 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
         row["status"] = _classify(row)
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=row.get("steps", 0))
+        report_ = getattr(err, "report", {}) or {}
+        if "step" in report_:
+            row.update(stopped_at_step=int(report_["step"]), guard=report_.get("kind"))
     return row
 
 

@@ -86,11 +86,18 @@ struct NeighborParams {
   /// Domain decomposition (MPI): at a list rebuild, the RCB cuts are recomputed when the work of
   /// the busiest rank exceeds this many times the mean (fluid plus walls within reach of fluid).
   double rebalance_threshold = 1.10;
-  /// The pairing watch (at list rebuilds): when more than `collapse_fraction` of the fluid has its
+  /// The pairing watch (every 10 steps): when more than `collapse_fraction` of the fluid has its
   /// nearest neighbour closer than `collapse_distance_over_dx` dx, a warning is printed once (the
-  /// pairing of a pair force against a stiff EOS looks like this; so do hard-stirred flows).
+  /// pairing of a pair force against a stiff EOS looks like this; so do hard-stirred flows), or,
+  /// with collapse_action "stop", the run stops (a guard: kind "collapse").
   double collapse_distance_over_dx = 0.25;
   double collapse_fraction = 0.01;
+  /// collapse_action "stop": the watch is a guard (kind "collapse") instead of a warning.
+  bool collapse_stop = false;
+  /// ... and only once the fraction has stayed above the limit for this many steps: a lattice
+  /// start breathes through close passes (8-17 % of a c0 = 4 drop under 0.25 dx for a few steps,
+  /// measured) that a paired arrangement never leaves.
+  std::int64_t collapse_persist_steps = 200;
 };
 
 struct OutputParams {

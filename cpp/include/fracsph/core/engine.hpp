@@ -180,8 +180,9 @@ public:
   std::size_t remote_ghosts() const { return halo_.remote_ghosts(); }
   const RcbPartition& partition() const { return *partition_; }
   /// Fraction of the fluid whose nearest neighbour was closer than
-  /// neighbors.collapse_distance_over_dx at the last list rebuild after step 0 (a warning is
-  /// printed once when it exceeds neighbors.collapse_fraction).
+  /// neighbors.collapse_distance_over_dx at the last check (every 10 steps; a warning is printed
+  /// once, or the run stops, when it stayed above neighbors.collapse_fraction for
+  /// neighbors.collapse_persist_steps).
   double collapsed_fraction() const { return collapsed_fraction_; }
   /// Every rank's owned fluid, sorted by id, on rank 0 (an empty store elsewhere). Collective.
   ParticleStore gather_fluid() const;
@@ -217,9 +218,10 @@ private:
   template <class Eval>
   std::vector<double> per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const;
   void check_state();
-  /// The pairing watch (neighbors.collapse_*), at list rebuilds: a warning. Collective.
+  /// The pairing watch (neighbors.collapse_*), every 10 steps: a warning, or a guard. Collective.
   void check_collapse();
   double collapsed_fraction_ = 0.0;
+  std::int64_t collapse_since_step_ = -1;   ///< first check of the current run above the limit
   bool collapse_warned_ = false;
   /// The first non-finite field or escaped particle on this rank (index in first_bad_index_).
   std::unique_ptr<GuardReport> first_bad_state();
