@@ -3,7 +3,7 @@
 A script started by an MPI launcher (``mpirun -n 4 python case.py``, ``mpirun -n 4 fracsph run
 case.json``) runs on mpi4py's ``COMM_WORLD`` without being told; a plain ``python case.py`` runs on
 one rank and never initialises MPI. Pass ``comm=`` to ``fracsph.Simulation`` to choose another
-communicator (a split one, or ``None`` to force one rank).
+communicator (a split one, or ``mpi4py.MPI.COMM_SELF`` for one rank per process).
 
 Every rank builds the same scene and hands all particles to the engine; each keeps its share of
 the fluid (recursive coordinate bisection over work) and every wall. ``sim.fluid.*`` are this
