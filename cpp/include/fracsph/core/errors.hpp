@@ -26,7 +26,7 @@ private:
 };
 
 struct GuardReport {
-  std::string kind;     // nonfinite, left-domain, dt-floor, inside-wall
+  std::string kind;     // nonfinite, left-domain, too-fast, dt-floor, inside-wall, collapse
   int rank = 0;
   std::int64_t step = 0;
   double time = 0.0;
