@@ -69,7 +69,9 @@ def laplace(out_dir, quick=False, plot=True, set_name="low-res", profile="litera
     radii = RADII[:2] if quick else RADII
     runs = []
     for rc in radii:
-        r = run_one(set_name, rc, profile, s_factor, steps=200 if quick else 600, **overrides)
+        # 1800 steps: at 600, the R = 12 drop still read P R/2 = 0.292 N/m; at 1800 it reads 0.218,
+        # as R = 8 does (measured; the shape modes of larger drops ring longer).
+        r = run_one(set_name, rc, profile, s_factor, steps=200 if quick else 1800, **overrides)
         runs.append(r)
         print(f"fracsph validate laplace: R = {rc} spacings ({r['radius_m'] * 1e3:.3f} mm), {r['particles']} "
               f"particles: P_in = {r['pressure_inside_pa']:.2f} Pa, nn min {r['nn_min_dx']:.2f} dx, "
