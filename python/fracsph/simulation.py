@@ -285,6 +285,14 @@ class Simulation:
         under MPI (every rank calls it); on one rank, the fluid sorted by id."""
         return self.engine.gather_fluid(list(fields or ParticleView.FIELDS))
 
+    def everywhere(self, *fields) -> dict:
+        """Every rank's fluid sorted by id, on every rank ({field: array}): for analyses that must
+        see the whole fluid and give every rank the same answer. Collective under MPI."""
+        g = self.gathered(*fields)
+        if self.comm is not None:
+            g = self.comm.bcast(g, root=0)
+        return g
+
     @property
     def rank(self) -> int:
         """This process's rank (0 on one rank)."""

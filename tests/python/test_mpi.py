@@ -3,6 +3,7 @@ script on several ranks give the one-rank result (1e-10 dx) in the same frame la
 killed with SIGKILL continues bitwise from its checkpoint; a checkpoint written on 2 ranks
 continues on 3; SIGTERM under mpirun writes a checkpoint and exits 0; a run without fluid does
 not hang; a bad case is reported once, with exit code 2."""
+import json
 import os
 import shutil
 import signal
@@ -231,3 +232,23 @@ def test_guard_and_bad_input_on_four_ranks_stop_every_rank_with_one_report(tmp_p
     r = subprocess.run(mpirun(4, [EXE, str(bad)]), capture_output=True, text=True, env=ENV, timeout=120)
     assert r.returncode == 2
     assert r.stderr.count("physics.c0") >= 1 and r.stderr.count("bad input") == 1
+
+
+def test_a_sessile_drop_under_mpirun_measures_what_one_rank_measures(tmp_path):
+    # The validation's measurements go through Simulation.everywhere (the whole drop on every
+    # rank), so a validation runs unchanged under mpirun; only rank 0 writes the report.
+    script = tmp_path / "sessile_drop.py"
+    script.write_text(textwrap.dedent("""
+        import json, sys
+        from fracsph import parallel
+        from fracsph.validation import sessile
+        row = sessile.run_drop(0.05, 5e-4, settle_steps=600, free_steps=200)
+        if parallel.rank(parallel.world()) == 0:
+            json.dump(row, open(sys.argv[1], "w"), default=float)
+    """))
+    run([sys.executable, str(script), str(tmp_path / "one.json")])
+    run(mpirun(2, [sys.executable, str(script), str(tmp_path / "two.json")]))
+    one, two = (json.load(open(tmp_path / f)) for f in ("one.json", "two.json"))
+    assert one["status"] == two["status"] == "ran"
+    assert two["fluid_particles"] == one["fluid_particles"]
+    assert abs(two["height_m"] - one["height_m"]) <= 1e-10 * one["height_m"]

@@ -30,13 +30,18 @@ def progress(case, label, row, describe):
 
 
 def write(out_dir, name, report, figure=None):
-    """Writes the JSON report atomically; `figure(path)` draws the PNG when matplotlib exists."""
+    """Writes the JSON report atomically; `figure(path)` draws the PNG when matplotlib exists.
+    Under MPI only rank 0 writes (every rank holds the same report)."""
+    from .. import parallel
+
+    path = os.path.join(out_dir, f"{name}.json")
+    if parallel.rank(parallel.world()) != 0:
+        return path
     os.makedirs(out_dir, exist_ok=True)
     report = dict(report)
     report.setdefault("fracsph_version", __version__)
     report.setdefault("machine", {"python": sys.version.split()[0], "platform": platform.platform(),
                                   "threads": get_threads()})
-    path = os.path.join(out_dir, f"{name}.json")
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
         json.dump(report, f, indent=2, default=_json_default)

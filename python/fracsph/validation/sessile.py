@@ -122,10 +122,12 @@ def run_drop(volume_ml, dx, settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, ta
         chunk = max(1, free_steps // 10)
         for _ in range(10):
             sim.run(steps=chunk)
-            heights.append(float(sim.fluid.position[:, 2].max()) + 0.5 * a)
+            # The whole drop on every rank (under MPI each rank owns a share of it).
+            heights.append(float(sim.everywhere("position")["position"][:, 2].max()) + 0.5 * a)
         hm = float(np.mean(heights[len(heights) // 2:]))
-        nn = analysis.nearest_neighbour_stats(sim.fluid.position)
-        row.update(status="ran", particles=sim.engine.n_fluid + sim.engine.n_walls, fluid_particles=sim.engine.n_fluid,
+        nn = analysis.nearest_neighbour_stats(sim.everywhere("position")["position"])
+        n_fluid = sim.engine.fluid_count
+        row.update(status="ran", particles=n_fluid + sim.engine.n_walls, fluid_particles=n_fluid,
                    active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
                    height_std_m=float(np.std(heights[len(heights) // 2:])), start_height_m=h0,
                    error_rel=float(abs(hm - h_ref) / h_ref), nn_p01_dx=nn["p01"] / dx)
