@@ -44,3 +44,24 @@ def rank(comm) -> int:
 def barrier(comm) -> None:
     if comm is not None:
         comm.Barrier()
+
+
+def launch(ranks, command, threads=1):
+    """(command, environment) that run `command` (a list) on `ranks` ranks with `threads` OpenMP
+    threads each: under mpirun when ranks > 1 (oversubscribed, unbound, allowed as root, so it
+    also runs on a small machine), as it is otherwise. For benchmarks and validation cases that
+    run each rank count in its own job."""
+    import shutil
+
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    if ranks <= 1:
+        return list(command), env
+    mpirun = shutil.which("mpirun")
+    if mpirun is None:
+        from .errors import CaseError
+
+        raise CaseError(f"{ranks} ranks need mpirun (apt-get install openmpi-bin)", key="ranks",
+                        value=str(ranks), allowed="1 without mpirun")
+    env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_MCA_hwloc_base_binding_policy="none")
+    return [mpirun, "-n", str(ranks)] + list(command), env

@@ -297,17 +297,7 @@ TEST_CASE("right after balancing, the work imbalance is <= 1.05 (block on a larg
   j["physics"]["body_force"] = {2.0, 0.0, -9.81};   // it slides along x
   InitialParticles p = test::jittered_box(n, dx, 0.05, 0.0, 5);
   for (std::size_t i = 0; i < p.size(); ++i) p.position[3 * i] += 2 * dx, p.position[3 * i + 1] += 2 * dx;
-  std::uint64_t id = p.id.size();
-  for (int a = 0; a < plate; ++a)
-    for (int b = 0; b < plate; ++b)
-      for (int l = 0; l < 3; ++l) {
-        p.position.insert(p.position.end(), {(a + 0.5) * dx, (b + 0.5) * dx, -(l + 0.5) * dx});
-        p.velocity.insert(p.velocity.end(), {0.0, 0.0, 0.0});
-        p.mass.push_back(1000.0 * dx * dx * dx);
-        p.density.push_back(1000.0);
-        p.id.push_back(id++);
-        p.kind.push_back(1);
-      }
+  test::add_wall_plate(p, dx, plate, plate);
   Engine e(parse_case(j), p, comm);
   INFO("ranks " << comm->size() << ": imbalance after the first cut " << e.imbalance_after_balance());
   REQUIRE(e.imbalance_after_balance() <= 1.05);

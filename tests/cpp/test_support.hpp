@@ -54,11 +54,11 @@ inline Json scene_case(const std::string& out, double dx, int n) {
   return j;
 }
 
-inline InitialParticles scene_particles(double dx, int n, double vscale = 0.01, bool with_fluid = true) {
-  InitialParticles p = with_fluid ? jittered_box(n, dx, 0.05, vscale, 7) : InitialParticles{};
+/// Appends a 3-layer wall plate of nx x ny lattice columns under z = 0 (ids continue).
+inline void add_wall_plate(InitialParticles& p, double dx, int nx, int ny) {
   std::uint64_t id = p.id.size();
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
       for (int l = 0; l < 3; ++l) {
         p.position.insert(p.position.end(), {(i + 0.5) * dx, (j + 0.5) * dx, -(l + 0.5) * dx});
         p.velocity.insert(p.velocity.end(), {0.0, 0.0, 0.0});
@@ -67,6 +67,11 @@ inline InitialParticles scene_particles(double dx, int n, double vscale = 0.01, 
         p.id.push_back(id++);
         p.kind.push_back(1);
       }
+}
+
+inline InitialParticles scene_particles(double dx, int n, double vscale = 0.01, bool with_fluid = true) {
+  InitialParticles p = with_fluid ? jittered_box(n, dx, 0.05, vscale, 7) : InitialParticles{};
+  add_wall_plate(p, dx, n, n);
   return p;
 }
 

@@ -107,16 +107,9 @@ def tank(args):
         code = ("import json,sys; from fracsph import parallel; from fracsph.bench.tank import _worker; "
                 f"r = _worker({t}, {steps}, {args.cells}, '{variant}'); "
                 "parallel.rank(parallel.world()) == 0 and print('RESULT'+json.dumps(r))")
-        env = dict(os.environ, OMP_NUM_THREADS=str(t))
-        cmd = [sys.executable, "-c", code]
-        if k is not None and k > 1:
-            import shutil
+        from .. import parallel
 
-            if shutil.which("mpirun") is None:
-                raise RuntimeError("bench tank --ranks needs mpirun (apt-get install openmpi-bin)")
-            env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-                       OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_MCA_hwloc_base_binding_policy="none")
-            cmd = [shutil.which("mpirun"), "-n", str(k)] + cmd
+        cmd, env = parallel.launch(k or 1, [sys.executable, "-c", code], threads=t)
         out = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if out.returncode != 0:
             raise RuntimeError(f"bench worker failed: {out.stderr[-2000:]}")

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -81,17 +80,10 @@ def _worker(case, npz, steps):
 
 
 def _run_on(ranks, case, npz, steps):
-    env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_MCA_hwloc_base_binding_policy="none")
-    cmd = [sys.executable, "-m", "fracsph.validation.decomposition", "--worker", case, npz, str(steps)]
-    if ranks > 1:
-        mpirun = shutil.which("mpirun")
-        if mpirun is None:
-            from ..errors import CaseError
+    from .. import parallel
 
-            raise CaseError("validate decomposition needs mpirun (apt-get install openmpi-bin)", key="ranks",
-                            value=str(ranks), allowed="1 without mpirun")
-        cmd = [mpirun, "-n", str(ranks)] + cmd
+    cmd, env = parallel.launch(ranks, [sys.executable, "-m", "fracsph.validation.decomposition", "--worker",
+                                       case, npz, str(steps)])
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode != 0:
         raise RuntimeError(f"decomposition run on {ranks} rank(s) failed:\n{r.stderr[-3000:]}")
