@@ -223,6 +223,8 @@ PYBIND11_MODULE(_fracsph, m) {
         if (v.ndim() != 2 || v.shape(1) != 3) throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");
         e.set_fluid_velocity(v.data(), static_cast<std::size_t>(v.shape(0)));
       }, py::arg("velocity"), "Replaces every fluid velocity (store order, as fluid('velocity') returns it)")
+      .def("set_viscosity", &Engine::set_viscosity, py::arg("mu"),
+           "Changes the dynamic viscosity [Pa s] from the next step on; the case (and checkpoints) record it")
       .def_property_readonly("time", &Engine::time)
       .def_property_readonly("dt", &Engine::dt)
       .def_property_readonly("step_count", &Engine::step_count)

@@ -913,6 +913,14 @@ std::string Engine::write_checkpoint() {
   return path;
 }
 
+void Engine::set_viscosity(double mu) {
+  if (!std::isfinite(mu) || mu < 0.0)
+    throw CaseError("physics.mu", std::to_string(mu), "[0, inf) Pa s",
+                    "set_viscosity: mu = " + std::to_string(mu) + " Pa s must be finite and >= 0");
+  case_.physics.mu = mu;
+  case_.source["physics"]["mu"] = mu;
+}
+
 void Engine::set_fluid_velocity(const double* v, std::size_t n) {
   // Rows are this rank's particles (fluid() order); a bad call on one rank fails on all.
   std::unique_ptr<CaseError> error;

@@ -9,7 +9,8 @@ reading, so both are measured and fitted:
    s_ff = 3e-5 N, dx = 0.5 mm); then proportional updates s <- s * target / sigma(s), and a secant
    once two points exist, until sigma is within the tolerance (3 %).
 2. s_sf to theta, with that s_ff: the spherical-cap angle of a sessile drop of 6 spacings radius
-   without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio). theta
+   without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio, settled by
+   ringing at water's viscosity and then damping, validation.wetting.settle). theta
    falls with q = s_sf/s_ff; cos(theta) is close to linear in q (measured slope about 1 at the
    low-res set), so a secant in (q, cos theta) from q = 0.3, until theta is within 2 degrees.
 
@@ -48,12 +49,15 @@ def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
 
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
-              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_settle=1500, drop_free=500,
+              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_ring_time=None, drop_damp_time=None,
+              drop_free=500,
               max_iterations=6, log=print):
     """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
     s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time."""
     from .validation import slab, wetting
 
+    drop_ring_time = wetting.RING_TIME if drop_ring_time is None else drop_ring_time
+    drop_damp_time = wetting.DAMP_TIME if drop_damp_time is None else drop_damp_time
     if not (0.0 < theta < 180.0):
         raise CaseError(f"calibrate: theta = {theta!r} deg; allowed (0, 180)", key="theta", value=repr(theta),
                         allowed="(0, 180) deg")
@@ -100,7 +104,8 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     qpts = []
     drop = None
     for it in range(max_iterations):
-        drop = wetting.run_ratio(q, dx=dx, settle_steps=drop_settle, free_steps=drop_free, radius=DROP_CELLS * dx,
+        drop = wetting.run_ratio(q, dx=dx, ring_time=drop_ring_time, damp_time=drop_damp_time, free_steps=drop_free,
+                                 radius=DROP_CELLS * dx,
                                  gravity=0.0, s_ff=s_ff, c0=c0, rho0=rho0, rho_wall=rho_wall, h_over_dx=h_over_dx,
                                  profile=profile)
         if drop["status"] != "ran":

@@ -89,7 +89,8 @@ def _calibrate(args):
 
     res = calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
                                 profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
-                                film_steps=args.film_steps, drop_settle=args.drop_settle, drop_free=args.drop_free,
+                                film_steps=args.film_steps, drop_ring_time=args.drop_ring_time,
+                                drop_damp_time=args.drop_damp_time, drop_free=args.drop_free,
                                 max_iterations=args.max_iterations)
     print(f"fracsph calibrate: dx = {args.dx:g} m, {args.pair_force}: s_ff = {res['s_ff']:.5e} N, "
           f"s_sf = {res['s_sf']:.5e} N (s_sf/s_ff = {res['ratio_s_sf_over_s_ff']:.4f}); measured sigma = "
@@ -155,7 +156,10 @@ def main(argv=None):
     c.add_argument("--rho0", type=float, default=930.0, help="fluid reference density [kg/m^3]")
     c.add_argument("--rho-wall", type=float, default=1000.0, help="wall density [kg/m^3]")
     c.add_argument("--film-steps", type=int, default=1500)
-    c.add_argument("--drop-settle", type=int, default=1500)
+    c.add_argument("--drop-ring-time", type=float, default=None,
+                   help="seconds the calibration drop rings at water's viscosity before it is damped (0.4)")
+    c.add_argument("--drop-damp-time", type=float, default=None,
+                   help="seconds over which the viscosity then rises to 0.05 Pa s (0.2)")
     c.add_argument("--drop-free", type=int, default=500)
     c.add_argument("--max-iterations", type=int, default=6)
     c.add_argument("--json", help="write s_ff, s_sf, sigma_measured, theta_measured (and the rest) to FILE")

@@ -261,6 +261,15 @@ class Simulation:
                             key="velocity", value="before the first run", allowed="after run()")
         self._engine.set_fluid_velocity(np.asarray(velocity, float))
 
+    def set_viscosity(self, mu):
+        """Changes the dynamic viscosity to `mu` [Pa s] from the next step on (before the first
+        run it is the same as Physics(mu=...)). The case description and checkpoints record the
+        new value, so `write_case` after it writes the case as it now runs."""
+        self.physics = Physics(**{**self.physics.to_dict(), "mu": mu})   # validates mu
+        if self._engine is not None:
+            self._engine.set_viscosity(float(mu))
+        return self
+
     def checkpoint(self) -> str:
         """Writes a restart checkpoint into OUT/checkpoints (needs an Output directory); returns
         its path. `fracsph run CASE.json -o OUT --restart latest` (or fracsph-run) continues from

@@ -143,3 +143,35 @@ def test_set_fluid_velocity_and_relax():
     assert np.array_equal(sim.fluid.velocity, v) and np.array_equal(sim.fluid.velocity_extrapolated, v)
     sim.relax(steps=20, every=10)
     assert np.all(sim.fluid.velocity == 0.0) and sim.step == 22
+
+
+def test_set_viscosity_takes_effect_and_is_recorded(tmp_path):
+    """set_viscosity before the first run is the same run as Physics(mu=...) (bitwise); after it,
+    the viscous step limit follows mu, the case written records the new value, and a bad value
+    names the key."""
+    def shear(mu):
+        sim = fracsph.Simulation(physics=fracsph.Physics(dx=1e-4, rho0=1000.0, c0=0.1, mu=mu),
+                                 domain=fracsph.Domain(lower=(0, 0, 0), upper=(1e-3,) * 3, periodic=(True,) * 3),
+                                 output=fracsph.Output(quiet=True))
+        sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3,) * 3)
+        return sim
+
+    a, b = shear(1e-3), shear(1e-4)
+    b.set_viscosity(1e-3)
+    for s in (a, b):
+        s.run(steps=1)
+        y = s.fluid.position[:, 1]
+        s.set_fluid_velocity(np.stack([1e-3 * np.sin(2 * np.pi * y / 1e-3), 0 * y, 0 * y], axis=1))
+        s.run(steps=20)
+    assert np.array_equal(a.fluid.velocity, b.fluid.velocity)
+    viscous_before = a.engine.dt_limits()["viscous"]
+    a.set_viscosity(1e-2)
+    assert a.engine.dt_limits()["viscous"] == pytest.approx(viscous_before / 10, rel=1e-12)
+    a.run(steps=5)
+    # Ten times the viscosity damps the shear wave faster than the run that kept 1e-3.
+    b.run(steps=5)
+    assert np.abs(a.fluid.velocity[:, 0]).max() < np.abs(b.fluid.velocity[:, 0]).max()
+    doc = json.load(open(a.write_case(tmp_path / "c.json", steps=1)))
+    assert doc["physics"]["mu"] == 1e-2
+    with pytest.raises(fracsph.CaseError, match="physics.mu"):
+        a.set_viscosity(-1.0)

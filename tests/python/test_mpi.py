@@ -242,7 +242,7 @@ def test_a_sessile_drop_under_mpirun_measures_what_one_rank_measures(tmp_path):
         import json, sys
         from fracsph import parallel
         from fracsph.validation import sessile
-        row = sessile.run_drop(0.05, 5e-4, settle_steps=600, free_steps=200)
+        row = sessile.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200)
         if parallel.rank(parallel.world()) == 0:
             json.dump(row, open(sys.argv[1], "w"), default=float)
     """))

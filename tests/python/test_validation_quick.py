@@ -85,7 +85,7 @@ def test_contact_angle_of_one_ratio():
     full wetting and non-wetting, on the wall and not inside it."""
     from fracsph.validation import wetting
 
-    r = wetting.run_ratio(0.3, settle_steps=600, free_steps=100)
+    r = wetting.run_ratio(0.3, ring_time=0.05, damp_time=0.03, free_steps=100)
     assert r["status"] == "ran"
     assert 50.0 < r["theta_deg"] < 130.0
     assert r["nn_p01_dx"] >= 0.5

@@ -4,10 +4,12 @@ Each drop uses the calibrated parameters at its resolution (fracsph.calibrated(C
 made by `fracsph calibrate --sigma 0.07 --theta 65 --dx DX --store water-pmma`), gravity 9.81
 m/s^2 and a 3-layer wall. It starts as the spherical cap of its volume at the calibrated angle
 (the zero-gravity shape, at the cohesive equilibrium density) and settles while gravity flattens
-it. Heights are static, and statics do not depend on the viscosity: the run uses mu = 0.05 Pa s
-(validation.wetting.MU_STATICS), which damps the drop in hundreds of steps instead of the ~1e5 a
-water drop rings for. The apex height (highest particle plus half a spacing, above the wall
-surface) is averaged over the last `free_steps`.
+it, by validation.wetting.settle: it rings at water's viscosity for `ring_time` (0.4 s), then
+the viscosity rises to 0.05 Pa s over `damp_time` (0.2 s). The contact line has hysteresis, and
+a drop damped from the start froze wherever it first pinned (0.2 mL at dx = 0.5 mm: 2.39 or
+2.76 mm from a 35 or a 66 deg start); ringing first, the two starts end within 0.6 %. The apex
+height (highest particle plus half a spacing, above the wall surface) is averaged over the
+last `free_steps`, at 0.05 Pa s.
 
 The reference is sessile_drop_heights.csv (a copy, shipped with the package, of the project's
 ../shared/reference table: axisymmetric Young-Laplace, rho 930 kg/m^3, sigma 0.07 N/m), interpolated linearly in theta to the angle the calibration measured.
@@ -32,10 +34,10 @@ from . import report, wetting
 CALIBRATION = "water-pmma"
 VOLUMES_ML = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 RESOLUTIONS = (5e-4, 2.5e-4)
-SETTLE_STEPS = 3000
 FREE_STEPS = 1000
 BAR = 0.05
 G = 9.81
+QUICK_RING, QUICK_DAMP = 0.05, 0.03     # the CI run: the schedule's shape, not a settled drop
 
 
 def reference_table(path=None):
@@ -94,22 +96,26 @@ def cap_points(volume, theta_deg, spacing):
     return pts[inside], height, base
 
 
-def run_drop(volume_ml, dx, settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, table=None, name=CALIBRATION):
+def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
+             name=CALIBRATION, start_theta=None):
+    """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
+    It starts as the spherical cap of its volume at `start_theta` [deg] (default: the calibrated
+    angle) and settles by wetting.settle(ring_time, damp_time [s])."""
     entry = calibration_entry(name, dx=dx)
     kw = calibrated(name, dx=dx)
     kw["body_force"] = (0.0, 0.0, -G)
-    kw["mu"] = wetting.MU_STATICS
     physics = Physics(**kw)
     theta = entry["theta_measured"]
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
-    row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref}
+    row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref,
+           "start_theta_deg": theta if start_theta is None else float(start_theta)}
     t0 = time.perf_counter()
     try:
         eq = analysis.equilibrium_density(physics)
         a = eq["spacing"]
         volume = volume_ml * 1e-6      # filled at the equilibrium spacing: the volume at that density
-        pts, h0, base0 = cap_points(volume, theta, a)
+        pts, h0, base0 = cap_points(volume, theta if start_theta is None else start_theta, a)
         h = float(kw.get("h_over_dx", 3.42)) * dx
         half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
         top = h0 + 6 * h
@@ -117,7 +123,7 @@ def run_drop(volume_ml, dx, settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, ta
                          output=Output(quiet=True))
         sim.add_fluid_points(pts)
         sim.add_wall_plate(axis="z", at=0.0, facing=+1)
-        sim.run(steps=settle_steps)
+        wetting.settle(sim, ring_time, damp_time)
         heights = []
         chunk = max(1, free_steps // 10)
         for _ in range(10):
@@ -144,7 +150,8 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     runs = []
     for dx in resolutions:
         for v in volumes:
-            r = run_drop(v, dx, settle_steps=600 if quick else SETTLE_STEPS, free_steps=200 if quick else FREE_STEPS,
+            r = run_drop(v, dx, ring_time=QUICK_RING if quick else wetting.RING_TIME,
+                         damp_time=QUICK_DAMP if quick else wetting.DAMP_TIME, free_steps=200 if quick else FREE_STEPS,
                          table=table)
             runs.append(r)
             report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
@@ -155,7 +162,8 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     fine = [r for r in runs if r["dx"] == finest]
     passed = bool(fine) and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
     rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
-           "setup": {"volumes_ml": list(volumes), "resolutions_m": list(resolutions), "settle_steps": SETTLE_STEPS, "mu_pa_s": wetting.MU_STATICS,
+           "setup": {"volumes_ml": list(volumes), "resolutions_m": list(resolutions), "ring_time_s": wetting.RING_TIME, "damp_time_s": wetting.DAMP_TIME,
+                     "mu_ring_pa_s": wetting.MU_RING, "mu_pa_s": wetting.MU_STATICS,
                      "free_steps": FREE_STEPS, "gravity_m_s2": G},
            "runs": runs, "quick": quick, "pass": passed}
 

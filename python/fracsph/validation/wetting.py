@@ -2,11 +2,10 @@
 
 A drop of radius 2.5 mm (5 lattice spacings at dx = 0.5 mm, the paper's low-res set) is placed
 half a spacing above a 3-layer wall without gravity (Bond number 0, so the static drop is exactly
-a spherical cap). The angle is a static property, and statics do not depend on the viscosity: the
-measurement runs at mu = MU_STATICS = 0.05 Pa s (Ohnesorge number about 3), where the drop settles
-in about 600 steps; at water's 1e-3 Pa s (Oh 0.07) it rings for ~1e5 steps (measured: +-20 deg
-swings after 3000 steps, against 90.2-90.3 deg steady at 0.05 Pa s). After `settle_steps` the
-angle is averaged over `free_steps`. The angle comes from the height of the drop's centroid above the wall surface and its
+a spherical cap). It spreads and settles by `settle`: RING_TIME at water's viscosity, then a rise
+of mu to MU_STATICS = 0.05 Pa s over DAMP_TIME. The contact line has hysteresis, so a drop damped
+from the start freezes where it first pins (see `settle`); at water's viscosity alone it rings
+for ~1e5 steps. The angle is then averaged over `free_steps` at MU_STATICS. The angle comes from the height of the drop's centroid above the wall surface and its
 volume V (particle count x mass / equilibrium density): for a spherical cap of angle theta,
 z_c / V^(1/3) is a monotonic function of theta (cap_centroid_ratio), inverted by bisection. The
 centroid averages every particle, so the angle is not at the mercy of the single highest particle
@@ -29,10 +28,43 @@ from . import drops, report
 
 RATIOS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 RADIUS = 2.5e-3
-SETTLE_STEPS = 1500
 FREE_STEPS = 500
 MU_STATICS = 0.05
+MU_RING = 1.0e-3
+RING_TIME = 0.4
+DAMP_TIME = 0.2
+QUICK_RING, QUICK_DAMP = 0.05, 0.03     # CI runs: the schedule's shape, not a settled drop
 THETA_TARGET = 65.0
+
+
+def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_final=MU_STATICS, stages=10):
+    """Brings a wetting drop to its most stable state: `ring_time` [s] at the low viscosity
+    `mu_ring` (water's), then `damp_time` [s] in which mu rises geometrically to `mu_final` in
+    `stages` steps, where it stays for the measurement.
+
+    Why not settle at mu_final from the start: the contact line of this model has hysteresis,
+    and an overdamped drop freezes at the first pinned state it reaches. Measured on 0.2 mL at
+    dx = 0.5 mm, mu = 0.05 Pa s throughout: a drop started as a 35 deg cap froze at 2.39 mm, one
+    started at 66.4 deg at 2.76 mm (12 % and 1 % from the Young-Laplace 2.73 mm). Ringing at
+    1e-3 Pa s, the two starts end within 0.6 % of each other (2.67 and 2.69 mm after 0.8 s):
+    the oscillation shakes the contact line loose, as a vibrated plate does for a real drop
+    (the "most stable" angle of vibrated-drop experiments), and the slow rise of mu then lets
+    the ringing die without freezing it at a swing. Returns the simulation."""
+    if not (ring_time >= 0 and damp_time >= 0 and mu_ring > 0 and mu_final > 0 and stages >= 1):
+        raise CaseError(f"settle: ring_time = {ring_time!r} s, damp_time = {damp_time!r} s, mu_ring = {mu_ring!r}, "
+                        f"mu_final = {mu_final!r} Pa s, stages = {stages!r}", key="settle", value="see message",
+                        allowed="times >= 0, viscosities > 0, stages >= 1")
+    sim.set_viscosity(mu_ring)
+    t = sim.engine.time
+    if ring_time > 0:
+        sim.run(t_end=t + ring_time)
+    t = sim.engine.time
+    for k in range(1, stages + 1):
+        sim.set_viscosity(mu_ring * (mu_final / mu_ring) ** (k / stages))
+        if damp_time > 0:
+            sim.run(t_end=t + damp_time * k / stages)
+    sim.set_viscosity(mu_final)
+    return sim
 
 
 def cap_angle_deg(height, volume):
@@ -86,11 +118,11 @@ def measure_angle(sim, eq, wall_surface_z):
     return theta, apex, abs(apex - cap_height) / cap_height
 
 
-def run_ratio(ratio, dx=drops.LOW_RES["dx"], settle_steps=SETTLE_STEPS, free_steps=FREE_STEPS, radius=RADIUS,
-              gravity=0.0, dump_directory="", **overrides):
-    """One sessile drop at s_sf = ratio * s_ff (gravity [m/s^2] along -z); returns its row.
+def run_ratio(ratio, dx=drops.LOW_RES["dx"], ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps=FREE_STEPS,
+              radius=RADIUS, gravity=0.0, dump_directory="", **overrides):
+    """One sessile drop at s_sf = ratio * s_ff (gravity [m/s^2] along -z), settled by `settle`
+    (ring_time, damp_time [s]) and measured over `free_steps` at MU_STATICS; returns its row.
     `overrides` are Physics keywords (s_ff=..., c0=...) replacing the low-res set's."""
-    overrides.setdefault("mu", MU_STATICS)
     base = drops.low_res_physics(dx, **overrides)
     s_ff = float(base.get("s_ff"))
     overrides = {k: v for k, v in overrides.items() if k != "s_sf"}
@@ -102,7 +134,7 @@ def run_ratio(ratio, dx=drops.LOW_RES["dx"], settle_steps=SETTLE_STEPS, free_ste
     try:
         sim, eq = drops.free_drop(physics, radius, wall_below=gap, margin_h=6.0, dump_directory=dump_directory)
         surface = -(radius + gap)
-        sim.run(steps=settle_steps)
+        settle(sim, ring_time, damp_time)
         angles, cap_err = [], []
         chunk = max(1, free_steps // 20)
         for _ in range(20):
@@ -135,11 +167,11 @@ def ratio_for_angle(runs, theta=THETA_TARGET):
 
 def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
     ratios = (0.3,) if quick else ratios
-    settle = 600 if quick else SETTLE_STEPS
+    ring, damp = (QUICK_RING, QUICK_DAMP) if quick else (RING_TIME, DAMP_TIME)
     free = 100 if quick else FREE_STEPS
     runs = []
     for q in ratios:
-        r = run_ratio(q, settle_steps=settle, free_steps=free, dump_directory=out_dir)
+        r = run_ratio(q, ring_time=ring, damp_time=damp, free_steps=free, dump_directory=out_dir)
         runs.append(r)
         report.progress("contact-angle", f"s_sf/s_ff = {q:g}", r, lambda r: (
             f"theta = {r['theta_deg']:.1f} +- {r['theta_std_deg']:.1f} deg, {r['fluid_particles']} fluid particles, "
@@ -148,7 +180,8 @@ def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
     thetas = [r["theta_deg"] for r in ran]
     monotone = len(ran) == len(runs) and all(b <= a + 1.0 for a, b in zip(thetas, thetas[1:]))  # 1 deg noise
     q65 = ratio_for_angle(runs)
-    rep = {"case": "contact-angle", "setup": {"radius_m": RADIUS, "dx": drops.LOW_RES["dx"], "settle_steps": settle, "mu_pa_s": MU_STATICS,
+    rep = {"case": "contact-angle", "setup": {"radius_m": RADIUS, "dx": drops.LOW_RES["dx"], "ring_time_s": ring, "damp_time_s": damp,
+                                              "mu_ring_pa_s": MU_RING, "mu_pa_s": MU_STATICS,
                                               "free_steps": free, "gravity_m_s2": 0.0, "parameters": "low-res set"},
            "runs": runs, "monotone": bool(monotone), "ratio_for_65_deg": q65, "quick": quick,
            "pass": bool(monotone and (quick or q65 is not None))}

@@ -123,6 +123,11 @@ public:
   /// velocity estimate is set to the same value. For initial conditions and relaxation (settling
   /// a scene by removing its kinetic energy); positions, densities and forces are untouched.
   void set_fluid_velocity(const double* v, std::size_t n);
+  /// Changes the dynamic viscosity mu [Pa s] from the next step on (>= 0, finite); the case
+  /// description (and so a checkpoint) records the new value. Statics do not depend on mu, but
+  /// with contact-angle hysteresis the state an overdamped drop freezes in does: a settling
+  /// schedule rings at a low viscosity, then damps (validation/wetting.py, settle_sessile).
+  void set_viscosity(double mu);
   const ParticleStore& walls() const { return walls_; }
   std::size_t active_walls() const { return active_.n_owned(); }
   const PhaseTimes& phase_times() const { return times_; }
