@@ -236,13 +236,16 @@ def test_guard_and_bad_input_on_four_ranks_stop_every_rank_with_one_report(tmp_p
 
 def test_a_sessile_drop_under_mpirun_measures_what_one_rank_measures(tmp_path):
     # The validation's measurements go through Simulation.everywhere (the whole drop on every
-    # rank), so a validation runs unchanged under mpirun; only rank 0 writes the report.
+    # rank), so a validation runs unchanged under mpirun; only rank 0 writes the report. The drop
+    # is damped throughout (mu_ring = 0.05 Pa s): ringing at water's viscosity grows the 1e-13
+    # round-off of another summation order into a different apex particle (3e-5 m in 0.08 s,
+    # measured), which is chaos, not a decomposition error.
     script = tmp_path / "sessile_drop.py"
     script.write_text(textwrap.dedent("""
         import json, sys
         from fracsph import parallel
         from fracsph.validation import sessile
-        row = sessile.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200)
+        row = sessile.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200, mu_ring=0.05)
         if parallel.rank(parallel.world()) == 0:
             json.dump(row, open(sys.argv[1], "w"), default=float)
     """))

@@ -97,10 +97,10 @@ def cap_points(volume, theta_deg, spacing):
 
 
 def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
-             name=CALIBRATION, start_theta=None):
+             name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING):
     """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
     It starts as the spherical cap of its volume at `start_theta` [deg] (default: the calibrated
-    angle) and settles by wetting.settle(ring_time, damp_time [s])."""
+    angle) and settles by wetting.settle(ring_time, damp_time [s], mu_ring [Pa s])."""
     entry = calibration_entry(name, dx=dx)
     kw = calibrated(name, dx=dx)
     kw["body_force"] = (0.0, 0.0, -G)
@@ -123,7 +123,7 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
                          output=Output(quiet=True))
         sim.add_fluid_points(pts)
         sim.add_wall_plate(axis="z", at=0.0, facing=+1)
-        wetting.settle(sim, ring_time, damp_time)
+        wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring)
         heights = []
         chunk = max(1, free_steps // 10)
         for _ in range(10):
