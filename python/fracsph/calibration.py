@@ -4,9 +4,9 @@ physics.md s3: the printed s_ff, s_sf give neither the paper's sigma nor its ang
 reading, so both are measured and fitted:
 
 1. s_ff to sigma: the Kirkwood-Buff tension of a film (validation.slab.measure_film). The pair
-   tension scales as s_ff n^2 h^5 (Fowler), so the first guess is s_ff proportional to dx and to
-   the target, from one reference measurement (literal_core: 0.198 N/m at the printed low-res
-   s_ff = 3e-5 N, dx = 0.5 mm); then proportional updates s <- s * target / sigma(s), and a secant
+   tension scales as s_ff n^2 h^5 (Fowler), so the first guess is s_ff proportional to dx, to
+   the target and to (3.42 / (h/dx))^5, from one reference measurement (literal_core: 0.198 N/m
+   at the printed low-res s_ff = 3e-5 N, dx = 0.5 mm, h = 3.42 dx); then proportional updates s <- s * target / sigma(s), and a secant
    once two points exist, until sigma is within the tolerance (3 %).
 2. s_sf to theta, with that s_ff: the spherical-cap angle of a sessile drop of 6 spacings radius
    without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio, settled by
@@ -38,6 +38,7 @@ from .errors import CaseError, SimulationError
 REFERENCE_SIGMA = {"literal_core": 0.198, "literal": 0.356, "repulsive_core": 0.105}
 REFERENCE_S_FF = 3.0e-5
 REFERENCE_DX = 5e-4
+REFERENCE_H_OVER_DX = 3.42
 DROP_CELLS = 6
 
 
@@ -70,7 +71,10 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     history = {"sigma": [], "theta": []}
 
     # 1. s_ff -> sigma
-    s = REFERENCE_S_FF * (dx / REFERENCE_DX) * sigma / REFERENCE_SIGMA.get(profile, 0.2)
+    # Fowler: sigma ~ s n^2 h^5 with n = 1/dx^3, so s ~ sigma dx / (h/dx)^5 (measured: h/dx = 2.4
+    # needs 6.6 times the s_ff of 3.42 at dx = 0.25 mm, against 5.9 from this scaling).
+    s = (REFERENCE_S_FF * (dx / REFERENCE_DX) * (REFERENCE_H_OVER_DX / h_over_dx) ** 5 * sigma
+         / REFERENCE_SIGMA.get(profile, 0.2))
     pts = []
     film = None
     for it in range(max_iterations):

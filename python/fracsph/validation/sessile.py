@@ -78,6 +78,19 @@ def reference_height(table, volume_ml, theta_deg):
     return (1 - w) * at(lo) + w * at(hi)
 
 
+def apparent_angle(table, volume_ml, height):
+    """The contact angle [deg] at which the reference height of `volume_ml` equals `height` [m]
+    (the inverse of reference_height, piecewise linear in theta); None outside the table. It
+    says which angle a drop stands at: with the pair-force range 2h = 6.8 spacings, the angle
+    of a drop depends on its size in spacings."""
+    thetas = sorted({r["theta_deg"] for r in table})
+    hs = [reference_height(table, volume_ml, t) for t in thetas]
+    for (t0, h0), (t1, h1) in zip(zip(thetas, hs), zip(thetas[1:], hs[1:])):
+        if (h0 - height) * (h1 - height) <= 0 and h0 != h1:
+            return float(t0 + (height - h0) * (t1 - t0) / (h1 - h0))
+    return None
+
+
 def cap_points(volume, theta_deg, spacing):
     """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
     z = 0, axis along z; the lattice is centred on the axis."""
@@ -136,7 +149,8 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         row.update(status="ran", particles=n_fluid + sim.engine.n_walls, fluid_particles=n_fluid,
                    active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
                    height_std_m=float(np.std(heights[len(heights) // 2:])), start_height_m=h0,
-                   error_rel=float(abs(hm - h_ref) / h_ref), nn_p01_dx=nn["p01"] / dx)
+                   error_rel=float(abs(hm - h_ref) / h_ref), nn_p01_dx=nn["p01"] / dx,
+                   theta_apparent_deg=apparent_angle(table, volume_ml, hm))
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=0, error_rel=None)
     row["wall_s"] = time.perf_counter() - t0
@@ -156,7 +170,8 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
             runs.append(r)
             report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
                 f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
-                f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, {r['fluid_particles']} fluid "
+                f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
+                f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
                 f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
     finest = min(resolutions)
     fine = [r for r in runs if r["dx"] == finest]
