@@ -127,30 +127,34 @@ def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", 
            "pass": bool(all(s["laplace_vs_slab_rel"] <= 0.05 for s in summaries))}
     print(f"pass = {rep['pass']}")
 
-    def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
-        for summary in summaries:
-            rows = [r for r in runs if r["set"] == summary["set"]]
-            inv_r = np.array([1.0 / r["radius_m"] for r in rows])
-            xx = np.linspace(0, inv_r.max() * 1.1, 50)
-            line, = ax.plot(inv_r, [r["pressure_inside_pa"] for r in rows], "o", label=f"{summary['set']} drops")
-            ax.plot(xx, 2 * summary["sigma_kirkwood_buff_n_m"] * xx, "--", color=line.get_color(),
-                    label=f"2 sigma_film / R, sigma_film = {summary['sigma_kirkwood_buff_n_m']:.3f} N/m")
-            bx.plot(inv_r, [r["sigma_of_radius_n_m"] for r in rows], "o", color=line.get_color(),
-                    label=f"{summary['set']}: P_in R / 2")
-            bx.plot(xx, summary["sigma_laplace_n_m"] + summary["tolman_slope_n"] * xx, "-", color=line.get_color(),
-                    label=f"flat limit {summary['sigma_laplace_n_m']:.3f} N/m")
-            bx.axhline(summary["sigma_kirkwood_buff_n_m"], color=line.get_color(), ls="--", lw=0.8,
-                       label=f"film {summary['sigma_kirkwood_buff_n_m']:.3f} N/m")
-        ax.set_xlabel("1/R [1/m]")
-        ax.set_ylabel("P_in [Pa]")
-        ax.legend(fontsize=7)
-        bx.set_xlabel("1/R [1/m]")
-        bx.set_ylabel("sigma(R) = P_in R / 2 [N/m]")
-        bx.legend(fontsize=7)
-        report.save_figure(fig, path)
-
-    report.write(out_dir, "laplace", rep, figure if plot else None)
+    report.write(out_dir, "laplace", rep, (lambda path: draw(rep, path)) if plot else None)
     return rep
+
+
+def draw(rep, path):
+    """The figure of a laplace report (P_in and P_in R / 2 against 1/R, per set)."""
+    summaries, runs = rep["sets"], rep["runs"]
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
+    for summary in summaries:
+        rows = [r for r in runs if r["set"] == summary["set"]]
+        inv_r = np.array([1.0 / r["radius_m"] for r in rows])
+        xx = np.linspace(0, inv_r.max() * 1.1, 50)
+        line, = ax.plot(inv_r, [r["pressure_inside_pa"] for r in rows], "o", label=f"{summary['set']} drops")
+        ax.plot(xx, 2 * summary["sigma_kirkwood_buff_n_m"] * xx, "--", color=line.get_color(),
+                label=f"2 sigma_film / R, sigma_film = {summary['sigma_kirkwood_buff_n_m']:.3f} N/m")
+        bx.plot(inv_r, [r["sigma_of_radius_n_m"] for r in rows], "o", color=line.get_color(),
+                label=f"{summary['set']}: P_in R / 2")
+        bx.plot(xx, summary["sigma_laplace_n_m"] + summary["tolman_slope_n"] * xx, "-", color=line.get_color(),
+                label=f"flat limit {summary['sigma_laplace_n_m']:.3f} N/m")
+        bx.axhline(summary["sigma_kirkwood_buff_n_m"], color=line.get_color(), ls="--", lw=0.8,
+                   label=f"film {summary['sigma_kirkwood_buff_n_m']:.3f} N/m")
+    ax.set_xlabel("1/R [1/m]")
+    ax.set_ylabel("P_in [Pa]")
+    ax.legend(fontsize=7)
+    bx.set_xlabel("1/R [1/m]")
+    bx.set_ylabel("sigma(R) = P_in R / 2 [N/m]")
+    bx.legend(fontsize=7)
+    report.save_figure(fig, path)
+

@@ -173,12 +173,24 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
                 f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
                 f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
                 f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
+    return write_report(out_dir, runs, quick=quick, plot=plot, table=table)
+
+
+def write_report(out_dir, runs, quick=False, plot=True, table=None):
+    """Writes DIR/sessile.json and .png for `runs` (rows of run_drop, any volumes and
+    resolutions); the bar applies to the finest resolution among them. Returns the report."""
+    table = table or reference_table()
+    for r in runs:
+        if r["status"] == "ran" and r.get("theta_apparent_deg") is None:
+            r["theta_apparent_deg"] = apparent_angle(table, r["volume_ml"], r["height_m"])
+    resolutions = sorted({r["dx"] for r in runs}, reverse=True)
+    volumes = sorted({r["volume_ml"] for r in runs})
     finest = min(resolutions)
     fine = [r for r in runs if r["dx"] == finest]
     passed = bool(fine) and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
     rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
-           "setup": {"volumes_ml": list(volumes), "resolutions_m": list(resolutions), "ring_time_s": wetting.RING_TIME, "damp_time_s": wetting.DAMP_TIME,
-                     "mu_ring_pa_s": wetting.MU_RING, "mu_pa_s": wetting.MU_STATICS,
+           "setup": {"volumes_ml": volumes, "resolutions_m": resolutions, "ring_time_s": wetting.RING_TIME,
+                     "damp_time_s": wetting.DAMP_TIME, "mu_ring_pa_s": wetting.MU_RING, "mu_pa_s": wetting.MU_STATICS,
                      "free_steps": FREE_STEPS, "gravity_m_s2": G},
            "runs": runs, "quick": quick, "pass": passed}
 
@@ -186,19 +198,22 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
         import matplotlib.pyplot as plt
 
         fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-        theta = next((r["theta_calibrated_deg"] for r in runs), 65.0)
         vv = np.array(sorted({row["volume_mL"] for row in table}))
-        a.semilogx(vv, [reference_height(table, v, theta) * 1e3 for v in vv], "k-", label=f"Young-Laplace, {theta:.0f} deg")
         lam = np.sqrt(0.07 / (930 * G))
-        a.axhline(2 * lam * np.sin(np.radians(theta) / 2) * 1e3, color="k", ls=":", label="puddle limit 2 lambda_c sin(theta/2)")
         for dx in resolutions:
             rs = [r for r in runs if r["dx"] == dx and r["status"] == "ran"]
-            a.semilogx([r["volume_ml"] for r in rs], [r["height_m"] * 1e3 for r in rs], "o", label=f"fracsph dx = {dx * 1e3:g} mm")
+            theta = next((r["theta_calibrated_deg"] for r in rs), 65.0)
+            line, = a.semilogx([r["volume_ml"] for r in rs], [r["height_m"] * 1e3 for r in rs], "o",
+                               label=f"fracsph dx = {dx * 1e3:g} mm")
+            a.semilogx(vv, [reference_height(table, v, theta) * 1e3 for v in vv], "-", color=line.get_color(), lw=0.8,
+                       label=f"Young-Laplace at {theta:.1f} deg (calibrated at {dx * 1e3:g} mm)")
+            a.axhline(2 * lam * np.sin(np.radians(theta) / 2) * 1e3, color=line.get_color(), ls=":", lw=0.8,
+                      label="puddle limit 2 lambda_c sin(theta/2)")
             b.loglog([r["wall_s"] for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o", label=f"dx = {dx * 1e3:g} mm")
         a.set_xlabel("drop volume [mL]")
         a.set_ylabel("apex height [mm]")
         a.set_title("sessile drops (paper Fig. 2)")
-        a.legend(fontsize=7)
+        a.legend(fontsize=6)
         b.axhline(BAR, color="k", lw=0.8)
         b.set_xlabel("wall time [s]")
         b.set_ylabel("|H - H_ref| / H_ref")
@@ -208,3 +223,17 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     report.write(out_dir, "sessile", rep, figure if plot else None)
     print(f"pass = {rep['pass']}")
     return rep
+
+
+def merge(out_dir, paths, plot=True):
+    """One report from the runs of several sessile.json files (drops run in separate jobs, the
+    large ones under mpirun, say); a drop in several files keeps its last row."""
+    import json
+
+    rows = {}
+    for path in paths:
+        with open(path) as f:
+            for r in json.load(f)["runs"]:
+                rows[(r["dx"], r["volume_ml"])] = r
+    return write_report(out_dir, [rows[k] for k in sorted(rows, key=lambda k: (-k[0], k[1]))], plot=plot)
+
