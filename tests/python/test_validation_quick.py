@@ -191,3 +191,33 @@ def test_laplace_quick_drops_read_the_film_tension_within_a_fifth(tmp_path):
     assert abs(summary["sigma_laplace_n_m"] / film - 1) < 0.2
     assert all(0 < r["core_compression"] < 0.1 for r in rep["runs"])
     assert json.load(open(tmp_path / "laplace.json"))["sets"][0]["set"] == "low-res"
+
+
+def test_static_drop_resumes_from_its_partial_file(tmp_path, monkeypatch):
+    """The long static-drop case keeps finished drops in static-drop.partial.json; a second run
+    in the same folder runs only the drops not there, then writes the report and removes the
+    partial file. (The drops are stand-ins: this is the bookkeeping, not the physics.)"""
+    from fracsph.validation import drops
+
+    calls = []
+
+    def fake(profile, radius_cells, steps, s_factor=1.0, dump_directory=""):
+        calls.append((profile, radius_cells))
+        if len(calls) == 3 and not getattr(fake, "resumed", False):
+            raise KeyboardInterrupt          # the session ends during the third drop
+        return {"profile": profile, "s_factor": s_factor, "radius_cells": radius_cells, "steps_asked": steps,
+                "particles": 10, "steps": steps, "wall_s": 1.0, "peak_speed_m_s": 1e-3, "error_rel": 0.01,
+                "density_error_rel": 0.01, "nn_min_dx": 0.8, "nn_p01_dx": 0.9, "status": "stable"}
+
+    monkeypatch.setattr(drops, "run_static", fake)
+    rows = (("literal_core", 1.0), ("repulsive_core", 1.0))
+    with pytest.raises(KeyboardInterrupt):
+        drops.static_drop(str(tmp_path), plot=False, rows=rows)
+    assert len(json.load(open(tmp_path / "static-drop.partial.json"))["runs"]) == 2
+    assert not (tmp_path / "static-drop.json").exists()
+    fake.resumed = True
+    calls.clear()
+    rep = drops.static_drop(str(tmp_path), plot=False, rows=rows)
+    assert len(calls) == 2 * len(drops.RADIUS_CELLS) - 2
+    assert len(rep["runs"]) == 2 * len(drops.RADIUS_CELLS) and rep["pass"]
+    assert (tmp_path / "static-drop.json").exists() and not (tmp_path / "static-drop.partial.json").exists()

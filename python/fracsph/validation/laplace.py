@@ -116,7 +116,10 @@ def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", 
     sets = sets[:1] if quick else sets
     # 1800 steps: at 600, the R = 12 drop still read P R/2 = 0.292 N/m; at 1800 it reads 0.218,
     # as R = 8 does (measured; the shape modes of larger drops ring longer).
-    steps, film_steps = (200, 600) if quick else (1800, 3000)
+    # The film: 9000 steps. At 3000 the high-res film (dt 1e-5 s, 0.032 s) had not settled at
+    # 0.05 Pa s: 0.2547 N/m, against 0.2375 after 9000 steps and 0.2354 at 1e-3 Pa s (measured);
+    # the low-res film reads 0.1952-0.1971 at 3000 and 0.1962 at 9000.
+    steps, film_steps = (200, 600) if quick else (1800, 9000)
     summaries, runs = [], []
     for name in sets:
         summary, rows = measure_set(name, radii, steps, film_steps, profile, s_factor, **overrides)
