@@ -80,10 +80,10 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
     for rc in radii:
         r = run_one(set_name, rc, profile, s_factor, steps=steps, **overrides)
         runs.append(r)
-        print(f"fracsph validate laplace: {set_name}, R = {rc} spacings ({r['radius_m'] * 1e3:.3f} mm), "
-              f"{r['particles']} particles: P_in = {r['pressure_inside_pa']:.2f} Pa, P_in R / 2 = "
-              f"{r['sigma_of_radius_n_m']:.4f} N/m, core compression {r['core_compression'] * 100:.2f} %, nn min "
-              f"{r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s", flush=True)
+        report.progress("laplace", f"{set_name}, R = {rc} spacings", r, lambda r: (
+            f"{r['radius_m'] * 1e3:.3f} mm, {r['particles']} particles: P_in = {r['pressure_inside_pa']:.2f} Pa, "
+            f"P_in R / 2 = {r['sigma_of_radius_n_m']:.4f} N/m, core compression {r['core_compression'] * 100:.2f} %, "
+            f"nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s"))
     inv_r = np.array([1.0 / r["radius_m"] for r in runs])
     p_in = np.array([r["pressure_inside_pa"] for r in runs])
     slope, intercept = np.polyfit(inv_r, p_in, 1)

@@ -119,16 +119,17 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     kw["body_force"] = (0.0, 0.0, -G)
     physics = Physics(**kw)
     theta = entry["theta_measured"]
+    start = theta if start_theta is None else float(start_theta)
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
     row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref,
-           "start_theta_deg": theta if start_theta is None else float(start_theta)}
+           "start_theta_deg": start}
     t0 = time.perf_counter()
     try:
         eq = analysis.equilibrium_density(physics)
         a = eq["spacing"]
         volume = volume_ml * 1e-6      # filled at the equilibrium spacing: the volume at that density
-        pts, h0, base0 = cap_points(volume, theta if start_theta is None else start_theta, a)
+        pts, h0, base0 = cap_points(volume, start, a)
         h = float(kw.get("h_over_dx", 3.42)) * dx
         half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
         top = h0 + 6 * h
@@ -142,9 +143,10 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         for _ in range(10):
             sim.run(steps=chunk)
             # The whole drop on every rank (under MPI each rank owns a share of it).
-            heights.append(float(sim.everywhere("position")["position"][:, 2].max()) + 0.5 * a)
+            pos = sim.everywhere("position")["position"]
+            heights.append(float(pos[:, 2].max()) + 0.5 * a)
         hm = float(np.mean(heights[len(heights) // 2:]))
-        nn = analysis.nearest_neighbour_stats(sim.everywhere("position")["position"])
+        nn = analysis.nearest_neighbour_stats(pos)
         n_fluid = sim.engine.fluid_count
         row.update(status="ran", particles=n_fluid + sim.engine.n_walls, fluid_particles=n_fluid,
                    active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
@@ -180,9 +182,6 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
     """Writes DIR/sessile.json and .png for `runs` (rows of run_drop, any volumes and
     resolutions); the bar applies to the finest resolution among them. Returns the report."""
     table = table or reference_table()
-    for r in runs:
-        if r["status"] == "ran" and r.get("theta_apparent_deg") is None:
-            r["theta_apparent_deg"] = apparent_angle(table, r["volume_ml"], r["height_m"])
     resolutions = sorted({r["dx"] for r in runs}, reverse=True)
     volumes = sorted({r["volume_ml"] for r in runs})
     finest = min(resolutions)

@@ -5,8 +5,8 @@ half a spacing above a 3-layer wall without gravity (Bond number 0, so the stati
 a spherical cap). It spreads and settles by `settle`: RING_TIME at water's viscosity, then a rise
 of mu to MU_STATICS = 0.05 Pa s over DAMP_TIME. The contact line has hysteresis, so a drop damped
 from the start freezes where it first pins (see `settle`); at water's viscosity alone it rings
-for ~1e5 steps. The angle is then averaged over `free_steps` at MU_STATICS. The angle comes from the height of the drop's centroid above the wall surface and its
-volume V (particle count x mass / equilibrium density): for a spherical cap of angle theta,
+for ~1e5 steps. The angle is then averaged over `free_steps` at MU_STATICS. The angle comes
+from the height of the drop's centroid above the wall surface and its volume V (particle count x mass / equilibrium density): for a spherical cap of angle theta,
 z_c / V^(1/3) is a monotonic function of theta (cap_centroid_ratio), inverted by bisection. The
 centroid averages every particle, so the angle is not at the mercy of the single highest particle
 (an apex-height estimate fluctuated by +-12 deg on a 6-spacing drop).
@@ -60,10 +60,9 @@ def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_fi
         sim.run(t_end=t + ring_time)
     t = sim.engine.time
     for k in range(1, stages + 1):
-        sim.set_viscosity(mu_ring * (mu_final / mu_ring) ** (k / stages))
+        sim.set_viscosity(mu_final if k == stages else mu_ring * (mu_final / mu_ring) ** (k / stages))
         if damp_time > 0:
             sim.run(t_end=t + damp_time * k / stages)
-    sim.set_viscosity(mu_final)
     return sim
 
 
