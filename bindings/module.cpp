@@ -215,6 +215,9 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("imbalance_after_balance", &Engine::imbalance_after_balance)
       .def_property_readonly("rebalances", &Engine::rebalances)
       .def_property_readonly("remote_ghosts", &Engine::remote_ghosts)
+      .def_property_readonly("agitation", &Engine::agitation,
+                             "u'/u_c of the agitation watch (a ~200-step exponential mean): RMS velocity of fluid "
+                             "particles relative to the kernel mean of their neighbours', over sqrt(sigma_pair / (rho0 dx))")
       .def_property_readonly("collapsed_fraction", &Engine::collapsed_fraction,
                              "fraction of the fluid with a neighbour closer than neighbors.collapse_distance_over_dx "
                              "at the last check, every 10 steps (pairing watch)")

@@ -87,6 +87,9 @@ const std::vector<SectionSpec>& schema() {
            {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked at list rebuilds)"},
            {"collapse_persist_steps", KeyType::integer, false, 200, 1, 1e9, false, false, "1", "pairing watch: act only when the fraction stayed above collapse_fraction for this many steps (checked every 10 steps; a lattice start's transient close passes last tens of steps)"},
            {"collapse_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "pairing watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=collapse guard, with a dump)", "warn,stop"},
+           {"agitation_limit", KeyType::number, false, 0.25, 0, inf, false, true, "1", "agitation watch (scenes with cohesion): act when the RMS velocity of particles relative to their neighbours' kernel mean exceeds this many particle-scale capillary speeds sqrt(sigma_pair/(rho0 dx)) (0: off)"},
+           {"agitation_persist_steps", KeyType::integer, false, 1500, 1, 1e9, false, false, "1", "agitation watch: act only when it stayed above agitation_limit for this many steps (checked every 10 steps, on a ~200-step exponential mean; a drop thrown at a wall at 1 m/s stays above 0.25 for its first ~900 steps)"},
+           {"agitation_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "agitation watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=agitation guard, with a dump)", "warn,stop"},
        }},
       {"output",
        {
@@ -364,6 +367,9 @@ Case parse_case(const Json& document) {
   c.neighbors.collapse_fraction = n["collapse_fraction"];
   c.neighbors.collapse_stop = n["collapse_action"].get<std::string>() == "stop";
   c.neighbors.collapse_persist_steps = n["collapse_persist_steps"].get<std::int64_t>();
+  c.neighbors.agitation_limit = n["agitation_limit"];
+  c.neighbors.agitation_persist_steps = n["agitation_persist_steps"].get<std::int64_t>();
+  c.neighbors.agitation_stop = n["agitation_action"].get<std::string>() == "stop";
 
   const Json& o = full["output"];
   c.output.directory = o["directory"];

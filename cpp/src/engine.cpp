@@ -734,6 +734,89 @@ void Engine::check_collapse() {
   }
 }
 
+void Engine::check_agitation() {
+  // A drop at rest carries spurious currents of ~1e-2 of the capillary speed of its radius
+  // (fracsph validate static-drop), and a flow moves its neighbourhoods together; a boiling
+  // arrangement has particles moving against their neighbours at a fair fraction of the capillary
+  // speed of one spacing (measured: a drop at rest at c0 = 20 m/s, h = 2.4 dx, RMS 0.13 m/s against
+  // u_c ~ 0.4 m/s, for thousands of steps). Shepard mean over the kernel, self included:
+  // v~_i = sum_j V_j W_ij v_j / sum_j V_j W_ij, V_j = m_j / rho_j.
+  const auto& nb = case_.neighbors;
+  if (!cohesion_ || !(nb.agitation_limit > 0.0) || !(case_.physics.s_ff > 0.0)) return;
+  const std::size_t nf = fluid_.n_owned();
+  std::vector<double> sw(nf), sx(nf), sy(nf), sz(nf);
+  const double w0 = kernel_.w_at_zero();
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double v = w0 * fluid_.m[i] / fluid_.rho[i];
+    sw[i] = v;
+    sx[i] = v * fluid_.vx[i];
+    sy[i] = v * fluid_.vy[i];
+    sz[i] = v * fluid_.vz[i];
+  }
+  for_each_listed_pair(ff_list_, fluid_, fluid_, kernel_.h, [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
+    const double w = kernel_.w(std::sqrt(r2));
+    const double wj = w * fluid_.m[j] / fluid_.rho[j];
+    sw[i] += wj;
+    sx[i] += wj * fluid_.vx[j];
+    sy[i] += wj * fluid_.vy[j];
+    sz[i] += wj * fluid_.vz[j];
+    if (j < nf) {   // an owned pair is listed once; a ghost's own rank (or image) lists its side
+      const double wi = w * fluid_.m[i] / fluid_.rho[i];
+      sw[j] += wi;
+      sx[j] += wi * fluid_.vx[i];
+      sy[j] += wi * fluid_.vy[i];
+      sz[j] += wi * fluid_.vz[i];
+    }
+  });
+  double num = 0.0, den = 0.0, worst = -1.0;
+  std::size_t worst_i = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double ux = fluid_.vx[i] - sx[i] / sw[i], uy = fluid_.vy[i] - sy[i] / sw[i], uz = fluid_.vz[i] - sz[i] / sw[i];
+    const double u2 = ux * ux + uy * uy + uz * uz;
+    num += fluid_.m[i] * u2;
+    den += fluid_.m[i];
+    if (u2 > worst) {
+      worst = u2;
+      worst_i = i;
+    }
+  }
+  num = comm_->sum(num);
+  den = comm_->sum(den);
+  const double sigma = pair_force_estimates()[0];
+  const double u_c = std::sqrt(std::max(sigma, 0.0) / (case_.physics.rho0 * case_.physics.dx));
+  const double now = den > 0.0 && u_c > 0.0 ? std::sqrt(num / den) / u_c : 0.0;
+  // An exponential mean over ~200 steps: a boiling drop's u'/u_c wanders by +-0.05 about 0.30
+  // from check to check, and a raw limit would restart its persistence count at every dip.
+  agitation_ = agitation_ < 0.0 ? now : agitation_ + 0.05 * (now - agitation_);
+  const bool over_now = agitation_ > nb.agitation_limit;
+  if (!over_now) agitation_since_step_ = -1;
+  else if (agitation_since_step_ < 0) agitation_since_step_ = step_;
+  const bool over = over_now && step_ - agitation_since_step_ >= nb.agitation_persist_steps;
+  if (over && nb.agitation_stop) {
+    // Global decision; the lowest rank with fluid reports its most agitated particle.
+    std::unique_ptr<GuardReport> report;
+    if (nf > 0)
+      report = std::make_unique<GuardReport>(GuardReport{
+          "agitation", comm_->rank(), step_, time_, fluid_.id[worst_i], "velocity_fluctuation", std::sqrt(worst),
+          "the fluid's RMS velocity relative to its neighbours is " + fmt("%.3g", agitation_) +
+              " of the capillary speed of one spacing (" + fmt("%.3g", u_c) + " m/s; limit " +
+              fmt("%.3g", nb.agitation_limit) + ") and has been for " + std::to_string(step_ - agitation_since_step_) +
+              " steps: the particle arrangement boils (a stiff EOS against the pair force; lower c0 or the pair-force "
+              "strength, or lengthen the kernel)"});
+    stop_if_any(report.get(), worst_i);
+  }
+  if (over && !agitation_warned_) {
+    agitation_warned_ = true;
+    if (!quiet_ && comm_->rank() == 0)
+      std::fprintf(stderr,
+                   "fracsph: warning at step %lld: the fluid's RMS velocity relative to its neighbours has been %.3g of "
+                   "the capillary speed of one spacing (limit %.3g) for %lld steps (a boiling arrangement? a stiff EOS "
+                   "against the pair force: lower c0 or the pair-force strength; fracsph validate stability)\n",
+                   static_cast<long long>(step_), agitation_, nb.agitation_limit,
+                   static_cast<long long>(step_ - agitation_since_step_));
+  }
+}
+
 void Engine::step() {
   const double dt = choose_dt();
   const std::size_t nf = fluid_.n_owned();
@@ -805,7 +888,10 @@ void Engine::step() {
   time_ += dt;
   ++step_;
   check_state();
-  if (step_ % 10 == 0) check_collapse();
+  if (step_ % 10 == 0) {
+    check_collapse();
+    check_agitation();
+  }
   maybe_output();
   if (case_.output.checkpoint_every_steps && step_ % *case_.output.checkpoint_every_steps == 0) write_checkpoint();
   progress(false);

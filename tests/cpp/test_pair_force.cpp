@@ -102,3 +102,32 @@ TEST_CASE("a scene without cohesion builds no pair-force lists", "[pairforce]") 
   Engine e2(parse_case(j), test::jittered_box(6, dx, 0.0, 0.0, 1));
   REQUIRE(e2.pair_force_pairs() == 0);
 }
+
+TEST_CASE("agitation watch: velocity relative to the neighbours' kernel mean, in capillary speeds", "[pairforce][guard]") {
+  // A translating box has no agitation; random velocities of RMS speed v_rms read at most
+  // v_rms (1 - self weight of the Shepard mean ~ 0.08) over u_c = sqrt(sigma_pair/(rho0 dx)),
+  // less after the 10 steps to the first check, in which pressure waves take some of it
+  // (measured: 0.72 v_rms).
+  const double dx = 5e-4, v_rms = 0.01;
+  Json j = test::basic_case(dx, 8 * dx, true);
+  j["physics"]["c0"] = 1.5;
+  j["physics"]["s_ff"] = 8e-6;
+  auto noisy = test::jittered_box(8, dx, 0.0, v_rms, 5);   // uniform +-v_rms per axis: RMS speed v_rms
+  Engine e(parse_case(j), noisy);
+  const double u_c = std::sqrt(e.pair_force_estimates()[0] / (1000.0 * dx));
+  REQUIRE(e.agitation() == 0.0);       // no check yet
+  e.run_steps(10);
+  REQUIRE(e.agitation() * u_c > 0.6 * v_rms);
+  REQUIRE(e.agitation() * u_c < 0.95 * v_rms);
+
+  auto moving = test::jittered_box(8, dx, 0.0, 0.0, 5);
+  for (std::size_t i = 0; i < moving.id.size(); ++i) moving.velocity[3 * i] = 0.3;
+  Engine t(parse_case(j), moving);
+  t.run_steps(10);
+  REQUIRE(t.agitation() * u_c < 1e-6 * 0.3);
+
+  j["neighbors"] = {{"agitation_limit", 0.0}};   // off
+  Engine off(parse_case(j), test::jittered_box(8, dx, 0.0, v_rms, 5));
+  off.run_steps(10);
+  REQUIRE(off.agitation() == 0.0);
+}

@@ -21,9 +21,11 @@ stability: the default profile at the shipped calibration (what users run; `stre
 for the paper's printed values) on stiff and extreme cases (c0 from 1.5 to 100 m/s, dt above its
 limit, sigma x 10, a drop thrown at a wall, a drop overlapping a wall): each ends `stable`,
 `unstable` (ran to the end but the energy grew or the arrangement collapsed unnoticed) or
-`stopped` (a guard or an input check ended it with its message). The runs use the pairing watch
-as a guard (neighbors.collapse_action = "stop"): a drop whose arrangement collapses stops at the
-list rebuild where more than 1 % of it has a neighbour closer than 0.25 dx.
+`stopped` (a guard or an input check ended it with its message). The runs use the pairing and
+agitation watches as guards (neighbors.collapse_action = agitation_action = "stop"): a drop whose
+arrangement collapses stops once more than 1 % of it has had a neighbour closer than 0.25 dx for
+200 steps, one whose arrangement boils once its particles' RMS velocity relative to their
+neighbours (a ~200-step mean) has exceeded 0.25 capillary speeds of one spacing for 1500 steps.
 """
 from __future__ import annotations
 
@@ -252,9 +254,11 @@ def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
 
 def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory=""):
     """One row of the stability table. The pairing watch stops a run whose arrangement collapses
-    (neighbors.collapse_action = "stop"), so a collapse is reported as such, at the step it
-    happens, instead of a drop that ran to the end in pieces."""
-    drop = functools.partial(free_drop, dump_directory=dump_directory, neighbors=Neighbors(collapse_action="stop"))
+    (neighbors.collapse_action = "stop") and the agitation watch one whose arrangement boils
+    (agitation_action = "stop"), so either is reported as such, at the step it happens, instead
+    of a drop that ran to the end in pieces."""
+    drop = functools.partial(free_drop, dump_directory=dump_directory,
+                             neighbors=Neighbors(collapse_action="stop", agitation_action="stop"))
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
     row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps}

@@ -98,6 +98,21 @@ struct NeighborParams {
   /// start breathes through close passes (8-17 % of a c0 = 4 drop under 0.25 dx for a few steps,
   /// measured) that a paired arrangement never leaves.
   std::int64_t collapse_persist_steps = 200;
+  /// The agitation watch (every 10 steps, scenes with cohesion): u' is the mass-weighted RMS of
+  /// each fluid particle's velocity relative to the kernel (Shepard) mean of its neighbours',
+  /// measured against the particle-scale capillary speed u_c = sqrt(sigma_pair / (rho0 dx))
+  /// (sigma_pair: the start-up estimate). A drop whose arrangement boils instead of pairing (a
+  /// stiff EOS against a short kernel) has no lasting close pairs for the pairing watch to see.
+  /// When u'/u_c (an exponential mean over ~200 steps) stays above `agitation_limit` for
+  /// `agitation_persist_steps`, a warning is
+  /// printed once, or, with agitation_action "stop", the run stops (a guard: kind "agitation").
+  /// Measured u'/u_c (fracsph validate stability's drops, 5 spacings): at rest 0.03 (h = 3.42
+  /// dx) and 0.04-0.07 (h = 2.4 dx); boiling (c0 = 20 m/s, h = 2.4 dx) 0.30 for good; paired
+  /// (c0 = 20, h = 3.42) 0.56; a 0.1 mL drop thrown at a wall at 1 m/s 0.52-0.64 at impact,
+  /// above 0.25 for its first 700 steps (its ~200-step mean for 900), 0.11 after 2000.
+  double agitation_limit = 0.25;
+  std::int64_t agitation_persist_steps = 1500;
+  bool agitation_stop = false;
 };
 
 struct OutputParams {

@@ -10,6 +10,7 @@
 //   kick       v += dt/2 a
 // Walls are frozen: their wall-wall density is computed once, and only walls within reach of
 // fluid (the "active" walls, refreshed at each list rebuild) are touched during a step.
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -189,6 +190,11 @@ public:
   /// once, or the run stops, when it stayed above neighbors.collapse_fraction for
   /// neighbors.collapse_persist_steps).
   double collapsed_fraction() const { return collapsed_fraction_; }
+  /// u'/u_c of the agitation watch (every 10 steps; scenes with cohesion), an exponential mean
+  /// over ~200 steps: the RMS velocity of fluid particles relative to the kernel mean of their
+  /// neighbours', over the particle-scale capillary speed sqrt(sigma_pair / (rho0 dx)). 0 before
+  /// the first check and without cohesion.
+  double agitation() const { return std::max(agitation_, 0.0); }
   /// Every rank's owned fluid, sorted by id, on rank 0 (an empty store elsewhere). Collective.
   ParticleStore gather_fluid() const;
 
@@ -228,6 +234,11 @@ private:
   double collapsed_fraction_ = 0.0;
   std::int64_t collapse_since_step_ = -1;   ///< first check of the current run above the limit
   bool collapse_warned_ = false;
+  /// The agitation watch (neighbors.agitation_*), every 10 steps with cohesion. Collective.
+  void check_agitation();
+  double agitation_ = -1.0;   ///< exponential mean of u'/u_c over ~200 steps; < 0: no check yet
+  std::int64_t agitation_since_step_ = -1;
+  bool agitation_warned_ = false;
   /// The first non-finite field or escaped particle on this rank (index in first_bad_index_).
   std::unique_ptr<GuardReport> first_bad_state();
   std::size_t first_bad_index_ = 0;
