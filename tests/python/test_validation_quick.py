@@ -121,6 +121,29 @@ def test_sessile_reference_and_initial_cap():
     assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
 
 
+def test_young_laplace_drop_reproduces_the_reference_table():
+    """The start shape's solver against sessile_drop_heights.csv (computed independently): apex
+    heights and base radii within 1e-3 from a cap-like drop to a puddle, for the table's three
+    liquids; the lattice fills it."""
+    import numpy as np
+
+    from fracsph.validation import sessile
+
+    rows = [r for r in sessile.reference_table() if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
+    assert len(rows) == 27
+    for r in rows:
+        height, base, _ = sessile.young_laplace_drop(r["volume_mL"] * 1e-6, r["theta_deg"], r["rho_kg_m3"], r["sigma_N_m"])
+        assert height * 1e3 == pytest.approx(r["height_mm"], rel=1e-3)
+        assert base * 1e3 == pytest.approx(r["base_radius_mm"], rel=1e-3)
+    a = 2.5e-4
+    pts, height, base = sessile.young_laplace_points(0.2e-6, 65.0, a)
+    assert len(pts) * a ** 3 == pytest.approx(0.2e-6, rel=0.03)
+    assert pts[:, 2].min() > 0 and pts[:, 2].max() < height
+    assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
+    with pytest.raises(fracsph.CaseError, match="start_shape"):
+        sessile.run_drop(0.01, 5e-4, start_shape="sphere")
+
+
 def test_cap_angle_from_centroid_inverts_the_cap():
     import numpy as np
 
@@ -178,6 +201,31 @@ def test_the_pairing_watch_only_warns_by_default(capfd):
     assert "warning" in capfd.readouterr().err
 
 
+def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(tmp_path):
+    """A drop at rest with a short kernel (h = 2.4 dx, the water-pmma calibration made at it:
+    s_ff 4.959e-5 N) and a stiff EOS (c0 = 20 m/s) boils: its particles move against their
+    neighbours at ~0.3 of the capillary speed of one spacing for good (measured), and never pair
+    for long. The agitation watch stops it; the same drop at c0 = 1.5 m/s stays near 0.05."""
+    from fracsph import Neighbors, Physics
+    from fracsph.validation import drops
+
+    def drop(c0, action):
+        physics = Physics(dx=5e-4, h_over_dx=2.4, rho0=930.0, rho_wall=1000.0, c0=c0, mu=1e-3,
+                          pair_force="literal_core", s_ff=4.959e-5)
+        sim = drops.free_drop(physics, 2.5e-3, dump_directory=str(tmp_path), neighbors=Neighbors(agitation_action=action))[0]
+        sim.relax(steps=500, every=10)             # the stability table's start (unrelaxed, it splashes apart)
+        return sim
+
+    calm = drop(1.5, "stop")
+    calm.run(steps=1500)                           # no exception
+    assert 0 < calm.engine.agitation < 0.15
+    boiling = drop(20.0, "stop")
+    with pytest.raises(fracsph.SimulationError, match="kind=agitation") as err:
+        boiling.run(steps=5000)
+    assert err.value.report["step"] >= 1500 and "boils" in str(err.value) and "dump" in str(err.value)
+    assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))
+
+
 def test_laplace_quick_drops_read_the_film_tension_within_a_fifth(tmp_path):
     """Two drops (R = 8, 12 spacings, 200 steps) and a film of the low-res set: each drop's
     P_in R / 2 and the flat limit are within 20 % of the film's Kirkwood-Buff sigma (measured in
@@ -221,3 +269,40 @@ def test_static_drop_resumes_from_its_partial_file(tmp_path, monkeypatch):
     assert len(calls) == 2 * len(drops.RADIUS_CELLS) - 2
     assert len(rep["runs"]) == 2 * len(drops.RADIUS_CELLS) and rep["pass"]
     assert (tmp_path / "static-drop.json").exists() and not (tmp_path / "static-drop.partial.json").exists()
+
+
+def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatch, tmp_path):
+    """The calibrated set's physics is the stored calibration as it is (no s_sf: no wall); an
+    unknown set names the allowed ones; the pass is the calibrated set's agreement, with the paper
+    sets' reported beside it. (The drops and films are stand-ins: this is the bookkeeping.)"""
+    from fracsph.calibration import calibrated
+    from fracsph.validation import laplace, slab
+
+    p, physics = slab.physics_for("water-pmma 0.5 mm", mu=0.05)
+    stored = calibrated("water-pmma", dx=5e-4)
+    assert p["dx"] == 5e-4 and physics.get("s_ff") == stored["s_ff"] and not physics.get("s_sf")
+    assert physics.get("mu") == 0.05
+    with pytest.raises(fracsph.CaseError, match="water-pmma 0.5 mm"):
+        slab.physics_for("mid-res")
+
+    film = {"low-res": 0.196, "high-res": 0.2375, "water-pmma 0.5 mm": 0.070}
+    flat = {"low-res": 0.208, "high-res": 0.2345, "water-pmma 0.5 mm": 0.0715}
+
+    def fake_drop(set_name, rc, profile, s_factor, steps, **kw):
+        # P_in R / 2 = flat + 1e-5 / R: the fit's intercept is `flat`.
+        r = rc * 5e-4
+        return {"set": set_name, "radius_cells": rc, "radius_m": r, "particles": 1, "steps": steps, "wall_s": 0.0,
+                "pressure_inside_pa": 2 * (flat[set_name] + 1e-5 / r) / r, "core_compression": 0.01,
+                "sigma_of_radius_n_m": flat[set_name] + 1e-5 / r, "nn_min_dx": 0.9, "nn_p01_dx": 0.9}
+
+    def fake_film(set_name, profile, s_factor, steps, **kw):
+        return {"sigma_measured": film[set_name], "sigma_pair_estimate": 0.1}
+
+    monkeypatch.setattr(laplace, "run_one", fake_drop)
+    monkeypatch.setattr(slab, "run_one", fake_film)
+    rep = laplace.laplace(tmp_path, plot=False)
+    assert rep["judged_sets"] == ["water-pmma 0.5 mm"]
+    assert rep["paper_sets_within_bar"] == {"low-res": False, "high-res": True}
+    assert rep["pass"] is True                       # 2.1 % on the calibrated set
+    flat["water-pmma 0.5 mm"] = 0.0750               # 7.1 %: fails
+    assert laplace.laplace(tmp_path, plot=False)["pass"] is False

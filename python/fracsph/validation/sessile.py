@@ -2,9 +2,10 @@
 
 Each drop uses the calibrated parameters at its resolution (fracsph.calibrated(CALIBRATION, dx=),
 made by `fracsph calibrate --sigma 0.07 --theta 65 --dx DX --store water-pmma`), gravity 9.81
-m/s^2 and a 3-layer wall. It starts as the spherical cap of its volume at the calibrated angle
-(the zero-gravity shape, at the cohesive equilibrium density) and settles while gravity flattens
-it, by validation.wetting.settle: it rings at water's viscosity for `ring_time` (0.4 s), then
+m/s^2 and a 3-layer wall. It starts as the Young-Laplace drop of its volume at the calibrated
+angle (young_laplace_points, at the cohesive equilibrium density; from the zero-gravity cap a
+large drop had not finished flattening in the settling time) and settles by
+validation.wetting.settle: it rings at water's viscosity for `ring_time` (0.4 s), then
 the viscosity rises to 0.05 Pa s over `damp_time` (0.2 s). The contact line has hysteresis, and
 a drop damped from the start froze wherever it first pinned (0.2 mL at dx = 0.5 mm: 2.39 or
 2.76 mm from a 35 or a 66 deg start); ringing first, the two starts end within 0.6 %. The apex
@@ -37,6 +38,7 @@ RESOLUTIONS = (5e-4, 2.5e-4)
 FREE_STEPS = 1000
 BAR = 0.05
 G = 9.81
+RHO_TABLE, SIGMA_TABLE = 930.0, 0.07     # the reference table's liquid (sessile_drop_heights.csv)
 QUICK_RING, QUICK_DAMP = 0.05, 0.03     # the CI run: the schedule's shape, not a settled drop
 
 
@@ -56,7 +58,8 @@ def reference_table(path=None):
 
 def reference_height(table, volume_ml, theta_deg):
     """Apex height [m] for `volume_ml` at `theta_deg`, interpolated linearly in theta between the
-    table's angles (the volumes must be in the table)."""
+    table's angles (the volumes must be in the table), for the table's liquid of rho 930 kg/m^3
+    and sigma 0.07 N/m (it lists two others too)."""
     thetas = sorted({r["theta_deg"] for r in table})
     if not thetas[0] <= theta_deg <= thetas[-1]:
         raise CaseError(f"sessile: theta = {theta_deg:.1f} deg outside the reference table "
@@ -64,7 +67,8 @@ def reference_height(table, volume_ml, theta_deg):
                         allowed=f"[{thetas[0]:g}, {thetas[-1]:g}] deg")
 
     def at(th):
-        rows = [r for r in table if r["theta_deg"] == th and abs(r["volume_mL"] - volume_ml) < 1e-12]
+        rows = [r for r in table if r["theta_deg"] == th and abs(r["volume_mL"] - volume_ml) < 1e-12
+                and r.get("rho_kg_m3", RHO_TABLE) == RHO_TABLE and r.get("sigma_N_m", SIGMA_TABLE) == SIGMA_TABLE]
         if not rows:
             raise CaseError(f"sessile: no reference row for {volume_ml} mL at {th} deg", key="volume_mL",
                             value=repr(volume_ml), allowed="the table's volumes")
@@ -109,11 +113,80 @@ def cap_points(volume, theta_deg, spacing):
     return pts[inside], height, base
 
 
+def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G, ds_over_l=2e-3):
+    """The axisymmetric sessile drop of `volume` [m^3] at contact angle `theta_deg` under gravity
+    g [m/s^2]: (apex height [m], base radius [m], profile as arrays (r, depth below the apex)).
+
+    Young-Laplace from the apex, in arc length s along the meridian with tangent angle phi:
+    dr/ds = cos phi, dzeta/ds = sin phi, dphi/ds = 2/b + zeta/l_c^2 - sin(phi)/r, l_c^2 =
+    sigma/(rho g), b the apex radius of curvature; integrated (RK4, step ds_over_l min(b, l_c))
+    until phi = theta, and b found by bisection so that the volume pi int r^2 dzeta matches. It
+    reproduces sessile_drop_heights.csv (heights and base radii) within 1e-4 (test_sessile)."""
+    th = np.radians(theta_deg)
+    if not (0 < theta_deg < 180 and volume > 0):
+        raise CaseError(f"young_laplace_drop: volume = {volume!r} m^3, theta = {theta_deg!r} deg", key="theta",
+                        value=repr(theta_deg), allowed="volume > 0, 0 < theta < 180 deg")
+    lc2 = sigma / (rho * g) if g > 0 else np.inf
+
+    def rhs(r, zeta, phi, b):
+        return np.cos(phi), np.sin(phi), 2.0 / b + zeta / lc2 - (1.0 / b if r < 1e-12 * b else np.sin(phi) / r)
+
+    def shoot(b):
+        ds = ds_over_l * min(b, np.sqrt(lc2))
+        r = zeta = phi = vol = 0.0
+        rs, zs = [0.0], [0.0]
+        while phi < th:
+            k1 = rhs(r, zeta, phi, b)
+            k2 = rhs(r + 0.5 * ds * k1[0], zeta + 0.5 * ds * k1[1], phi + 0.5 * ds * k1[2], b)
+            k3 = rhs(r + 0.5 * ds * k2[0], zeta + 0.5 * ds * k2[1], phi + 0.5 * ds * k2[2], b)
+            k4 = rhs(r + ds * k3[0], zeta + ds * k3[1], phi + ds * k3[2], b)
+            d = [ds / 6 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c]) for c in range(3)]
+            if phi + d[2] > th:          # the last step ends on the contact angle
+                d = [x * (th - phi) / d[2] for x in d]
+            vol += np.pi * (r + 0.5 * d[0]) ** 2 * d[1]
+            r, zeta, phi = r + d[0], zeta + d[1], phi + d[2]
+            rs.append(r)
+            zs.append(zeta)
+        return vol, np.array(rs), np.array(zs)
+
+    lo, hi = 1e-6, 10.0
+    for _ in range(60):
+        b = np.sqrt(lo * hi)
+        vol, rs, zs = shoot(b)
+        lo, hi = (b, hi) if vol < volume else (lo, b)
+    return float(zs[-1]), float(rs[-1]), (rs, zs)
+
+
+def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
+    """Lattice points filling the Young-Laplace drop of `volume` [m^3] (base on z = 0, axis along
+    z, lattice centred on the axis); returns (points, apex height, base radius)."""
+    height, base, (rs, zs) = young_laplace_drop(volume, theta_deg, rho, sigma, g)
+    n = int(np.ceil(max(rs.max(), base) / spacing)) + 1
+    xs = np.arange(-n, n + 1) * spacing
+    zl = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
+    gx, gy, gz = np.meshgrid(xs, xs, zl, indexing="ij")
+    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    depth = height - pts[:, 2]
+    # r_max at each depth: the meridian is single-valued in depth (dzeta/ds = sin phi > 0).
+    inside = (depth >= 0) & (np.hypot(pts[:, 0], pts[:, 1]) <= np.interp(depth, zs, rs))
+    return pts[inside], height, base
+
+
 def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
-             name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING):
+             name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING, start_shape="young-laplace"):
     """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
-    It starts as the spherical cap of its volume at `start_theta` [deg] (default: the calibrated
-    angle) and settles by wetting.settle(ring_time, damp_time [s], mu_ring [Pa s])."""
+    It starts as the Young-Laplace drop of its volume at `start_theta` [deg] (default: the
+    calibrated angle; start_shape="cap": the zero-gravity spherical cap) and settles by
+    wetting.settle(ring_time, damp_time [s], mu_ring [Pa s]).
+
+    Why the Young-Laplace start: from the zero-gravity cap, gravity must flatten a large drop and
+    its contact line must advance far (0.2 mL at 0.25 mm: 3.64 mm to 2.94 mm, the reference being
+    2.74); in the 0.6 s of settling it had not finished, and the drop read 7 % high. A wide 2D
+    ridge started near its final shape stood within 1.5 deg of the calibrated angle. Whether the
+    end state depends on the start is checked by starting at other angles (start_theta)."""
+    if start_shape not in ("young-laplace", "cap"):
+        raise CaseError(f"sessile: start_shape = {start_shape!r}", key="start_shape", value=repr(start_shape),
+                        allowed="young-laplace, cap")
     entry = calibration_entry(name, dx=dx)
     kw = calibrated(name, dx=dx)
     kw["body_force"] = (0.0, 0.0, -G)
@@ -123,13 +196,16 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
     row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref,
-           "start_theta_deg": start}
+           "start_theta_deg": start, "start_shape": start_shape}
     t0 = time.perf_counter()
     try:
         eq = analysis.equilibrium_density(physics)
         a = eq["spacing"]
         volume = volume_ml * 1e-6      # filled at the equilibrium spacing: the volume at that density
-        pts, h0, base0 = cap_points(volume, start, a)
+        if start_shape == "young-laplace":
+            pts, h0, base0 = young_laplace_points(volume, start, a, g=G)
+        else:
+            pts, h0, base0 = cap_points(volume, start, a)
         h = float(kw.get("h_over_dx", 3.42)) * dx
         half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
         top = h0 + 6 * h

@@ -25,11 +25,27 @@ SETS = {
     "low-res": dict(dx=5e-4, rho0=930.0, c0=1.5, s_ff=3.0e-5),
     "high-res": dict(dx=1e-4, rho0=950.0, c0=4.0, s_ff=6.5e-6),
 }
+# The model users run: a stored calibration at one spacing (fracsph calibrate ... --store NAME).
+CALIBRATED_SETS = {"water-pmma 0.5 mm": ("water-pmma", 5e-4)}
 
 
 def physics_for(set_name, profile="literal", s_factor=1.0, **overrides):
     """Physics of a paper parameter set read with `profile`, s_ff scaled by `s_factor`;
-    `overrides` are Physics keywords replacing the set's (c0=..., pair_force_A=...)."""
+    `overrides` are Physics keywords replacing the set's (c0=..., pair_force_A=...). A set of
+    CALIBRATED_SETS is the stored calibration as it is (its own profile, s_ff, c0 and h/dx)."""
+    if set_name in CALIBRATED_SETS:
+        from ..calibration import calibrated
+
+        name, dx = CALIBRATED_SETS[set_name]
+        kw = calibrated(name, dx=dx)
+        kw.pop("s_sf", None)            # no wall in a free drop or a film
+        kw["s_ff"] *= s_factor
+        kw.update(overrides)
+        return {"dx": dx, "s_ff": kw["s_ff"]}, Physics(**kw)
+    if set_name not in SETS:
+        known = ", ".join([*SETS, *CALIBRATED_SETS])
+        raise CaseError(f"unknown parameter set {set_name!r} (known: {known})", key="set", value=repr(set_name),
+                        allowed=known)
     p = dict(SETS[set_name])
     p["s_ff"] *= s_factor
     kw = dict(dx=p["dx"], rho0=p["rho0"], c0=p["c0"], mu=1e-3, pair_force=profile, s_ff=p["s_ff"])
