@@ -18,6 +18,11 @@ agree with (within 5 %). The older reading, half the slope of P_in against 1/R w
 intercept, is reported beside it (sigma_linear_fit_n_m). Both run at mu = 0.05 Pa s
 (validation.wetting.MU_STATICS): the pressure jump and the film tension are static, and the
 overdamped drop settles instead of ringing through its shape modes.
+
+The sets are the paper's two and the shipped water-pmma calibration at 0.5 mm
+(slab.CALIBRATED_SETS). The bar is judged on the calibration, the model users run (issue 3 puts
+the 5 % agreement in its calibration section); the paper sets' agreement is reported beside it
+(paper_sets_within_bar).
 """
 from __future__ import annotations
 
