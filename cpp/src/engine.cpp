@@ -705,32 +705,44 @@ void Engine::check_collapse() {
   }
   const std::int64_t total = comm_->sum(collapsed);
   collapsed_fraction_ = n_fluid_total_ > 0 ? static_cast<double>(total) / static_cast<double>(n_fluid_total_) : 0.0;
-  const bool over_now = collapsed_fraction_ > case_.neighbors.collapse_fraction;
-  if (!over_now) collapse_since_step_ = -1;
-  else if (collapse_since_step_ < 0) collapse_since_step_ = step_;
-  const bool over = over_now && step_ - collapse_since_step_ >= case_.neighbors.collapse_persist_steps;
-  if (over && case_.neighbors.collapse_stop) {
-    // Global decision; the lowest rank holding a collapsed particle reports one of them.
+  const auto& nb = case_.neighbors;
+  act_on_watch(
+      collapse_watch_, collapsed_fraction_ > nb.collapse_fraction, nb.collapse_persist_steps, nb.collapse_stop, first,
+      [&](std::int64_t held) {
+        return GuardReport{"collapse", comm_->rank(), step_, time_, fluid_.id[first], "collapsed_fraction", collapsed_fraction_,
+                           fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid has a neighbour closer than " +
+                               fmt("%.3g", nb.collapse_distance_over_dx) + " dx (limit " +
+                               fmt("%.3g", 100.0 * nb.collapse_fraction) + " %) and has for " + std::to_string(held) +
+                               " steps: the particle arrangement collapsed (pairing: the pair force against a stiff "
+                               "EOS; lower c0 or the pair-force strength)"};
+      },
+      [&](std::int64_t held) {
+        return fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid has had a neighbour closer than " +
+               fmt("%.3g", nb.collapse_distance_over_dx) + " dx for " + std::to_string(held) +
+               " steps (pairing? a pair force against a stiff EOS collapses the arrangement: lower c0 or the "
+               "pair-force strength; fracsph validate stability)";
+      });
+}
+
+void Engine::act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool stop, std::size_t index,
+                          const std::function<GuardReport(std::int64_t)>& make_report,
+                          const std::function<std::string(std::int64_t)>& warning) {
+  // over_now is a global verdict (every rank computed it from reduced sums), so every rank
+  // takes the same branch and stop_if_any's collective is reached by all.
+  if (!over_now) w.since_step = -1;
+  else if (w.since_step < 0) w.since_step = step_;
+  if (!over_now || step_ - w.since_step < persist) return;
+  const std::int64_t held = step_ - w.since_step;
+  if (stop) {
+    // The lowest rank that names a particle reports it.
     std::unique_ptr<GuardReport> report;
-    if (first != static_cast<std::size_t>(-1))
-      report = std::make_unique<GuardReport>(GuardReport{
-          "collapse", comm_->rank(), step_, time_, fluid_.id[first], "collapsed_fraction", collapsed_fraction_,
-          fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid has a neighbour closer than " +
-              fmt("%.3g", case_.neighbors.collapse_distance_over_dx) +
-              " dx (limit " + fmt("%.3g", 100.0 * case_.neighbors.collapse_fraction) + " %) and has for " +
-              std::to_string(step_ - collapse_since_step_) + " steps: the particle arrangement collapsed (pairing: the pair force against a stiff EOS; lower c0 or the "
-              "pair-force strength)"});
-    stop_if_any(report.get(), first);
+    if (index != static_cast<std::size_t>(-1)) report = std::make_unique<GuardReport>(make_report(held));
+    stop_if_any(report.get(), index);
   }
-  if (over && !collapse_warned_) {
-    collapse_warned_ = true;
+  if (!w.warned) {
+    w.warned = true;
     if (!quiet_ && comm_->rank() == 0)
-      std::fprintf(stderr,
-                   "fracsph: warning at step %lld: %.2f %% of the fluid has had a neighbour closer than %.3g dx "
-                   "for %lld steps (pairing? a pair force against a stiff EOS collapses the arrangement: lower c0 "
-                   "or the pair-force strength; fracsph validate stability)\n",
-                   static_cast<long long>(step_), 100.0 * collapsed_fraction_, case_.neighbors.collapse_distance_over_dx,
-                   static_cast<long long>(step_ - collapse_since_step_));
+      std::fprintf(stderr, "fracsph: warning at step %lld: %s\n", static_cast<long long>(step_), warning(held).c_str());
   }
 }
 
@@ -788,33 +800,26 @@ void Engine::check_agitation() {
   // An exponential mean over ~200 steps: a boiling drop's u'/u_c wanders by +-0.05 about 0.30
   // from check to check, and a raw limit would restart its persistence count at every dip.
   agitation_ = agitation_ < 0.0 ? now : agitation_ + 0.05 * (now - agitation_);
-  const bool over_now = agitation_ > nb.agitation_limit;
-  if (!over_now) agitation_since_step_ = -1;
-  else if (agitation_since_step_ < 0) agitation_since_step_ = step_;
-  const bool over = over_now && step_ - agitation_since_step_ >= nb.agitation_persist_steps;
-  if (over && nb.agitation_stop) {
-    // Global decision; the lowest rank with fluid reports its most agitated particle.
-    std::unique_ptr<GuardReport> report;
-    if (nf > 0)
-      report = std::make_unique<GuardReport>(GuardReport{
-          "agitation", comm_->rank(), step_, time_, fluid_.id[worst_i], "velocity_fluctuation", std::sqrt(worst),
-          "the fluid's RMS velocity relative to its neighbours is " + fmt("%.3g", agitation_) +
-              " of the capillary speed of one spacing (" + fmt("%.3g", u_c) + " m/s; limit " +
-              fmt("%.3g", nb.agitation_limit) + ") and has been for " + std::to_string(step_ - agitation_since_step_) +
-              " steps: the particle arrangement boils (a stiff EOS against the pair force; lower c0 or the pair-force "
-              "strength, or lengthen the kernel)"});
-    stop_if_any(report.get(), worst_i);
-  }
-  if (over && !agitation_warned_) {
-    agitation_warned_ = true;
-    if (!quiet_ && comm_->rank() == 0)
-      std::fprintf(stderr,
-                   "fracsph: warning at step %lld: the fluid's RMS velocity relative to its neighbours has been %.3g of "
-                   "the capillary speed of one spacing (limit %.3g) for %lld steps (a boiling arrangement? a stiff EOS "
-                   "against the pair force: lower c0 or the pair-force strength; fracsph validate stability)\n",
-                   static_cast<long long>(step_), agitation_, nb.agitation_limit,
-                   static_cast<long long>(step_ - agitation_since_step_));
-  }
+  // Each rank with fluid names its most agitated particle; the lowest reports.
+  act_on_watch(
+      agitation_watch_, agitation_ > nb.agitation_limit, nb.agitation_persist_steps, nb.agitation_stop,
+      nf > 0 ? worst_i : static_cast<std::size_t>(-1),
+      [&](std::int64_t held) {
+        return GuardReport{"agitation", comm_->rank(), step_, time_, fluid_.id[worst_i], "velocity_fluctuation",
+                           std::sqrt(worst),
+                           "the fluid's RMS velocity relative to its neighbours is " + fmt("%.3g", agitation_) +
+                               " of the capillary speed of one spacing (" + fmt("%.3g", u_c) + " m/s; limit " +
+                               fmt("%.3g", nb.agitation_limit) + ") and has been for " + std::to_string(held) +
+                               " steps: the particle arrangement boils (a stiff EOS against the pair force; lower c0 or "
+                               "the pair-force strength, or lengthen the kernel)"};
+      },
+      [&](std::int64_t held) {
+        return "the fluid's RMS velocity relative to its neighbours has been " + fmt("%.3g", agitation_) +
+               " of the capillary speed of one spacing (limit " + fmt("%.3g", nb.agitation_limit) + ") for " +
+               std::to_string(held) +
+               " steps (a boiling arrangement? a stiff EOS against the pair force: lower c0 or the pair-force "
+               "strength; fracsph validate stability)";
+      });
 }
 
 void Engine::step() {

@@ -229,16 +229,26 @@ private:
   template <class Eval>
   std::vector<double> per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const;
   void check_state();
+  /// A watch that acts when its quantity stays over a limit: since which step it has been over
+  /// (-1: it is not), and whether it has warned.
+  struct Watch {
+    std::int64_t since_step = -1;
+    bool warned = false;
+  };
+  /// Records this check's verdict in `w`. Once it has been over for `persist` steps: with `stop`,
+  /// stops the run (stop_if_any) with make_report(steps over), made on the ranks that name a
+  /// fluid particle `index` (npos: none here); else prints warning(steps over) once. Collective.
+  void act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool stop, std::size_t index,
+                    const std::function<GuardReport(std::int64_t)>& make_report,
+                    const std::function<std::string(std::int64_t)>& warning);
   /// The pairing watch (neighbors.collapse_*), every 10 steps: a warning, or a guard. Collective.
   void check_collapse();
   double collapsed_fraction_ = 0.0;
-  std::int64_t collapse_since_step_ = -1;   ///< first check of the current run above the limit
-  bool collapse_warned_ = false;
+  Watch collapse_watch_;
   /// The agitation watch (neighbors.agitation_*), every 10 steps with cohesion. Collective.
   void check_agitation();
   double agitation_ = -1.0;   ///< exponential mean of u'/u_c over ~200 steps; < 0: no check yet
-  std::int64_t agitation_since_step_ = -1;
-  bool agitation_warned_ = false;
+  Watch agitation_watch_;
   /// The first non-finite field or escaped particle on this rank (index in first_bad_index_).
   std::unique_ptr<GuardReport> first_bad_state();
   std::size_t first_bad_index_ = 0;
