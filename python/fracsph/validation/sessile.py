@@ -4,7 +4,7 @@ Each drop uses the calibrated parameters at its resolution (fracsph.calibrated(C
 made by `fracsph calibrate --sigma 0.07 --theta 65 --dx DX --store water-pmma`), gravity 9.81
 m/s^2 and a 3-layer wall. It starts as the Young-Laplace drop of its volume at the calibrated
 angle (young_laplace_points, at the cohesive equilibrium density; from the zero-gravity cap a
-large drop had not finished flattening in the settling time) and settles by
+large drop must flatten and its contact line advance against hysteresis) and settles by
 validation.wetting.settle: it rings at water's viscosity for `ring_time` (0.4 s), then
 the viscosity rises to 0.05 Pa s over `damp_time` (0.2 s). The contact line has hysteresis, and
 a drop damped from the start froze wherever it first pinned (0.2 mL at dx = 0.5 mm: 2.39 or
@@ -121,7 +121,8 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
     dr/ds = cos phi, dzeta/ds = sin phi, dphi/ds = 2/b + zeta/l_c^2 - sin(phi)/r, l_c^2 =
     sigma/(rho g), b the apex radius of curvature; integrated (RK4, step ds_over_l min(b, l_c))
     until phi = theta, and b found by bisection so that the volume pi int r^2 dzeta matches. It
-    reproduces sessile_drop_heights.csv (heights and base radii) within 1e-4 (test_sessile)."""
+    reproduces every row of sessile_drop_heights.csv (heights and base radii, three liquids)
+    within 1e-4 (test_young_laplace_drop_reproduces_the_reference_table checks 27 of them)."""
     th = np.radians(theta_deg)
     if not (0 < theta_deg < 180 and volume > 0):
         raise CaseError(f"young_laplace_drop: volume = {volume!r} m^3, theta = {theta_deg!r} deg", key="theta",
@@ -180,10 +181,11 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     wetting.settle(ring_time, damp_time [s], mu_ring [Pa s]).
 
     Why the Young-Laplace start: from the zero-gravity cap, gravity must flatten a large drop and
-    its contact line must advance far (0.2 mL at 0.25 mm: 3.64 mm to 2.94 mm, the reference being
-    2.74); in the 0.6 s of settling it had not finished, and the drop read 7 % high. A wide 2D
-    ridge started near its final shape stood within 1.5 deg of the calibrated angle. Whether the
-    end state depends on the start is checked by starting at other angles (start_theta)."""
+    its contact line must advance far, against the contact line's hysteresis. Measured on 0.2 mL
+    at 0.25 mm (h = 2.4 dx): from the cap (3.64 mm high) it ended at 2.94 mm, from the
+    Young-Laplace drop (2.74 mm, the reference) at 2.87 mm; at 0.5 mm (shipped model) the two
+    starts end within 1 % from 0.05 mL up. Whether an end state depends on the start is checked
+    by starting at other angles (start_theta)."""
     if start_shape not in ("young-laplace", "cap"):
         raise CaseError(f"sessile: start_shape = {start_shape!r}", key="start_shape", value=repr(start_shape),
                         allowed="young-laplace, cap")
