@@ -271,6 +271,46 @@ def test_static_drop_resumes_from_its_partial_file(tmp_path, monkeypatch):
     assert (tmp_path / "static-drop.json").exists() and not (tmp_path / "static-drop.partial.json").exists()
 
 
+def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path, monkeypatch):
+    """sessile keeps finished drops in sessile.partial.json; a second run in the same folder runs
+    only the drops not there, and not a drop whose calibration changed since. (Stand-in drops:
+    the bookkeeping, not the physics.)"""
+    from fracsph.validation import sessile
+
+    calls = []
+
+    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table):
+        calls.append(volume_ml)
+        if len(calls) == 2 and not getattr(fake, "resumed", False):
+            raise KeyboardInterrupt              # the session ends during the second drop
+        e = sessile.calibration_entry(sessile.CALIBRATION, dx=dx)
+        return {"volume_ml": volume_ml, "dx": dx, "status": "ran", "theta_calibrated_deg": e["theta_measured"],
+                "height_m": 1e-3, "height_reference_m": 1e-3, "error_rel": 0.0, "theta_apparent_deg": 65.0,
+                "fluid_particles": 1, "particles": 1, "steps": 1, "wall_s": 0.0, "nn_p01_dx": 0.9,
+                "start_theta_deg": e["theta_measured"], "start_shape": "young-laplace", "s_ff": e["s_ff"],
+                "s_sf": e["s_sf"], "h_over_dx": e["physics"].get("h_over_dx", 3.42), "ring_time_s": ring_time,
+                "damp_time_s": damp_time, "free_steps_asked": free_steps}
+
+    monkeypatch.setattr(sessile, "run_drop", fake)
+    vols = (0.005, 0.01, 0.02)
+    with pytest.raises(KeyboardInterrupt):
+        sessile.sessile(str(tmp_path), plot=False, volumes=vols, resolutions=(5e-4,))
+    kept = json.load(open(tmp_path / "sessile.partial.json"))["runs"]
+    assert [r["volume_ml"] for r in kept] == [0.005]
+    fake.resumed = True
+    calls.clear()
+    rep = sessile.sessile(str(tmp_path), plot=False, volumes=vols, resolutions=(5e-4,))
+    assert calls == [0.01, 0.02] and [r["volume_ml"] for r in rep["runs"]] == list(vols)
+    assert not (tmp_path / "sessile.partial.json").exists()
+    # A drop kept from another calibration (another s_sf) is run again.
+    kept[0]["s_sf"] *= 1.1
+    with open(tmp_path / "sessile.partial.json", "w") as f:
+        json.dump({"case": "sessile", "partial": True, "runs": kept}, f)
+    calls.clear()
+    sessile.sessile(str(tmp_path), plot=False, volumes=vols, resolutions=(5e-4,))
+    assert calls == list(vols)
+
+
 def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatch, tmp_path):
     """The calibrated set's physics is the stored calibration as it is (no s_sf: no wall); an
     unknown set names the allowed ones; the pass is the calibrated set's agreement, with the paper

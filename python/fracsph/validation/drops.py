@@ -154,34 +154,22 @@ def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
     the drops done there (same profile, strength, radius and steps) and runs only the rest,
     so a session that ends mid-way loses one drop, not the case. The final static-drop.json
     is written once every drop is done, and the partial file is then removed."""
-    import json
-    import os
-
     steps = 500 if quick else STEPS
     cells = RADIUS_CELLS[:1] if quick else RADIUS_CELLS
     rows = rows[:1] if quick else rows
-    partial = os.path.join(out_dir, "static-drop.partial.json")
-    done = {}
-    if not quick and os.path.exists(partial):
-        with open(partial) as f:
-            for r in json.load(f)["runs"]:
-                done[(r["profile"], r["s_factor"], r["radius_cells"], r["steps_asked"])] = r
-        print(f"fracsph validate static-drop: resuming from {partial}: {len(done)} drops already done", flush=True)
-    runs = []
+    kept = report.Resumable(out_dir, "static-drop",
+                            lambda r: (r["profile"], r["s_factor"], r["radius_cells"], r["steps_asked"]), enabled=not quick)
     for prof, factor in rows:
         for rc in cells:
-            key = (prof, factor, rc, steps)
-            if key in done:
-                runs.append(done[key])
+            if kept.get((prof, factor, rc, steps)) is not None:
                 continue
             r = run_static(prof, rc, steps, s_factor=factor, dump_directory=out_dir)
-            runs.append(r)
-            if not quick:
-                report.write(out_dir, "static-drop.partial", {"case": "static-drop", "partial": True, "runs": runs})
+            kept.add(r)
             report.progress("static-drop", f"{prof} (s_ff x {factor:g}), R = {rc} dx", r, lambda r: (
                 f"{r['particles']} particles, {r['steps']} steps, {r['wall_s']:.1f} s: peak speed "
                 f"{r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the capillary speed), density error "
                 f"{r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx: {r['status']}"))
+    runs = kept.runs
     default = [r for r in runs if r["profile"] == rows[0][0]]
     passed = all(r["status"] == "stable" for r in default)
     rep = {"case": "static-drop", "setup": {"radius_m": DROP_RADIUS, "steps": steps, "parameters": "low-res set, s ~ dx",
@@ -210,8 +198,7 @@ def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
         report.save_figure(fig, path)
 
     report.write(out_dir, "static-drop", rep, figure if plot else None)
-    if os.path.exists(partial):
-        os.remove(partial)
+    kept.finish()
     print(f"pass = {rep['pass']}")
     return rep
 

@@ -62,6 +62,43 @@ def write(out_dir, name, report, figure=None):
     return path
 
 
+class Resumable:
+    """The finished runs of a long case, kept in DIR/<case>.partial.json after each run so that a
+    session that ends mid-way loses one run, not the case. A later call in the same DIR takes the
+    runs done there whose key(row) matches and runs only the rest; `finish()` removes the file
+    once the final report is written. Disabled (`enabled=False`, the quick runs), it keeps
+    nothing."""
+
+    def __init__(self, out_dir, case, key, enabled=True):
+        self.out_dir, self.case, self.key, self.enabled = out_dir, case, key, enabled
+        self.path = os.path.join(out_dir, f"{case}.partial.json")
+        self.done, self.runs = {}, []
+        if enabled and os.path.exists(self.path):
+            with open(self.path) as f:
+                for r in json.load(f)["runs"]:
+                    self.done[key(r)] = r
+            print(f"fracsph validate {case}: resuming from {self.path}: {len(self.done)} runs already done", flush=True)
+
+    def get(self, key):
+        """The finished row with this key, or None; a row taken is kept in `runs`."""
+        row = self.done.get(key)
+        if row is not None:
+            self.runs.append(row)
+        return row
+
+    def add(self, row):
+        """Keeps a newly finished row and rewrites the partial file."""
+        self.runs.append(row)
+        if self.enabled:
+            write(self.out_dir, f"{self.case}.partial", {"case": self.case, "partial": True, "runs": self.runs})
+
+    def finish(self):
+        from .. import parallel
+
+        if self.enabled and parallel.rank(parallel.world()) == 0 and os.path.exists(self.path):
+            os.remove(self.path)
+
+
 def save_figure(fig, path):
     """Lays out, writes (PNG, 120 dpi) and closes a matplotlib figure."""
     import matplotlib.pyplot as plt

@@ -198,7 +198,9 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
     row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref,
-           "start_theta_deg": start, "start_shape": start_shape}
+           "start_theta_deg": start, "start_shape": start_shape, "calibration": name, "s_ff": entry["s_ff"],
+           "s_sf": entry["s_sf"], "h_over_dx": entry["physics"].get("h_over_dx", 3.42), "ring_time_s": ring_time,
+           "damp_time_s": damp_time, "free_steps_asked": free_steps}
     t0 = time.perf_counter()
     try:
         eq = analysis.equilibrium_density(physics)
@@ -237,23 +239,40 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     return row
 
 
+def _resume_key(row):
+    """What makes a finished drop reusable: the drop, the calibration it ran with, its schedule."""
+    return (row["volume_ml"], row["dx"], row.get("s_ff"), row.get("s_sf"), row.get("h_over_dx"), row.get("start_shape"),
+            row.get("start_theta_deg"), row.get("ring_time_s"), row.get("damp_time_s"), row.get("free_steps_asked"))
+
+
 def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS):
+    """Every drop of `volumes` [mL] at every spacing of `resolutions` [m]. The finished drops are
+    kept in DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a
+    later run in the same DIR runs only the drops not done with the same calibration and
+    schedule."""
     if quick:
         volumes, resolutions = (0.05,), (5e-4,)
     table = reference_table()
-    runs = []
+    ring, damp = (QUICK_RING, QUICK_DAMP) if quick else (wetting.RING_TIME, wetting.DAMP_TIME)
+    free = 200 if quick else FREE_STEPS
+    kept = report.Resumable(out_dir, "sessile", _resume_key, enabled=not quick)
     for dx in resolutions:
+        entry = calibration_entry(CALIBRATION, dx=dx)
         for v in volumes:
-            r = run_drop(v, dx, ring_time=QUICK_RING if quick else wetting.RING_TIME,
-                         damp_time=QUICK_DAMP if quick else wetting.DAMP_TIME, free_steps=200 if quick else FREE_STEPS,
-                         table=table)
-            runs.append(r)
+            key = (v, dx, entry["s_ff"], entry["s_sf"], entry["physics"].get("h_over_dx", 3.42), "young-laplace",
+                   entry["theta_measured"], ring, damp, free)
+            if kept.get(key) is not None:
+                continue
+            r = run_drop(v, dx, ring_time=ring, damp_time=damp, free_steps=free, table=table)
+            kept.add(r)
             report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
                 f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
                 f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
                 f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
                 f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
-    return write_report(out_dir, runs, quick=quick, plot=plot, table=table)
+    rep = write_report(out_dir, kept.runs, quick=quick, plot=plot, table=table)
+    kept.finish()
+    return rep
 
 
 def write_report(out_dir, runs, quick=False, plot=True, table=None):
