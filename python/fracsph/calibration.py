@@ -8,11 +8,18 @@ reading, so both are measured and fitted:
    the target and to (3.42 / (h/dx))^5, from one reference measurement (literal_core: 0.198 N/m
    at the printed low-res s_ff = 3e-5 N, dx = 0.5 mm, h = 3.42 dx); then proportional updates s <- s * target / sigma(s), and a secant
    once two points exist, until sigma is within the tolerance (3 %).
-2. s_sf to theta, with that s_ff: the spherical-cap angle of a sessile drop of 6 spacings radius
-   without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio, settled by
-   ringing at water's viscosity and then damping, validation.wetting.settle). theta
-   falls with q = s_sf/s_ff; cos(theta) is close to linear in q (measured slope about 1 at the
-   low-res set), so a secant in (q, cos theta) from q = 0.3, until theta is within 2 degrees.
+2. s_sf to theta, with that s_ff, on one of two drops (`theta_drop`):
+   - "zero-gravity" (the default): the spherical-cap angle of a sessile drop of 6 spacings radius
+     without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio);
+   - "sessile": the angle a goniometer-sized drop of `theta_volume_ml` (0.05 mL) stands at under
+     gravity, from its apex height through the Young-Laplace equation (validation.sessile
+     .run_drop, started as the Young-Laplace drop at the target angle). Why: the angle of this
+     model depends on a drop's size in spacings, so a zero-gravity drop of 6 spacings reads a
+     few degrees off the Fig. 2 drops (h = 2.4 dx, 0.25 mm: they stood at 67-71 deg with the
+     6-spacing drop at 66.8), and the shipped h = 3.42 dx puddle limit is 7.5 deg off.
+   Both settle by ringing at water's viscosity and then damping (validation.wetting.settle).
+   theta falls with q = s_sf/s_ff; cos(theta) is close to linear in q (measured slope about 1 at
+   the low-res set), so a secant in (q, cos theta) from q = 0.3, until theta is within 2 degrees.
 
 The result can be stored under a name and recalled in a script:
 
@@ -51,7 +58,7 @@ def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
               rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_ring_time=None, drop_damp_time=None,
-              drop_free=500,
+              drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05,
               max_iterations=6, log=print):
     """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
     s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time."""
@@ -67,6 +74,12 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
                         allowed="> 0 N/m")
     if not (dx > 0.0):
         raise CaseError(f"calibrate: dx = {dx!r} m; allowed > 0", key="dx", value=repr(dx), allowed="> 0 m")
+    if theta_drop not in ("zero-gravity", "sessile"):
+        raise CaseError(f"calibrate: theta_drop = {theta_drop!r}; allowed zero-gravity, sessile", key="theta_drop",
+                        value=repr(theta_drop), allowed="zero-gravity, sessile")
+    if theta_drop == "sessile" and not (theta_volume_ml > 0.0):
+        raise CaseError(f"calibrate: theta_volume_ml = {theta_volume_ml!r}; allowed > 0", key="theta_volume_ml",
+                        value=repr(theta_volume_ml), allowed="> 0 mL")
     t_start = time.perf_counter()
     history = {"sigma": [], "theta": []}
 
@@ -108,18 +121,17 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     qpts = []
     drop = None
     for it in range(max_iterations):
-        drop = wetting.run_ratio(q, dx=dx, ring_time=drop_ring_time, damp_time=drop_damp_time, free_steps=drop_free,
-                                 radius=DROP_CELLS * dx,
-                                 gravity=0.0, s_ff=s_ff, c0=c0, rho0=rho0, rho_wall=rho_wall, h_over_dx=h_over_dx,
-                                 profile=profile)
-        if drop["status"] != "ran":
-            raise CaseError(f"calibrate: the sessile drop at s_sf/s_ff = {q:.3f} stopped: {drop.get('message')}",
+        drop = _theta_drop(theta_drop, q, s_ff, dx, theta, theta_volume_ml, drop_ring_time, drop_damp_time, drop_free,
+                           dict(h_over_dx=h_over_dx, pair_force=profile, c0=c0, rho0=rho0, rho_wall=rho_wall, mu=1e-3))
+        if drop["status"] != "ran" or drop["theta_deg"] is None:
+            raise CaseError(f"calibrate: the {theta_drop} drop at s_sf/s_ff = {q:.3f} gave no angle: "
+                            f"{drop.get('message') or 'its height is no Young-Laplace drop of its volume'}",
                             key="s_sf", value=repr(q * s_ff), allowed="a drop that holds")
         got = drop["theta_deg"]
         history["theta"].append({"ratio": q, "s_sf": q * s_ff, "theta_deg": got, "theta_std_deg": drop["theta_std_deg"],
-                                 "nn_p01_dx": drop["nn_p01_dx"], "wall_s": drop["wall_s"]})
+                                 "nn_p01_dx": drop["nn_p01_dx"], "wall_s": drop["wall_s"], "drop": theta_drop})
         log(f"fracsph calibrate: s_sf/s_ff = {q:.4f} -> theta = {got:.1f} +- {drop['theta_std_deg']:.1f} deg "
-            f"(target {theta:g}), drop p01 {drop['nn_p01_dx']:.2f} dx, {drop['wall_s']:.1f} s")
+            f"(target {theta:g}, {theta_drop} drop), drop p01 {drop['nn_p01_dx']:.2f} dx, {drop['wall_s']:.1f} s")
         qpts.append((q, math.cos(math.radians(got))))
         if abs(got - theta) <= theta_tol_deg:
             break
@@ -140,10 +152,33 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
         "film_p01_dx": film["nn_p01_dx"] if film else None, "drop_p01_dx": drop["nn_p01_dx"] if drop else None,
         "physics": {"dx": dx, "h_over_dx": h_over_dx, "pair_force": profile, "c0": c0, "rho0": rho0,
                     "rho_wall": rho_wall, "mu": 1e-3},
+        "theta_drop": theta_drop if theta_drop == "zero-gravity" else f"sessile {theta_volume_ml:g} mL",
         "evaluations": history, "wall_s": time.perf_counter() - t_start,
         "date": datetime.date.today().isoformat(),
     }
     return result
+
+
+def _theta_drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
+    """One evaluation of the angle at s_sf = q s_ff: a row with status, theta_deg, theta_std_deg,
+    nn_p01_dx and wall_s."""
+    from .validation import sessile, wetting
+
+    if kind == "zero-gravity":
+        return wetting.run_ratio(q, dx=dx, ring_time=ring, damp_time=damp, free_steps=free, radius=DROP_CELLS * dx,
+                                 gravity=0.0, s_ff=s_ff, c0=physics["c0"], rho0=physics["rho0"],
+                                 rho_wall=physics["rho_wall"], h_over_dx=physics["h_over_dx"],
+                                 profile=physics["pair_force"])
+    row = sessile.run_drop(volume_ml, dx, ring_time=ring, damp_time=damp, free_steps=free,
+                           physics_kw=dict(physics, dx=dx, s_ff=s_ff, s_sf=q * s_ff), theta_reference=theta,
+                           start_theta=theta)
+    if row["status"] == "ran":
+        v, hm, hs = volume_ml * 1e-6, row["height_m"], row["height_std_m"]
+        row["theta_deg"] = sessile.young_laplace_angle(v, hm)
+        # The apex height's spread over the second half of the free steps, as an angle.
+        spread = [sessile.young_laplace_angle(v, hm + d) for d in (-hs, hs)] if hs > 0 else [None]
+        row["theta_std_deg"] = 0.5 * (spread[1] - spread[0]) if None not in spread else 0.0
+    return row
 
 
 # ---- registry -------------------------------------------------------------------------------

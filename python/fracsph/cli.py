@@ -91,6 +91,7 @@ def _calibrate(args):
                                 profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
                                 film_steps=args.film_steps, drop_ring_time=args.drop_ring_time,
                                 drop_damp_time=args.drop_damp_time, drop_free=args.drop_free,
+                                theta_drop=args.theta_drop, theta_volume_ml=args.theta_volume,
                                 max_iterations=args.max_iterations)
     print(f"fracsph calibrate: dx = {args.dx:g} m, {args.pair_force}: s_ff = {res['s_ff']:.5e} N, "
           f"s_sf = {res['s_sf']:.5e} N (s_sf/s_ff = {res['ratio_s_sf_over_s_ff']:.4f}); measured sigma = "
@@ -161,6 +162,10 @@ def main(argv=None):
     c.add_argument("--drop-damp-time", type=float, default=None,
                    help="seconds over which the viscosity then rises to 0.05 Pa s (0.2)")
     c.add_argument("--drop-free", type=int, default=500)
+    c.add_argument("--theta-drop", choices=("zero-gravity", "sessile"), default="zero-gravity",
+                   help="the drop theta is measured on: a 6-spacing drop without gravity (spherical cap), or a "
+                        "sessile drop of --theta-volume mL under gravity (Young-Laplace angle of its apex height)")
+    c.add_argument("--theta-volume", type=float, default=0.05, help="volume of the sessile theta drop [mL]")
     c.add_argument("--max-iterations", type=int, default=6)
     c.add_argument("--json", help="write s_ff, s_sf, sigma_measured, theta_measured (and the rest) to FILE")
     c.add_argument("--store", metavar="NAME", help="store the result under NAME for fracsph.calibrated(NAME, dx=)")

@@ -28,6 +28,27 @@ def test_calibration_round_trip(tmp_path, monkeypatch):
     assert "test-water" in calibration.available()
 
 
+def test_calibration_on_a_sessile_drop_reads_its_young_laplace_angle(tmp_path, monkeypatch):
+    """theta_drop="sessile": theta is the Young-Laplace angle of a drop's apex height under
+    gravity, and it is the angle the sessile case's own measure gives for that drop (same run,
+    two inversions: the solver's and the reference table's)."""
+    from fracsph.validation import sessile
+
+    res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_ring_time=0.03,
+                                drop_damp_time=0.02, drop_free=100, max_iterations=1, theta_drop="sessile",
+                                theta_volume_ml=0.1, log=lambda *_: None)
+    (ev,) = res["evaluations"]["theta"]
+    assert ev["drop"] == "sessile" and res["theta_drop"] == "sessile 0.1 mL"
+    assert 30 < ev["theta_deg"] < 150
+    # The solver's inversion of a height against the table's, for a height in the table's range.
+    h = sessile.reference_height(sessile.reference_table(), 0.1, 65.0)     # a row of the table
+    assert sessile.young_laplace_angle(0.1e-6, h) == pytest.approx(65.0, abs=0.05)
+    assert sessile.young_laplace_angle(0.1e-6, 1.0) is None           # no drop of 0.1 mL is 1 m high
+    with pytest.raises(CaseError) as e:
+        calibration.calibrate(theta_drop="pendant")
+    assert e.value.key == "theta_drop"
+
+
 def test_unknown_calibration_names_what_is_stored(tmp_path, monkeypatch):
     monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "none.json"))
     with pytest.raises(CaseError, match="no calibration 'nope' at dx = 0.0005"):

@@ -173,9 +173,25 @@ def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_
     return pts[inside], height, base
 
 
+def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
+    """The contact angle [deg] of the Young-Laplace drop of `volume` [m^3] whose apex is `height`
+    [m] high (bisection on young_laplace_drop; the height rises monotonically with the angle).
+    Unlike apparent_angle it is not limited to the reference table's angles."""
+    lo, hi = 1.0, 179.0
+    if not young_laplace_drop(volume, lo, rho, sigma, g)[0] < height < young_laplace_drop(volume, hi, rho, sigma, g)[0]:
+        return None
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if young_laplace_drop(volume, mid, rho, sigma, g)[0] < height else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
-             name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING, start_shape="young-laplace"):
+             name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING, start_shape="young-laplace",
+             physics_kw=None, theta_reference=None):
     """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
+    `physics_kw` (Physics keywords, with s_ff and s_sf) and `theta_reference` [deg] replace the
+    stored calibration and its angle (the calibration's own sessile measurement uses them).
     It starts as the Young-Laplace drop of its volume at `start_theta` [deg] (default: the
     calibrated angle; start_shape="cap": the zero-gravity spherical cap) and settles by
     wetting.settle(ring_time, damp_time [s], mu_ring [Pa s]).
@@ -189,17 +205,22 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     if start_shape not in ("young-laplace", "cap"):
         raise CaseError(f"sessile: start_shape = {start_shape!r}", key="start_shape", value=repr(start_shape),
                         allowed="young-laplace, cap")
-    entry = calibration_entry(name, dx=dx)
-    kw = calibrated(name, dx=dx)
+    if physics_kw is None:
+        entry = calibration_entry(name, dx=dx)
+        kw = calibrated(name, dx=dx)
+        theta = entry["theta_measured"]
+    else:
+        kw = dict(physics_kw)
+        theta = float(theta_reference)
+        name = "(given physics)"
     kw["body_force"] = (0.0, 0.0, -G)
     physics = Physics(**kw)
-    theta = entry["theta_measured"]
     start = theta if start_theta is None else float(start_theta)
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
     row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref,
-           "start_theta_deg": start, "start_shape": start_shape, "calibration": name, "s_ff": entry["s_ff"],
-           "s_sf": entry["s_sf"], "h_over_dx": entry["physics"].get("h_over_dx", 3.42), "ring_time_s": ring_time,
+           "start_theta_deg": start, "start_shape": start_shape, "calibration": name, "s_ff": kw["s_ff"],
+           "s_sf": kw["s_sf"], "h_over_dx": kw.get("h_over_dx", 3.42), "ring_time_s": ring_time,
            "damp_time_s": damp_time, "free_steps_asked": free_steps}
     t0 = time.perf_counter()
     try:
