@@ -131,6 +131,7 @@ def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=
     dx = radius / radius_cells
     physics = low_res_physics(dx, profile, s_factor, **overrides)
     row = {"profile": profile, "s_factor": s_factor, "radius_cells": radius_cells, "dx": dx, "steps_asked": steps}
+    t0 = time.perf_counter()
     try:
         sim, eq = free_drop(physics, radius, dump_directory=dump_directory)
         est = sim.engine.pair_force_estimates()
@@ -144,7 +145,11 @@ def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=
         row["error_rel"] = row["peak_speed_m_s"] / float(u_cap)
         row["status"] = "stable" if row["nn_p01_dx"] >= NN_BAR_DX else "unstable"
     except (CaseError, SimulationError) as err:
-        row.update(status="stopped", message=str(err), steps=0, wall_s=0.0, particles=row.get("particles", 0))
+        # A guard's report says the step it stopped at (counted after the relaxation steps).
+        stopped_at = (getattr(err, "report", None) or {}).get("step")
+        row.update(status="stopped", message=str(err), particles=row.get("particles", 0),
+                   steps=max(int(stopped_at) - RELAX_STEPS, 0) if stopped_at is not None else 0,
+                   wall_s=time.perf_counter() - t0)
     return row
 
 
