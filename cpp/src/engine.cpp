@@ -160,6 +160,8 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   if (cohesion_) {
     pf_profile_ = PairForceProfile::from(ph);
     pf_cutoff_ = pf_profile_.range() + skin_;
+    // The agitation watch's speed scale depends on the parameters only: once, here.
+    agitation_speed_scale_ = std::sqrt(std::max(pair_force_estimates()[0], 0.0) / (ph.rho0 * ph.dx));
   }
   ghost_cutoff_ = std::max(cutoff_, pf_cutoff_);
   quiet_ = case_.output.quiet;
@@ -794,8 +796,7 @@ void Engine::check_agitation() {
   }
   num = comm_->sum(num);
   den = comm_->sum(den);
-  const double sigma = pair_force_estimates()[0];
-  const double u_c = std::sqrt(std::max(sigma, 0.0) / (case_.physics.rho0 * case_.physics.dx));
+  const double u_c = agitation_speed_scale_;
   const double now = den > 0.0 && u_c > 0.0 ? std::sqrt(num / den) / u_c : 0.0;
   // An exponential mean over ~200 steps: a boiling drop's u'/u_c wanders by +-0.05 about 0.30
   // from check to check, and a raw limit would restart its persistence count at every dip.

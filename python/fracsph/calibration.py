@@ -170,11 +170,10 @@ def _theta_drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
                                  rho_wall=physics["rho_wall"], h_over_dx=physics["h_over_dx"],
                                  profile=physics["pair_force"])
     row = sessile.run_drop(volume_ml, dx, ring_time=ring, damp_time=damp, free_steps=free,
-                           physics_kw=dict(physics, dx=dx, s_ff=s_ff, s_sf=q * s_ff), theta_reference=theta,
-                           start_theta=theta)
+                           physics_kw=dict(physics, dx=dx, s_ff=s_ff, s_sf=q * s_ff), theta_reference=theta)
     if row["status"] == "ran":
         v, hm, hs = volume_ml * 1e-6, row["height_m"], row["height_std_m"]
-        row["theta_deg"] = sessile.young_laplace_angle(v, hm)
+        row["theta_deg"] = row["theta_apparent_deg"]       # the Young-Laplace angle of its apex height
         # The apex height's spread over the second half of the free steps, as an angle.
         spread = [sessile.young_laplace_angle(v, hm + d) for d in (-hs, hs)] if hs > 0 else [None]
         row["theta_std_deg"] = 0.5 * (spread[1] - spread[0]) if None not in spread else 0.0

@@ -43,7 +43,7 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     radius = radius_cells * a
-    box = 2 * radius + 4 * 3.42 * p["dx"] * 2
+    box = 2 * radius + 8 * float(physics.get("h_over_dx") or 3.42) * p["dx"]    # 4 kernel supports each side
     sim = Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(box,) * 3, periodic=(False,) * 3),
                      output=Output(quiet=True))
     sim.add_fluid_sphere(center=(box / 2,) * 3, radius=radius, spacing=a)

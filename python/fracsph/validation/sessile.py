@@ -82,19 +82,6 @@ def reference_height(table, volume_ml, theta_deg):
     return (1 - w) * at(lo) + w * at(hi)
 
 
-def apparent_angle(table, volume_ml, height):
-    """The contact angle [deg] at which the reference height of `volume_ml` equals `height` [m]
-    (the inverse of reference_height, piecewise linear in theta); None outside the table. It
-    says which angle a drop stands at: with the pair-force range 2h = 6.8 spacings, the angle
-    of a drop depends on its size in spacings."""
-    thetas = sorted({r["theta_deg"] for r in table})
-    hs = [reference_height(table, volume_ml, t) for t in thetas]
-    for (t0, h0), (t1, h1) in zip(zip(thetas, hs), zip(thetas[1:], hs[1:])):
-        if (h0 - height) * (h1 - height) <= 0 and h0 != h1:
-            return float(t0 + (height - h0) * (t1 - t0) / (h1 - h0))
-    return None
-
-
 def cap_points(volume, theta_deg, spacing):
     """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
     z = 0, axis along z; the lattice is centred on the axis."""
@@ -175,8 +162,10 @@ def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_
 
 def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
     """The contact angle [deg] of the Young-Laplace drop of `volume` [m^3] whose apex is `height`
-    [m] high (bisection on young_laplace_drop; the height rises monotonically with the angle).
-    Unlike apparent_angle it is not limited to the reference table's angles."""
+    [m] high (bisection on young_laplace_drop; the height rises monotonically with the angle);
+    None if no drop of that volume is that high. It says which angle a drop stands at: the
+    angle of this model depends on a drop's size in spacings. (Inverting the reference table
+    piecewise linearly in theta instead read up to 0.5 deg high between its 65 and 90 deg rows.)"""
     lo, hi = 1.0, 179.0
     if not young_laplace_drop(volume, lo, rho, sigma, g)[0] < height < young_laplace_drop(volume, hi, rho, sigma, g)[0]:
         return None
@@ -253,17 +242,21 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
                    active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
                    height_std_m=float(np.std(heights[len(heights) // 2:])), start_height_m=h0,
                    error_rel=float(abs(hm - h_ref) / h_ref), nn_p01_dx=nn["p01"] / dx,
-                   theta_apparent_deg=apparent_angle(table, volume_ml, hm))
+                   theta_apparent_deg=young_laplace_angle(volume, hm))
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=0, error_rel=None)
     row["wall_s"] = time.perf_counter() - t0
     return row
 
 
+_RESUME_FIELDS = ("volume_ml", "dx", "s_ff", "s_sf", "h_over_dx", "start_shape", "start_theta_deg", "ring_time_s",
+                  "damp_time_s", "free_steps_asked")
+
+
 def _resume_key(row):
-    """What makes a finished drop reusable: the drop, the calibration it ran with, its schedule."""
-    return (row["volume_ml"], row["dx"], row.get("s_ff"), row.get("s_sf"), row.get("h_over_dx"), row.get("start_shape"),
-            row.get("start_theta_deg"), row.get("ring_time_s"), row.get("damp_time_s"), row.get("free_steps_asked"))
+    """What makes a finished drop reusable: the drop, the calibration it ran with, its schedule
+    (the fields run_drop records in its row)."""
+    return tuple(row.get(k) for k in _RESUME_FIELDS)
 
 
 def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS):
@@ -280,8 +273,10 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     for dx in resolutions:
         entry = calibration_entry(CALIBRATION, dx=dx)
         for v in volumes:
-            key = (v, dx, entry["s_ff"], entry["s_sf"], entry["physics"].get("h_over_dx", 3.42), "young-laplace",
-                   entry["theta_measured"], ring, damp, free)
+            key = _resume_key({"volume_ml": v, "dx": dx, "s_ff": entry["s_ff"], "s_sf": entry["s_sf"],
+                               "h_over_dx": entry["physics"].get("h_over_dx", 3.42), "start_shape": "young-laplace",
+                               "start_theta_deg": entry["theta_measured"], "ring_time_s": ring, "damp_time_s": damp,
+                               "free_steps_asked": free})
             if kept.get(key) is not None:
                 continue
             r = run_drop(v, dx, ring_time=ring, damp_time=damp, free_steps=free, table=table)

@@ -248,6 +248,7 @@ private:
   /// The agitation watch (neighbors.agitation_*), every 10 steps with cohesion. Collective.
   void check_agitation();
   double agitation_ = -1.0;   ///< exponential mean of u'/u_c over ~200 steps; < 0: no check yet
+  double agitation_speed_scale_ = 0.0;   ///< u_c = sqrt(sigma_pair / (rho0 dx)), set with the pair force
   Watch agitation_watch_;
   /// The first non-finite field or escaped particle on this rank (index in first_bad_index_).
   std::unique_ptr<GuardReport> first_bad_state();
