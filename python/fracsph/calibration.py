@@ -58,10 +58,14 @@ def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
               rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_ring_time=None, drop_damp_time=None,
-              drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05,
+              drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05, s_ff_guess=None, ratio_guess=None,
               max_iterations=6, log=print):
     """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
-    s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time."""
+    s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time.
+
+    `s_ff_guess` [N] and `ratio_guess` (s_sf/s_ff) replace the first guesses (the Fowler scaling
+    and 0.3), e.g. with a neighbouring resolution's calibration or an interrupted run's last
+    evaluations: at 0.25 mm a sessile theta drop costs about 10 min per evaluation."""
     from .validation import slab, wetting
 
     drop_ring_time = wetting.RING_TIME if drop_ring_time is None else drop_ring_time
@@ -77,6 +81,9 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     if theta_drop not in ("zero-gravity", "sessile"):
         raise CaseError(f"calibrate: theta_drop = {theta_drop!r}; allowed zero-gravity, sessile", key="theta_drop",
                         value=repr(theta_drop), allowed="zero-gravity, sessile")
+    for key, value in (("s_ff_guess", s_ff_guess), ("ratio_guess", ratio_guess)):
+        if value is not None and not (value > 0.0 and math.isfinite(value)):
+            raise CaseError(f"calibrate: {key} = {value!r}; allowed > 0", key=key, value=repr(value), allowed="> 0")
     if theta_drop == "sessile" and not (theta_volume_ml > 0.0):
         raise CaseError(f"calibrate: theta_volume_ml = {theta_volume_ml!r}; allowed > 0", key="theta_volume_ml",
                         value=repr(theta_volume_ml), allowed="> 0 mL")
@@ -87,7 +94,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     # Fowler: sigma ~ s n^2 h^5 with n = 1/dx^3, so s ~ sigma dx / (h/dx)^5 (measured: h/dx = 2.4
     # needs 6.6 times the s_ff of 3.42 at dx = 0.25 mm, against 5.9 from this scaling).
     s = (REFERENCE_S_FF * (dx / REFERENCE_DX) * (REFERENCE_H_OVER_DX / h_over_dx) ** 5 * sigma
-         / REFERENCE_SIGMA.get(profile, 0.2))
+         / REFERENCE_SIGMA.get(profile, 0.2)) if s_ff_guess is None else float(s_ff_guess)
     pts = []
     film = None
     for it in range(max_iterations):
@@ -117,7 +124,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
 
     # 2. s_sf -> theta
     target_cos = math.cos(math.radians(theta))
-    q = 0.3
+    q = 0.3 if ratio_guess is None else float(ratio_guess)
     qpts = []
     drop = None
     for it in range(max_iterations):

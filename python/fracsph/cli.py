@@ -92,6 +92,7 @@ def _calibrate(args):
                                 film_steps=args.film_steps, drop_ring_time=args.drop_ring_time,
                                 drop_damp_time=args.drop_damp_time, drop_free=args.drop_free,
                                 theta_drop=args.theta_drop, theta_volume_ml=args.theta_volume,
+                                s_ff_guess=args.s_ff_guess, ratio_guess=args.ratio_guess,
                                 max_iterations=args.max_iterations)
     print(f"fracsph calibrate: dx = {args.dx:g} m, {args.pair_force}: s_ff = {res['s_ff']:.5e} N, "
           f"s_sf = {res['s_sf']:.5e} N (s_sf/s_ff = {res['ratio_s_sf_over_s_ff']:.4f}); measured sigma = "
@@ -166,6 +167,9 @@ def main(argv=None):
                    help="the drop theta is measured on: a 6-spacing drop without gravity (spherical cap), or a "
                         "sessile drop of --theta-volume mL under gravity (Young-Laplace angle of its apex height)")
     c.add_argument("--theta-volume", type=float, default=0.05, help="volume of the sessile theta drop [mL]")
+    c.add_argument("--s-ff-guess", type=float, default=None,
+                   help="first s_ff to try [N] (default: scaled from a reference film), e.g. a neighbouring calibration's")
+    c.add_argument("--ratio-guess", type=float, default=None, help="first s_sf/s_ff to try (default 0.3)")
     c.add_argument("--max-iterations", type=int, default=6)
     c.add_argument("--json", help="write s_ff, s_sf, sigma_measured, theta_measured (and the rest) to FILE")
     c.add_argument("--store", metavar="NAME", help="store the result under NAME for fracsph.calibrated(NAME, dx=)")

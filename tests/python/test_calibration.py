@@ -31,13 +31,16 @@ def test_calibration_round_trip(tmp_path, monkeypatch):
 def test_calibration_on_a_sessile_drop_reads_its_young_laplace_angle(tmp_path, monkeypatch):
     """theta_drop="sessile": theta is the Young-Laplace angle of a drop's apex height under
     gravity, and it is the angle the sessile case's own measure gives for that drop (same run,
-    two inversions: the solver's and the reference table's)."""
+    two inversions: the solver's and the reference table's). The first guesses given are the
+    first values evaluated."""
     from fracsph.validation import sessile
 
     res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_ring_time=0.03,
                                 drop_damp_time=0.02, drop_free=100, max_iterations=1, theta_drop="sessile",
-                                theta_volume_ml=0.1, log=lambda *_: None)
+                                theta_volume_ml=0.1, s_ff_guess=8.3e-6, ratio_guess=0.6, log=lambda *_: None)
+    assert res["evaluations"]["sigma"][0]["s_ff"] == 8.3e-6
     (ev,) = res["evaluations"]["theta"]
+    assert ev["ratio"] == 0.6
     assert ev["drop"] == "sessile" and res["theta_drop"] == "sessile 0.1 mL"
     assert 30 < ev["theta_deg"] < 150
     # The solver's inversion of a height against the table's, for a height in the table's range.
@@ -55,7 +58,8 @@ def test_unknown_calibration_names_what_is_stored(tmp_path, monkeypatch):
         fracsph.calibrated("nope", dx=5e-4)
 
 
-@pytest.mark.parametrize("kw,key", [({"theta": 190.0}, "theta"), ({"sigma": -1.0}, "sigma"), ({"dx": 0.0}, "dx")])
+@pytest.mark.parametrize("kw,key", [({"theta": 190.0}, "theta"), ({"sigma": -1.0}, "sigma"), ({"dx": 0.0}, "dx"),
+                                    ({"ratio_guess": -0.1}, "ratio_guess"), ({"s_ff_guess": float("nan")}, "s_ff_guess")])
 def test_calibrate_refuses_bad_targets(kw, key):
     with pytest.raises(CaseError) as e:
         calibration.calibrate(**kw)

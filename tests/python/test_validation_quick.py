@@ -227,17 +227,23 @@ def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(
 
 
 def test_laplace_quick_drops_read_the_film_tension_within_a_fifth(tmp_path):
-    """Two drops (R = 8, 12 spacings, 200 steps) and a film of the low-res set: each drop's
-    P_in R / 2 and the flat limit are within 20 % of the film's Kirkwood-Buff sigma (measured in
-    the quick run: 0.230, 0.225 and 0.214 against 0.197 N/m; the full case, R = 8-20 and 1800
-    steps, 0.208 against 0.197), and the report has one summary per set."""
+    """Two drops (R = 8, 12 spacings, settled over 1.5 capillary times, 200 steps) and a film of
+    the low-res set, sampled every 10 steps: each drop's P_in R / 2 is within 20 % of the film's
+    Kirkwood-Buff sigma (measured in the quick run: 0.2195 and 0.2093 against 0.1949 N/m; sampled
+    every 50 steps, in step with the drop's breathing, 0.2299 and 0.2005), the flat limit is the
+    intercept of P_in R / 2 against 1/R (0.1887 from these two), and the report has one summary
+    per set."""
     rep = validation.run("laplace", tmp_path, quick=True, plot=False)
     (summary,) = rep["sets"]
     film = summary["sigma_kirkwood_buff_n_m"]
     assert 0.15 < film < 0.25
     assert all(abs(r["sigma_of_radius_n_m"] / film - 1) < 0.2 for r in rep["runs"])
-    assert abs(summary["sigma_laplace_n_m"] / film - 1) < 0.2
+    (r8, r12) = rep["runs"]
+    intercept = (r12["sigma_of_radius_n_m"] * r12["radius_m"] - r8["sigma_of_radius_n_m"] * r8["radius_m"]) / (
+        r12["radius_m"] - r8["radius_m"])
+    assert summary["sigma_laplace_n_m"] == pytest.approx(intercept, rel=1e-9)
     assert all(0 < r["core_compression"] < 0.1 for r in rep["runs"])
+    assert all(r["settle_steps"] > 0 and len(r["pressure_inside_series_pa"]) == 10 for r in rep["runs"])
     assert json.load(open(tmp_path / "laplace.json"))["sets"][0]["set"] == "low-res"
 
 
@@ -346,3 +352,27 @@ def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatc
     assert rep["pass"] is True                       # 2.1 % on the calibrated set
     flat["water-pmma 0.5 mm"] = 0.0750               # 7.1 %: fails
     assert laplace.laplace(tmp_path, plot=False)["pass"] is False
+    assert not (tmp_path / "laplace.partial.json").exists()
+
+    # Resumable: a case stopped in its sixth drop runs only the rest when called again.
+    calls, stop_at = [], [6]
+
+    class Stopped(Exception):
+        pass
+
+    def counted_drop(set_name, rc, *a, **kw):
+        calls.append((set_name, rc))
+        if len(calls) == stop_at[0]:
+            raise Stopped
+        return fake_drop(set_name, rc, *a, **kw)
+
+    monkeypatch.setattr(laplace, "run_one", counted_drop)
+    with pytest.raises(Stopped):
+        laplace.laplace(tmp_path, plot=False)
+    stop_at[0] = None
+    assert len(json.load(open(tmp_path / "laplace.partial.json"))["runs"]) == 2 + 5     # two films, five drops
+    calls.clear()
+    rep = laplace.laplace(tmp_path, plot=False)
+    assert calls == [("high-res", 12), ("high-res", 16), ("high-res", 20), ("water-pmma 0.5 mm", 8),
+                     ("water-pmma 0.5 mm", 12), ("water-pmma 0.5 mm", 16), ("water-pmma 0.5 mm", 20)]
+    assert len(rep["runs"]) == 12 and not (tmp_path / "laplace.partial.json").exists()

@@ -15,9 +15,16 @@ m/s, sigma(8 spacings) is 12 % above the film's, at c0 = 2 m/s 4.7 %. The excess
 as 1/R, so the tension of the flat interface is the intercept of a straight line through
 sigma(R) against 1/R (a Tolman-type fit), and that is what the slab's Kirkwood-Buff sigma must
 agree with (within 5 %). The older reading, half the slope of P_in against 1/R with a free
-intercept, is reported beside it (sigma_linear_fit_n_m). Both run at mu = 0.05 Pa s
-(validation.wetting.MU_STATICS): the pressure jump and the film tension are static, and the
-overdamped drop settles instead of ringing through its shape modes.
+intercept, is reported beside it (sigma_linear_fit_n_m).
+
+Each drop settles as the sessile drops do (validation.wetting.settle): RING_CAPILLARY_TIMES
+capillary times t_c = sqrt(rho0 R^3 / sigma) at water's viscosity, DAMP_CAPILLARY_TIMES while mu
+rises to 0.05 Pa s (MU_STATICS), then STEPS steps there, the second half averaged. Started at
+0.05 Pa s (as before), the lattice sphere crept instead of settling: the calibrated set read
+P_in R / 2 = 0.0672 / 0.0775 / 0.0746 / 0.0685 N/m at R = 8 / 12 / 16 / 20, not monotone in R.
+At water's viscosity throughout it rings: the R = 8 drop's quarter means over the second half of
+6000 steps were 0.063 / 0.086 / 0.102 / 0.049 N/m. The film is the calibration's own
+(slab.measure_film at water's viscosity, FILM_MU), the sigma users are given.
 
 The sets are the paper's two and the shipped water-pmma calibration at 0.5 mm
 (slab.CALIBRATED_SETS). The bar is judged on the calibration, the model users run (issue 3 puts
@@ -36,9 +43,19 @@ from . import report, slab
 
 RADII = (8, 12, 16, 20)
 BAR = 0.05
+# Steps at MU_STATICS after the settling, the second half averaged; 3000 at water's viscosity for
+# the film (the calibration's 1500 read within 0.6 % of 9000, measured).
+STEPS = 2400
+FILM_STEPS = 3000
+SAMPLE_EVERY = 10
 
 
-def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, **overrides):
+def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, ring_time=0.0, damp_time=0.0,
+            **overrides):
+    """One drop of `radius_cells` spacings: settled by wetting.settle(ring_time, damp_time) [s] when
+    either is > 0, then `steps` steps of which the second half is averaged."""
+    from . import wetting
+
     p, physics = slab.physics_for(set_name, profile, s_factor, **overrides)
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
@@ -48,7 +65,13 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
                      output=Output(quiet=True))
     sim.add_fluid_sphere(center=(box / 2,) * 3, radius=radius, spacing=a)
     t0 = time.perf_counter()
-    chunk, samples = 50, []
+    if ring_time > 0 or damp_time > 0:
+        wetting.settle(sim, ring_time, damp_time, mu_final=float(physics.get("mu")))
+    settle_steps = sim.engine.step_count
+    # Sampled every 10 steps: the drop breathes (its acoustic mode, ~50 steps at R = 8 spacings of
+    # 0.5 mm) and is damped slowly even at 0.05 Pa s, so a sample every 50 steps aliased it into a
+    # slow swing (quarter means of one run 0.063 to 0.102 N/m, measured).
+    chunk, samples = SAMPLE_EVERY, []
     for k in range(steps // chunk):
         sim.run(steps=chunk)
         if k >= (steps // chunk) // 2:
@@ -72,8 +95,14 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
     nn = analysis.nearest_neighbour_stats(sim.fluid.position)
     return {"set": set_name, "profile": physics.get("pair_force") or profile, "s_factor": s_factor, "radius_cells": radius_cells,
             "radius_m": r_eff, "dx": p["dx"], "particles": e.n_fluid, "steps": e.step_count, "wall_s": wall,
+            "settle_steps": settle_steps, "ring_time_s": ring_time, "damp_time_s": damp_time,
+            "mu": float(physics.get("mu")), "s_ff": float(physics.get("s_ff")),
+            "h_over_dx": float(physics.get("h_over_dx") or 3.42), "steps_asked": steps,
             "pressure_inside_pa": p_in, "sigma_of_radius_n_m": 0.5 * p_in * r_eff,
-            "core_compression": rho_core / eq["density"] - 1.0, "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"]}
+            "core_compression": rho_core / eq["density"] - 1.0,
+            # The core pressure every `chunk` steps over the averaged second half: whether it settled.
+            "pressure_inside_series_pa": [s[0] for s in samples], "series_every_steps": chunk,
+            "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"]}
 
 
 # The paper's two sets, and the calibrated model users run (slab.CALIBRATED_SETS): the 5 %
@@ -82,12 +111,57 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
 SETS = ("low-res", "high-res", "water-pmma 0.5 mm")
 
 
-def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_factor=1.0, **overrides):
-    """Drops of `radii` [spacings] and the film of one parameter set; returns the set's summary
-    (the flat-limit Laplace sigma, the film's, their difference) and its drop rows."""
+# The drops settle as the sessile drops do (wetting.settle): they ring at water's viscosity, which
+# melts the start lattice and lets the sphere find its shape, then mu rises to MU_STATICS, which
+# damps the ringing, and the pressure is averaged there. The times are in capillary times of the
+# drop, t_c = sqrt(rho0 R^3 / sigma_film), so every radius and resolution rings through the same
+# number of shape oscillations (the l = 2 period is 2 pi t_c / sqrt(8) = 2.2 t_c): a fixed 0.4 s
+# is 14 t_c at R = 8 spacings of 0.5 mm but 3.5 t_c at R = 20, and 40000 steps of the high-res
+# set's 1e-5 s. The breathing mode outlasts the damping (the R = 8 drop's core density was 933
+# kg/m^3 when mu reached 0.05 Pa s and 954 +- 1 after 3000 more steps), so only the second half
+# of the STEPS there is averaged.
+RING_CAPILLARY_TIMES = 2.0
+DAMP_CAPILLARY_TIMES = 1.0
+# The film is the calibration's (calibration.calibrate: slab.measure_film at water's viscosity),
+# the sigma users are given; at 0.05 Pa s from the start it creeps for > 9000 steps (the
+# calibrated set read 0.0740 N/m there against 0.0697 / 0.0701 / 0.0703 after 1500 / 3000 / 9000
+# steps at 1e-3 Pa s, measured).
+FILM_MU = 1e-3
+
+
+def _resume_key(row):
+    return tuple(row.get(k) for k in ("kind", "set", "profile", "s_factor", "radius_cells", "steps_asked",
+                                       "ring_capillary_times", "damp_capillary_times", "mu", "s_ff", "h_over_dx"))
+
+
+def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_factor=1.0, kept=None,
+                ring=RING_CAPILLARY_TIMES, damp=DAMP_CAPILLARY_TIMES, **overrides):
+    """The film and drops of `radii` [spacings] of one parameter set; returns the set's summary
+    (the flat-limit Laplace sigma, the film's, their difference) and its drop rows. `kept`
+    (report.Resumable) gives back the runs already done with the same parameters."""
+    kept = kept or report.Resumable(".", "laplace", _resume_key, enabled=False)
+    p, physics = slab.physics_for(set_name, profile, s_factor, **overrides)
+    common = {"set": set_name, "profile": profile, "s_factor": s_factor, "s_ff": float(physics.get("s_ff")),
+              "h_over_dx": float(physics.get("h_over_dx") or 3.42)}
+    film_overrides = dict(overrides, mu=FILM_MU)
+    film_key = dict(common, kind="film", steps_asked=film_steps, mu=FILM_MU)
+    kb = kept.get(_resume_key(film_key))
+    if kb is None:
+        kb = slab.run_one(set_name, profile, s_factor, steps=film_steps, **film_overrides)
+        kb.update(film_key)
+        kept.add(kb)
+    rho0 = float(physics.get("rho0"))
     runs = []
     for rc in radii:
-        r = run_one(set_name, rc, profile, s_factor, steps=steps, **overrides)
+        key = dict(common, kind="drop", radius_cells=rc, steps_asked=steps, ring_capillary_times=ring,
+                   damp_capillary_times=damp, mu=float(physics.get("mu")))
+        r = kept.get(_resume_key(key))
+        if r is None:
+            t_c = (rho0 * (rc * p["dx"]) ** 3 / kb["sigma_measured"]) ** 0.5
+            r = run_one(set_name, rc, profile, s_factor, steps=steps, ring_time=ring * t_c, damp_time=damp * t_c,
+                        **overrides)
+            r.update(key)
+            kept.add(r)
         runs.append(r)
         report.progress("laplace", f"{set_name}, R = {rc} spacings", r, lambda r: (
             f"{r['radius_m'] * 1e3:.3f} mm, {r['particles']} particles: P_in = {r['pressure_inside_pa']:.2f} Pa, "
@@ -98,7 +172,6 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
     slope, intercept = np.polyfit(inv_r, p_in, 1)
     sig_r = 0.5 * p_in / inv_r
     tolman_slope, sigma = np.polyfit(inv_r, sig_r, 1)    # sigma(R) = sigma_flat + b / R
-    kb = slab.run_one(set_name, profile, s_factor, steps=film_steps, **overrides)
     agree = abs(sigma - kb["sigma_measured"]) / abs(kb["sigma_measured"])
     for r in runs:
         # How far this drop's own tension is from the film's.
@@ -115,35 +188,35 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
 
 
 def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", s_factor=1.0, **overrides):
-    # Statics do not depend on the viscosity; at 0.05 Pa s the lattice sphere settles in tens of
-    # steps instead of ringing through its shape modes (~400-step periods at R = 10 spacings).
-    # No wall here, so no contact-line hysteresis (wetting.settle) to shake loose.
+    """Every set of `sets`: its film and its drops of RADII spacings. The finished runs are kept in
+    DIR/laplace.partial.json (report.Resumable): the full case takes hours."""
     from .wetting import MU_STATICS
 
     overrides.setdefault("mu", MU_STATICS)
     radii = RADII[:2] if quick else RADII
     sets = sets[:1] if quick else sets
-    # 1800 steps: at 600, the R = 12 drop still read P R/2 = 0.292 N/m; at 1800 it reads 0.218,
-    # as R = 8 does (measured; the shape modes of larger drops ring longer).
-    # The film: 9000 steps. At 3000 the high-res film (dt 1e-5 s, 0.032 s) had not settled at
-    # 0.05 Pa s: 0.2547 N/m, against 0.2375 after 9000 steps and 0.2354 at 1e-3 Pa s (measured);
-    # the low-res film reads 0.1952-0.1971 at 3000 and 0.1962 at 9000.
-    steps, film_steps = (200, 600) if quick else (1800, 9000)
+    # The quick run rings 1 capillary time and damps 0.5: it checks the chain, not the bar.
+    steps, film_steps = (200, 600) if quick else (STEPS, FILM_STEPS)
+    ring, damp = (1.0, 0.5) if quick else (RING_CAPILLARY_TIMES, DAMP_CAPILLARY_TIMES)
+    kept = report.Resumable(out_dir, "laplace", _resume_key, enabled=not quick)
     summaries, runs = [], []
     for name in sets:
-        summary, rows = measure_set(name, radii, steps, film_steps, profile, s_factor, **overrides)
+        summary, rows = measure_set(name, radii, steps, film_steps, profile, s_factor, kept, ring, damp, **overrides)
         summaries.append(summary)
         runs.extend(rows)
     judged = [s for s in summaries if s["set"] in slab.CALIBRATED_SETS] or summaries
     paper = [s for s in summaries if s["set"] not in slab.CALIBRATED_SETS]
     rep = {"case": "laplace", "profile": profile, "s_factor": s_factor, "overrides": overrides,
            "sets": summaries, "bars": {"laplace_vs_slab_rel": BAR}, "runs": runs, "quick": quick,
+           "settle": {"ring_capillary_times": ring, "damp_capillary_times": damp, "steps_averaged": steps // 2,
+                      "film_mu_pa_s": FILM_MU, "film_steps": film_steps},
            "judged_sets": [s["set"] for s in judged],
            "paper_sets_within_bar": {s["set"]: bool(s["laplace_vs_slab_rel"] <= BAR) for s in paper},
            "pass": bool(all(s["laplace_vs_slab_rel"] <= BAR for s in judged))}
     print(f"pass = {rep['pass']}")
 
     report.write(out_dir, "laplace", rep, (lambda path: draw(rep, path)) if plot else None)
+    kept.finish()
     return rep
 
 
