@@ -19,12 +19,13 @@ intercept, is reported beside it (sigma_linear_fit_n_m).
 
 Each drop settles as the sessile drops do (validation.wetting.settle): RING_CAPILLARY_TIMES
 capillary times t_c = sqrt(rho0 R^3 / sigma) at water's viscosity, DAMP_CAPILLARY_TIMES while mu
-rises to 0.05 Pa s (MU_STATICS), then STEPS steps there, the second half averaged. Started at
-0.05 Pa s (as before), the lattice sphere crept instead of settling: the calibrated set read
-P_in R / 2 = 0.0672 / 0.0775 / 0.0746 / 0.0685 N/m at R = 8 / 12 / 16 / 20, not monotone in R.
-At water's viscosity throughout it rings: the R = 8 drop's quarter means over the second half of
-6000 steps were 0.063 / 0.086 / 0.102 / 0.049 N/m. The film is the calibration's own
-(slab.measure_film at water's viscosity, FILM_MU), the sigma users are given.
+rises to 0.05 Pa s (MU_STATICS), then STEPS steps there, the second half averaged, sampled every
+SAMPLE_EVERY steps. The drop breathes (its acoustic mode, a period of ~50 steps at R = 8
+spacings of 0.5 mm), and a sample every 50 steps caught it at nearly one phase: the quarter means
+of one R = 8 drop (h = 2.4 dx calibration, water's viscosity throughout) swung from 0.063 to
+0.102 N/m, and the shipped calibration's drops, started at 0.05 Pa s, read P_in R / 2 = 0.0672 /
+0.0775 / 0.0746 / 0.0685 N/m at R = 8 / 12 / 16 / 20, not monotone in R. The film is the
+calibration's own (slab.measure_film at water's viscosity, FILM_MU), the sigma users are given.
 
 The sets are the paper's two and the shipped water-pmma calibration at 0.5 mm
 (slab.CALIBRATED_SETS). The bar is judged on the calibration, the model users run (issue 3 puts
