@@ -59,23 +59,24 @@ def _bulk(physics, spacing, cells):
     return sim
 
 
-def equilibrium_density(physics, *, cells=10, tol=1e-4):
-    """Density [kg/m^3] at which a periodic bulk lattice of this physics has zero total pressure
-    (EOS + pair virial), found by bisection on the lattice spacing (mass stays rho0 dx^3).
-    Returns {"density", "spacing", "pressure_at_nominal_pa"}. Without a pair force the answer is
-    the density at which the EOS pressure vanishes."""
+def equilibrium_density(physics, *, cells=10, tol=1e-4, pressure_pa=0.0):
+    """Density [kg/m^3] at which a periodic bulk lattice of this physics has the total pressure
+    (EOS + pair virial) `pressure_pa` (0: the free liquid; 2 sigma / R: the inside of a drop of
+    radius R), found by bisection on the lattice spacing (mass stays rho0 dx^3). Returns
+    {"density", "spacing", "pressure_at_nominal_pa"}. Without a pair force the answer is the
+    density at which the EOS pressure is `pressure_pa`."""
     dx = float(physics.get("dx"))
     rho0 = float(physics.get("rho0"))
     mass = rho0 * dx ** 3
 
     def total(a):
-        return pressure(_bulk(physics, a, cells))["total_pa"]
+        return pressure(_bulk(physics, a, cells))["total_pa"] - pressure_pa
 
-    p_nominal = total(dx)
-    lo, hi = dx * 0.6, dx * 1.4       # spacings: compressed (P > 0) and stretched (P < 0)
+    p_nominal = total(dx) + pressure_pa
+    lo, hi = dx * 0.6, dx * 1.4       # spacings: compressed (P > target) and stretched (P < target)
     if total(lo) < 0 or total(hi) > 0:
-        raise CaseError("equilibrium_density: no zero of the bulk pressure between 0.6 dx and 1.4 dx; "
-                        "the pair force may be too strong for this EOS (raise c0 or lower s_ff)",
+        raise CaseError(f"equilibrium_density: the bulk pressure does not pass {pressure_pa:g} Pa between 0.6 dx "
+                        "and 1.4 dx; the pair force may be too strong for this EOS (raise c0 or lower s_ff)",
                         key="physics.s_ff", value=repr(physics.get("s_ff")), allowed="weaker cohesion")
     while (hi - lo) / dx > tol:
         mid = 0.5 * (lo + hi)

@@ -228,11 +228,11 @@ def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(
 
 def test_laplace_quick_drops_read_the_film_tension_within_a_fifth(tmp_path):
     """Two drops (R = 8, 12 spacings, settled over 1.5 capillary times, 200 steps) and a film of
-    the low-res set, sampled every 10 steps: each drop's P_in R / 2 is within 20 % of the film's
-    Kirkwood-Buff sigma (measured in the quick run: 0.2195 and 0.2093 against 0.1949 N/m; sampled
-    every 50 steps, in step with the drop's breathing, 0.2299 and 0.2005), the flat limit is the
-    intercept of P_in R / 2 against 1/R (0.1887 from these two), and the report has one summary
-    per set."""
+    the low-res set, started at their Laplace density and sampled every 10 steps: each drop's
+    P_in R / 2 is within 20 % of the film's Kirkwood-Buff sigma (measured in the quick run: 0.2069
+    and 0.2193 against 0.1949 N/m), the flat limit is the intercept of P_in R / 2 against 1/R
+    (0.2445 from these two, so short a run: no measurement), and the report has one summary per
+    set."""
     rep = validation.run("laplace", tmp_path, quick=True, plot=False)
     (summary,) = rep["sets"]
     film = summary["sigma_kirkwood_buff_n_m"]

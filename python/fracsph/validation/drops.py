@@ -70,7 +70,7 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     fracsph.Neighbors section (lists, pairing watch)."""
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
-    h = 3.42 * float(physics.get("dx"))
+    h = float(physics.get("h_over_dx") or 3.42) * float(physics.get("dx"))
     half = radius + margin_h * h
     lower = [-half, -half, -half]
     upper = [half, half, half]

@@ -52,13 +52,21 @@ SAMPLE_EVERY = 10
 
 
 def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, ring_time=0.0, damp_time=0.0,
-            **overrides):
-    """One drop of `radius_cells` spacings: settled by wetting.settle(ring_time, damp_time) [s] when
-    either is > 0, then `steps` steps of which the second half is averaged."""
+            sigma_start=0.0, **overrides):
+    """One drop of `radius_cells` spacings: started at the bulk density whose pressure is the
+    Laplace pressure 2 sigma_start / R (sigma_start [N/m], 0: the free liquid's density), settled
+    by wetting.settle(ring_time, damp_time) [s] when either is > 0, then `steps` steps of which the
+    second half is averaged."""
     from . import wetting
 
     p, physics = slab.physics_for(set_name, profile, s_factor, **overrides)
-    eq = analysis.equilibrium_density(physics)
+    free = eq = analysis.equilibrium_density(physics)
+    if sigma_start > 0:
+        # Started at the free liquid's density the drop is compressed by its own Laplace pressure
+        # (3 % at R = 12 spacings) and breathes with that amplitude, which 0.05 Pa s damps over
+        # thousands of steps (the core pressure of an R = 12 drop still drifted 6 % over the
+        # averaged 1200 steps, measured); started at the compressed density it has little to do.
+        eq = analysis.equilibrium_density(physics, pressure_pa=2 * sigma_start / (radius_cells * free["spacing"]))
     a = eq["spacing"]
     radius = radius_cells * a
     box = 2 * radius + 8 * float(physics.get("h_over_dx") or 3.42) * p["dx"]    # 4 kernel supports each side
@@ -100,7 +108,7 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
             "mu": float(physics.get("mu")), "s_ff": float(physics.get("s_ff")),
             "h_over_dx": float(physics.get("h_over_dx") or 3.42), "steps_asked": steps,
             "pressure_inside_pa": p_in, "sigma_of_radius_n_m": 0.5 * p_in * r_eff,
-            "core_compression": rho_core / eq["density"] - 1.0,
+            "core_compression": rho_core / free["density"] - 1.0, "start_density": eq["density"],
             # The core pressure every `chunk` steps over the averaged second half: whether it settled.
             "pressure_inside_series_pa": [s[0] for s in samples], "series_every_steps": chunk,
             "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"]}
@@ -132,7 +140,8 @@ FILM_MU = 1e-3
 
 def _resume_key(row):
     return tuple(row.get(k) for k in ("kind", "set", "profile", "s_factor", "radius_cells", "steps_asked",
-                                       "ring_capillary_times", "damp_capillary_times", "mu", "s_ff", "h_over_dx"))
+                                       "ring_capillary_times", "damp_capillary_times", "mu", "s_ff", "h_over_dx",
+                                       "start"))
 
 
 def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_factor=1.0, kept=None,
@@ -155,12 +164,12 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
     runs = []
     for rc in radii:
         key = dict(common, kind="drop", radius_cells=rc, steps_asked=steps, ring_capillary_times=ring,
-                   damp_capillary_times=damp, mu=float(physics.get("mu")))
+                   damp_capillary_times=damp, mu=float(physics.get("mu")), start="laplace-compressed")
         r = kept.get(_resume_key(key))
         if r is None:
             t_c = (rho0 * (rc * p["dx"]) ** 3 / kb["sigma_measured"]) ** 0.5
             r = run_one(set_name, rc, profile, s_factor, steps=steps, ring_time=ring * t_c, damp_time=damp * t_c,
-                        **overrides)
+                        sigma_start=kb["sigma_measured"], **overrides)
             r.update(key)
             kept.add(r)
         runs.append(r)
