@@ -109,7 +109,7 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=8, calibration="water-pmm
     weight = n_layers * rho0 * dx ** 3 * G / (a * a)       # per area: the column's mass is fixed
     rho_eq = rho0 * dx ** 3 / a ** 3
     row = _measure(sim, dx, w, steps, weight_per_area=weight, rho_g=rho_eq * G,
-                   fit_margin=2 * 3.42 * dx, mechanical=True)
+                   fit_margin=2 * float(kw.get("h_over_dx", 3.42)) * dx, mechanical=True)
     row.update(n_layers=n_layers, model=f"calibrated {calibration}", equilibrium_density=rho_eq)
     return row
 
