@@ -756,7 +756,8 @@ void Engine::check_agitation() {
   // u_c ~ 0.4 m/s, for thousands of steps). Shepard mean over the kernel, self included:
   // v~_i = sum_j V_j W_ij v_j / sum_j V_j W_ij, V_j = m_j / rho_j.
   const auto& nb = case_.neighbors;
-  if (!cohesion_ || !(nb.agitation_limit > 0.0) || !(case_.physics.s_ff > 0.0)) return;
+  // No fluid-fluid pair force (s_ff = 0: adhesion only) leaves no speed scale: nothing to watch.
+  if (!cohesion_ || !(nb.agitation_limit > 0.0) || !(agitation_speed_scale_ > 0.0)) return;
   const std::size_t nf = fluid_.n_owned();
   std::vector<double> sw(nf), sx(nf), sy(nf), sz(nf);
   const double w0 = kernel_.w_at_zero();
@@ -797,7 +798,7 @@ void Engine::check_agitation() {
   num = comm_->sum(num);
   den = comm_->sum(den);
   const double u_c = agitation_speed_scale_;
-  const double now = den > 0.0 && u_c > 0.0 ? std::sqrt(num / den) / u_c : 0.0;
+  const double now = den > 0.0 ? std::sqrt(num / den) / u_c : 0.0;
   // An exponential mean over ~200 steps: a boiling drop's u'/u_c wanders by +-0.05 about 0.30
   // from check to check, and a raw limit would restart its persistence count at every dip.
   agitation_ = agitation_ < 0.0 ? now : agitation_ + 0.05 * (now - agitation_);

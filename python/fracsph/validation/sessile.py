@@ -137,12 +137,15 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
             zs.append(zeta)
         return vol, np.array(rs), np.array(zs)
 
+    # Bisection in log b to a relative 1e-10 (34 shots): the volume is monotone in b. It ran 60
+    # shots, to 1e-18, and young_laplace_angle runs it ~20 times.
     lo, hi = 1e-6, 10.0
-    for _ in range(60):
+    while True:
         b = np.sqrt(lo * hi)
         vol, rs, zs = shoot(b)
         lo, hi = (b, hi) if vol < volume else (lo, b)
-    return float(zs[-1]), float(rs[-1]), (rs, zs)
+        if hi / lo < 1.0 + 1e-10:
+            return float(zs[-1]), float(rs[-1]), (rs, zs)
 
 
 def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
@@ -169,7 +172,7 @@ def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
     lo, hi = 1.0, 179.0
     if not young_laplace_drop(volume, lo, rho, sigma, g)[0] < height < young_laplace_drop(volume, hi, rho, sigma, g)[0]:
         return None
-    for _ in range(30):
+    while hi - lo > 1e-4:      # 21 halvings to 1e-4 deg (it ran 30, to 1.7e-7 deg)
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if young_laplace_drop(volume, mid, rho, sigma, g)[0] < height else (lo, mid)
     return 0.5 * (lo + hi)
@@ -207,10 +210,8 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     start = theta if start_theta is None else float(start_theta)
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
-    row = {"volume_ml": volume_ml, "dx": dx, "theta_calibrated_deg": theta, "height_reference_m": h_ref,
-           "start_theta_deg": start, "start_shape": start_shape, "calibration": name, "s_ff": kw["s_ff"],
-           "s_sf": kw["s_sf"], "h_over_dx": kw.get("h_over_dx", 3.42), "ring_time_s": ring_time,
-           "damp_time_s": damp_time, "free_steps_asked": free_steps}
+    row = {"theta_calibrated_deg": theta, "height_reference_m": h_ref, "calibration": name,
+           **_schedule(volume_ml, dx, kw, start, start_shape, ring_time, damp_time, free_steps)}
     t0 = time.perf_counter()
     try:
         eq = analysis.equilibrium_density(physics)
@@ -249,13 +250,19 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     return row
 
 
-_RESUME_FIELDS = ("volume_ml", "dx", "s_ff", "s_sf", "h_over_dx", "start_shape", "start_theta_deg", "ring_time_s",
-                  "damp_time_s", "free_steps_asked")
+def _schedule(volume_ml, dx, kw, start_theta, start_shape, ring_time, damp_time, free_steps):
+    """What makes a finished drop reusable, as run_drop records it in its row: the drop, the
+    physics it ran with (Physics keywords `kw`), its start and its schedule."""
+    return {"volume_ml": volume_ml, "dx": dx, "s_ff": kw["s_ff"], "s_sf": kw["s_sf"],
+            "h_over_dx": kw.get("h_over_dx", 3.42), "start_shape": start_shape, "start_theta_deg": start_theta,
+            "ring_time_s": ring_time, "damp_time_s": damp_time, "free_steps_asked": free_steps}
+
+
+_RESUME_FIELDS = tuple(_schedule(0, 0, {"s_ff": 0, "s_sf": 0}, 0, "", 0, 0, 0))
 
 
 def _resume_key(row):
-    """What makes a finished drop reusable: the drop, the calibration it ran with, its schedule
-    (the fields run_drop records in its row)."""
+    """The key of a finished drop's row (report.Resumable): its _schedule fields."""
     return tuple(row.get(k) for k in _RESUME_FIELDS)
 
 
@@ -271,12 +278,9 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     free = 200 if quick else FREE_STEPS
     kept = report.Resumable(out_dir, "sessile", _resume_key, enabled=not quick)
     for dx in resolutions:
-        entry = calibration_entry(CALIBRATION, dx=dx)
+        kw, theta = calibrated(CALIBRATION, dx=dx), calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
         for v in volumes:
-            key = _resume_key({"volume_ml": v, "dx": dx, "s_ff": entry["s_ff"], "s_sf": entry["s_sf"],
-                               "h_over_dx": entry["physics"].get("h_over_dx", 3.42), "start_shape": "young-laplace",
-                               "start_theta_deg": entry["theta_measured"], "ring_time_s": ring, "damp_time_s": damp,
-                               "free_steps_asked": free})
+            key = _resume_key(_schedule(v, dx, kw, theta, "young-laplace", ring, damp, free))
             if kept.get(key) is not None:
                 continue
             r = run_drop(v, dx, ring_time=ring, damp_time=damp, free_steps=free, table=table)
