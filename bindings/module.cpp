@@ -1,5 +1,6 @@
 // _fracsph: the pybind11 face of the C++ core. Thin by design: Python composes cases and
 // analyses results; the time loop, the case schema and the file formats live in C++.
+#include <algorithm>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -240,12 +241,17 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
       .def("pair_virial_per_particle", [](const Engine& e) {
         auto v = e.pair_virial_per_particle();
-        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
-      }, "(1/2) sum_j r_ij . F_ij of the pair force per fluid particle [J] (order of fluid('id'))")
+        py::array_t<double> a({static_cast<py::ssize_t>(v.size() / 3), static_cast<py::ssize_t>(3)});
+        std::copy(v.begin(), v.end(), a.mutable_data());
+        return a;
+      }, "(1/2) sum_j r_ij,a F_ij,a of the pair force per fluid particle [J], shape (n, 3): the xx, yy, zz "
+         "components (order of fluid('id')); the sum over axis 1 is the (1/2) r . F of the pressure")
       .def("pressure_virial_per_particle", [](const Engine& e) {
         auto v = e.pressure_virial_per_particle();
-        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
-      }, "(1/2) sum_j r_ij . F_ij of the SPH pressure force per fluid particle [J] (order of fluid('id'))")
+        py::array_t<double> a({static_cast<py::ssize_t>(v.size() / 3), static_cast<py::ssize_t>(3)});
+        std::copy(v.begin(), v.end(), a.mutable_data());
+        return a;
+      }, "(1/2) sum_j r_ij,a F_ij,a of the SPH pressure force per fluid particle [J], shape (n, 3) (xx, yy, zz)")
       .def("virial", [](const Engine& e) {
         auto v = e.virial();
         py::dict d;

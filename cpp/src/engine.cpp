@@ -584,23 +584,26 @@ Engine::Virial Engine::virial() const {
 
 template <class Eval>
 std::vector<double> Engine::per_particle_virial(const NeighborList& list, double cutoff, const Eval& eval) const {
-  // Each owned particle's share of sum r_ij . F_ij: half of every pair it is in. A pair with a
-  // ghost is listed from both owned sides, so each side adds its half once.
+  // Each owned particle's share of the diagonal of sum r_ij F_ij: half of every pair it is in. A
+  // pair with a ghost is listed from both owned sides, so each side adds its half once.
   const std::size_t nf = fluid_.n_owned();
-  std::vector<double> w(nf, 0.0);
+  std::vector<double> w(3 * nf, 0.0);
   for_each_listed_pair(list, fluid_, fluid_, cutoff,
                        [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
     double oi[3], oj[3];
     eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
-    const double half = 0.5 * fluid_.m[i] * (rx * oi[0] + ry * oi[1] + rz * oi[2]);   // (1/2) r . F
-    w[i] += half;
-    if (j < nf) w[j] += half;
+    const double half = 0.5 * fluid_.m[i];   // (1/2) r_a F_a with F = m_i out_i
+    const double d[3] = {half * rx * oi[0], half * ry * oi[1], half * rz * oi[2]};
+    for (int c = 0; c < 3; ++c) {
+      w[3 * i + c] += d[c];
+      if (j < nf) w[3 * j + c] += d[c];
+    }
   });
   return w;
 }
 
 std::vector<double> Engine::pair_virial_per_particle() const {
-  if (!cohesion_ || case_.physics.s_ff <= 0.0) return std::vector<double>(fluid_.n_owned(), 0.0);
+  if (!cohesion_ || case_.physics.s_ff <= 0.0) return std::vector<double>(3 * fluid_.n_owned(), 0.0);
   return per_particle_virial(ff_pf_list_, pf_profile_.range(), cohesion_evaluator());
 }
 

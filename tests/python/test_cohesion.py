@@ -37,3 +37,16 @@ def test_without_pair_force_the_drop_does_not_cohere_the_same_way():
     without, _ = drop(pair_force="none", s_ff=0.0)
     spread = lambda s: np.std(s.fluid.position, axis=0).mean()
     assert spread(with_force) < spread(without)
+
+
+def test_per_particle_virials_are_diagonals_that_add_up_to_the_engine_totals():
+    """The (n, 3) per-particle shares (xx, yy, zz) of each force's virial add up to the engine's
+    totals component by component: the column's normal stress and the Laplace drop's pressure are
+    read from them."""
+    sim, _ = drop(steps=50)
+    e = sim.engine
+    totals = e.virial()
+    for key, shares in (("pressure", e.pressure_virial_per_particle()), ("pair", e.pair_virial_per_particle())):
+        assert shares.shape == (e.n_fluid, 3)
+        np.testing.assert_allclose(shares.sum(axis=0), totals[key], rtol=1e-10)
+        assert np.all(np.abs(shares.sum(axis=0)) > 0)

@@ -35,13 +35,18 @@ def test_hydrostatic_coarse(tmp_path):
 
 def test_hydrostatic_column_with_the_calibrated_model_holds_its_surface():
     """The full model (calibrated cohesion at dx = 0.1 mm): over 1e4 steps the bottom pressure was
-    within 1.7 % and the closest pair 0.94 dx; a short run must already keep pairs apart."""
+    within 1.7 % and the closest pair 0.94 dx; a short run must already keep pairs apart. And it
+    must be a liquid: its pressure (the virial's trace) and its normal stress on horizontal planes
+    (the zz part, which the weight balances in any material at rest) rise with depth alike. Measured
+    over 500 steps: slopes 0.93 and 0.96 rho g. A kernel of h = 2.4 dx with its calibration gave
+    1.61 and 0.82 over 4000 steps: a column holding a deviatoric stress of the order of rho g H."""
     from fracsph.validation import hydrostatic
 
     r = hydrostatic.run_cohesive(40, steps=500)
     assert r["particles_inside_wall"] == 0
     assert r["min_pair_distance_dx"] >= 0.5
     assert r["slope_over_rho_g"] == pytest.approx(1.0, abs=0.3)
+    assert r["normal_stress_slope_over_rho_g"] == pytest.approx(r["slope_over_rho_g"], abs=0.2)
 
 
 def test_unknown_validation_case_suggests():

@@ -88,7 +88,9 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=8, calibration="water-pmm
     (fracsph.calibrated(calibration, dx=H/n_layers)), no pressure floor, started on a lattice at
     the cohesive equilibrium density. The pressure is the mechanical one (each particle's virial
     share of the SPH pressure and pair forces), fitted more than the pair-force range 2h from the
-    wall and the surface; the reference is the column's weight per area."""
+    wall and the surface; the reference is the column's weight per area. The row also gives the
+    normal stress on horizontal planes (the virial's zz part alone): in a liquid at rest it rises
+    with depth as the pressure does; where it does not, the column holds a deviatoric stress."""
     from .. import analysis
     from ..calibration import calibrated
 
@@ -121,7 +123,7 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
     and the minimum pair distance at the end."""
     t0 = time.perf_counter()
     inside, depth = 0, 0.0
-    p_sum, z_sum, samples = None, None, 0
+    p_sum, pzz_sum, z_sum, samples = None, None, None, 0
     for k in range(checks):
         sim.run(steps=steps // checks)
         pos = sim.fluid.position
@@ -131,8 +133,11 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
             order = np.argsort(sim.fluid.id)
             if mechanical:
                 e = sim.engine
-                virial = e.pressure_virial_per_particle() + e.pair_virial_per_particle()
-                p = (sim.fluid.density / (3 * sim.fluid.mass) * virial)[order]
+                virial = e.pressure_virial_per_particle() + e.pair_virial_per_particle()   # (n, 3)
+                density_over_mass = sim.fluid.density / sim.fluid.mass
+                p = (density_over_mass / 3 * virial.sum(axis=1))[order]
+                p_zz = (density_over_mass * virial[:, 2])[order]
+                pzz_sum = p_zz if pzz_sum is None else pzz_sum + p_zz
             else:
                 p = sim.fluid.pressure[order]
             z = pos[order, 2]
@@ -152,7 +157,16 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
     surface = p_ref / rho_g                     # where the hydrostatic line reaches zero
     profile_err = (p_mean[sel] - rho_g * (surface - z_mean[sel])) / p_ref
     e = sim.engine
-    return {
+    if pzz_sum is not None:
+        # The normal stress on horizontal planes, -sigma_zz: the weight above balances it in any
+        # material at rest, so where it is hydrostatic and the trace is not, the column carries a
+        # deviatoric stress (it is not a liquid at rest).
+        slope_zz, intercept_zz = np.polyfit(z_mean[sel], pzz_sum[sel] / samples, 1)
+        normal_stress = {"bottom_normal_stress_pa": float(intercept_zz),
+                         "normal_stress_slope_over_rho_g": float(-slope_zz / rho_g)}
+    else:
+        normal_stress = {}
+    return {**normal_stress,
         "dx": dx, "particles": e.n_fluid + e.n_walls, "fluid_particles": e.n_fluid,
         "steps": e.step_count, "wall_s": wall, "simulated_s": e.time,
         "bottom_pressure_pa": float(intercept), "reference_pa": p_ref,

@@ -90,7 +90,7 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
             r_drop = np.percentile(rr, 99)
             core = rr < 0.5 * r_drop
             e = sim.engine
-            w = e.pressure_virial_per_particle() + e.pair_virial_per_particle()
+            w = (e.pressure_virial_per_particle() + e.pair_virial_per_particle()).sum(axis=1)
             rho = sim.fluid.density
             p_mech = rho / (3 * sim.fluid.mass) * w
             # Equimolar radius: the sphere holding the drop's mass at its interior density.

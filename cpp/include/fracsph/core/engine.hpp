@@ -154,12 +154,15 @@ public:
     std::array<double, 3> pressure{0, 0, 0}, pair{0, 0, 0};
   };
   Virial virial() const;
-  /// Per owned fluid particle, its share of the pair-force virial, (1/2) sum_j r_ij . F_ij [J].
-  /// (rho_i / m_i) times a third of it is the pair force's contribution to the local pressure,
-  /// so P_i + (rho_i / (3 m_i)) w_i is the mechanical pressure at i (physics.md s6, Laplace test).
+  /// Per owned fluid particle, its share of the pair-force virial's diagonal,
+  /// (1/2) sum_j r_ij,a F_ij,a for a = x, y, z [J], three values per particle (xx, yy, zz).
+  /// (rho_i / m_i) times a third of their sum is the pair force's contribution to the local
+  /// pressure, so P_i + (rho_i / (3 m_i)) tr w_i is the mechanical pressure at i (physics.md s6,
+  /// Laplace test); (rho_i / m_i) w_i,zz alone is the normal stress on a horizontal plane, which a
+  /// column at rest balances against its weight whatever its deviatoric stress.
   std::vector<double> pair_virial_per_particle() const;
-  /// The same for the SPH pressure force between fluid particles: (rho_i / 3 m_i) times it is the
-  /// particle's mechanical pressure from that force (about P_i in a full kernel).
+  /// The same for the SPH pressure force between fluid particles: (rho_i / 3 m_i) times its trace
+  /// is the particle's mechanical pressure from that force (about P_i in a full kernel).
   std::vector<double> pressure_virial_per_particle() const;
   /// Pairs in the pair-force lists (0 without a pair force).
   std::size_t pair_force_pairs() const { return ff_pf_list_.pairs() + fw_pf_list_.pairs(); }
