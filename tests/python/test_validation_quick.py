@@ -184,22 +184,34 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
 
 
 
-def test_a_stiff_eos_drop_is_stopped_by_the_pairing_watch_with_a_dump(tmp_path):
-    # c0 = 20 m/s at the c0 = 1.5 calibration: 20 % of the drop paired from step 10 on (measured),
-    # so the watch stops it 200 steps later.
+def _pairing_drop(neighbors, dump_directory=""):
+    """A drop that pairs: c0 = 20 m/s with the h = 3.42 dx water-pmma calibration at 0.5 mm
+    (s_ff 8.269e-6 N, s_sf/s_ff 0.783), its own physics so that the test does not follow the
+    shipped calibration: with a shorter kernel the same stiff drop boils instead (the agitation
+    watch's test below)."""
+    from fracsph import Physics
     from fracsph.validation import drops
 
-    row = drops.stability_case("c0=20", steps=300, dump_directory=str(tmp_path))
-    assert row["status"] == "stopped"
-    assert "FRACSPH-ERROR kind=collapse" in row["message"] and "dump" in row["message"]
+    physics = Physics(dx=5e-4, h_over_dx=3.42, rho0=930.0, rho_wall=1000.0, c0=20.0, mu=1e-3,
+                      pair_force="literal_core", s_ff=8.269e-6, s_sf=6.477e-6)
+    return drops.free_drop(physics, 2.5e-3, dump_directory=dump_directory, neighbors=neighbors)[0]
+
+
+def test_a_stiff_eos_drop_is_stopped_by_the_pairing_watch_with_a_dump(tmp_path):
+    # 20 % of the drop paired from step 10 on (measured), so the watch stops it 200 steps later.
+    from fracsph import Neighbors, SimulationError
+
+    sim = _pairing_drop(Neighbors(collapse_action="stop"), dump_directory=str(tmp_path))
+    with pytest.raises(SimulationError, match="FRACSPH-ERROR kind=collapse") as err:
+        sim.run(steps=300)
+    assert "dump" in str(err.value)
     assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))
 
 
 def test_the_pairing_watch_only_warns_by_default(capfd):
-    from fracsph.validation import drops
+    from fracsph import Neighbors
 
-    physics = drops.stability_physics(5e-4, c0=20.0)
-    sim, _ = drops.free_drop(physics, 2.5e-3)
+    sim = _pairing_drop(Neighbors())
     sim.engine.set_quiet(False)
     sim.run(steps=300)                            # no exception: the default action is a warning
     assert sim.engine.collapsed_fraction > 0.01
