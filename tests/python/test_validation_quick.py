@@ -33,20 +33,21 @@ def test_hydrostatic_coarse(tmp_path):
     assert run["max_depth_below_surface_dx"] < 0.1
 
 
-def test_hydrostatic_column_with_the_calibrated_model_holds_its_surface():
-    """The full model (calibrated cohesion at dx = 0.1 mm): over 1e4 steps the bottom pressure was
-    within 1.7 % and the closest pair 0.94 dx; a short run must already keep pairs apart. And it
-    must be a liquid: its pressure (the virial's trace) and its normal stress on horizontal planes
-    (the zz part, which the weight balances in any material at rest) rise with depth alike. Measured
-    over 500 steps: slopes 0.93 and 0.96 rho g. A kernel of h = 2.4 dx with its calibration gave
-    1.61 and 0.82 over 4000 steps: a column holding a deviatoric stress of the order of rho g H."""
+def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
+    """The full model (the shipped calibration at dx = 0.25 mm, 16 layers, 16 spacings wide):
+    pairs stay apart, and the column is a liquid at rest: its pressure (the virial's trace) and its
+    normal stress on horizontal planes (the zz part, which the weight balances in any material at
+    rest) both rise with depth at rho g. Measured over 2000 steps: 1.00 and 1.00 rho g, bottom
+    pressure within 2.3 %. 8 spacings wide the same column held a deviatoric stress: 0.65 and 1.11
+    over 6000 steps (at 0.1 mm, 1.61 and 0.82)."""
     from fracsph.validation import hydrostatic
 
-    r = hydrostatic.run_cohesive(40, steps=500)
+    r = hydrostatic.run_cohesive(16, steps=2000)
     assert r["particles_inside_wall"] == 0
     assert r["min_pair_distance_dx"] >= 0.5
-    assert r["slope_over_rho_g"] == pytest.approx(1.0, abs=0.3)
-    assert r["normal_stress_slope_over_rho_g"] == pytest.approx(r["slope_over_rho_g"], abs=0.2)
+    assert r["slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
+    assert r["normal_stress_slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
+    assert r["error_rel"] < 0.06
 
 
 def test_unknown_validation_case_suggests():
@@ -173,8 +174,8 @@ def test_cap_angle_from_centroid_inverts_the_cap():
 
 
 def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
-    """0.05 mL at dx = 0.5 mm with the shipped calibration: 1.83 mm against 2.01 mm (the drop is
-    4 spacings high; 0.1 mL, 6 spacings, is within 4 %)."""
+    """0.05 mL at dx = 0.5 mm with the shipped calibration (h = 2.4 dx): 1.928 mm against 1.996 mm,
+    3.5 % (the h = 3.42 dx calibration's drop stood at 1.83 against 2.01 mm)."""
     rep = validation.run("sessile", tmp_path, quick=True, plot=False)
     r = rep["runs"][0]
     assert r["status"] == "ran"

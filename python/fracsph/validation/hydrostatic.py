@@ -24,7 +24,8 @@ The case needs pressure_floor = 0: without a floor the kernel-deficient free sur
 a spurious tension. With the floor, the top kernel layer (about h deep) is pressureless, and
 nothing keeps two of its particles apart: without cohesion that layer can pair (measured: 0.10 dx
 at 40 layers). The full study therefore also runs the column with the paper's whole model, the
-calibrated water-pmma cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers), where the
+calibrated water-pmma cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers, 16 lattice
+spacings wide), where the
 surface is held by the pair force. Its pressure is the mechanical one (virial shares of the SPH
 pressure and pair forces between fluid particles), fitted more than 2h (the pair-force range) from
 wall and surface; its near-wall value leaves out the fluid-wall forces and is not a pressure.
@@ -49,6 +50,12 @@ BAR = 0.02
 INSIDE_TOL_DX = 0.1
 C0_FACTOR = 20.0
 COHESIVE_LAYERS = 40     # dx = 0.1 mm: the resolution of a shipped calibration
+# The periodic width of the cohesive column in lattice spacings. With the h = 2.4 dx calibration a
+# column 8 wide held a deviatoric stress (pressure slope 1.61 rho g, normal stress 0.82 rho g over
+# 4000 steps at 40 layers): the short kernel orders the liquid, and a narrow periodic box locks the
+# order in. 16 wide it is a liquid at rest (0.92 and 0.88 rho g; at 16 layers over 2000 steps 1.00
+# and 1.00).
+COHESIVE_WIDTH_CELLS = 16
 
 
 def hydrostatic_lattice(n_layers, dx, width_cells, c0):
@@ -83,7 +90,7 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
     return row
 
 
-def run_cohesive(n_layers=40, steps=STEPS, width_cells=8, calibration="water-pmma"):
+def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, calibration="water-pmma"):
     """The same column with the paper's full model: the calibrated cohesion and adhesion
     (fracsph.calibrated(calibration, dx=H/n_layers)), no pressure floor, started on a lattice at
     the cohesive equilibrium density. The pressure is the mechanical one (each particle's virial
@@ -224,7 +231,8 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
         cohesive_bars is not None and all(cohesive_bars.values()))
     rep = {"case": "hydrostatic",
            "setup": {"H_m": H, "g_m_s2": G, "rho0_kg_m3": RHO, "mu_pa_s": MU, "c0": f"{C0_FACTOR:g} sqrt(g H)",
-                     "steps": STEPS, "periodic_width_dx": 6, "bottom_pressure_fit": "bulk, more than h from the wall and the free surface"},
+                     "steps": STEPS, "periodic_width_dx": 6, "calibrated_model_periodic_width_cells": COHESIVE_WIDTH_CELLS,
+                     "bottom_pressure_fit": "bulk, more than h from the wall and the free surface"},
            "bars": {"bottom_pressure_rel": BAR, "particles_inside_wall": 0,
                     "inside_means_deeper_than_dx": INSIDE_TOL_DX, "min_pair_distance_dx": 0.5},
            "bars_met": bars, "runs": runs, "observed_order": report.observed_order(runs, "error_rel"), "quick": quick,
