@@ -73,16 +73,19 @@ def test_cli_calibrate_rejects_a_bad_angle():
 
 
 def test_shipped_calibrations_are_complete_and_within_their_tolerances(tmp_path, monkeypatch):
-    """The package's own water-pmma calibrations (made by fracsph calibrate) load as Physics and
-    record measured values within the calibration's tolerances."""
+    """The package's own water-pmma calibrations (made by fracsph calibrate; h = 2.4 dx, and the
+    longer kernel's as water-pmma-h3.42) load as Physics and record measured values within the
+    calibration's tolerances."""
     monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "empty.json"))
     have = calibration.available()
-    assert have["water-pmma"] == [1e-4, 2.5e-4, 5e-4]
-    for dx in have["water-pmma"]:
-        kw = fracsph.calibrated("water-pmma", dx=dx)
-        phys = fracsph.Physics(**kw)
-        assert phys.get("pair_force") == "literal_core" and kw["s_ff"] > kw["s_sf"] > 0
-    entries = json.load(open(calibration._builtin_path()))["calibrations"]["water-pmma"]
-    for e in entries.values():
-        assert abs(e["sigma_measured"] - 0.07) <= 0.03 * 0.07
-        assert abs(e["theta_measured"] - 65.0) <= 2.0
+    stored = json.load(open(calibration._builtin_path()))["calibrations"]
+    for name, h_over_dx in (("water-pmma", 2.4), ("water-pmma-h3.42", 3.42)):
+        assert have[name] == [1e-4, 2.5e-4, 5e-4]
+        for dx in have[name]:
+            kw = fracsph.calibrated(name, dx=dx)
+            phys = fracsph.Physics(**kw)
+            assert phys.get("pair_force") == "literal_core" and kw["s_ff"] > kw["s_sf"] > 0
+            assert kw["h_over_dx"] == h_over_dx
+        for e in stored[name].values():
+            assert abs(e["sigma_measured"] - 0.07) <= 0.03 * 0.07
+            assert abs(e["theta_measured"] - 65.0) <= 2.0

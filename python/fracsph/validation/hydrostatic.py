@@ -53,8 +53,9 @@ COHESIVE_LAYERS = 40     # dx = 0.1 mm: the resolution of a shipped calibration
 # The periodic width of the cohesive column in lattice spacings. With the h = 2.4 dx calibration a
 # column 8 wide held a deviatoric stress (pressure slope 1.61 rho g, normal stress 0.82 rho g over
 # 4000 steps at 40 layers): the short kernel orders the liquid, and a narrow periodic box locks the
-# order in. 16 wide it is a liquid at rest (0.92 and 0.88 rho g; at 16 layers over 2000 steps 1.00
-# and 1.00).
+# order in. 16 wide it is a liquid at rest over 1e4 steps (0.95 and 0.97 rho g; at 16 layers over
+# 2000 steps 1.00 and 1.00), though over steps 1e4-2e4 the two drift apart again (0.70 and 0.93):
+# the arrangement slowly orders (README, calibrations).
 COHESIVE_WIDTH_CELLS = 16
 
 
