@@ -2,6 +2,8 @@
 
 pressure(sim)               mechanical pressure of a periodic bulk: mean EOS pressure plus the pair
                             virial / 3V (physics.md s3: "pressure = EOS pressure + pair virial")
+local_stress(sim)           per fluid particle, the diagonal of the mechanical stress of the SPH
+                            pressure and pair forces (its mean: the local pressure)
 kirkwood_buff(sim, area)    surface tension of a film normal to z from the virial of all pair
                             forces (SPH pressure force and pair force), and its normal stress
 equilibrium_density(phys)   density at which a cohesive bulk has zero pressure, by bisection on
@@ -21,6 +23,16 @@ from .errors import CaseError
 def _virial(sim):
     v = sim.engine.virial()
     return np.array(v["pressure"]), np.array(v["pair"])
+
+
+def local_stress(sim):
+    """Per fluid particle (the order of sim.fluid), the diagonal (xx, yy, zz) of the mechanical
+    stress [Pa] of the SPH pressure and pair forces between fluid particles: (rho_i / m_i) times
+    the particle's virial shares. The mean over axis 1 is its mechanical pressure (the Laplace
+    drop's core); the zz column alone is the normal stress on horizontal planes (the column)."""
+    e = sim.engine
+    shares = e.pressure_virial_per_particle() + e.pair_virial_per_particle()
+    return (sim.fluid.density / sim.fluid.mass)[:, None] * shares
 
 
 def pressure(sim, volume=None):

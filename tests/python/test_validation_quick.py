@@ -186,15 +186,13 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
 
 
 def _pairing_drop(neighbors, dump_directory=""):
-    """A drop that pairs: c0 = 20 m/s with the h = 3.42 dx water-pmma calibration at 0.5 mm
-    (s_ff 8.269e-6 N, s_sf/s_ff 0.783), its own physics so that the test does not follow the
-    shipped calibration: with a shorter kernel the same stiff drop boils instead (the agitation
-    watch's test below)."""
+    """A drop that pairs: c0 = 20 m/s with the h = 3.42 dx calibration at 0.5 mm
+    (water-pmma-h3.42), not the default one: with its shorter kernel the same stiff drop boils
+    instead (the agitation watch's test below)."""
     from fracsph import Physics
     from fracsph.validation import drops
 
-    physics = Physics(dx=5e-4, h_over_dx=3.42, rho0=930.0, rho_wall=1000.0, c0=20.0, mu=1e-3,
-                      pair_force="literal_core", s_ff=8.269e-6, s_sf=6.477e-6)
+    physics = Physics(**{**fracsph.calibrated("water-pmma-h3.42", dx=5e-4), "c0": 20.0})
     return drops.free_drop(physics, 2.5e-3, dump_directory=dump_directory, neighbors=neighbors)[0]
 
 

@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from .. import Domain, Neighbors, Output, Physics, Simulation
+from .. import Domain, Neighbors, Output, Physics, Simulation, analysis
 from . import report
 
 H = 4.0e-3
@@ -99,7 +99,6 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     wall and the surface; the reference is the column's weight per area. The row also gives the
     normal stress on horizontal planes (the virial's zz part alone): in a liquid at rest it rises
     with depth as the pressure does; where it does not, the column holds a deviatoric stress."""
-    from .. import analysis
     from ..calibration import calibrated
 
     dx = H / n_layers
@@ -140,11 +139,8 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
         if k >= checks // 2:   # time average over the second half
             order = np.argsort(sim.fluid.id)
             if mechanical:
-                e = sim.engine
-                virial = e.pressure_virial_per_particle() + e.pair_virial_per_particle()   # (n, 3)
-                density_over_mass = sim.fluid.density / sim.fluid.mass
-                p = (density_over_mass / 3 * virial.sum(axis=1))[order]
-                p_zz = (density_over_mass * virial[:, 2])[order]
+                stress = analysis.local_stress(sim)[order]
+                p, p_zz = stress.mean(axis=1), stress[:, 2]
                 pzz_sum = p_zz if pzz_sum is None else pzz_sum + p_zz
             else:
                 p = sim.fluid.pressure[order]

@@ -89,10 +89,8 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
             rr = np.sqrt(((pos - c) ** 2).sum(axis=1))
             r_drop = np.percentile(rr, 99)
             core = rr < 0.5 * r_drop
-            e = sim.engine
-            w = (e.pressure_virial_per_particle() + e.pair_virial_per_particle()).sum(axis=1)
             rho = sim.fluid.density
-            p_mech = rho / (3 * sim.fluid.mass) * w
+            p_mech = analysis.local_stress(sim).mean(axis=1)
             # Equimolar radius: the sphere holding the drop's mass at its interior density.
             r_equimolar = (3 * float(sim.fluid.mass.sum()) / (4 * np.pi * float(rho[core].mean()))) ** (1 / 3)
             samples.append((float(p_mech[core].mean()), r_equimolar, float(rho[core].mean())))
