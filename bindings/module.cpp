@@ -168,6 +168,20 @@ PYBIND11_MODULE(_fracsph, m) {
         return py::make_tuple(std::move(e), notes);
       }, py::arg("case_json"), py::arg("restart"), py::arg("comm") = py::none(),
       "(Engine, notes): continue case_json from 'latest' or a checkpoint file (io/checkpoint.hpp)");
+  m.def("checkpoint_case", [](const std::string& restart, const std::string& directory) {
+        // What a Python-composed run needs before it continues: which file, and the case it was
+        // written with (its physics carries set_viscosity's changes). Read and checksum-verified.
+        std::vector<std::string> notes;
+        std::string path = restart, case_json;
+        {
+          py::gil_scoped_release release;
+          if (restart == "latest") path = find_latest_checkpoint(directory, notes);
+          if (!path.empty()) case_json = read_checkpoint_file(path).case_json;
+        }
+        return py::make_tuple(path, case_json, notes);
+      }, py::arg("restart"), py::arg("directory") = "",
+      "(path, case_json, notes) of 'latest' (the newest usable checkpoint in directory/checkpoints; "
+      "path '' if there is none) or of a checkpoint file");
 
   py::class_<Engine>(m, "Engine")
       .def(py::init([](const std::string& json, py::array_t<double> position, py::array_t<double> velocity,

@@ -279,6 +279,41 @@ class Simulation:
                             allowed="after run()")
         return self._engine.write_checkpoint()
 
+    def resume(self, checkpoint="latest"):
+        """Continues from a restart checkpoint instead of from the composed particles: "latest"
+        (the newest usable one in OUT/checkpoints; needs an Output directory) or a checkpoint
+        file. Call it before the first run, on a simulation composed with the same domain and
+        neighbours (CaseError otherwise); its particles, time, step and physics (with the
+        viscosity set_viscosity left, so a schedule of viscosities continues where it was) are
+        the checkpoint's. Returns the restart notes (which file; newer ones refused and why), or
+        None when "latest" finds no checkpoint, so that a long scene written as
+
+            if sim.resume() is None: <compose from scratch>
+
+        picks up wherever it was killed. Checkpoints are written by sim.checkpoint() or every
+        Output(checkpoint_every_steps=N) steps. Under MPI every rank calls it."""
+        if self._engine is not None:
+            raise CaseError("resume: the simulation has already started", key="resume", value=repr(checkpoint),
+                            allowed="before the first run()")
+        directory = self.output.get("directory") if self.output else None
+        if checkpoint == "latest" and not directory:
+            raise CaseError("resume('latest') needs an Output directory to look for checkpoints in",
+                            key="output.directory", value="", allowed="a folder")
+        path, saved, notes = _fracsph.checkpoint_case(str(checkpoint), directory or "")
+        if not path:
+            return None
+        # The run continues only if it is this run: every physics key but the viscosity (which a
+        # schedule changes with set_viscosity) must be the composed one.
+        then, now = json.loads(saved)["physics"], self.case()["physics"]
+        for key in sorted(set(then) | set(now)):
+            if key != "mu" and then.get(key) != now.get(key):
+                raise CaseError(f"resume: checkpoint {path} was written with physics.{key} = {then.get(key)!r}, "
+                                f"this simulation has {now.get(key)!r}: a resume continues the same run",
+                                key=f"physics.{key}", value=repr(now.get(key)), allowed=repr(then.get(key)))
+        self.physics = Physics(**then)
+        self._engine, more = _fracsph.restart_engine(json.dumps(self.case()), path, comm=self.comm)
+        return list(notes) + list(more)
+
     def relax(self, *, steps, every=10):
         """Settles a scene: runs `steps` steps and removes all fluid velocity every `every` steps
         (kinetic-energy damping; time advances). Use it to let a lattice start find its

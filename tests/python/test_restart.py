@@ -127,3 +127,63 @@ def test_a_bad_walltime_is_refused_before_anything_is_written(tmp_path):
         r = subprocess.run(cmd, capture_output=True, text=True, env=ENV)
         assert r.returncode == 2 and "--walltime must be > 0 s" in r.stderr
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def _drop_on_wall(out_dir, s_ff=None):
+    """A 5-spacing hemisphere on a plate with the shipped 0.5 mm calibration, checkpointing every
+    20 steps and keeping every checkpoint."""
+    dx = 5e-4
+    kw = dict(fracsph.calibrated("water-pmma", dx=dx), body_force=(0.0, 0.0, -9.81))
+    if s_ff is not None:
+        kw["s_ff"] = s_ff
+    half, r = 12 * dx, 5 * dx
+    sim = fracsph.Simulation(physics=fracsph.Physics(**kw),
+                             domain=fracsph.Domain(lower=(-half, -half, -4 * dx), upper=(half, half, 3 * r)),
+                             output=fracsph.Output(directory=str(out_dir), quiet=True, checkpoint_every_steps=20,
+                                                   checkpoint_keep=1000))
+    return sim, r, dx
+
+
+def _compose(sim, r, dx):
+    g = (np.arange(-r, r + 1e-12, dx) + 0.5 * dx)[:-1]
+    pts = np.array([(x, y, z) for x in g for y in g for z in g if z > 0 and x * x + y * y + z * z < r * r])
+    sim.add_fluid_points(pts)
+    sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+
+
+SCHEDULE = dict(ring_time=4e-3, damp_time=6e-3, stages=3)
+
+
+def test_python_resume_continues_a_viscosity_schedule_bitwise(tmp_path):
+    """Simulation.resume + wetting.settle(start_time=0): a drop whose settling schedule is cut
+    in its damping stages continues from its checkpoint, at that stage's viscosity, to the state
+    the uninterrupted run reaches, bitwise; without a checkpoint resume() says None, and a
+    checkpoint of other physics is refused."""
+    from fracsph.validation import wetting
+
+    whole, r, dx = _drop_on_wall(tmp_path / "whole")
+    assert whole.resume() is None                   # nothing to continue yet
+    _compose(whole, r, dx)
+    wetting.settle(whole, start_time=0.0, **SCHEDULE)
+    end = whole.engine.step_count
+    ref = whole.gathered("position", "velocity")
+    cps = sorted((tmp_path / "whole" / "checkpoints").glob("checkpoint_*.h5"))
+    # 3/4 of the way is in the second of the three damping stages (ringing ends at 40 %): a
+    # viscosity that is neither the ringing nor the final one.
+    cut = cps[len(cps) * 3 // 4]
+    (tmp_path / "cut" / "checkpoints").mkdir(parents=True)
+    os.link(cut, tmp_path / "cut" / "checkpoints" / cut.name)
+    part, _, _ = _drop_on_wall(tmp_path / "cut")
+    notes = part.resume()
+    assert any(cut.name in n for n in notes), notes
+    mu_at_cut = float(part.physics.get("mu"))
+    assert wetting.MU_RING < mu_at_cut < wetting.MU_STATICS, mu_at_cut
+    wetting.settle(part, start_time=0.0, **SCHEDULE)
+    assert part.engine.step_count == end
+    assert float(part.physics.get("mu")) == wetting.MU_STATICS
+    now = part.gathered("position", "velocity")
+    assert np.array_equal(now["position"], ref["position"]) and np.array_equal(now["velocity"], ref["velocity"])
+
+    other, _, _ = _drop_on_wall(tmp_path / "cut", s_ff=1.01 * fracsph.calibrated("water-pmma", dx=dx)["s_ff"])
+    with pytest.raises(fracsph.CaseError, match="physics.s_ff"):
+        other.resume()

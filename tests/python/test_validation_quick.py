@@ -1,5 +1,6 @@
 """The coarsest resolution of each validation case, through the same code as the full study."""
 import json
+import os
 
 import pytest
 
@@ -299,10 +300,11 @@ def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path, monkeypatc
     the bookkeeping, not the physics.)"""
     from fracsph.validation import sessile
 
-    calls = []
+    calls, dirs = [], {}
 
-    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table):
+    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table, work_dir):
         calls.append(volume_ml)
+        dirs.setdefault(volume_ml, set()).add(work_dir)
         if len(calls) == 2 and not getattr(fake, "resumed", False):
             raise KeyboardInterrupt              # the session ends during the second drop
         e = sessile.calibration_entry(sessile.CALIBRATION, dx=dx)
@@ -323,6 +325,9 @@ def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path, monkeypatc
     calls.clear()
     rep = sessile.sessile(str(tmp_path), plot=False, volumes=vols, resolutions=(5e-4,))
     assert calls == [0.01, 0.02] and [r["volume_ml"] for r in rep["runs"]] == list(vols)
+    # Each drop checkpoints into its own folder, and the drop cut short continues in the same one.
+    assert all(len(d) == 1 for d in dirs.values()) and len({next(iter(d)) for d in dirs.values()}) == len(vols)
+    assert all(os.path.dirname(next(iter(d))) == str(tmp_path / "drops") for d in dirs.values())
     assert not (tmp_path / "sessile.partial.json").exists()
     # A drop kept from another calibration (another s_sf) is run again.
     kept[0]["s_sf"] *= 1.1

@@ -21,7 +21,9 @@ lambda_c = sqrt(sigma / (rho g)).
 from __future__ import annotations
 
 import csv
+import hashlib
 import os
+import shutil
 import time
 
 import numpy as np
@@ -40,6 +42,9 @@ BAR = 0.05
 G = 9.81
 RHO_TABLE, SIGMA_TABLE = 930.0, 0.07     # the reference table's liquid (sessile_drop_heights.csv)
 QUICK_RING, QUICK_DAMP = 0.05, 0.03     # the CI run: the schedule's shape, not a settled drop
+CHECKPOINT_EVERY = 500                  # steps between a drop's checkpoints (run_drop's work_dir)
+PROGRESS_INTERVAL_S = 300.0             # wall seconds between a checkpointed drop's progress lines
+
 
 
 def reference_table(path=None):
@@ -180,7 +185,7 @@ def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
 
 def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
              name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING, start_shape="young-laplace",
-             physics_kw=None, theta_reference=None):
+             physics_kw=None, theta_reference=None, work_dir=None, checkpoint_every=None):
     """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
     `physics_kw` (Physics keywords, with s_ff and s_sf) and `theta_reference` [deg] replace the
     stored calibration and its angle (the calibration's own sessile measurement uses them).
@@ -193,7 +198,14 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     at 0.25 mm (h = 2.4 dx): from the cap (3.64 mm high) it ended at 2.94 mm, from the
     Young-Laplace drop (2.74 mm, the reference) at 2.87 mm; at 0.5 mm (shipped model) the two
     starts end within 1 % from 0.05 mL up. Whether an end state depends on the start is checked
-    by starting at other angles (start_theta)."""
+    by starting at other angles (start_theta).
+
+    `work_dir`: a folder for this drop's frames (fracsph.xdmf for ParaView, one frame per stage of
+    the schedule) and its restart checkpoints, one every `checkpoint_every` steps (default
+    CHECKPOINT_EVERY). A drop killed part-way continues from its newest checkpoint when it is run
+    again with the same work_dir: a 2 mL puddle at 0.25 mm takes hours. A checkpoint written
+    with other physics is refused (Simulation.resume). The settling schedule continues where it
+    was; a drop cut in its measurement (the last `free_steps`) measures them again from there."""
     if start_shape not in ("young-laplace", "cap"):
         raise CaseError(f"sessile: start_shape = {start_shape!r}", key="start_shape", value=repr(start_shape),
                         allowed="young-laplace, cap")
@@ -224,11 +236,21 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         h = float(kw.get("h_over_dx", 3.42)) * dx
         half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
         top = h0 + 6 * h
+        if work_dir is None:
+            output = Output(quiet=True)
+        else:
+            output = Output(directory=str(work_dir), checkpoint_every_steps=int(checkpoint_every or CHECKPOINT_EVERY),
+                            progress_interval_s=PROGRESS_INTERVAL_S)
         sim = Simulation(physics=physics, domain=Domain(lower=(-half, -half, -4 * dx), upper=(half, half, top)),
-                         output=Output(quiet=True))
-        sim.add_fluid_points(pts)
-        sim.add_wall_plate(axis="z", at=0.0, facing=+1)
-        wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring)
+                         output=output)
+        resumed = sim.resume() if work_dir is not None else None
+        if resumed is None:
+            sim.add_fluid_points(pts)
+            sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+        else:
+            sim.rank == 0 and print(f"fracsph validate sessile: {volume_ml:g} mL at dx = {dx * 1e3:g} mm: "
+                                    f"{'; '.join(resumed)}: step {sim.step}, t = {sim.time:.4f} s", flush=True)
+        wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring, start_time=0.0)
         heights = []
         chunk = max(1, free_steps // 10)
         for _ in range(10):
@@ -266,11 +288,20 @@ def _resume_key(row):
     return tuple(row.get(k) for k in _RESUME_FIELDS)
 
 
+def drop_dir(out_dir, key):
+    """DIR/drops/<volume>ml-<dx>mm-<hash of the resume key>: one drop's frames and checkpoints.
+    The hash keeps a drop of another calibration or schedule from continuing this one's."""
+    digest = hashlib.sha1(repr(key).encode()).hexdigest()[:10]
+    volume_ml, dx = key[0], key[1]
+    return os.path.join(out_dir, "drops", f"{volume_ml:g}ml-{dx * 1e3:g}mm-{digest}")
+
+
 def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS):
     """Every drop of `volumes` [mL] at every spacing of `resolutions` [m]. The finished drops are
     kept in DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a
     later run in the same DIR runs only the drops not done with the same calibration and
-    schedule."""
+    schedule. A drop in progress writes a checkpoint every CHECKPOINT_EVERY steps into
+    drop_dir(DIR, key) and continues from it (the frames stay there, for ParaView)."""
     if quick:
         volumes, resolutions = (0.05,), (5e-4,)
     table = reference_table()
@@ -283,8 +314,11 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
             key = _resume_key(_schedule(v, dx, kw, theta, "young-laplace", ring, damp, free))
             if kept.get(key) is not None:
                 continue
-            r = run_drop(v, dx, ring_time=ring, damp_time=damp, free_steps=free, table=table)
+            work = None if quick else drop_dir(out_dir, key)
+            r = run_drop(v, dx, ring_time=ring, damp_time=damp, free_steps=free, table=table, work_dir=work)
             kept.add(r)
+            if work is not None and r["status"] == "ran":      # its row is kept: the restart files are not needed
+                shutil.rmtree(os.path.join(work, "checkpoints"), ignore_errors=True)
             report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
                 f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
                 f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "

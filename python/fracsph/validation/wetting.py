@@ -37,7 +37,8 @@ QUICK_RING, QUICK_DAMP = 0.05, 0.03     # CI runs: the schedule's shape, not a s
 THETA_TARGET = 65.0
 
 
-def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_final=MU_STATICS, stages=10):
+def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_final=MU_STATICS, stages=10,
+           start_time=None):
     """Brings a wetting drop to its most stable state: `ring_time` [s] at the low viscosity
     `mu_ring` (water's), then `damp_time` [s] in which mu rises geometrically to `mu_final` in
     `stages` steps, where it stays for the measurement.
@@ -49,20 +50,25 @@ def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_fi
     1e-3 Pa s, the two starts end within 0.6 % of each other (2.67 and 2.69 mm after 0.8 s):
     the oscillation shakes the contact line loose, as a vibrated plate does for a real drop
     (the "most stable" angle of vibrated-drop experiments), and the slow rise of mu then lets
-    the ringing die without freezing it at a swing. Returns the simulation."""
+    the ringing die without freezing it at a swing.
+
+    The schedule counts from `start_time` [s] (default: the simulation's time now). A simulation
+    resumed from a checkpoint part-way (Simulation.resume) and given the schedule's original
+    start skips the stages already run and continues the one it was in, at its viscosity.
+    Returns the simulation."""
     if not (ring_time >= 0 and damp_time >= 0 and mu_ring > 0 and mu_final > 0 and stages >= 1):
         raise CaseError(f"settle: ring_time = {ring_time!r} s, damp_time = {damp_time!r} s, mu_ring = {mu_ring!r}, "
                         f"mu_final = {mu_final!r} Pa s, stages = {stages!r}", key="settle", value="see message",
                         allowed="times >= 0, viscosities > 0, stages >= 1")
-    sim.set_viscosity(mu_ring)
-    t = sim.engine.time
-    if ring_time > 0:
-        sim.run(t_end=t + ring_time)
-    t = sim.engine.time
-    for k in range(1, stages + 1):
-        sim.set_viscosity(mu_final if k == stages else mu_ring * (mu_final / mu_ring) ** (k / stages))
-        if damp_time > 0:
-            sim.run(t_end=t + damp_time * k / stages)
+    t = sim.engine.time if start_time is None else float(start_time)
+    stage_ends = [t + ring_time] + [t + ring_time + damp_time * k / stages for k in range(1, stages + 1)]
+    stage_mus = [mu_ring] + [mu_final if k == stages else mu_ring * (mu_final / mu_ring) ** (k / stages)
+                             for k in range(1, stages + 1)]
+    for t_end, mu in zip(stage_ends, stage_mus):
+        if sim.engine.time < t_end * (1 - 1e-14):     # stages a resumed run has done are skipped
+            sim.set_viscosity(mu)
+            sim.run(t_end=t_end)
+    sim.set_viscosity(mu_final)      # also where damp_time = 0 ran no stage
     return sim
 
 
