@@ -397,3 +397,29 @@ def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatc
     assert calls == [("high-res", 12), ("high-res", 16), ("high-res", 20), ("water-pmma 0.5 mm", 8),
                      ("water-pmma 0.5 mm", 12), ("water-pmma 0.5 mm", 16), ("water-pmma 0.5 mm", 20)]
     assert len(rep["runs"]) == 12 and not (tmp_path / "laplace.partial.json").exists()
+
+
+def test_sessile_size_dependence_fit_recovers_a_line_tension():
+    """angle_against_size fits the modified Young equation cos theta = cos theta_inf - tau/(sigma r)
+    over the drops of one spacing. Stand-in rows whose angles obey it exactly (solved with the
+    Young-Laplace base radius at each angle) give back theta_inf and tau; a drop lower than
+    three spacings is left out of the fit."""
+    import numpy as np
+    from fracsph.validation import sessile
+
+    dx, theta_inf, tau = 2.5e-4, 65.0, -1.4e-5
+    rows = []
+    for v in (0.005, 0.01, 0.05, 0.2, 0.5):
+        th = theta_inf
+        for _ in range(6):      # theta depends on the base radius, which depends on theta
+            base = sessile.young_laplace_drop(v * 1e-6, th)[1]
+            th = float(np.degrees(np.arccos(np.cos(np.radians(theta_inf)) - tau / (sessile.SIGMA_TABLE * base))))
+        height = sessile.young_laplace_drop(v * 1e-6, th)[0]
+        rows.append({"dx": dx, "volume_ml": v, "status": "ran", "theta_apparent_deg": th, "height_m": height})
+    rows.append({"dx": dx, "volume_ml": 0.001, "status": "ran", "theta_apparent_deg": 20.0, "height_m": 2 * dx})
+    rows.append({"dx": 5e-4, "volume_ml": 0.1, "status": "ran", "theta_apparent_deg": 40.0, "height_m": 2e-3})
+    fit = sessile.angle_against_size(rows, dx)
+    assert [d["volume_ml"] for d in fit["drops"]] == [0.005, 0.01, 0.05, 0.2, 0.5]
+    assert fit["theta_inf_deg"] == pytest.approx(theta_inf, abs=0.05)
+    assert fit["line_tension_n"] == pytest.approx(tau, rel=0.02)
+    assert sessile.angle_against_size(rows[:2], dx)["line_tension_n"] is None

@@ -342,7 +342,8 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
            "setup": {"volumes_ml": volumes, "resolutions_m": resolutions, "ring_time_s": wetting.RING_TIME,
                      "damp_time_s": wetting.DAMP_TIME, "mu_ring_pa_s": wetting.MU_RING, "mu_pa_s": wetting.MU_STATICS,
                      "free_steps": FREE_STEPS, "gravity_m_s2": G},
-           "runs": runs, "quick": quick, "pass": passed}
+           "runs": runs, "size_dependence": {f"{dx:g}": angle_against_size(runs, dx) for dx in resolutions},
+           "quick": quick, "pass": passed}
 
     def figure(path):
         import matplotlib.pyplot as plt
@@ -373,6 +374,38 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
     report.write(out_dir, "sessile", rep, figure if plot else None)
     print(f"pass = {rep['pass']}")
     return rep
+
+
+def angle_against_size(runs, dx, min_height_dx=3.0):
+    """How the angle a drop stands at depends on its size at spacing `dx` [m]: for each drop of
+    `runs` at that dx that ran and is at least `min_height_dx` spacings high (lower drops are
+    films a few particles thick, with no angle to speak of), the base radius of the Young-Laplace
+    drop at its apparent angle; and the least-squares fit of the modified Young equation
+    cos theta(r) = cos theta_inf - tau / (sigma r) (a line tension tau [N]) over them.
+
+    This model's contact line acts as a negative line tension: at 0.25 mm with the shipped h =
+    2.4 dx calibration the Fig. 2 drops of 0.005-0.5 mL fit theta_inf = 64.9 deg and tau =
+    -1.4e-5 N, so the 0.005 mL drop (1.8 mm base radius, 7 spacings; 3.7 spacings high) stands
+    7 deg below a wide one, and its apex 7 % below the reference. Returns {theta_inf_deg, line_tension_n, drops:
+    [{volume_ml, base_radius_m, base_radius_dx, height_dx, theta_apparent_deg}]}; the fit needs
+    three drops (else theta_inf_deg and line_tension_n are None)."""
+    drops = []
+    for r in runs:
+        if r["dx"] != dx or r.get("status") != "ran" or r.get("theta_apparent_deg") is None:
+            continue
+        if r["height_m"] < min_height_dx * dx:
+            continue
+        base = young_laplace_drop(r["volume_ml"] * 1e-6, r["theta_apparent_deg"])[1]
+        drops.append({"volume_ml": r["volume_ml"], "base_radius_m": base, "base_radius_dx": base / dx,
+                      "height_dx": r["height_m"] / dx, "theta_apparent_deg": r["theta_apparent_deg"]})
+    fit = {"theta_inf_deg": None, "line_tension_n": None}
+    if len(drops) >= 3:
+        inv_r = np.array([1.0 / d["base_radius_m"] for d in drops])
+        cos_t = np.cos(np.radians([d["theta_apparent_deg"] for d in drops]))
+        slope, cos_inf = np.polyfit(inv_r, cos_t, 1)
+        fit = {"theta_inf_deg": float(np.degrees(np.arccos(np.clip(cos_inf, -1, 1)))),
+               "line_tension_n": float(-slope * SIGMA_TABLE)}
+    return {**fit, "min_height_dx": min_height_dx, "sigma_n_m": SIGMA_TABLE, "drops": drops}
 
 
 def merge(out_dir, paths, plot=True):
