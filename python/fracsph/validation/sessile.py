@@ -45,8 +45,6 @@ QUICK_RING, QUICK_DAMP = 0.05, 0.03     # the CI run: the schedule's shape, not 
 CHECKPOINT_EVERY = 500                  # steps between a drop's checkpoints (run_drop's work_dir)
 PROGRESS_INTERVAL_S = 300.0             # wall seconds between a checkpointed drop's progress lines
 
-
-
 def reference_table(path=None):
     """Rows of the reference CSV as dicts of floats."""
     if path is None:
@@ -244,6 +242,7 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         sim = Simulation(physics=physics, domain=Domain(lower=(-half, -half, -4 * dx), upper=(half, half, top)),
                          output=output)
         resumed = sim.resume() if work_dir is not None else None
+        row["resumed_at_step"] = sim.step       # wall_s counts from there
         if resumed is None:
             sim.add_fluid_points(pts)
             sim.add_wall_plate(axis="z", at=0.0, facing=+1)
@@ -269,6 +268,9 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=0, error_rel=None)
     row["wall_s"] = time.perf_counter() - t0
+    if row.get("resumed_at_step") and row.get("steps"):
+        # This run did steps - resumed_at_step of them; the whole drop at the same rate:
+        row["wall_s_total_estimate"] = row["wall_s"] * row["steps"] / (row["steps"] - row["resumed_at_step"])
     return row
 
 
@@ -360,7 +362,7 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
                        label=f"Young-Laplace at {theta:.1f} deg (calibrated at {dx * 1e3:g} mm)")
             a.axhline(2 * lam * np.sin(np.radians(theta) / 2) * 1e3, color=line.get_color(), ls=":", lw=0.8,
                       label="puddle limit 2 lambda_c sin(theta/2)")
-            b.loglog([r["wall_s"] for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o", label=f"dx = {dx * 1e3:g} mm")
+            b.loglog([r.get("wall_s_total_estimate", r["wall_s"]) for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o", label=f"dx = {dx * 1e3:g} mm")
         a.set_xlabel("drop volume [mL]")
         a.set_ylabel("apex height [mm]")
         a.set_title("sessile drops (paper Fig. 2)")
