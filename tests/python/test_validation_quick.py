@@ -49,6 +49,10 @@ def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
     assert r["slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
     assert r["normal_stress_slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
     assert r["error_rel"] < 0.06
+    # The measured half is fitted in blocks too; their mean is the whole half's fit.
+    blocks = r["bottom_pressure_block_errors_rel"]
+    assert len(blocks) == hydrostatic.BLOCKS and r["bottom_pressure_std_error_rel"] > 0
+    assert sum(blocks) / len(blocks) == pytest.approx(r["bottom_pressure_pa"] / r["reference_pa"] - 1, abs=0.01)
 
 
 def test_unknown_validation_case_suggests():

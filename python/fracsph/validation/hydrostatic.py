@@ -14,6 +14,9 @@ density (the inverse Tait EOS), so it starts near equilibrium. After 1e4 steps w
   position reached is max_depth_below_surface_dx. The bounce-back (physics.md s4) holds particles
   at phi_s = 0.5, which for a flat wall is the nominal surface.
 - the minimum pair distance in dx at the end.
+- how much the bottom pressure moves within the measured half: the same fit on each of BLOCKS
+  stretches of it (bottom_pressure_block_errors_rel, and the standard error of their mean,
+  bottom_pressure_std_error_rel). A column that rings or slowly rearranges shows it here.
 
 error_l2 is the RMS deviation of the time-averaged bulk pressure from rho0 g (H - z), relative to
 rho0 g H. `bars_met` says which of validation.md's three bars the column without cohesion meets
@@ -24,8 +27,9 @@ The case needs pressure_floor = 0: without a floor the kernel-deficient free sur
 a spurious tension. With the floor, the top kernel layer (about h deep) is pressureless, and
 nothing keeps two of its particles apart: without cohesion that layer can pair (measured: 0.10 dx
 at 40 layers). The full study therefore also runs the column with the paper's whole model, the
-calibrated water-pmma cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers, 16 lattice
-spacings wide), where the
+calibrated cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers, 16 lattice spacings
+wide; judged with water-pmma-h3.42, the calibration for scenes at rest, and run with the default
+water-pmma beside it, COHESIVE_CALIBRATIONS), where the
 surface is held by the pair force. Its pressure is the mechanical one (virial shares of the SPH
 pressure and pair forces between fluid particles), fitted more than 2h (the pair-force range) from
 wall and surface; its near-wall value leaves out the fluid-wall forces and is not a pressure.
@@ -57,6 +61,12 @@ COHESIVE_LAYERS = 40     # dx = 0.1 mm: the resolution of a shipped calibration
 # 2000 steps 1.00 and 1.00), though over steps 1e4-2e4 the two drift apart again (0.70 and 0.93):
 # the arrangement slowly orders (README, calibrations).
 COHESIVE_WIDTH_CELLS = 16
+# The calibrated columns: the first is judged, the others reported. water-pmma-h3.42 is the
+# calibration for long scenes at rest (README): 1.7 % over 1e4 steps. The default water-pmma
+# (h = 2.4 dx) rings in the column's quarter-wave acoustic mode about 2.5 times more and its
+# arrangement slowly orders: its bottom pressure was 6.9 % high over steps 5000-1e4.
+COHESIVE_CALIBRATIONS = ("water-pmma-h3.42", "water-pmma")
+BLOCKS = 5     # the measured half is also fitted in this many blocks: the bottom pressure's spread
 
 
 def hydrostatic_lattice(n_layers, dx, width_cells, c0):
@@ -130,7 +140,9 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
     and the minimum pair distance at the end."""
     t0 = time.perf_counter()
     inside, depth = 0, 0.0
-    p_sum, pzz_sum, z_sum, samples = None, None, None, 0
+    pzz_sum = None
+    block_p, block_z, block_n = [], [], []   # sums over each of the BLOCKS stretches of the second half
+    current_block = None
     for k in range(checks):
         sim.run(steps=steps // checks)
         pos = sim.fluid.position
@@ -145,12 +157,19 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
             else:
                 p = sim.fluid.pressure[order]
             z = pos[order, 2]
-            p_sum = p if p_sum is None else p_sum + p
-            z_sum = z if z_sum is None else z_sum + z
-            samples += 1
+            block = (k - checks // 2) * BLOCKS // (checks - checks // 2)    # non-decreasing in k
+            if block != current_block:
+                current_block = block
+                block_p.append(np.zeros_like(p))
+                block_z.append(np.zeros_like(z))
+                block_n.append(0)
+            block_p[-1] += p
+            block_z[-1] += z
+            block_n[-1] += 1
     wall = time.perf_counter() - t0
     min_pair = _min_pair_distance(sim.fluid.position, width) / dx
-    p_mean, z_mean = p_sum / samples, z_sum / samples
+    samples = sum(block_n)
+    p_mean, z_mean = sum(block_p) / samples, sum(block_z) / samples
     # The SPH pressure is consistent only where the kernel support is complete: fit the bulk and
     # extrapolate to the wall surface.
     top = float(z_mean.max())
@@ -160,6 +179,13 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
     p_ref = weight_per_area
     surface = p_ref / rho_g                     # where the hydrostatic line reaches zero
     profile_err = (p_mean[sel] - rho_g * (surface - z_mean[sel])) / p_ref
+    # The same fit on each block's average: how much the bottom pressure moves between stretches
+    # of the run (a ringing column, a slowly changing arrangement), against p_ref.
+    block_err = []
+    for bp, bz, bn in zip(block_p, block_z, block_n):
+        bzm = bz / bn
+        bsel = (bzm > fit_margin) & (bzm < float(bzm.max()) - fit_margin)
+        block_err.append(float((np.polyfit(bzm[bsel], bp[bsel] / bn, 1)[1] - p_ref) / p_ref))
     e = sim.engine
     if pzz_sum is not None:
         # The normal stress on horizontal planes, -sigma_zz: the weight above balances it in any
@@ -175,6 +201,9 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
         "steps": e.step_count, "wall_s": wall, "simulated_s": e.time,
         "bottom_pressure_pa": float(intercept), "reference_pa": p_ref,
         "error_rel": float(abs(intercept - p_ref) / p_ref), "error_linf": float(abs(intercept - p_ref) / p_ref),
+        "bottom_pressure_block_errors_rel": block_err,
+        "bottom_pressure_std_error_rel": float(np.std(block_err, ddof=1) / np.sqrt(len(block_err)))
+        if len(block_err) > 1 else None,
         "error_l2": float(np.sqrt(np.mean(profile_err ** 2))),
         "slope_over_rho_g": float(-slope / rho_g),
         "near_wall_pressure_deviation_rel": float(np.mean(p_mean[near_wall] - rho_g * (surface - z_mean[near_wall])) / p_ref),
@@ -214,16 +243,22 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
                 "min_pair_distance": all(r["min_pair_distance_dx"] >= 0.5 for r in rows)}
 
     bars = bars_of(runs, finest)
-    cohesive = None
-    if not quick:
-        cohesive = run_cohesive(COHESIVE_LAYERS)
-        print(f"fracsph validate hydrostatic: calibrated model, {COHESIVE_LAYERS} layers, {cohesive['steps']} steps, "
-              f"{cohesive['wall_s']:.1f} s, bottom pressure error {cohesive['error_rel']:.4f}, inside wall "
-              f"{cohesive['particles_inside_wall']}, min pair {cohesive['min_pair_distance_dx']:.3f} dx", flush=True)
-    cohesive_bars = bars_of([cohesive], cohesive) if cohesive else None
+    cohesive_runs = []
+    for name in ([] if quick else COHESIVE_CALIBRATIONS):
+        c = run_cohesive(COHESIVE_LAYERS, calibration=name)
+        c["bars_met"] = bars_of([c], c)
+        c["judged"] = name == COHESIVE_CALIBRATIONS[0]
+        cohesive_runs.append(c)
+        print(f"fracsph validate hydrostatic: calibrated model {name}, {COHESIVE_LAYERS} layers, {c['steps']} steps, "
+              f"{c['wall_s']:.1f} s, bottom pressure error {c['error_rel']:.4f}, pressure slope "
+              f"{c['slope_over_rho_g']:.3f} rho g, normal stress slope {c['normal_stress_slope_over_rho_g']:.3f} rho g, "
+              f"inside wall {c['particles_inside_wall']}, min pair {c['min_pair_distance_dx']:.3f} dx", flush=True)
+    cohesive_bars = cohesive_runs[0]["bars_met"] if cohesive_runs else None
     # The issue's column (no cohesion) must meet the bottom-pressure and inside-wall bars; the
     # minimum pair distance is a bar for the model as users run it (with its calibrated cohesion),
-    # because without cohesion the pressureless top kernel layer is free to pair.
+    # because without cohesion the pressureless top kernel layer is free to pair. The calibrated
+    # column is judged with the calibration the README gives for scenes at rest; the default one
+    # (h = 2.4 dx, for the sessile heights) is run and reported beside it.
     passed = bars["bottom_pressure"] and bars["no_particle_inside_wall"] and (
         cohesive_bars is not None and all(cohesive_bars.values()))
     rep = {"case": "hydrostatic",
@@ -233,7 +268,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
            "bars": {"bottom_pressure_rel": BAR, "particles_inside_wall": 0,
                     "inside_means_deeper_than_dx": INSIDE_TOL_DX, "min_pair_distance_dx": 0.5},
            "bars_met": bars, "runs": runs, "observed_order": report.observed_order(runs, "error_rel"), "quick": quick,
-           "calibrated_model_run": cohesive, "calibrated_model_bars_met": cohesive_bars,
+           "calibrated_model_runs": cohesive_runs, "calibrated_model_bars_met": cohesive_bars,
            "pass": bool(passed)}
 
     def figure(path):
