@@ -38,20 +38,22 @@ def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
     """The full model (the shipped calibration at dx = 0.25 mm, 16 layers, 16 spacings wide):
     pairs stay apart, and the column is a liquid at rest: its pressure (the virial's trace) and its
     normal stress on horizontal planes (the zz part, which the weight balances in any material at
-    rest) both rise with depth at rho g. Measured over 2000 steps: 1.00 and 1.00 rho g, bottom
-    pressure within 2.3 %. 8 spacings wide the same column held a deviatoric stress: 0.65 and 1.11
+    rest) both rise with depth at rho g. Measured over 2000 steps after 1000 of kinetic damping:
+    1.02 and 1.01 rho g, bottom pressure within 0.9 %. 8 spacings wide the same column held a deviatoric stress: 0.65 and 1.11
     over 6000 steps (at 0.1 mm, 1.61 and 0.82)."""
     from fracsph.validation import hydrostatic
 
-    r = hydrostatic.run_cohesive(16, steps=2000)
+    r = hydrostatic.run_cohesive(16, steps=2000, relax_steps=1000)
     assert r["particles_inside_wall"] == 0
     assert r["min_pair_distance_dx"] >= 0.5
     assert r["slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
     assert r["normal_stress_slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
-    assert r["error_rel"] < 0.06
+    # Let settle first (1000 steps of kinetic damping): 0.9 % off, its blocks' standard error
+    # 0.5 %; without, 2.3 % and 1.6 % (the acoustic mode rings through the measurement).
+    assert r["error_rel"] < 0.03
     # The measured half is fitted in blocks too; their mean is the whole half's fit.
     blocks = r["bottom_pressure_block_errors_rel"]
-    assert len(blocks) == hydrostatic.BLOCKS and r["bottom_pressure_std_error_rel"] > 0
+    assert len(blocks) == hydrostatic.BLOCKS and 0 < r["bottom_pressure_std_error_rel"] < 0.01
     assert sum(blocks) / len(blocks) == pytest.approx(r["bottom_pressure_pa"] / r["reference_pa"] - 1, abs=0.01)
 
 

@@ -28,8 +28,9 @@ a spurious tension. With the floor, the top kernel layer (about h deep) is press
 nothing keeps two of its particles apart: without cohesion that layer can pair (measured: 0.10 dx
 at 40 layers). The full study therefore also runs the column with the paper's whole model, the
 calibrated cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers, 16 lattice spacings
-wide; judged with water-pmma-h3.42, the calibration for scenes at rest, and run with the default
-water-pmma beside it, COHESIVE_CALIBRATIONS), where the
+wide, let settle by COHESIVE_RELAX_STEPS of kinetic damping first; judged with water-pmma-h3.42,
+the calibration for scenes at rest, and run with the default water-pmma beside it,
+COHESIVE_CALIBRATIONS), where the
 surface is held by the pair force. Its pressure is the mechanical one (virial shares of the SPH
 pressure and pair forces between fluid particles), fitted more than 2h (the pair-force range) from
 wall and surface; its near-wall value leaves out the fluid-wall forces and is not a pressure.
@@ -67,6 +68,12 @@ COHESIVE_WIDTH_CELLS = 16
 # arrangement slowly orders: its bottom pressure was 6.9 % high over steps 5000-1e4.
 COHESIVE_CALIBRATIONS = ("water-pmma-h3.42", "water-pmma")
 BLOCKS = 5     # the measured half is also fitted in this many blocks: the bottom pressure's spread
+# "Let it settle" (validation.md): kinetic damping before the measured steps takes out the
+# column's quarter-wave acoustic mode (about 200 steps at 16 layers, 500 at 40), which otherwise
+# rings through the measurement. Measured at 16 layers over 2000 steps, with 1000 relax steps
+# and without: h = 2.4 bottom pressure 0.9 % and 2.3 % off, its 5 block fits' standard error
+# 0.5 % and 1.6 %; h = 3.42 0.4 % and 0.5 %, standard error 0.11 % and 1.1 %. About 4 periods:
+COHESIVE_RELAX_STEPS = 2000
 
 
 def hydrostatic_lattice(n_layers, dx, width_cells, c0):
@@ -101,14 +108,17 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
     return row
 
 
-def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, calibration="water-pmma"):
+def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, calibration="water-pmma",
+                 relax_steps=0):
     """The same column with the paper's full model: the calibrated cohesion and adhesion
     (fracsph.calibrated(calibration, dx=H/n_layers)), no pressure floor, started on a lattice at
     the cohesive equilibrium density. The pressure is the mechanical one (each particle's virial
     share of the SPH pressure and pair forces), fitted more than the pair-force range 2h from the
     wall and the surface; the reference is the column's weight per area. The row also gives the
     normal stress on horizontal planes (the virial's zz part alone): in a liquid at rest it rises
-    with depth as the pressure does; where it does not, the column holds a deviatoric stress."""
+    with depth as the pressure does; where it does not, the column holds a deviatoric stress.
+    `relax_steps` > 0: first that many steps of kinetic damping (Simulation.relax), which take
+    the start's acoustic ringing out before the `steps` measured ones."""
     from ..calibration import calibrated
 
     dx = H / n_layers
@@ -127,9 +137,12 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     rho0 = float(kw["rho0"])
     weight = n_layers * rho0 * dx ** 3 * G / (a * a)       # per area: the column's mass is fixed
     rho_eq = rho0 * dx ** 3 / a ** 3
+    if relax_steps:
+        sim.relax(steps=int(relax_steps))
     row = _measure(sim, dx, w, steps, weight_per_area=weight, rho_g=rho_eq * G,
                    fit_margin=2 * float(kw.get("h_over_dx", 3.42)) * dx, mechanical=True)
-    row.update(n_layers=n_layers, model=f"calibrated {calibration}", equilibrium_density=rho_eq)
+    row.update(n_layers=n_layers, model=f"calibrated {calibration}", equilibrium_density=rho_eq,
+               relax_steps=int(relax_steps))
     return row
 
 
@@ -245,7 +258,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
     bars = bars_of(runs, finest)
     cohesive_runs = []
     for name in ([] if quick else COHESIVE_CALIBRATIONS):
-        c = run_cohesive(COHESIVE_LAYERS, calibration=name)
+        c = run_cohesive(COHESIVE_LAYERS, calibration=name, relax_steps=COHESIVE_RELAX_STEPS)
         c["bars_met"] = bars_of([c], c)
         c["judged"] = name == COHESIVE_CALIBRATIONS[0]
         cohesive_runs.append(c)
@@ -263,6 +276,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
         cohesive_bars is not None and all(cohesive_bars.values()))
     rep = {"case": "hydrostatic",
            "setup": {"H_m": H, "g_m_s2": G, "rho0_kg_m3": RHO, "mu_pa_s": MU, "c0": f"{C0_FACTOR:g} sqrt(g H)",
+                     "calibrated_model_relax_steps": COHESIVE_RELAX_STEPS,
                      "steps": STEPS, "periodic_width_dx": 6, "calibrated_model_periodic_width_cells": COHESIVE_WIDTH_CELLS,
                      "bottom_pressure_fit": "bulk, more than h from the wall and the free surface"},
            "bars": {"bottom_pressure_rel": BAR, "particles_inside_wall": 0,
