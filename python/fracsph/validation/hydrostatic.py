@@ -71,8 +71,10 @@ BLOCKS = 5     # the measured half is also fitted in this many blocks: the botto
 # "Let it settle" (validation.md): kinetic damping before the measured steps takes out the
 # column's quarter-wave acoustic mode (about 200 steps at 16 layers, 500 at 40), which otherwise
 # rings through the measurement. Measured at 16 layers over 2000 steps, with 1000 relax steps
-# and without: h = 2.4 bottom pressure 0.9 % and 2.3 % off, its 5 block fits' standard error
-# 0.5 % and 1.6 %; h = 3.42 0.4 % and 0.5 %, standard error 0.11 % and 1.1 %. About 4 periods:
+# and without, on 1 thread: the standard error of the 5 block fits 0.5 % and 1.6 % (h = 2.4),
+# 0.11 % and 1.1 % (h = 3.42). It does not take out the offset of the arrangement the column
+# settles into: h = 2.4 relaxed read 0.9 % low on 1 thread and 4.7 % high on 2 (unrelaxed 2.3 %
+# low and 3.8 % low). About 4 periods:
 COHESIVE_RELAX_STEPS = 2000
 
 
