@@ -28,7 +28,7 @@ a spurious tension. With the floor, the top kernel layer (about h deep) is press
 nothing keeps two of its particles apart: without cohesion that layer can pair (measured: 0.10 dx
 at 40 layers). The full study therefore also runs the column with the paper's whole model, the
 calibrated cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers, 16 lattice spacings
-wide, let settle by COHESIVE_RELAX_STEPS of kinetic damping first; judged with water-pmma-h3.42,
+wide, COHESIVE_RELAX_STEPS (0) of kinetic damping first; judged with water-pmma-h3.42,
 the calibration for scenes at rest, and run with the default water-pmma beside it,
 COHESIVE_CALIBRATIONS), where the
 surface is held by the pair force. Its pressure is the mechanical one (virial shares of the SPH
@@ -74,8 +74,11 @@ BLOCKS = 5     # the measured half is also fitted in this many blocks: the botto
 # and without, on 1 thread: the standard error of the 5 block fits 0.5 % and 1.6 % (h = 2.4),
 # 0.11 % and 1.1 % (h = 3.42). It does not take out the offset of the arrangement the column
 # settles into: h = 2.4 relaxed read 0.9 % low on 1 thread and 4.7 % high on 2 (unrelaxed 2.3 %
-# low and 3.8 % low). About 4 periods:
-COHESIVE_RELAX_STEPS = 2000
+# low and 3.8 % low). At 40 layers it made the arrangement's offset worse: h = 2.4 after 2000
+# relax steps read 10.7 % low (normal stress 0.6 % low: the quench left a lateral stress of 0.85
+# times the vertical one), against 6.9 % high unrelaxed. So the case lets its columns settle by
+# their own viscosity (0 relax steps); relax_steps stays an option of run_cohesive.
+COHESIVE_RELAX_STEPS = 0
 
 
 def hydrostatic_lattice(n_layers, dx, width_cells, c0):
