@@ -159,8 +159,9 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
     t0 = time.perf_counter()
     inside, depth = 0, 0.0
     pzz_sum = None
-    block_p, block_z, block_n = [], [], []   # sums over each of the BLOCKS stretches of the second half
-    current_block = None
+    n, measured = sim.engine.n_fluid, checks - checks // 2
+    # Sums over each of the BLOCKS stretches of the measured (second) half.
+    block_p, block_z, block_n = np.zeros((BLOCKS, n)), np.zeros((BLOCKS, n)), np.zeros(BLOCKS)
     for k in range(checks):
         sim.run(steps=steps // checks)
         pos = sim.fluid.position
@@ -175,35 +176,23 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
             else:
                 p = sim.fluid.pressure[order]
             z = pos[order, 2]
-            block = (k - checks // 2) * BLOCKS // (checks - checks // 2)    # non-decreasing in k
-            if block != current_block:
-                current_block = block
-                block_p.append(np.zeros_like(p))
-                block_z.append(np.zeros_like(z))
-                block_n.append(0)
-            block_p[-1] += p
-            block_z[-1] += z
-            block_n[-1] += 1
+            b = (k - checks // 2) * BLOCKS // measured
+            block_p[b] += p
+            block_z[b] += z
+            block_n[b] += 1
     wall = time.perf_counter() - t0
     min_pair = _min_pair_distance(sim.fluid.position, width) / dx
-    samples = sum(block_n)
-    p_mean, z_mean = sum(block_p) / samples, sum(block_z) / samples
-    # The SPH pressure is consistent only where the kernel support is complete: fit the bulk and
-    # extrapolate to the wall surface.
-    top = float(z_mean.max())
-    sel = (z_mean > fit_margin) & (z_mean < top - fit_margin)
-    slope, intercept = np.polyfit(z_mean[sel], p_mean[sel], 1)
+    samples = block_n.sum()
+    p_mean, z_mean = block_p.sum(axis=0) / samples, block_z.sum(axis=0) / samples
+    sel, (slope, intercept) = _bulk_line(z_mean, p_mean, fit_margin)
     near_wall = z_mean < fit_margin
     p_ref = weight_per_area
     surface = p_ref / rho_g                     # where the hydrostatic line reaches zero
     profile_err = (p_mean[sel] - rho_g * (surface - z_mean[sel])) / p_ref
     # The same fit on each block's average: how much the bottom pressure moves between stretches
     # of the run (a ringing column, a slowly changing arrangement), against p_ref.
-    block_err = []
-    for bp, bz, bn in zip(block_p, block_z, block_n):
-        bzm = bz / bn
-        bsel = (bzm > fit_margin) & (bzm < float(bzm.max()) - fit_margin)
-        block_err.append(float((np.polyfit(bzm[bsel], bp[bsel] / bn, 1)[1] - p_ref) / p_ref))
+    block_err = [float((_bulk_line(bz / bn, bp / bn, fit_margin)[1][1] - p_ref) / p_ref)
+                 for bp, bz, bn in zip(block_p, block_z, block_n) if bn > 0]
     e = sim.engine
     if pzz_sum is not None:
         # The normal stress on horizontal planes, -sigma_zz: the weight above balances it in any
@@ -228,6 +217,15 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
         "particles_inside_wall": inside, "max_depth_below_surface_dx": depth,
         "bounce_backs": e.bounce_backs, "min_pair_distance_dx": float(min_pair),
     }
+
+
+def _bulk_line(z, p, margin):
+    """Straight-line fit of p against z over the bulk, more than `margin` from the wall (z = 0) and
+    from the top particle: the SPH pressure is consistent only where the kernel support is
+    complete, so the fit is extrapolated to the wall surface. Returns (selection, (slope,
+    intercept))."""
+    sel = (z > margin) & (z < float(z.max()) - margin)
+    return sel, np.polyfit(z[sel], p[sel], 1)
 
 
 def _min_pair_distance(pos, width):
