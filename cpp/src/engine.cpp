@@ -384,6 +384,14 @@ void Engine::rebuild_neighbors() {
   fw_pf_list_.index = std::move(full_pf.index);
   for (auto& j : fw_pf_list_.index) j = static_cast<std::uint32_t>(compact[j]);
 
+  // The pair force's 1/m (PairForceTartakovsky): the stores change only here, with the lists.
+  auto inverse = [](const std::vector<double>& m, std::vector<double>& out) {
+    out.resize(m.size());
+    for (std::size_t k = 0; k < m.size(); ++k) out[k] = 1.0 / m[k];
+  };
+  inverse(fluid_.m, fluid_inv_mass_);
+  inverse(active_.m, active_inv_mass_);
+
   x_at_build_.assign(fluid_.x.begin(), fluid_.x.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
   y_at_build_.assign(fluid_.y.begin(), fluid_.y.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
   z_at_build_.assign(fluid_.z.begin(), fluid_.z.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
@@ -542,7 +550,7 @@ void Engine::compute_forces() {
       pair_pass<3>(ff_pf_list_, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
     }
     if (ph.s_sf > 0.0 && fw_pf_list_.pairs() > 0) {
-      PairForceTartakovsky sf{pf_profile_, ph.s_sf, fluid_.m.data(), active_.m.data()};
+      PairForceTartakovsky sf{pf_profile_, ph.s_sf, fluid_inv_mass_.data(), active_inv_mass_.data()};
       pair_pass<3>(fw_pf_list_, nf, fp, {active_.x.data(), active_.y.data(), active_.z.data()}, range, sf, nf, 0,
                    acc_force_fluid_, acc_force_wall_);
     }
@@ -620,7 +628,7 @@ PressureViscosity<true, false> Engine::pressure_evaluator() const {
 }
 
 PairForceTartakovsky Engine::cohesion_evaluator() const {
-  return {pf_profile_, case_.physics.s_ff, fluid_.m.data(), fluid_.m.data()};
+  return {pf_profile_, case_.physics.s_ff, fluid_inv_mass_.data(), fluid_inv_mass_.data()};
 }
 
 std::array<double, 2> Engine::pair_force_estimates() const {

@@ -50,7 +50,8 @@ TEST_CASE("pair force divides by the receiving mass: exact action-reaction", "[p
     auto prof = PairForceProfile::named(name, 1e-3);
     for (int t = 0; t < 500; ++t) {
       double m[2] = {1e-9 * pos(rng), 5e-9 * pos(rng)};
-      PairForceTartakovsky f{prof, 3e-5, m, m};
+      const double inv_m[2] = {1.0 / m[0], 1.0 / m[1]};
+      PairForceTartakovsky f{prof, 3e-5, inv_m, inv_m};
       const double rx = u(rng) * 9e-4, ry = u(rng) * 9e-4, rz = u(rng) * 9e-4;
       const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
       double ai[3], aj[3];

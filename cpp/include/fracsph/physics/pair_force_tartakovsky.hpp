@@ -17,6 +17,10 @@
 //   cosine           F = s cos(3 pi r / (2h)) for r < h (Tartakovsky & Meakin 2005)
 // The acceleration is the force over the *receiving* particle's mass (the paper prints 1/m_j):
 //   a_i += F_ij / m_i,  a_j -= F_ij / m_j,  so momentum is conserved exactly for any masses.
+//
+// Cost: this pass has range 2h (about 460 neighbours at h = 2.4 dx, 1300 at 3.42) and dominates a
+// cohesive step, so the evaluator divides once per pair (1/r): the lengths a1 h, a2 h enter as
+// their inverses (with_scales()) and the masses as 1/m (the engine's, set at each list rebuild).
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -30,6 +34,16 @@ struct PairForceProfile {
   double a = 0.0, a1 = 1.0, b = 0.0, a2 = 1.0;   // F/s = a w(r/(a1 h)) - b w(r/(a2 h))
   bool cosine = false;
   double h = 0.0;
+  double inv_h1 = 0.0, inv_h2 = 0.0;   // 1 / (a1 h), 1 / (a2 h): set by with_scales()
+
+  /// This profile with its inverse lengths set; named() and from() return it so. Call it again
+  /// after changing h, a1 or a2 by hand.
+  PairForceProfile with_scales() const {
+    PairForceProfile p = *this;
+    p.inv_h1 = 1.0 / (a1 * h);
+    p.inv_h2 = 1.0 / (a2 * h);
+    return p;
+  }
 
   static PairForceProfile named(const std::string& name, double h) {
     PairForceProfile p;
@@ -40,7 +54,7 @@ struct PairForceProfile {
     else if (name == "attractive_only") { p.a = 1.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
     else if (name == "cosine") { p.cosine = true; }
     else throw std::invalid_argument("unknown pair-force profile '" + name + "'");
-    return p;
+    return p.with_scales();
   }
 
   /// The profile a case asks for: physics.pair_force, then its A, B, h1/h, h2/h overrides.
@@ -50,7 +64,7 @@ struct PairForceProfile {
     if (ph.pair_force_B) p.b = *ph.pair_force_B;
     if (ph.pair_force_h1) p.a1 = *ph.pair_force_h1;
     if (ph.pair_force_h2) p.a2 = *ph.pair_force_h2;
-    return p;
+    return p.with_scales();
   }
 
   /// Support of the force [m].
@@ -66,7 +80,7 @@ struct PairForceProfile {
   /// F / s at distance r (positive: repulsive).
   double value(double r) const {
     if (cosine) return r < h ? std::cos(1.5 * 3.14159265358979323846 * r / h) : 0.0;
-    return a * shape(r / (a1 * h)) - b * shape(r / (a2 * h));
+    return a * shape(r * inv_h1) - b * shape(r * inv_h2);
   }
 };
 
@@ -74,8 +88,8 @@ struct PairForceProfile {
 struct PairForceTartakovsky {
   PairForceProfile profile;
   double s = 0.0;
-  const double* m_i;
-  const double* m_j;
+  const double* inv_m_i;   // 1 / mass of the sources and of the targets
+  const double* inv_m_j;
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
                   double* out_i, double* out_j) const {
@@ -85,7 +99,7 @@ struct PairForceTartakovsky {
     }
     const double f = s * profile.value(r) / r;   // F_ij / r: times r_ij gives F e_ij
     const double fx = f * rx, fy = f * ry, fz = f * rz;
-    const double inv_mi = 1.0 / m_i[i], inv_mj = 1.0 / m_j[j];
+    const double inv_mi = inv_m_i[i], inv_mj = inv_m_j[j];
     out_i[0] = fx * inv_mi; out_i[1] = fy * inv_mi; out_i[2] = fz * inv_mi;
     out_j[0] = -fx * inv_mj; out_j[1] = -fy * inv_mj; out_j[2] = -fz * inv_mj;
   }

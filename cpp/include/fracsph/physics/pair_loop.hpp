@@ -57,7 +57,7 @@ struct PairPositions {
 /// resets the accumulators (same thread count) before the pass and reduces them after it.
 template <int D, class Eval>
 void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si, PairPositions sj,
-               double cutoff, Eval& eval, std::size_t i_owned, std::size_t j_owned,
+               double cutoff, const Eval& eval, std::size_t i_owned, std::size_t j_owned,
                PairAccumulator<D>& acc_i, PairAccumulator<D>& acc_j) {
   const double rc2 = cutoff * cutoff;
   const int threads = omp_get_max_threads();
@@ -66,6 +66,9 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
+    // A copy per thread: through a reference the compiler must reload the evaluator's fields
+    // after every store into the buffers (they might alias); a local copy stays in registers.
+    const Eval ev = eval;
     double* bi = acc_i.thread_buffer(t);
     double* bj = acc_j.thread_buffer(t);
 #pragma omp for schedule(static)
@@ -79,7 +82,7 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
         const double r2 = rx * rx + ry * ry + rz * rz;
         if (r2 >= rc2) continue;
         double oi[D], oj[D];
-        eval(i, j, rx, ry, rz, std::sqrt(r2), oi, oj);
+        ev(i, j, rx, ry, rz, std::sqrt(r2), oi, oj);
         for (int c = 0; c < D; ++c) sum[c] += oi[c];
         if (j < j_owned)
           for (int c = 0; c < D; ++c) bj[j * D + c] += oj[c];
