@@ -4,6 +4,7 @@ import pytest
 
 import fracsph
 from fracsph import CaseError
+from fracsph.validation import hydrostatic
 
 OK = dict(dx=1e-4, rho0=1000.0, c0=0.1)
 
@@ -44,6 +45,9 @@ BAD_SECTIONS = [
      lambda: fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(upper=(1.05e-3, 1e-3, 1e-3)))
      .add_fluid_block(lower=(0, 0, 0), upper=(1.05e-3, 1e-3, 1e-3)), "domain.upper"),
     ("physics of the wrong type", lambda: fracsph.Simulation(physics={"dx": 1}, domain=domain()), "physics"),
+    ("hydrostatic column jitter of a quarter spacing",
+     lambda: hydrostatic.run_cohesive(16, jitter=0.25),
+     "jitter"),
 ]
 
 

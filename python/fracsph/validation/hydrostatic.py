@@ -44,6 +44,7 @@ import time
 import numpy as np
 
 from .. import Domain, Neighbors, Output, Physics, Simulation, analysis
+from ..errors import CaseError
 from . import report
 
 H = 4.0e-3
@@ -114,7 +115,7 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
 
 
 def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, calibration="water-pmma",
-                 relax_steps=0):
+                 relax_steps=0, jitter=0.0, seed=0):
     """The same column with the paper's full model: the calibrated cohesion and adhesion
     (fracsph.calibrated(calibration, dx=H/n_layers)), no pressure floor, started on a lattice at
     the cohesive equilibrium density. The pressure is the mechanical one (each particle's virial
@@ -123,9 +124,15 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     normal stress on horizontal planes (the virial's zz part alone): in a liquid at rest it rises
     with depth as the pressure does; where it does not, the column holds a deviatoric stress.
     `relax_steps` > 0: first that many steps of kinetic damping (Simulation.relax), which take
-    the start's acoustic ringing out before the `steps` measured ones."""
+    the start's acoustic ringing out before the `steps` measured ones.
+    `jitter` > 0 moves every lattice site by a uniform random offset of up to `jitter` lattice
+    spacings along each axis (numpy generator `seed`): each seed is another arrangement of the same
+    column, so the spread of the bottom pressure between arrangements can be measured."""
     from ..calibration import calibrated
 
+    if not (0.0 <= jitter < 0.25):
+        raise CaseError(f"hydrostatic column: jitter = {jitter!r} lattice spacings", key="jitter",
+                        value=repr(jitter), allowed="0 <= jitter < 0.25")
     dx = H / n_layers
     kw = calibrated(calibration, dx=dx)
     kw["body_force"] = (0.0, 0.0, -G)
@@ -137,7 +144,10 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     sim = Simulation(physics=physics,
                      domain=Domain(lower=(0.0, 0.0, -4 * dx), upper=(w, w, 2 * H), periodic=(True, True, False)),
                      neighbors=Neighbors(), output=Output(quiet=True))
-    sim.add_fluid_points(np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1))
+    sites = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    if jitter > 0.0:
+        sites += np.random.default_rng(seed).uniform(-jitter * a, jitter * a, size=sites.shape)
+    sim.add_fluid_points(sites)
     sim.add_wall_plate(axis="z", at=0.0, facing=+1)
     rho0 = float(kw["rho0"])
     weight = n_layers * rho0 * dx ** 3 * G / (a * a)       # per area: the column's mass is fixed
@@ -147,7 +157,7 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     row = _measure(sim, dx, w, steps, weight_per_area=weight, rho_g=rho_eq * G,
                    fit_margin=2 * float(kw.get("h_over_dx", 3.42)) * dx, mechanical=True)
     row.update(n_layers=n_layers, model=f"calibrated {calibration}", equilibrium_density=rho_eq,
-               relax_steps=int(relax_steps))
+               relax_steps=int(relax_steps), jitter=float(jitter), seed=int(seed))
     return row
 
 
