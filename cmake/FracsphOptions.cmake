@@ -12,6 +12,10 @@ set(FRACSPH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 if(FRACSPH_NATIVE)
   add_compile_options(-march=native)
 endif()
+# sqrt and the other math functions need not set errno (fracsph never reads it): with errno, a
+# sqrt is a possible call with a side effect and no pair loop can be vectorised. IEEE results
+# are unchanged (this is not -ffast-math).
+add_compile_options(-fno-math-errno)
 if(FRACSPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

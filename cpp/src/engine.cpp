@@ -384,7 +384,7 @@ void Engine::rebuild_neighbors() {
   fw_pf_list_.index = std::move(full_pf.index);
   for (auto& j : fw_pf_list_.index) j = static_cast<std::uint32_t>(compact[j]);
 
-  // The pair force's 1/m (PairForceTartakovsky): the stores change only here, with the lists.
+  // The pair force's 1/m (PairForceEvaluator): the stores change only here, with the lists.
   auto inverse = [](const std::vector<double>& m, std::vector<double>& out) {
     out.resize(m.size());
     for (std::size_t k = 0; k < m.size(); ++k) out[k] = 1.0 / m[k];
@@ -525,6 +525,11 @@ void force_dispatch(bool pressure, bool viscosity, const NeighborList& list, std
 
 }  // namespace
 
+template <class Fn>
+void Engine::with_cohesion_evaluator(Fn&& fn) const {
+  for_pair_force(pf_profile_, case_.physics.s_ff, fluid_inv_mass_.data(), fluid_inv_mass_.data(), std::forward<Fn>(fn));
+}
+
 void Engine::compute_forces() {
   auto t_forces = Clock::now();
   const int threads = omp_get_max_threads();
@@ -545,15 +550,15 @@ void Engine::compute_forces() {
     ScopedTimer cohesion_timer(times_.cohesion);
     const double range = pf_profile_.range();
     const PairPositions fp{fluid_.x.data(), fluid_.y.data(), fluid_.z.data()};
-    if (ph.s_ff > 0.0 && ff_pf_list_.pairs() > 0) {
-      auto ff = cohesion_evaluator();
-      pair_pass<3>(ff_pf_list_, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
-    }
-    if (ph.s_sf > 0.0 && fw_pf_list_.pairs() > 0) {
-      PairForceTartakovsky sf{pf_profile_, ph.s_sf, fluid_inv_mass_.data(), active_inv_mass_.data()};
-      pair_pass<3>(fw_pf_list_, nf, fp, {active_.x.data(), active_.y.data(), active_.z.data()}, range, sf, nf, 0,
-                   acc_force_fluid_, acc_force_wall_);
-    }
+    if (ph.s_ff > 0.0 && ff_pf_list_.pairs() > 0)
+      with_cohesion_evaluator([&](const auto& ff) {
+        pair_pass<3>(ff_pf_list_, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
+      });
+    if (ph.s_sf > 0.0 && fw_pf_list_.pairs() > 0)
+      for_pair_force(pf_profile_, ph.s_sf, fluid_inv_mass_.data(), active_inv_mass_.data(), [&](const auto& sf) {
+        pair_pass<3>(fw_pf_list_, nf, fp, {active_.x.data(), active_.y.data(), active_.z.data()}, range, sf, nf, 0,
+                     acc_force_fluid_, acc_force_wall_);
+      });
   }
   ScopedTimer timer(times_.forces);
   for (std::size_t i = 0; i < nf; ++i) {
@@ -582,7 +587,8 @@ Engine::Virial Engine::virial() const {
     });
   };
   tally(ff_list_, kernel_.h, pressure_evaluator(), v.pressure);
-  if (cohesion_ && case_.physics.s_ff > 0.0) tally(ff_pf_list_, pf_profile_.range(), cohesion_evaluator(), v.pair);
+  if (cohesion_ && case_.physics.s_ff > 0.0)
+    with_cohesion_evaluator([&](const auto& ev) { tally(ff_pf_list_, pf_profile_.range(), ev, v.pair); });
   for (int c = 0; c < 3; ++c) {
     v.pressure[c] = comm_->sum(v.pressure[c]);
     v.pair[c] = comm_->sum(v.pair[c]);
@@ -612,7 +618,9 @@ std::vector<double> Engine::per_particle_virial(const NeighborList& list, double
 
 std::vector<double> Engine::pair_virial_per_particle() const {
   if (!cohesion_ || case_.physics.s_ff <= 0.0) return std::vector<double>(3 * fluid_.n_owned(), 0.0);
-  return per_particle_virial(ff_pf_list_, pf_profile_.range(), cohesion_evaluator());
+  std::vector<double> w;
+  with_cohesion_evaluator([&](const auto& ev) { w = per_particle_virial(ff_pf_list_, pf_profile_.range(), ev); });
+  return w;
 }
 
 std::vector<double> Engine::pressure_virial_per_particle() const {
@@ -627,9 +635,6 @@ PressureViscosity<true, false> Engine::pressure_evaluator() const {
            fluid_.m.data()}};
 }
 
-PairForceTartakovsky Engine::cohesion_evaluator() const {
-  return {pf_profile_, case_.physics.s_ff, fluid_inv_mass_.data(), fluid_inv_mass_.data()};
-}
 
 std::array<double, 2> Engine::pair_force_estimates() const {
   // sigma_pair = -(pi/8) n^2 s int_0^R r^4 F(r) dr,  P = (2 pi/3) n^2 s int_0^R r^3 F(r) dr.

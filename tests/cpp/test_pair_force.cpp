@@ -1,11 +1,16 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 
 #include "fracsph/core/engine.hpp"
+#include "fracsph/neighbors/cell_grid.hpp"
+#include "fracsph/neighbors/neighbor_list.hpp"
+#include "fracsph/particles/particle_store.hpp"
 #include "fracsph/physics/pair_force_tartakovsky.hpp"
+#include "fracsph/physics/pair_loop.hpp"
 #include "test_support.hpp"
 
 using namespace fracsph;
@@ -51,11 +56,10 @@ TEST_CASE("pair force divides by the receiving mass: exact action-reaction", "[p
     for (int t = 0; t < 500; ++t) {
       double m[2] = {1e-9 * pos(rng), 5e-9 * pos(rng)};
       const double inv_m[2] = {1.0 / m[0], 1.0 / m[1]};
-      PairForceTartakovsky f{prof, 3e-5, inv_m, inv_m};
       const double rx = u(rng) * 9e-4, ry = u(rng) * 9e-4, rz = u(rng) * 9e-4;
       const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
       double ai[3], aj[3];
-      f(0, 1, rx, ry, rz, r, ai, aj);
+      for_pair_force(prof, 3e-5, inv_m, inv_m, [&](const auto& f) { f(0, 1, rx, ry, rz, r, ai, aj); });
       for (int c = 0; c < 3; ++c) {
         const double fi = m[0] * ai[c], fj = m[1] * aj[c];
         REQUIRE(std::abs(fi + fj) <= 4 * eps * std::max(std::abs(fi), std::abs(fj)));
@@ -131,4 +135,79 @@ TEST_CASE("agitation watch: velocity relative to the neighbours' kernel mean, in
   Engine off(parse_case(j), test::jittered_box(8, dx, 0.0, v_rms, 5));
   off.run_steps(10);
   REQUIRE(off.agitation() == 0.0);
+}
+
+TEST_CASE("pair_pass over a list with skin equals the pair-by-pair sum, coincident particles included",
+          "[pairforce][pairloop]") {
+  // pair_pass evaluates every listed pair, in range or not, and discards the ones beyond the
+  // cutoff by a select (pair_loop.hpp): the skin pairs and a pair at r = 0 must add nothing.
+  const double h = 1e-3, skin = 0.3 * h;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ParticleStore s;
+  for (std::uint64_t id = 0; id < 400; ++id)
+    s.add({u(rng) * 6 * h, u(rng) * 6 * h, u(rng) * 6 * h}, {0, 0, 0}, 1e-9 * (0.5 + u(rng)), 1000.0, id, Kind::fluid);
+  s.add({s.x[7], s.y[7], s.z[7]}, {0, 0, 0}, 1e-9, 1000.0, 400, Kind::fluid);   // on top of particle 7
+  std::vector<double> inv_m(s.size());
+  for (std::size_t k = 0; k < s.size(); ++k) inv_m[k] = 1.0 / s.m[k];
+  for (const char* name : {"literal", "literal_core", "repulsive_core", "attractive_only", "cosine"}) {
+    const auto prof = PairForceProfile::named(name, h);
+    const double range = prof.range();
+    CellGrid grid;
+    grid.build(s.x.data(), s.y.data(), s.z.data(), s.size(), range + skin, {0, 0, 0});
+    NeighborList list;
+    build_half_list(s, grid, range + skin, list);
+    PairAccumulator<3> acc;
+    acc.reset(s.size(), omp_get_max_threads());
+    const PairPositions p{s.x.data(), s.y.data(), s.z.data()};
+    for_pair_force(prof, 3e-5, inv_m.data(), inv_m.data(), [&](const auto& ev) {
+      pair_pass<3>(list, s.size(), p, p, range, ev, s.size(), s.size(), acc, acc);
+    });
+    std::vector<double> ax(s.size(), 0.0), ay(s.size(), 0.0), az(s.size(), 0.0);
+    double* out[3] = {ax.data(), ay.data(), az.data()};
+    acc.reduce_into(out, s.size());
+    std::vector<double> bx(s.size(), 0.0), by(s.size(), 0.0), bz(s.size(), 0.0);
+    double scale = 0.0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      for (std::size_t j = i + 1; j < s.size(); ++j) {
+        const double rx = s.x[i] - s.x[j], ry = s.y[i] - s.y[j], rz = s.z[i] - s.z[j];
+        const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
+        if (r >= range || r == 0.0) continue;
+        const double f = 3e-5 * prof.value(r) / r;
+        bx[i] += f * rx / s.m[i]; by[i] += f * ry / s.m[i]; bz[i] += f * rz / s.m[i];
+        bx[j] -= f * rx / s.m[j]; by[j] -= f * ry / s.m[j]; bz[j] -= f * rz / s.m[j];
+        scale = std::max(scale, std::abs(f) * r / s.m[i]);
+      }
+    INFO(name);
+    REQUIRE(scale > 0.0);
+    // And the discarding itself: an evaluator that is 1 everywhere counts the pairs in range.
+    struct Count {
+      void operator()(std::uint32_t, std::uint32_t, double, double, double, double, double* oi, double* oj) const {
+        oi[0] = 1.0;
+        oj[0] = 1.0;
+      }
+    };
+    PairAccumulator<1> counted;
+    counted.reset(s.size(), omp_get_max_threads());
+    pair_pass<1>(list, s.size(), p, p, range, Count{}, s.size(), s.size(), counted, counted);
+    std::vector<double> n_in(s.size(), 0.0);
+    double* n_out[1] = {n_in.data()};
+    counted.reduce_into(n_out, s.size());
+    std::size_t listed = list.pairs(), in_range = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      for (std::size_t j = i + 1; j < s.size(); ++j) {
+        const double rx = s.x[i] - s.x[j], ry = s.y[i] - s.y[j], rz = s.z[i] - s.z[j];
+        in_range += rx * rx + ry * ry + rz * rz < range * range ? 1 : 0;
+      }
+    REQUIRE(listed > in_range + 100);   // the skin holds pairs to discard
+    double total = 0.0;
+    for (double c : n_in) total += c;
+    REQUIRE(total == Approx(2.0 * static_cast<double>(in_range)));
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      REQUIRE(std::isfinite(ax[i]));
+      REQUIRE(std::abs(ax[i] - bx[i]) <= 1e-11 * scale);
+      REQUIRE(std::abs(ay[i] - by[i]) <= 1e-11 * scale);
+      REQUIRE(std::abs(az[i] - bz[i]) <= 1e-11 * scale);
+    }
+  }
 }

@@ -268,7 +268,9 @@ private:
   void check_initial_wall_overlap();
   /// The time step's own evaluators, reused by the analyses (one formula for each force).
   PressureViscosity<true, false> pressure_evaluator() const;
-  PairForceTartakovsky cohesion_evaluator() const;
+  /// Calls fn(evaluator) with the fluid-fluid pair-force evaluator (for_pair_force).
+  template <class Fn>
+  void with_cohesion_evaluator(Fn&& fn) const;
 
   Case case_;
   std::shared_ptr<Communicator> comm_;

@@ -5,6 +5,7 @@
 //   (1/r) dW/dr = -210/(pi h^5) (1-q)^3             (no 1/r singularity)
 // The paper prints (1-q)^3 with 168/(16 pi h^3); that does not integrate to one. 21/2 is the
 // Wendland C2 normalisation of (1-q)^4(1+4q), and its gradient constant is -210/pi.
+#include <algorithm>
 #include <cmath>
 
 namespace fracsph {
@@ -27,9 +28,9 @@ struct WendlandC2 {
 
   /// W(r) for r = |r_ij| (caller ensures r < h or accepts 0 beyond).
   double w(double r) const {
+    // max(1 - q, 0) instead of a branch: zero beyond the support, and the pair loops vectorise.
     const double q = r * inv_h;
-    if (q >= 1.0) return 0.0;
-    const double a = 1.0 - q;
+    const double a = std::max(1.0 - q, 0.0);
     const double a2 = a * a;
     return w_norm * a2 * a2 * (1.0 + 4.0 * q);
   }
@@ -37,8 +38,7 @@ struct WendlandC2 {
   /// (1/r) dW/dr, negative inside the support.
   double grad_over_r(double r) const {
     const double q = r * inv_h;
-    if (q >= 1.0) return 0.0;
-    const double a = 1.0 - q;
+    const double a = std::max(1.0 - q, 0.0);
     return grad_norm * a * a * a;
   }
 

@@ -71,21 +71,29 @@ struct PairForceProfile {
   double range() const { return cosine ? h : h * std::max(a1, a2); }
 
   static double shape(double x) {
-    if (x >= 1.0) return 0.0;
-    if (x < 0.5) return 1.0 - 6.0 * x * x + 6.0 * x * x * x;
+    // Both pieces, then selects instead of branches, so that the pair pass vectorises.
     const double y = 1.0 - x;
-    return 2.0 * y * y * y;
+    const double inner = 1.0 - 6.0 * x * x + 6.0 * x * x * x;
+    const double outer = 2.0 * y * y * y;
+    const double w = x < 0.5 ? inner : outer;
+    return x < 1.0 ? w : 0.0;
   }
 
-  /// F / s at distance r (positive: repulsive).
-  double value(double r) const {
-    if (cosine) return r < h ? std::cos(1.5 * 3.14159265358979323846 * r / h) : 0.0;
-    return a * shape(r * inv_h1) - b * shape(r * inv_h2);
+  /// F / s of the two-Wendland profiles (everything but "cosine").
+  double polynomial_value(double r) const { return a * shape(r * inv_h1) - b * shape(r * inv_h2); }
+  /// F / s of the Tartakovsky-Meakin cosine.
+  double cosine_value(double r) const {
+    return r < h ? std::cos(1.5 * 3.14159265358979323846 * r / h) : 0.0;
   }
+  /// F / s at distance r (positive: repulsive).
+  double value(double r) const { return cosine ? cosine_value(r) : polynomial_value(r); }
 };
 
-/// Evaluator for pair_pass (D = 3): writes a_i and a_j contributions of F_ij.
-struct PairForceTartakovsky {
+/// Evaluator for pair_pass (D = 3): writes a_i and a_j contributions of F_ij. kCosine picks the
+/// profile at compile time: a call to cos in the loop (even one not taken) keeps the compiler
+/// from vectorising it, so the polynomial profiles get a loop of their own (for_pair_force).
+template <bool kCosine>
+struct PairForceEvaluator {
   PairForceProfile profile;
   double s = 0.0;
   const double* inv_m_i;   // 1 / mass of the sources and of the targets
@@ -93,16 +101,21 @@ struct PairForceTartakovsky {
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
                   double* out_i, double* out_j) const {
-    if (r <= 0.0) {
-      out_i[0] = out_i[1] = out_i[2] = out_j[0] = out_j[1] = out_j[2] = 0.0;
-      return;
-    }
-    const double f = s * profile.value(r) / r;   // F_ij / r: times r_ij gives F e_ij
+    const double v = kCosine ? profile.cosine_value(r) : profile.polynomial_value(r);
+    const double inv_r = r > 0.0 ? 1.0 / r : 0.0;   // coincident particles: no direction, no force
+    const double f = s * v * inv_r;                  // F_ij / r: times r_ij gives F e_ij
     const double fx = f * rx, fy = f * ry, fz = f * rz;
     const double inv_mi = inv_m_i[i], inv_mj = inv_m_j[j];
     out_i[0] = fx * inv_mi; out_i[1] = fy * inv_mi; out_i[2] = fz * inv_mi;
     out_j[0] = -fx * inv_mj; out_j[1] = -fy * inv_mj; out_j[2] = -fz * inv_mj;
   }
 };
+
+/// Calls fn(evaluator) with the evaluator of `profile`'s kind, for s, 1/m of sources and targets.
+template <class Fn>
+void for_pair_force(const PairForceProfile& profile, double s, const double* inv_m_i, const double* inv_m_j, Fn&& fn) {
+  if (profile.cosine) fn(PairForceEvaluator<true>{profile, s, inv_m_i, inv_m_j});
+  else fn(PairForceEvaluator<false>{profile, s, inv_m_i, inv_m_j});
+}
 
 }  // namespace fracsph

@@ -12,6 +12,17 @@
 // Threads: the source loop is split statically; every thread adds into its own buffer and the
 // buffers are summed in thread order, so a run with the same thread count is bitwise
 // reproducible (no atomics).
+//
+// Vectorisation: a source's list is taken in chunks of kPairChunk. For each chunk the evaluator
+// runs over every listed pair, in range or not (the list reaches cutoff + skin), into local
+// arrays, and the pairs out of range are zeroed by a select; then the chunk is summed into i and
+// scattered to j in list order. The first loop has no branches and no scatter, so the compiler
+// vectorises it (gathers of the j fields); the sums are taken in the same order as pair by pair.
+// So an evaluator must be branch-free (selects, std::max) and must return finite values for any
+// r >= 0 its list holds, also r = 0 and r beyond its support (they are discarded); out of range it
+// costs the evaluation, which is cheaper than a mispredicted branch per pair. Measured on the
+// pair-force pass, whose shell beyond 2h is a quarter of the list: see the commit that made it.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -51,6 +62,9 @@ struct PairPositions {
   const double* z;
 };
 
+/// Pairs per chunk of a source's list in pair_pass (the local arrays: 2 D kPairChunk doubles).
+constexpr std::uint32_t kPairChunk = 128;
+
 /// Runs `eval` over the pairs of `list` for sources [0, n_sources).
 /// acc_i receives source contributions for i < i_owned; acc_j target contributions for j < j_owned.
 /// When source and target are the same store, pass the same accumulator for both. The caller
@@ -71,21 +85,33 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
     const Eval ev = eval;
     double* bi = acc_i.thread_buffer(t);
     double* bj = acc_j.thread_buffer(t);
+    double out_i[D][kPairChunk], out_j[D][kPairChunk];
 #pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_sources); ++ii) {
       const auto i = static_cast<std::uint32_t>(ii);
       const double xi = si.x[i], yi = si.y[i], zi = si.z[i];
       double sum[D] = {};
-      for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
-        const std::uint32_t j = idx[k];
-        const double rx = xi - sj.x[j], ry = yi - sj.y[j], rz = zi - sj.z[j];
-        const double r2 = rx * rx + ry * ry + rz * rz;
-        if (r2 >= rc2) continue;
-        double oi[D], oj[D];
-        ev(i, j, rx, ry, rz, std::sqrt(r2), oi, oj);
-        for (int c = 0; c < D; ++c) sum[c] += oi[c];
-        if (j < j_owned)
-          for (int c = 0; c < D; ++c) bj[j * D + c] += oj[c];
+      for (std::uint32_t begin = off[i]; begin < off[i + 1]; begin += kPairChunk) {
+        const std::uint32_t n = std::min(kPairChunk, off[i + 1] - begin);
+        const std::uint32_t* row = idx + begin;
+        for (std::uint32_t k = 0; k < n; ++k) {     // vectorised: no branch, no scatter
+          const std::uint32_t j = row[k];
+          const double rx = xi - sj.x[j], ry = yi - sj.y[j], rz = zi - sj.z[j];
+          const double r2 = rx * rx + ry * ry + rz * rz;
+          double oi[D], oj[D];
+          ev(i, j, rx, ry, rz, std::sqrt(r2), oi, oj);
+          const bool in_range = !(r2 >= rc2);       // as `continue` on r2 >= rc2 did: NaN stays in
+          for (int c = 0; c < D; ++c) {
+            out_i[c][k] = in_range ? oi[c] : 0.0;
+            out_j[c][k] = in_range ? oj[c] : 0.0;
+          }
+        }
+        for (std::uint32_t k = 0; k < n; ++k) {
+          for (int c = 0; c < D; ++c) sum[c] += out_i[c][k];
+          const std::uint32_t j = row[k];
+          if (j < j_owned)
+            for (int c = 0; c < D; ++c) bj[j * D + c] += out_j[c][k];
+        }
       }
       if (i < i_owned)
         for (int c = 0; c < D; ++c) bi[i * D + c] += sum[c];

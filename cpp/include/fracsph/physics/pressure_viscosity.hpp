@@ -59,9 +59,9 @@ struct PressureViscosity {
       if constexpr (kNoSlip) {
         const double dj = sj.depth[j];
         const double di = rx * sj.nx[j] + ry * sj.ny[j] + rz * sj.nz[j] - dj;
-        double beta = 1.0;
-        if (dj > 0.0) beta = di > dj / (beta_max - 1.0) ? 1.0 + dj / di : beta_max;
-        y *= beta;
+        // Selects, not branches (pair_loop.hpp): the division is discarded where di is small.
+        const double beta_deep = di > dj / (beta_max - 1.0) ? 1.0 + dj / di : beta_max;
+        y *= dj > 0.0 ? beta_deep : 1.0;
       }
       gx += y * (si.vx[i] - sj.vx[j]);
       gy += y * (si.vy[i] - sj.vy[j]);
