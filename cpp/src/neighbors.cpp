@@ -107,8 +107,10 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
           if ((kHalf || accept(i, j)) && dx * dx + dy * dy + dz * dz < rc2) buf.push_back(j);
         }
       }
-      // Sorted targets make the pass over j walk memory forwards.
-      std::sort(buf.begin() + static_cast<std::ptrdiff_t>(before), buf.end());
+      // The row stays in the order its cells gave it (each cell's members ascending): sorting it
+      // cost 0.5 s per rebuild of the 2 mL puddle (128 725 fluid, 2h pair-force list), 42 % of
+      // the neighbour phase, and the passes over the lists ran no faster sorted (cohesion 3.99
+      // against 3.97 s over 30 steps): the gathers are vectorised and each cell run is local.
       count[i] = static_cast<std::uint32_t>(buf.size() - before);
     }
   }
