@@ -4,7 +4,9 @@ option(FRACSPH_WITH_MPI "Build the MPI communicator (domain decomposition; off: 
 option(FRACSPH_BUILD_PYTHON "Build the _fracsph pybind11 module" OFF)
 option(FRACSPH_BUILD_TESTS "Build the Catch2 tests" OFF)
 # On by default: fracsph is built from source on the machine that runs it (pip install .), and the
-# pair loops gain about 20 % from the host vector units. Turn it off to build a portable wheel.
+# vectorised pair loops use the host's vector units: on this project's AVX-512 machine a cohesive
+# step (the 2 mL puddle, 1 thread) ran 2.3 times faster native than portable (5.0e5 against 2.2e5
+# fluid-steps/s; the pair-force pass 2.7 times). Turn it off to build a portable wheel.
 option(FRACSPH_NATIVE "Compile for the host CPU (-march=native); off for portable wheels" ON)
 option(FRACSPH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 
