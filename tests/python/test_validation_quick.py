@@ -430,3 +430,55 @@ def test_sessile_size_dependence_fit_recovers_a_line_tension():
     assert fit["theta_inf_deg"] == pytest.approx(theta_inf, abs=0.05)
     assert fit["line_tension_n"] == pytest.approx(tau, rel=0.02)
     assert sessile.angle_against_size(rows[:2], dx)["line_tension_n"] is None
+
+
+def test_hydrostatic_arrangements_are_judged_by_their_mean():
+    """The calibrated column's bar applies to the mean bottom pressure over its arrangements
+    (hydrostatic.COHESIVE_SEEDS); spread and standard error come from the sample deviation."""
+    from fracsph.validation import hydrostatic
+
+    rows = [{"bottom_pressure_pa": p, "reference_pa": 40.0, "seed": k} for k, p in enumerate((38.8, 39.9, 40.1))]
+    s = hydrostatic.arrangement_summary(rows)
+    errs = [-0.03, -0.0025, 0.0025]
+    assert s["errors_signed"] == pytest.approx(errs)
+    assert s["mean_error_signed"] == pytest.approx(sum(errs) / 3)
+    assert s["error_rel"] == pytest.approx(0.01)
+    assert s["spread"] == pytest.approx(0.0175)
+    assert s["standard_error"] == pytest.approx(0.0175 / 3 ** 0.5)
+    assert s["max_error_rel"] == pytest.approx(0.03) and s["seeds"] == [0, 1, 2]
+    assert hydrostatic.arrangement_summary(rows[:1])["spread"] is None
+
+
+def test_hydrostatic_calibrated_arrangements_continue_after_a_stop(tmp_path, monkeypatch):
+    """hydrostatic() keeps each finished calibrated column (DIR/hydrostatic.partial.json): stopped
+    during the second arrangement, it runs only that one again, then reports both, judged by
+    their mean, and removes the partial file. A small column (16 layers at 0.25 mm, 1000 steps)."""
+    from fracsph.validation import hydrostatic
+
+    monkeypatch.setattr(hydrostatic, "STEPS", 1000)
+    monkeypatch.setattr(hydrostatic, "COHESIVE_LAYERS", 16)
+    monkeypatch.setattr(hydrostatic, "COHESIVE_SEEDS", (0, 1))
+    monkeypatch.setattr(hydrostatic, "COHESIVE_CALIBRATIONS", ("water-pmma",))
+    real, calls = hydrostatic.run_cohesive, []
+
+    def stopped_in_the_second(*a, **kw):
+        calls.append(kw["seed"])
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*a, **kw)
+
+    monkeypatch.setattr(hydrostatic, "run_cohesive", stopped_in_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        hydrostatic.hydrostatic(tmp_path, plot=False, resolutions=(20,))
+    assert (tmp_path / "hydrostatic.partial.json").exists()
+    calls.clear()
+    monkeypatch.setattr(hydrostatic, "run_cohesive", lambda *a, **kw: (calls.append(kw["seed"]), real(*a, **kw))[1])
+    rep = hydrostatic.hydrostatic(tmp_path, plot=False, resolutions=(20,))
+    assert calls == [1]
+    (arr,) = rep["calibrated_model_arrangements"]
+    assert arr["arrangements"] == 2 and arr["seeds"] == [0, 1] and arr["judged"]
+    assert [r["seed"] for r in rep["calibrated_model_runs"]] == [0, 1]
+    assert rep["calibrated_model_runs"][1]["jitter"] == hydrostatic.COHESIVE_JITTER
+    assert rep["calibrated_model_bars_met"] == arr["bars_met"]
+    assert arr["error_rel"] == pytest.approx(abs(sum(arr["errors_signed"]) / 2))
+    assert not (tmp_path / "hydrostatic.partial.json").exists()

@@ -30,7 +30,8 @@ at 40 layers). The full study therefore also runs the column with the paper's wh
 calibrated cohesion and adhesion at dx = 0.1 mm (run_cohesive, 40 layers, 16 lattice spacings
 wide, COHESIVE_RELAX_STEPS (0) of kinetic damping first; judged with water-pmma-h3.42,
 the calibration for scenes at rest, and run with the default water-pmma beside it,
-COHESIVE_CALIBRATIONS), where the
+COHESIVE_CALIBRATIONS; each from the COHESIVE_SEEDS arrangements, judged by their mean bottom
+pressure, with the spread between them beside it), where the
 surface is held by the pair force. Its pressure is the mechanical one (virial shares of the SPH
 pressure and pair forces between fluid particles), fitted more than 2h (the pair-force range) from
 wall and surface; its near-wall value leaves out the fluid-wall forces and is not a pressure.
@@ -80,6 +81,16 @@ BLOCKS = 5     # the measured half is also fitted in this many blocks: the botto
 # times the vertical one), against 6.9 % high unrelaxed. So the case lets its columns settle by
 # their own viscosity (0 relax steps); relax_steps stays an option of run_cohesive.
 COHESIVE_RELAX_STEPS = 0
+# The calibrated column is run from these arrangements (seed 0: the lattice; others: the lattice
+# jittered by COHESIVE_JITTER spacings) and its bottom pressure judged by their mean. A column of
+# this model settles into an arrangement that holds a small residual deviatoric stress, frozen
+# for the run, so one arrangement's bottom pressure is one draw: at 16 layers (2000 steps) h = 3.42
+# read -0.50 / -0.13 / -0.01 / +0.16 % over four arrangements, h = 2.4 -2.3 / -3.3 / -4.2 / -0.2 %
+# (and -3.8 % on 2 threads); at 40 layers h = 3.42 read -2.95 % from the lattice and -0.26 % from
+# a jittered start, each with a block standard error of 1-2 %. The mean over arrangements is the
+# model's prediction; the spread between them is reported beside it.
+COHESIVE_SEEDS = (0, 1, 2)
+COHESIVE_JITTER = 0.05
 
 
 def hydrostatic_lattice(n_layers, dx, width_cells, c0):
@@ -229,6 +240,25 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
     }
 
 
+def arrangement_summary(rows):
+    """The bottom pressure of one calibrated column over its arrangements (rows of run_cohesive):
+    the mean signed error against the weight per area (its magnitude is error_rel, the judged
+    figure), the sample standard deviation between arrangements (spread), the standard error of the
+    mean, and the largest single-arrangement error."""
+    errs = np.array([(r["bottom_pressure_pa"] - r["reference_pa"]) / r["reference_pa"] for r in rows])
+    spread = float(np.std(errs, ddof=1)) if len(errs) > 1 else None
+    return {"arrangements": len(rows), "seeds": [r.get("seed", 0) for r in rows],
+            "errors_signed": errs.tolist(), "mean_error_signed": float(errs.mean()),
+            "error_rel": float(abs(errs.mean())), "spread": spread,
+            "standard_error": spread / np.sqrt(len(errs)) if spread is not None else None,
+            "max_error_rel": float(np.abs(errs).max())}
+
+
+def _cohesive_key(row):
+    """What makes a finished calibrated column reusable (report.Resumable)."""
+    return tuple(row.get(k) for k in ("model", "n_layers", "steps", "relax_steps", "jitter", "seed"))
+
+
 def _bulk_line(z, p, margin):
     """Straight-line fit of p against z over the bulk, more than `margin` from the wall (z = 0) and
     from the top particle: the SPH pressure is consistent only where the kernel support is
@@ -254,7 +284,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
     resolutions = resolutions[:1] if quick else resolutions
     runs = []
     for n in resolutions:
-        r = run_one(n)
+        r = run_one(n, steps=STEPS)
         runs.append(r)
         print(f"fracsph validate hydrostatic: {n} layers, {r['steps']} steps, {r['wall_s']:.1f} s, "
               f"bottom pressure error {r['error_rel']:.4f}, inside wall {r['particles_inside_wall']} "
@@ -269,17 +299,40 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
                 "min_pair_distance": all(r["min_pair_distance_dx"] >= 0.5 for r in rows)}
 
     bars = bars_of(runs, finest)
-    cohesive_runs = []
+    # The calibrated columns take about 10 min each: each finished one is kept in
+    # DIR/hydrostatic.partial.json, so a run stopped part-way continues with the rest.
+    kept = report.Resumable(out_dir, "hydrostatic", _cohesive_key, enabled=not quick)
+    cohesive_runs, arrangements = [], []
     for name in ([] if quick else COHESIVE_CALIBRATIONS):
-        c = run_cohesive(COHESIVE_LAYERS, calibration=name, relax_steps=COHESIVE_RELAX_STEPS)
-        c["bars_met"] = bars_of([c], c)
-        c["judged"] = name == COHESIVE_CALIBRATIONS[0]
-        cohesive_runs.append(c)
-        print(f"fracsph validate hydrostatic: calibrated model {name}, {COHESIVE_LAYERS} layers, {c['steps']} steps, "
-              f"{c['wall_s']:.1f} s, bottom pressure error {c['error_rel']:.4f}, pressure slope "
-              f"{c['slope_over_rho_g']:.3f} rho g, normal stress slope {c['normal_stress_slope_over_rho_g']:.3f} rho g, "
-              f"inside wall {c['particles_inside_wall']}, min pair {c['min_pair_distance_dx']:.3f} dx", flush=True)
-    cohesive_bars = cohesive_runs[0]["bars_met"] if cohesive_runs else None
+        mine = []
+        for seed in COHESIVE_SEEDS:
+            jitter = COHESIVE_JITTER if seed else 0.0
+            c = kept.get(_cohesive_key({"model": f"calibrated {name}", "n_layers": COHESIVE_LAYERS, "steps": STEPS,
+                                        "relax_steps": COHESIVE_RELAX_STEPS, "jitter": jitter, "seed": seed}))
+            if c is None:
+                c = run_cohesive(COHESIVE_LAYERS, steps=STEPS, calibration=name, relax_steps=COHESIVE_RELAX_STEPS,
+                                 jitter=jitter, seed=seed)
+                c["calibration"] = name
+                kept.add(c)
+            mine.append(c)
+            print(f"fracsph validate hydrostatic: calibrated model {name}, arrangement {seed}, {COHESIVE_LAYERS} layers, "
+                  f"{c['steps']} steps, {c['wall_s']:.1f} s, bottom pressure error "
+                  f"{(c['bottom_pressure_pa'] - c['reference_pa']) / c['reference_pa']:+.4f}, pressure slope "
+                  f"{c['slope_over_rho_g']:.3f} rho g, normal stress slope {c['normal_stress_slope_over_rho_g']:.3f} rho g, "
+                  f"inside wall {c['particles_inside_wall']}, min pair {c['min_pair_distance_dx']:.3f} dx", flush=True)
+        summary = arrangement_summary(mine)
+        summary.update(calibration=name, judged=name == COHESIVE_CALIBRATIONS[0])
+        summary["bars_met"] = {"bottom_pressure": bool(summary["error_rel"] <= BAR),
+                               "no_particle_inside_wall": all(r["particles_inside_wall"] == 0 for r in mine),
+                               "min_pair_distance": all(r["min_pair_distance_dx"] >= 0.5 for r in mine)}
+        for r in mine:
+            r["judged"] = summary["judged"]
+        cohesive_runs += mine
+        arrangements.append(summary)
+        print(f"fracsph validate hydrostatic: calibrated model {name}: bottom pressure error over {len(mine)} "
+              f"arrangements {summary['mean_error_signed']:+.4f} +- {summary['standard_error']:.4f} "
+              f"(spread {summary['spread']:.4f}), bars met {summary['bars_met']}", flush=True)
+    cohesive_bars = arrangements[0]["bars_met"] if arrangements else None
     # The issue's column (no cohesion) must meet the bottom-pressure and inside-wall bars; the
     # minimum pair distance is a bar for the model as users run it (with its calibrated cohesion),
     # because without cohesion the pressureless top kernel layer is free to pair. The calibrated
@@ -290,13 +343,15 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
     rep = {"case": "hydrostatic",
            "setup": {"H_m": H, "g_m_s2": G, "rho0_kg_m3": RHO, "mu_pa_s": MU, "c0": f"{C0_FACTOR:g} sqrt(g H)",
                      "calibrated_model_relax_steps": COHESIVE_RELAX_STEPS,
+                     "calibrated_model_arrangements": {"seeds": list(COHESIVE_SEEDS), "jitter_spacings": COHESIVE_JITTER,
+                                                       "judged_by": "mean bottom pressure over the arrangements"},
                      "steps": STEPS, "periodic_width_dx": 6, "calibrated_model_periodic_width_cells": COHESIVE_WIDTH_CELLS,
                      "bottom_pressure_fit": "bulk, more than h from the wall and the free surface"},
            "bars": {"bottom_pressure_rel": BAR, "particles_inside_wall": 0,
                     "inside_means_deeper_than_dx": INSIDE_TOL_DX, "min_pair_distance_dx": 0.5},
            "bars_met": bars, "runs": runs, "observed_order": report.observed_order(runs, "error_rel"), "quick": quick,
-           "calibrated_model_runs": cohesive_runs, "calibrated_model_bars_met": cohesive_bars,
-           "pass": bool(passed)}
+           "calibrated_model_runs": cohesive_runs, "calibrated_model_arrangements": arrangements,
+           "calibrated_model_bars_met": cohesive_bars, "pass": bool(passed)}
 
     def figure(path):
         import matplotlib.pyplot as plt
@@ -316,6 +371,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
         report.save_figure(fig, path)
 
     report.write(out_dir, "hydrostatic", rep, figure if plot else None)
+    kept.finish()
     print(report.table(runs, ["n_layers", "particles", "steps", "wall_s", "error_rel", "min_pair_distance_dx"]))
     print(f"bars met without cohesion: {bars}; with the calibrated model: {cohesive_bars}; pass = {rep['pass']}")
     return rep
