@@ -255,8 +255,10 @@ def arrangement_summary(rows):
 
 
 def _cohesive_key(row):
-    """What makes a finished calibrated column reusable (report.Resumable)."""
-    return tuple(row.get(k) for k in ("model", "n_layers", "steps", "relax_steps", "jitter", "seed"))
+    """What makes a finished calibrated column reusable (report.Resumable): its model, layers,
+    measured steps (a row's `steps` counts the relax steps too), relax steps and arrangement."""
+    return (row.get("model"), row.get("n_layers"), row.get("steps", 0) - row.get("relax_steps", 0),
+            row.get("relax_steps"), row.get("jitter"), row.get("seed"))
 
 
 def _bulk_line(z, p, margin):
@@ -307,8 +309,9 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
         mine = []
         for seed in COHESIVE_SEEDS:
             jitter = COHESIVE_JITTER if seed else 0.0
-            c = kept.get(_cohesive_key({"model": f"calibrated {name}", "n_layers": COHESIVE_LAYERS, "steps": STEPS,
-                                        "relax_steps": COHESIVE_RELAX_STEPS, "jitter": jitter, "seed": seed}))
+            c = kept.get(_cohesive_key({"model": f"calibrated {name}", "n_layers": COHESIVE_LAYERS,
+                                        "steps": STEPS + COHESIVE_RELAX_STEPS, "relax_steps": COHESIVE_RELAX_STEPS,
+                                        "jitter": jitter, "seed": seed}))
             if c is None:
                 c = run_cohesive(COHESIVE_LAYERS, steps=STEPS, calibration=name, relax_steps=COHESIVE_RELAX_STEPS,
                                  jitter=jitter, seed=seed)
@@ -329,9 +332,10 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
             r["judged"] = summary["judged"]
         cohesive_runs += mine
         arrangements.append(summary)
+        spread = "" if summary["spread"] is None else (
+            f" +- {summary['standard_error']:.4f} (spread {summary['spread']:.4f})")
         print(f"fracsph validate hydrostatic: calibrated model {name}: bottom pressure error over {len(mine)} "
-              f"arrangements {summary['mean_error_signed']:+.4f} +- {summary['standard_error']:.4f} "
-              f"(spread {summary['spread']:.4f}), bars met {summary['bars_met']}", flush=True)
+              f"arrangements {summary['mean_error_signed']:+.4f}{spread}, bars met {summary['bars_met']}", flush=True)
     cohesive_bars = arrangements[0]["bars_met"] if arrangements else None
     # The issue's column (no cohesion) must meet the bottom-pressure and inside-wall bars; the
     # minimum pair distance is a bar for the model as users run it (with its calibrated cohesion),
