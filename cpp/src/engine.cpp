@@ -384,13 +384,16 @@ void Engine::rebuild_neighbors() {
   fw_pf_list_.index = std::move(full_pf.index);
   for (auto& j : fw_pf_list_.index) j = static_cast<std::uint32_t>(compact[j]);
 
-  // The pair force's 1/m (PairForceEvaluator): the stores change only here, with the lists.
-  auto inverse = [](const std::vector<double>& m, std::vector<double>& out) {
-    out.resize(m.size());
-    for (std::size_t k = 0; k < m.size(); ++k) out[k] = 1.0 / m[k];
-  };
-  inverse(fluid_.m, fluid_inv_mass_);
-  inverse(active_.m, active_inv_mass_);
+  // The pair force's 1/m (PairForceEvaluator): the stores change only here, with the lists. A
+  // scene without cohesion does not need them.
+  if (cohesion_) {
+    auto inverse = [](const std::vector<double>& m, std::vector<double>& out) {
+      out.resize(m.size());
+      for (std::size_t k = 0; k < m.size(); ++k) out[k] = 1.0 / m[k];
+    };
+    inverse(fluid_.m, fluid_inv_mass_);
+    inverse(active_.m, active_inv_mass_);
+  }
 
   x_at_build_.assign(fluid_.x.begin(), fluid_.x.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
   y_at_build_.assign(fluid_.y.begin(), fluid_.y.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));

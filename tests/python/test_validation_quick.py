@@ -40,8 +40,9 @@ def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
     normal stress on horizontal planes (the zz part, which the weight balances in any material at
     rest) both rise with depth at rho g. Measured over 2000 steps after 1000 of kinetic damping:
     1.02 and 1.01 rho g, bottom pressure 0.9 % low on 1 thread; 1.09 and 1.03, 4.7 % high on 2
-    (another summation order, another arrangement: the offset is the arrangement's). 8 spacings wide the same column held a deviatoric stress: 0.65 and 1.11
-    over 6000 steps (at 0.1 mm, 1.61 and 0.82)."""
+    (another summation order, another arrangement: the offset is the arrangement's). 8 spacings
+    wide the same column held a deviatoric stress: 0.65 and 1.11 over 6000 steps (at 0.1 mm, 1.61
+    and 0.82)."""
     from fracsph.validation import hydrostatic
 
     r = hydrostatic.run_cohesive(16, steps=2000, relax_steps=1000)
@@ -437,7 +438,7 @@ def test_hydrostatic_arrangements_are_judged_by_their_mean():
     (hydrostatic.COHESIVE_SEEDS); spread and standard error come from the sample deviation."""
     from fracsph.validation import hydrostatic
 
-    rows = [{"bottom_pressure_pa": p, "reference_pa": 40.0, "seed": k} for k, p in enumerate((38.8, 39.9, 40.1))]
+    rows = [{"error_signed": (p - 40.0) / 40.0, "seed": k} for k, p in enumerate((38.8, 39.9, 40.1))]
     s = hydrostatic.arrangement_summary(rows)
     errs = [-0.03, -0.0025, 0.0025]
     assert s["errors_signed"] == pytest.approx(errs)

@@ -168,7 +168,7 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     row = _measure(sim, dx, w, steps, weight_per_area=weight, rho_g=rho_eq * G,
                    fit_margin=2 * float(kw.get("h_over_dx", 3.42)) * dx, mechanical=True)
     row.update(n_layers=n_layers, model=f"calibrated {calibration}", equilibrium_density=rho_eq,
-               relax_steps=int(relax_steps), jitter=float(jitter), seed=int(seed))
+               measured_steps=int(steps), relax_steps=int(relax_steps), jitter=float(jitter), seed=int(seed))
     return row
 
 
@@ -228,6 +228,7 @@ def _measure(sim, dx, width, steps, weight_per_area, rho_g, fit_margin, mechanic
         "dx": dx, "particles": e.n_fluid + e.n_walls, "fluid_particles": e.n_fluid,
         "steps": e.step_count, "wall_s": wall, "simulated_s": e.time,
         "bottom_pressure_pa": float(intercept), "reference_pa": p_ref,
+        "error_signed": float((intercept - p_ref) / p_ref),
         "error_rel": float(abs(intercept - p_ref) / p_ref), "error_linf": float(abs(intercept - p_ref) / p_ref),
         "bottom_pressure_block_errors_rel": block_err,
         "bottom_pressure_std_error_rel": float(np.std(block_err, ddof=1) / np.sqrt(len(block_err)))
@@ -245,7 +246,7 @@ def arrangement_summary(rows):
     the mean signed error against the weight per area (its magnitude is error_rel, the judged
     figure), the sample standard deviation between arrangements (spread), the standard error of the
     mean, and the largest single-arrangement error."""
-    errs = np.array([(r["bottom_pressure_pa"] - r["reference_pa"]) / r["reference_pa"] for r in rows])
+    errs = np.array([r["error_signed"] for r in rows])
     spread = float(np.std(errs, ddof=1)) if len(errs) > 1 else None
     return {"arrangements": len(rows), "seeds": [r.get("seed", 0) for r in rows],
             "errors_signed": errs.tolist(), "mean_error_signed": float(errs.mean()),
@@ -256,9 +257,8 @@ def arrangement_summary(rows):
 
 def _cohesive_key(row):
     """What makes a finished calibrated column reusable (report.Resumable): its model, layers,
-    measured steps (a row's `steps` counts the relax steps too), relax steps and arrangement."""
-    return (row.get("model"), row.get("n_layers"), row.get("steps", 0) - row.get("relax_steps", 0),
-            row.get("relax_steps"), row.get("jitter"), row.get("seed"))
+    measured steps, relax steps and arrangement."""
+    return tuple(row.get(k) for k in ("model", "n_layers", "measured_steps", "relax_steps", "jitter", "seed"))
 
 
 def _bulk_line(z, p, margin):
@@ -295,12 +295,12 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
               f"min pair {r['min_pair_distance_dx']:.3f} dx", flush=True)
     finest = runs[-1]
 
-    def bars_of(rows, last):
-        return {"bottom_pressure": bool(last["error_rel"] <= BAR),
+    def bars_of(rows, bottom_error):
+        return {"bottom_pressure": bool(bottom_error <= BAR),
                 "no_particle_inside_wall": all(r["particles_inside_wall"] == 0 for r in rows),
                 "min_pair_distance": all(r["min_pair_distance_dx"] >= 0.5 for r in rows)}
 
-    bars = bars_of(runs, finest)
+    bars = bars_of(runs, finest["error_rel"])
     # The calibrated columns take about 10 min each: each finished one is kept in
     # DIR/hydrostatic.partial.json, so a run stopped part-way continues with the rest.
     kept = report.Resumable(out_dir, "hydrostatic", _cohesive_key, enabled=not quick)
@@ -310,7 +310,7 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
         for seed in COHESIVE_SEEDS:
             jitter = COHESIVE_JITTER if seed else 0.0
             c = kept.get(_cohesive_key({"model": f"calibrated {name}", "n_layers": COHESIVE_LAYERS,
-                                        "steps": STEPS + COHESIVE_RELAX_STEPS, "relax_steps": COHESIVE_RELAX_STEPS,
+                                        "measured_steps": STEPS, "relax_steps": COHESIVE_RELAX_STEPS,
                                         "jitter": jitter, "seed": seed}))
             if c is None:
                 c = run_cohesive(COHESIVE_LAYERS, steps=STEPS, calibration=name, relax_steps=COHESIVE_RELAX_STEPS,
@@ -319,17 +319,12 @@ def hydrostatic(out_dir, quick=False, plot=True, resolutions=(20, 40, 80)):
                 kept.add(c)
             mine.append(c)
             print(f"fracsph validate hydrostatic: calibrated model {name}, arrangement {seed}, {COHESIVE_LAYERS} layers, "
-                  f"{c['steps']} steps, {c['wall_s']:.1f} s, bottom pressure error "
-                  f"{(c['bottom_pressure_pa'] - c['reference_pa']) / c['reference_pa']:+.4f}, pressure slope "
+                  f"{c['steps']} steps, {c['wall_s']:.1f} s, bottom pressure error {c['error_signed']:+.4f}, pressure slope "
                   f"{c['slope_over_rho_g']:.3f} rho g, normal stress slope {c['normal_stress_slope_over_rho_g']:.3f} rho g, "
                   f"inside wall {c['particles_inside_wall']}, min pair {c['min_pair_distance_dx']:.3f} dx", flush=True)
         summary = arrangement_summary(mine)
         summary.update(calibration=name, judged=name == COHESIVE_CALIBRATIONS[0])
-        summary["bars_met"] = {"bottom_pressure": bool(summary["error_rel"] <= BAR),
-                               "no_particle_inside_wall": all(r["particles_inside_wall"] == 0 for r in mine),
-                               "min_pair_distance": all(r["min_pair_distance_dx"] >= 0.5 for r in mine)}
-        for r in mine:
-            r["judged"] = summary["judged"]
+        summary["bars_met"] = bars_of(mine, summary["error_rel"])
         cohesive_runs += mine
         arrangements.append(summary)
         spread = "" if summary["spread"] is None else (

@@ -20,8 +20,8 @@
 // vectorises it (gathers of the j fields); the sums are taken in the same order as pair by pair.
 // So an evaluator must be branch-free (selects, std::max) and must return finite values for any
 // r >= 0 its list holds, also r = 0 and r beyond its support (they are discarded); out of range it
-// costs the evaluation, which is cheaper than a mispredicted branch per pair. Measured on the
-// pair-force pass, whose shell beyond 2h is a quarter of the list: see the commit that made it.
+// costs the evaluation, which is cheaper than a mispredicted branch per pair (the pair-force
+// list's shell beyond 2h is a quarter of it). Figures: ARCHITECTURE.md, "The pair-loop driver".
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
