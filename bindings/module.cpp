@@ -280,6 +280,19 @@ PYBIND11_MODULE(_fracsph, m) {
         d["cohesive_pressure_pa"] = est[1];
         return d;
       })
+      .def("compressibility", [](const Engine& e) {
+        const auto c = e.compressibility();
+        py::dict d;
+        d["kinetic"] = c.kinetic;
+        d["hydrostatic"] = c.hydrostatic;
+        d["capillary"] = c.capillary;
+        d["worst"] = c.worst();
+        d["sigma_n_m"] = c.sigma;
+        d["radius_m"] = c.radius;
+        d["height_m"] = c.height;
+        return d;
+      }, "Expected |d rho|/rho of this c0 in this scene, per term (v^2, g L, 2 sigma/(rho0 R), over c0^2; "
+         "physics.md s5), with the sigma [N/m], drop radius R [m] and height L [m] it used. Collective under MPI")
       .def("solid_fraction", [](Engine& e) {
         auto v = e.solid_fraction();
         return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());

@@ -71,6 +71,8 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
                  ph.pair_force.c_str(), ph.s_ff, ph.s_sf, pf_profile_.range() / ph.h(), est[0], est[1]);
   }
 
+  warn_if_compressible();
+
   open_writer();
   compute_density();
   compute_forces();
@@ -656,6 +658,37 @@ std::array<double, 2> Engine::pair_force_estimates() const {
   i3 *= range / steps;
   const double s = case_.physics.s_ff;
   return {-(pi / 8.0) * n * n * s * i4, (2.0 * pi / 3.0) * n * n * s * i3};
+}
+
+Engine::Compressibility Engine::compressibility() const {
+  const auto& ph = case_.physics;
+  const double inf = std::numeric_limits<double>::infinity();
+  double lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf}, v2 = 0.0;
+  for (std::size_t i = 0; i < fluid_.n_owned(); ++i) {
+    const double p[3] = {fluid_.x[i], fluid_.y[i], fluid_.z[i]};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+    v2 = std::max(v2, fluid_.vx[i] * fluid_.vx[i] + fluid_.vy[i] * fluid_.vy[i] + fluid_.vz[i] * fluid_.vz[i]);
+  }
+  Compressibility c;
+  double extent[3];
+  for (int a = 0; a < 3; ++a) extent[a] = comm_->max(hi[a]) + comm_->max(-lo[a]);   // hi - lo, global
+  v2 = comm_->max(v2);
+  if (!(extent[0] >= 0.0) || ph.c0 <= 0.0) return c;                                 // no fluid anywhere
+  // A lattice body of n layers spans (n - 1) spacings between centres and n spacings of fluid.
+  for (double& e : extent) e += ph.dx;
+  const double c2 = ph.c0 * ph.c0;
+  const auto& g = ph.body_force;
+  const double gnorm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  // The box's extent along the unit body force: exact for an axis-aligned force.
+  c.height = gnorm > 0 ? (std::abs(g[0]) * extent[0] + std::abs(g[1]) * extent[1] + std::abs(g[2]) * extent[2]) / gnorm
+                       : 0.0;
+  c.radius = 0.5 * std::max(extent[0], std::max(extent[1], extent[2]));
+  c.sigma = ph.surface_tension_hint > 0 ? ph.surface_tension_hint
+                                        : (cohesion_ ? std::max(pair_force_estimates()[0], 0.0) : 0.0);
+  c.kinetic = v2 / c2;
+  c.hydrostatic = gnorm * c.height / c2;
+  c.capillary = c.radius > 0 ? 2.0 * c.sigma / (ph.rho0 * c.radius) / c2 : 0.0;
+  return c;
 }
 
 std::array<double, 4> Engine::dt_limits() const {
@@ -1274,6 +1307,23 @@ std::unique_ptr<GuardReport> Engine::first_bad_state() {
       }
   }
   return nullptr;
+}
+
+void Engine::warn_if_compressible() const {
+  // Kordilla et al. 2016 keep |d rho| / rho <= 0.03. Measured (sessile drops, dx = 0.25 mm,
+  // h = 2.4 dx, each c0 calibrated to 0.07 N/m and 65 deg): the 0.005 mL drop, whose estimate here
+  // is 3.2 % at c0 = 1.5 m/s, stood 7.3 % below its Young-Laplace height; at c0 = 2.5 (1.2 %), 4.7 %.
+  constexpr double kLimit = 0.03;
+  const Compressibility c = compressibility();   // collective: every rank computes it
+  if (quiet_ || comm_->rank() != 0 || !(c.worst() > kLimit)) return;
+  const char* term = c.worst() == c.capillary ? "surface tension, 2 sigma / (rho0 R)"
+                     : c.worst() == c.hydrostatic ? "hydrostatic head, g L" : "flow speed, v^2";
+  std::fprintf(stderr,
+               "fracsph: warning: c0 = %.3g m/s is soft for this scene: expected |d rho|/rho ~ %.1f %% from the %s "
+               "(sigma = %.3g N/m, R = %.3g mm, L = %.3g mm), above the 3 %% of the paper; c0 >= %.3g m/s keeps "
+               "it at 3 %% (physics.md s5)\n",
+               case_.physics.c0, 100.0 * c.worst(), term, c.sigma, 1e3 * c.radius, 1e3 * c.height,
+               case_.physics.c0 * std::sqrt(c.worst() / kLimit));
 }
 
 void Engine::check_initial_wall_overlap() {

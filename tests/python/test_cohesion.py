@@ -1,6 +1,7 @@
 """The pair force through the public API: a free cohesive drop stays together and conserves
 momentum; without the pair force the same particles are not held."""
 import numpy as np
+import pytest
 
 import fracsph
 
@@ -50,3 +51,35 @@ def test_per_particle_virials_are_diagonals_that_add_up_to_the_engine_totals():
         assert shares.shape == (e.n_fluid, 3)
         np.testing.assert_allclose(shares.sum(axis=0), totals[key], rtol=1e-10)
         assert np.all(np.abs(shares.sum(axis=0)) > 0)
+
+
+def _block(c0, velocity=(0.0, 0.0, 0.0)):
+    dx = 5e-4
+    box = 24 * dx
+    sim = fracsph.Simulation(
+        physics=fracsph.Physics(dx=dx, rho0=930.0, c0=c0, mu=1e-3, pair_force="literal_core", s_ff=1e-5,
+                                surface_tension_hint=0.07, body_force=(0.0, 0.0, -9.81)),
+        domain=fracsph.Domain(lower=(0, 0, 0), upper=(box, box, box)),
+        output=fracsph.Output(quiet=False))
+    # 8 x 8 x 4 layers: 4 x 4 x 2 mm of fluid.
+    sim.add_fluid_block(lower=(8 * dx, 8 * dx, 8 * dx), upper=(16 * dx, 16 * dx, 12 * dx), spacing=dx,
+                        velocity=velocity)
+    sim.run(steps=0)
+    return sim
+
+
+def test_the_compressibility_estimate_is_the_formula_and_a_soft_c0_is_warned_about(capfd):
+    """physics.md s5: |d rho|/rho ~ max(v^2, g L, 2 sigma / (rho0 R)) / c0^2, with L the fluid's
+    height along g, R half its largest extent and sigma the hint."""
+    soft = _block(1.0).engine.compressibility()
+    assert soft["radius_m"] == pytest.approx(2e-3) and soft["height_m"] == pytest.approx(2e-3)
+    assert soft["sigma_n_m"] == 0.07
+    assert soft["capillary"] == pytest.approx(2 * 0.07 / (930.0 * 2e-3))          # c0 = 1 m/s: 7.5 %
+    assert soft["hydrostatic"] == pytest.approx(9.81 * 2e-3)
+    assert soft["kinetic"] == 0.0 and soft["worst"] == soft["capillary"]
+    err = capfd.readouterr().err
+    assert "c0 = 1 m/s is soft" in err and "surface tension" in err
+    stiff = _block(10.0, velocity=(0.5, 0.0, 0.0)).engine.compressibility()
+    assert stiff["capillary"] == pytest.approx(soft["capillary"] / 100)
+    assert stiff["kinetic"] == pytest.approx(0.25 / 100)
+    assert "soft" not in capfd.readouterr().err

@@ -166,6 +166,19 @@ public:
   std::vector<double> pressure_virial_per_particle() const;
   /// Pairs in the pair-force lists (0 without a pair force).
   std::size_t pair_force_pairs() const { return ff_pf_list_.pairs() + fw_pf_list_.pairs(); }
+  /// The density variation a weakly compressible fluid of this c0 is expected to show in this
+  /// scene (physics.md s5, after Monaghan 1994 and Morris, Fox & Zhu 1997): |d rho| / rho ~
+  /// max(v^2, g L, 2 sigma / (rho0 R)) / c0^2, each term over c0^2. From the owned fluid as it is
+  /// now, taken as one body: v its fastest particle, L its extent along the body force, R half
+  /// its largest extent (the radius of a drop), sigma the surface_tension_hint, else the pair
+  /// force's mean-field estimate (0 without a pair force). The paper asks for <= 0.03.
+  /// Collective under MPI. Zero terms without fluid.
+  struct Compressibility {
+    double kinetic = 0, hydrostatic = 0, capillary = 0;  ///< v^2, g L and 2 sigma / (rho0 R), over c0^2
+    double sigma = 0, radius = 0, height = 0;            ///< the sigma [N/m], R [m] and L [m] used
+    double worst() const { return std::max(kinetic, std::max(hydrostatic, capillary)); }
+  };
+  Compressibility compressibility() const;
   /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.
   std::array<double, 4> dt_limits() const;
   void set_quiet(bool q) { quiet_ = q; }
@@ -266,6 +279,9 @@ private:
   void progress(bool force);
   void check_initial_spacing() const;
   void check_initial_wall_overlap();
+  /// Rank 0 warns (stderr, unless quiet) when compressibility().worst() exceeds the paper's
+  /// |d rho| / rho <= 0.03, naming the term and the c0 that would meet it.
+  void warn_if_compressible() const;
   /// The time step's own evaluators, reused by the analyses (one formula for each force).
   PressureViscosity<true, false> pressure_evaluator() const;
   /// Calls fn(evaluator) with the fluid-fluid pair-force evaluator (for_pair_force).
