@@ -35,25 +35,27 @@ def test_hydrostatic_coarse(tmp_path):
 
 
 def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
-    """The full model (the shipped calibration at dx = 0.25 mm, 16 layers, 16 spacings wide):
-    pairs stay apart, and the column is a liquid at rest: its pressure (the virial's trace) and its
-    normal stress on horizontal planes (the zz part, which the weight balances in any material at
-    rest) both rise with depth at rho g. Measured over 2000 steps after 1000 of kinetic damping:
-    1.02 and 1.01 rho g, bottom pressure 0.9 % low on 1 thread; 1.09 and 1.03, 4.7 % high on 2
-    (another summation order, another arrangement: the offset is the arrangement's). 8 spacings
-    wide the same column held a deviatoric stress: 0.65 and 1.11 over 6000 steps (at 0.1 mm, 1.61
-    and 0.82)."""
+    """The full model (the shipped calibration at dx = 0.25 mm, c0 = 2.5 m/s, 16 layers, 16
+    spacings wide): pairs stay apart, and the column is a liquid at rest: its pressure (the
+    virial's trace) and its normal stress on horizontal planes (the zz part, which the weight
+    balances in any material at rest) both rise with depth at rho g. Measured over 2000 steps
+    after 2000 of kinetic damping: 1.09 and 1.04 rho g, bottom pressure 3.8 % high on 1 thread;
+    1.11 and 1.06, 4.9 % high on 2 (another summation order, another arrangement: the offset is
+    the arrangement's). 8 spacings wide the same column (at c0 = 1.5 m/s) held a deviatoric
+    stress: 0.65 and 1.11 over 6000 steps (at 0.1 mm, 1.61 and 0.82)."""
     from fracsph.validation import hydrostatic
 
-    r = hydrostatic.run_cohesive(16, steps=2000, relax_steps=1000)
+    r = hydrostatic.run_cohesive(16, steps=2000, relax_steps=2000)
     assert r["particles_inside_wall"] == 0
     assert r["min_pair_distance_dx"] >= 0.5
     assert r["slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
     assert r["normal_stress_slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
     assert r["error_rel"] < 0.06
     # The measured half is fitted in blocks too; their mean is the whole half's fit. Let settle
-    # first (1000 steps of kinetic damping), the blocks' standard error was 0.5 % (1 thread) and
-    # 0.86 % (2 threads); without, the acoustic mode rings through them: 1.6 % and 2.1 %.
+    # first (2000 steps of kinetic damping), the blocks' standard error was 0.58 % (1 thread) and
+    # 0.32 % (2 threads). After 1000 steps of damping, which at c0 = 2.5 m/s is 0.6 times the
+    # simulated time that sufficed at 1.5, the acoustic mode still rang through them: 1.8 % and
+    # 1.5 %.
     blocks = r["bottom_pressure_block_errors_rel"]
     assert len(blocks) == hydrostatic.BLOCKS and 0 < r["bottom_pressure_std_error_rel"] < 0.012
     assert sum(blocks) / len(blocks) == pytest.approx(r["bottom_pressure_pa"] / r["reference_pa"] - 1, abs=0.01)
@@ -190,6 +192,8 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
     assert r["status"] == "ran"
     assert r["error_rel"] < 0.2
     assert r["nn_p01_dx"] >= 0.5
+    est = r["density_variation_estimate"]       # 2 sigma / (rho0 R c0^2) of the settled drop, about 1 %
+    assert 0.002 < est["capillary"] < 0.03 and est["worst"] >= est["hydrostatic"] > 0
     assert json.load(open(tmp_path / "sessile.json"))["runs"][0]["volume_ml"] == 0.05
 
 

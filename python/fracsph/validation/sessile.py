@@ -260,6 +260,8 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         hm = float(np.mean(heights[len(heights) // 2:]))
         nn = analysis.nearest_neighbour_stats(pos)
         n_fluid = sim.engine.fluid_count
+        # The settled drop's Laplace and hydrostatic pressure against this c0 (physics.md s5).
+        row["density_variation_estimate"] = sim.engine.compressibility()
         row.update(status="ran", particles=n_fluid + sim.engine.n_walls, fluid_particles=n_fluid,
                    active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
                    height_std_m=float(np.std(heights[len(heights) // 2:])), start_height_m=h0,
