@@ -39,8 +39,8 @@ def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
     spacings wide): pairs stay apart, and the column is a liquid at rest: its pressure (the
     virial's trace) and its normal stress on horizontal planes (the zz part, which the weight
     balances in any material at rest) both rise with depth at rho g. Measured over 2000 steps
-    after 2000 of kinetic damping: 1.09 and 1.04 rho g, bottom pressure 3.8 % high on 1 thread;
-    1.11 and 1.06, 4.9 % high on 2 (another summation order, another arrangement: the offset is
+    after 2000 of kinetic damping: 1.05 and 1.04 rho g, bottom pressure 3.5 % high on 1 thread;
+    1.02 and 1.02, 2.9 % high on 2 (another summation order, another arrangement: the offset is
     the arrangement's). 8 spacings wide the same column (at c0 = 1.5 m/s) held a deviatoric
     stress: 0.65 and 1.11 over 6000 steps (at 0.1 mm, 1.61 and 0.82)."""
     from fracsph.validation import hydrostatic
@@ -52,10 +52,10 @@ def test_hydrostatic_column_with_the_calibrated_model_is_a_liquid_at_rest():
     assert r["normal_stress_slope_over_rho_g"] == pytest.approx(1.0, abs=0.15)
     assert r["error_rel"] < 0.06
     # The measured half is fitted in blocks too; their mean is the whole half's fit. Let settle
-    # first (2000 steps of kinetic damping), the blocks' standard error was 0.58 % (1 thread) and
-    # 0.32 % (2 threads). After 1000 steps of damping, which at c0 = 2.5 m/s is 0.6 times the
+    # first (2000 steps of kinetic damping), the blocks' standard error was 0.92 % (1 thread) and
+    # 0.98 % (2 threads). After 1000 steps of damping, which at c0 = 2.5 m/s is 0.6 times the
     # simulated time that sufficed at 1.5, the acoustic mode still rang through them: 1.8 % and
-    # 1.5 %.
+    # 1.5 % (with the 0.1 mL theta drop's s_sf; with it and 2000 steps, 0.58 and 0.32 %).
     blocks = r["bottom_pressure_block_errors_rel"]
     assert len(blocks) == hydrostatic.BLOCKS and 0 < r["bottom_pressure_std_error_rel"] < 0.012
     assert sum(blocks) / len(blocks) == pytest.approx(r["bottom_pressure_pa"] / r["reference_pa"] - 1, abs=0.01)

@@ -233,7 +233,10 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
             pts, h0, base0 = cap_points(volume, start, a)
         h = float(kw.get("h_over_dx", 3.42)) * dx
         half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
-        top = h0 + 6 * h
+        # Headroom: a drop that retracts rises, up to the hemisphere of its volume (90 deg), and
+        # a start far from the drop's angle throws spray up at first (0.02 mL at 0.1 mm, started
+        # at 75 deg: one particle left through a top 6 h above the start's apex, at 0.35 m/s).
+        top = max(h0, (3.0 * volume / (2.0 * np.pi)) ** (1.0 / 3.0)) + 12 * h
         if work_dir is None:
             output = Output(quiet=True)
         else:
