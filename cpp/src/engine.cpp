@@ -1311,8 +1311,9 @@ std::unique_ptr<GuardReport> Engine::first_bad_state() {
 
 void Engine::warn_if_compressible() const {
   // Kordilla et al. 2016 keep |d rho| / rho <= 0.03. Measured (sessile drops, dx = 0.25 mm,
-  // h = 2.4 dx, each c0 calibrated to 0.07 N/m and 65 deg): the 0.005 mL drop, whose estimate here
-  // is 3.2 % at c0 = 1.5 m/s, stood 7.3 % below its Young-Laplace height; at c0 = 2.5 (1.2 %), 4.7 %.
+  // h = 2.4 dx, each c0 calibrated to 0.07 N/m and to 65 deg on the 0.1 mL drop): the 0.005 mL
+  // drop, whose estimate here is 3.2 % at c0 = 1.5 m/s, stood 7.3 % below its Young-Laplace
+  // height; at c0 = 2.5 (1.2 %), 4.7 % below.
   constexpr double kLimit = 0.03;
   const Compressibility c = compressibility();   // collective: every rank computes it
   if (quiet_ || comm_->rank() != 0 || !(c.worst() > kLimit)) return;
