@@ -252,6 +252,21 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("active_walls", &Engine::active_walls)
       .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
       .def_property_readonly("bounce_backs", &Engine::bounce_backs)
+      .def("outflow", [](const Engine& e) {
+        const auto& o = e.outflow();
+        static const char* faces[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
+        py::dict d;
+        for (int f = 0; f < 6; ++f) {
+          py::dict face;
+          face["particles"] = o.particles[f];
+          face["mass_kg"] = o.mass[f];
+          d[faces[f]] = face;
+        }
+        d["particles"] = o.total_particles();
+        d["mass_kg"] = o.total_mass();
+        return d;
+      }, "Fluid that has left through the outflow faces (domain.outflow_lower / outflow_upper) so far, on all "
+         "ranks: {'x-': {'particles', 'mass_kg'}, ..., 'z+': {...}, 'particles': total, 'mass_kg': total}")
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
       .def("pair_virial_per_particle", [](const Engine& e) {
         auto v = e.pair_virial_per_particle();

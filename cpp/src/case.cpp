@@ -67,6 +67,8 @@ const std::vector<SectionSpec>& schema() {
            {"lower", KeyType::vec3, true, nullptr, -inf, inf, true, true, "m", "lower corner of the domain"},
            {"upper", KeyType::vec3, true, nullptr, -inf, inf, true, true, "m", "upper corner of the domain"},
            {"periodic", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "periodic axes"},
+           {"outflow_lower", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: fluid crossing the lower face leaves the simulation and is counted (Engine.outflow); unmarked faces of non-periodic axes are closed"},
+           {"outflow_upper", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: fluid crossing the upper face leaves the simulation and is counted"},
        }},
       {"time",
        {
@@ -337,7 +339,18 @@ Case parse_case(const Json& document) {
   const Json& d = full["domain"];
   c.domain.lower = vec3(d["lower"]);
   c.domain.upper = vec3(d["upper"]);
-  for (int a = 0; a < 3; ++a) c.domain.periodic[a] = d["periodic"][a].get<bool>();
+  for (int a = 0; a < 3; ++a) {
+    c.domain.periodic[a] = d["periodic"][a].get<bool>();
+    c.domain.outflow_lower[a] = d["outflow_lower"][a].get<bool>();
+    c.domain.outflow_upper[a] = d["outflow_upper"][a].get<bool>();
+    if (c.domain.periodic[a] && (c.domain.outflow_lower[a] || c.domain.outflow_upper[a])) {
+      const std::string name = c.domain.outflow_lower[a] ? "outflow_lower" : "outflow_upper";
+      const std::string value = d[name].dump();
+      throw CaseError("domain." + name, value, "false on a periodic axis",
+                      "case key 'domain." + name + "' = " + value + ": axis " + std::string(1, "xyz"[a]) +
+                          " is periodic (domain.periodic), so its faces cannot be outflow faces");
+    }
+  }
   for (int a = 0; a < 3; ++a) {
     if (!(c.domain.upper[a] > c.domain.lower[a])) {
       std::ostringstream o;

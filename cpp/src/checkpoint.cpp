@@ -37,7 +37,8 @@ std::string state_json(const RestartState& s) {
             {"next_output_step", s.next_output_step}, {"time", s.time}, {"dt", s.dt},
             {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
             {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
-            {"partition", s.partition}};
+            {"partition", s.partition}, {"outflow_particles", s.outflow_particles},
+            {"outflow_mass", s.outflow_mass}};
   return j.dump();
 }
 
@@ -58,6 +59,9 @@ RestartState parse_state(const std::string& text) {
   s.ranks = j.value("ranks", std::int64_t{1});
   if (j.contains("rank_counts")) s.rank_counts = j.at("rank_counts").get<std::vector<std::int64_t>>();
   if (j.contains("partition")) s.partition = j.at("partition").get<std::vector<double>>();
+  // What left through outflow faces; absent in checkpoints written before outflow faces existed.
+  if (j.contains("outflow_particles")) s.outflow_particles = j.at("outflow_particles").get<std::vector<std::int64_t>>();
+  if (j.contains("outflow_mass")) s.outflow_mass = j.at("outflow_mass").get<std::vector<double>>();
   return s;
 }
 

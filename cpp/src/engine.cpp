@@ -128,6 +128,8 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   dt_limit_ = st.dt_limit;
   next_id_ = st.next_id;
   bounce_backs_ = st.bounce_backs;
+  if (st.outflow_particles.size() == 6 && st.outflow_mass.size() == 6)
+    for (int f = 0; f < 6; ++f) outflow_.particles[f] = st.outflow_particles[f], outflow_.mass[f] = st.outflow_mass[f];
   next_output_time_ = st.next_output_time;
   next_output_step_ = st.next_output_step;
   open_writer();
@@ -311,6 +313,7 @@ void Engine::rebuild_neighbors() {
   const auto t_start = Clock::now();
   double t_comm = 0.0;
   const int ranks = comm_->size();
+  if (case_.domain.has_outflow()) remove_outflow();
   wrap_periodic(fluid_, case_.domain);
   bool rebalanced = false;
   if (ranks > 1) {
@@ -416,6 +419,48 @@ void Engine::rebuild_neighbors() {
   t_comm += seconds_since(t0);
   times_.communication += t_comm;
   times_.neighbors += seconds_since(t_start) - t_comm;
+}
+
+bool Engine::outflow_crossed() const {
+  const auto& d = case_.domain;
+  const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
+  std::int64_t crossed = 0;
+  for (int a = 0; a < 3 && !crossed; ++a) {
+    if (!d.outflow_lower[a] && !d.outflow_upper[a]) continue;
+    const auto& c = *coord[a];
+    for (std::size_t i = 0; i < fluid_.n_owned(); ++i)
+      if ((d.outflow_lower[a] && c[i] < d.lower[a]) || (d.outflow_upper[a] && c[i] >= d.upper[a])) {
+        crossed = 1;
+        break;
+      }
+  }
+  return comm_->max(crossed) > 0;
+}
+
+void Engine::remove_outflow() {
+  const auto& d = case_.domain;
+  const std::size_t nf = fluid_.n_owned();
+  const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
+  std::vector<char> leaving(nf, 0);
+  std::vector<double> here(12, 0.0);   // per face: particles, then mass
+  for (std::size_t i = 0; i < nf; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const double c = (*coord[a])[i];
+      const int face = d.outflow_lower[a] && c < d.lower[a] ? 2 * a : d.outflow_upper[a] && c >= d.upper[a] ? 2 * a + 1 : -1;
+      if (face < 0) continue;
+      leaving[i] = 1;
+      here[face] += 1.0;
+      here[6 + face] += fluid_.m[i];
+      break;   // a particle beyond two faces (a corner) is counted at the first
+    }
+  }
+  comm_->sum_in_place(here);
+  if (here[0] + here[1] + here[2] + here[3] + here[4] + here[5] == 0.0) return;
+  fluid_.remove_if(leaving);
+  for (int f = 0; f < 6; ++f) {
+    outflow_.particles[f] += static_cast<std::int64_t>(here[f]);
+    outflow_.mass[f] += here[6 + f];
+  }
 }
 
 double Engine::measure_work() {
@@ -922,7 +967,9 @@ void Engine::step() {
   // NaN displacement compares false: a non-finite position (on any rank) also forces a
   // rebuild, and check_state() then reports it.
   const bool nonfinite = comm_->max(static_cast<std::int64_t>(!std::isfinite(max_disp2))) > 0;
-  if (nonfinite || comm_->max(std::isfinite(max_disp2) ? max_disp2 : 0.0) > 0.25 * skin_ * skin_) {
+  // Fluid beyond an outflow face leaves now: the rebuild removes it (remove_outflow).
+  const bool crossed = case_.domain.has_outflow() && outflow_crossed();
+  if (nonfinite || crossed || comm_->max(std::isfinite(max_disp2) ? max_disp2 : 0.0) > 0.25 * skin_ * skin_) {
     check_state();
     rebuild_neighbors();
   } else {
@@ -1034,6 +1081,8 @@ std::string Engine::write_checkpoint() {
     st.step = step_;
     st.rebuilds = rebuilds_;
     st.bounce_backs = bounce_backs_;
+    st.outflow_particles.assign(outflow_.particles.begin(), outflow_.particles.end());
+    st.outflow_mass.assign(outflow_.mass.begin(), outflow_.mass.end());
     st.time = time_;
     st.dt = dt_;
     st.dt_limit = dt_limit_;
@@ -1297,8 +1346,10 @@ std::unique_ptr<GuardReport> Engine::first_bad_state() {
   for (int a = 0; a < 3; ++a) {
     if (d.periodic[a]) continue;
     const auto& c = *coord[a];
+    // Beyond an outflow face is not an error: the next list rebuild removes the particle.
+    const bool closed_lower = !d.outflow_lower[a], closed_upper = !d.outflow_upper[a];
     for (std::size_t i = 0; i < nf; ++i)
-      if (c[i] < d.lower[a] || c[i] >= d.upper[a]) {
+      if ((closed_lower && c[i] < d.lower[a]) || (closed_upper && c[i] >= d.upper[a])) {
         first_bad_index_ = i;
         return std::make_unique<GuardReport>(GuardReport{"left-domain", comm_->rank(), step_, time_, fluid_.id[i],
                                                          axis_names[a], c[i],
@@ -1395,7 +1446,21 @@ void Engine::write_frame() {
   if (!has_output_) return;
   ScopedTimer timer(times_.output);
   const ParticleStore all = gather_fluid();
-  if (writer_) writer_->write_frame(all, time_, step_, dt_);
+  if (writer_) writer_->write_frame(all, time_, step_, dt_, frame_attributes());
+}
+
+FrameWriter::Attributes Engine::frame_attributes() const {
+  // The digital scale: what has left through the outflow faces by this frame.
+  FrameWriter::Attributes a;
+  if (!case_.domain.has_outflow()) return a;
+  static const char* faces[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
+  a.emplace_back("outflow_particles", static_cast<double>(outflow_.total_particles()));
+  a.emplace_back("outflow_mass_kg", outflow_.total_mass());
+  for (int f = 0; f < 6; ++f) {
+    const bool open = f % 2 == 0 ? case_.domain.outflow_lower[f / 2] : case_.domain.outflow_upper[f / 2];
+    if (open) a.emplace_back(std::string("outflow_mass_kg_") + faces[f], outflow_.mass[f]);
+  }
+  return a;
 }
 
 void Engine::maybe_output() {
@@ -1424,6 +1489,9 @@ void Engine::progress(bool force) {
   }
   std::fprintf(stderr, "fracsph: step %lld  t = %.6e s  dt = %.3e s (%s)  fluid = %lld  %.3e particle-steps/s",
                static_cast<long long>(step_), time_, dt_, dt_limit_.c_str(), static_cast<long long>(n_fluid_total_), rate);
+  if (case_.domain.has_outflow())
+    std::fprintf(stderr, "  outflow = %lld (%.4g kg)", static_cast<long long>(outflow_.total_particles()),
+                 outflow_.total_mass());
   if (comm_->size() > 1) std::fprintf(stderr, "  ranks %d, imbalance %.3f", comm_->size(), imbalance_);
   if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s", eta);
   std::fprintf(stderr, "\n");
@@ -1477,7 +1545,7 @@ void Engine::run() {
 void Engine::finish_output() {
   if (!has_output_) return;
   const ParticleStore all = gather_fluid();
-  if (writer_) writer_->finish(all, time_, step_, dt_);
+  if (writer_) writer_->finish(all, time_, step_, dt_, frame_attributes());
 }
 
 }  // namespace fracsph

@@ -83,7 +83,8 @@ void FrameWriter::write_walls(const ParticleStore& walls) {
   });
 }
 
-void FrameWriter::write_frame(const ParticleStore& fluid, double time, std::int64_t step, double dt) {
+void FrameWriter::write_frame(const ParticleStore& fluid, double time, std::int64_t step, double dt,
+                              const Attributes& extra) {
   char name[64];
   std::snprintf(name, sizeof name, "frame_%06zu.h5", frames_.size());
   const std::string rel = std::string("frames/") + name;
@@ -95,13 +96,15 @@ void FrameWriter::write_frame(const ParticleStore& fluid, double time, std::int6
     f.attribute("/", "step", step);
     f.attribute("/", "dt", dt);
     f.attribute("/", "h_over_dx", h_over_dx_);
+    for (const auto& [name, value] : extra) f.attribute("/", name, value);
   });
   frames_.push_back({rel, time, fluid.n_owned(), step});
   write_index();
 }
 
-void FrameWriter::finish(const ParticleStore& fluid, double time, std::int64_t step, double dt) {
-  if (frames_.empty() || frames_.back().step != step) write_frame(fluid, time, step, dt);
+void FrameWriter::finish(const ParticleStore& fluid, double time, std::int64_t step, double dt,
+                         const Attributes& extra) {
+  if (frames_.empty() || frames_.back().step != step) write_frame(fluid, time, step, dt, extra);
 }
 
 std::string FrameWriter::frames_json() const {

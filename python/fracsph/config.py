@@ -94,7 +94,10 @@ class Physics(Section):
 
 
 class Domain(Section):
-    """Simulation box: lower, upper [m] corners; periodic: three booleans."""
+    """Simulation box: lower, upper [m] corners; periodic: three booleans; outflow_lower,
+    outflow_upper: three booleans each, the faces through which fluid leaves the simulation and
+    is counted (``Simulation.outflow``). Other faces of non-periodic axes are closed: fluid that
+    crosses one stops the run."""
 
     section = "domain"
 

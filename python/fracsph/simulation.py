@@ -361,3 +361,14 @@ class Simulation:
     @property
     def dt(self) -> float:
         return self._engine.dt if self._engine else 0.0
+
+    @property
+    def outflow(self) -> dict:
+        """Fluid that has left through the outflow faces (``Domain(outflow_lower=...,
+        outflow_upper=...)``) so far, on all ranks: per face ``'x-'``, ``'x+'``, ..., ``'z+'`` a dict
+        of ``particles`` and ``mass_kg``, and the totals ``particles`` and ``mass_kg``. Sampled
+        against ``time`` it is the digital scale under a fracture."""
+        if self._engine is None:
+            faces = {f: {"particles": 0, "mass_kg": 0.0} for f in ("x-", "x+", "y-", "y+", "z-", "z+")}
+            return {**faces, "particles": 0, "mass_kg": 0.0}
+        return self._engine.outflow()

@@ -53,6 +53,24 @@ TEST_CASE("case schema: defaults, unknown keys, ranges, missing keys", "[case]")
   REQUIRE_THAT(error_of(bad), Catch::Contains("version"));
 }
 
+TEST_CASE("outflow faces: off by default, per face, refused on a periodic axis", "[case][outflow]") {
+  Json j = test::basic_case(1e-3, 1e-2, false);
+  Case c = parse_case(j);
+  REQUIRE_FALSE(c.domain.has_outflow());
+  j["domain"]["outflow_lower"] = {false, false, true};
+  c = parse_case(j);
+  REQUIRE(c.domain.has_outflow());
+  REQUIRE(c.domain.outflow_lower[2]);
+  REQUIRE_FALSE(c.domain.outflow_upper[2]);
+  j["domain"]["periodic"] = {false, false, true};
+  REQUIRE_THAT(error_of(j), Catch::Contains("domain.outflow_lower") && Catch::Contains("axis z is periodic"));
+  j["domain"]["periodic"] = {true, false, false};
+  j["domain"]["outflow_upper"] = {true, false, false};
+  REQUIRE_THAT(error_of(j), Catch::Contains("domain.outflow_upper") && Catch::Contains("axis x is periodic"));
+  j["domain"]["outflow_upper"] = {1, 0, 0};
+  REQUIRE_THAT(error_of(j), Catch::Contains("domain.outflow_upper") && Catch::Contains("3 booleans"));
+}
+
 TEST_CASE("did_you_mean finds close names only", "[case]") {
   REQUIRE(did_you_mean("viscosty", {"mu", "viscosity", "c0"}) == "viscosity");
   REQUIRE(did_you_mean("zzzzzz", {"mu", "c0"}).empty());

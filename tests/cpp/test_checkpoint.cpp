@@ -117,3 +117,28 @@ TEST_CASE("checkpoints need an output folder", "[checkpoint][case]") {
   j["output"]["checkpoint_every_steps"] = 10;
   REQUIRE_THROWS_AS(parse_case(j), CaseError);
 }
+
+TEST_CASE("a restart keeps the count of fluid that left through outflow faces", "[checkpoint][outflow]") {
+  // The cohesive scene sliding off its plate through the x+ face, checkpointed part-way out.
+  const double dx = 5e-4;
+  const int n = 6;
+  const std::string out = temp_dir("restart-outflow");
+  Json j = test::scene_case(out, dx, n);
+  j["domain"]["periodic"] = {false, true, false};
+  j["domain"]["lower"][0] = -2.0 * dx;
+  j["domain"]["upper"][0] = (n + 0.5) * dx;
+  j["domain"]["outflow_upper"] = {true, false, false};
+  j["physics"]["body_force"] = {2.0, 0.0, -9.81};
+  Engine a(parse_case(j), test::scene_particles(dx, n, 0.0));
+  a.run_steps(150);
+  REQUIRE(a.outflow().total_particles() > 0);   // the checkpoint holds a partial count
+  const std::string path = a.write_checkpoint();
+  a.run_steps(60);
+
+  Engine b(parse_case(j), read_checkpoint_file(path));
+  REQUIRE(b.outflow().total_particles() > 0);   // restored, not restarted from zero
+  b.run_steps(60);
+  REQUIRE(b.outflow().particles == a.outflow().particles);
+  REQUIRE(b.outflow().mass == a.outflow().mass);
+  REQUIRE(b.fluid().x == a.fluid().x);
+}

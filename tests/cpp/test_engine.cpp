@@ -107,6 +107,44 @@ TEST_CASE("a particle leaving a closed domain face stops the run", "[engine][gua
   }
 }
 
+TEST_CASE("fluid crossing an outflow face leaves the run, counted at that face; mass is conserved",
+          "[engine][outflow]") {
+  // The falling block of the closed-face test above, with the floor an outflow face: every
+  // particle leaves through z-, none through another face, and fluid + outflow stays the start.
+  const double dx = 1e-3;
+  InitialParticles p = test::jittered_box(4, dx, 0.0, 0.0, 1);
+  Json j = test::basic_case(dx, 4 * dx, false);
+  j["physics"]["body_force"] = {0.0, 0.0, -1000.0};
+  j["domain"]["outflow_lower"] = {false, false, true};
+  Engine e(parse_case(j), p);
+  double m0 = 0;
+  for (double m : p.mass) m0 += m;
+  const std::int64_t n0 = static_cast<std::int64_t>(p.size());
+  std::int64_t out_before = 0, checks = 0, partial = 0;
+  while (e.fluid_count() > 0 && checks < 10000) {
+    e.run_steps(5);
+    ++checks;
+    const auto& o = e.outflow();
+    double mass_in = 0;
+    for (std::size_t i = 0; i < e.fluid().n_owned(); ++i) mass_in += e.fluid().m[i];
+    REQUIRE(e.fluid_count() + o.total_particles() == n0);
+    REQUIRE(static_cast<std::int64_t>(e.fluid().n_owned()) == e.fluid_count());
+    REQUIRE(mass_in + o.total_mass() == Approx(m0).epsilon(1e-12));
+    REQUIRE(o.total_particles() >= out_before);
+    partial += o.total_particles() > 0 && e.fluid_count() > 0;
+    out_before = o.total_particles();
+  }
+  const auto& o = e.outflow();
+  REQUIRE(e.fluid_count() == 0);
+  REQUIRE(partial > 0);   // seen part-way: some out, some still in
+  REQUIRE(o.particles[4] == n0);
+  REQUIRE(o.mass[4] == Approx(m0).epsilon(1e-12));
+  for (int f : {0, 1, 2, 3, 5}) REQUIRE(o.particles[f] == 0);
+  const std::int64_t steps = e.step_count();
+  e.run_steps(10);   // an emptied domain goes on
+  REQUIRE(e.step_count() == steps + 10);
+}
+
 TEST_CASE("overlapping particles at t = 0 are refused", "[engine][case]") {
   const double dx = 1e-3;
   InitialParticles p = test::jittered_box(4, dx, 0.0, 0.0, 1);

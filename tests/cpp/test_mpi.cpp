@@ -273,6 +273,35 @@ TEST_CASE("a restart on another rank count continues within 1e-10 dx", "[mpi][ch
   REQUIRE(ke <= 1e-10);
 }
 
+TEST_CASE("fluid leaving through an outflow face is counted once on many ranks, as on one", "[mpi][outflow]") {
+  // A cohesive block falling off the side of its plate: x+ is an outflow face.
+  auto comm = world();
+  const double dx = 5e-4;
+  const int n = 8;
+  Json j = test::scene_case("", dx, n);
+  j["output"].erase("directory");
+  j["domain"]["periodic"] = {false, true, false};
+  j["domain"]["lower"][0] = -2.0 * dx;   // room behind the block, whose back spreads
+  j["domain"]["upper"][0] = (n + 0.5) * dx;
+  j["domain"]["outflow_upper"] = {true, false, false};
+  j["physics"]["body_force"] = {2.0, 0.0, -9.81};
+  const InitialParticles init = test::scene_particles(dx, n, 0.0);
+  Engine par(parse_case(j), init, comm);
+  Engine ser(parse_case(j), init);
+  for (int k = 0; k < 6; ++k) {
+    par.run_steps(50);
+    ser.run_steps(50);
+    INFO("ranks " << comm->size() << ", step " << par.step_count() << ": out " << par.outflow().total_particles()
+                  << " against " << ser.outflow().total_particles() << " on one rank");
+    REQUIRE(par.outflow().particles == ser.outflow().particles);
+    REQUIRE(par.outflow().mass[1] == Approx(ser.outflow().mass[1]).epsilon(1e-12));
+    REQUIRE(par.fluid_count() + par.outflow().total_particles() == static_cast<std::int64_t>(n * n * n));
+    REQUIRE(comm->sum(static_cast<std::int64_t>(par.fluid().n_owned())) == par.fluid_count());
+  }
+  REQUIRE(ser.outflow().particles[1] > 0);
+  REQUIRE(ser.fluid_count() > 0);
+}
+
 TEST_CASE("a run that starts with no fluid at all runs on every rank without hanging", "[mpi]") {
   auto comm = world();
   const double dx = 5e-4;

@@ -175,3 +175,63 @@ def test_set_viscosity_takes_effect_and_is_recorded(tmp_path):
     assert doc["physics"]["mu"] == 1e-2
     with pytest.raises(fracsph.CaseError, match="physics.mu"):
         a.set_viscosity(-1.0)
+
+
+def _falling_block(tmp_path, every_steps=10):
+    """A periodic-in-x,y block that falls through the outflow floor z = -1 mm."""
+    dx = 5e-4
+    sim = fracsph.Simulation(
+        physics=fracsph.Physics(dx=dx, rho0=1000.0, c0=1.0, body_force=(0.0, 0.0, -50.0)),
+        domain=fracsph.Domain(lower=(0, 0, -1e-3), upper=(3e-3, 3e-3, 4e-3), periodic=(True, True, False),
+                              outflow_lower=(False, False, True)),
+        output=fracsph.Output(directory=str(tmp_path / "out"), every_steps=every_steps, quiet=True))
+    n = sim.add_fluid_block(lower=(0, 0, 0), upper=(3e-3, 3e-3, 3e-3))
+    return sim, n, n * 1000.0 * dx ** 3
+
+
+def test_outflow_face_counts_what_leaves_and_frames_record_it(tmp_path):
+    sim, n, m0 = _falling_block(tmp_path)
+    assert sim.outflow["mass_kg"] == 0.0
+    scale = []
+    sim.run(steps=160, callback=lambda s: scale.append((s.time, s.outflow["mass_kg"], len(s.fluid))), every=10)
+    out = sim.outflow
+    assert out["particles"] == n and len(sim.fluid) == 0          # all of it fell through
+    assert out["z-"]["mass_kg"] == pytest.approx(m0, rel=1e-12)
+    assert all(out[f]["particles"] == 0 for f in ("x-", "x+", "y-", "y+", "z+"))
+    masses = [m for _, m, _ in scale]
+    assert masses == sorted(masses)                                # a scale only gains
+    assert any(0 < k < n for _, _, k in scale)                     # seen part-way out
+    for _, m, k in scale:
+        assert m + k * m0 / n == pytest.approx(m0, rel=1e-12)      # fluid + outflow = start
+    frames = sorted((tmp_path / "out" / "frames").glob("frame_*.h5"))
+    seen = []
+    for fr in frames:
+        with h5py.File(fr, "r") as f:
+            seen.append((f.attrs["outflow_mass_kg"], f.attrs["outflow_mass_kg_z-"], f.attrs["outflow_particles"],
+                         len(f["particles/id"])))
+            assert "outflow_mass_kg_z+" not in f.attrs                  # only the outflow faces
+    assert seen[0][0] == 0.0 and seen[-1][0] == pytest.approx(m0, rel=1e-12)
+    for total, z_minus, count, k in seen:
+        assert total == z_minus and count + k == n
+
+
+def test_outflow_is_the_same_through_fracsph_run(tmp_path):
+    sim, n, m0 = _falling_block(tmp_path / "py", every_steps=1000)
+    case = sim.write_case(tmp_path / "case.json", steps=60)
+    sim.run(steps=60)
+    exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
+    r = subprocess.run([exe, case, "-o", str(tmp_path / "cli"), "-q", "--threads", str(fracsph.get_threads())],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with h5py.File(sorted((tmp_path / "cli" / "frames").glob("frame_*.h5"))[-1], "r") as f:
+        assert f.attrs["step"] == 60
+        assert f.attrs["outflow_particles"] == sim.outflow["particles"]
+        assert f.attrs["outflow_mass_kg"] == sim.outflow["mass_kg"]
+    assert 0 < sim.outflow["particles"] < n
+
+
+def test_an_outflow_face_on_a_periodic_axis_is_refused():
+    with pytest.raises(fracsph.CaseError, match=r"domain.outflow_upper.*axis y is periodic"):
+        fracsph.Simulation(physics=fracsph.Physics(dx=5e-4, rho0=1000.0, c0=1.0),
+                           domain=fracsph.Domain(lower=(0, 0, 0), upper=(3e-3, 3e-3, 3e-3), periodic=(False, True, False),
+                                                 outflow_upper=(False, True, False)))

@@ -63,11 +63,14 @@ def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **ov
 
 
 def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
-              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory="", neighbors=None):
+              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory="", neighbors=None,
+              outflow=False):
     """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
     `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall);
     `dump_directory`: where guard dumps go (a validation's output folder); `neighbors`: a
-    fracsph.Neighbors section (lists, pairing watch)."""
+    fracsph.Neighbors section (lists, pairing watch); `outflow`: every face of the box is an
+    outflow face (fluid that reaches it leaves and is counted, Simulation.outflow) instead of
+    closed (fluid that reaches it stops the run)."""
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     h = float(physics.get("h_over_dx") or 3.42) * float(physics.get("dx"))
@@ -76,7 +79,8 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     upper = [half, half, half]
     if wall_below is not None:
         lower[2] = -(radius + wall_below) - 4 * float(physics.get("dx"))
-    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper)),
+    faces = dict(outflow_lower=(True,) * 3, outflow_upper=(True,) * 3) if outflow else {}
+    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper), **faces),
               output=Output(quiet=True, dump_directory=str(dump_directory)))
     if time_section is not None:
         kw["time"] = time_section
@@ -270,8 +274,11 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
         elif name == "0.1 mL drop thrown at a wall at 1 m/s":
             radius = (3 * 1e-7 / (4 * np.pi)) ** (1 / 3)
             physics = stability_physics(dx, strength, body_force=(0.0, 0.0, -9.81))
-            # The splash spreads to several drop diameters: a wide box (empty space costs nothing).
-            sim, eq = drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=30.0)
+            # The splash spreads to several drop diameters: a wide box (empty space costs nothing),
+            # whose faces are outflow faces: spray that reaches one leaves and is counted (closed
+            # faces stopped the run at step 507, a left-domain guard, when the first spray got there).
+            sim, eq = drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=30.0,
+                           outflow=True)
         elif name == "drop overlapping a wall":
             physics = stability_physics(dx, strength)
             sim, eq = drop(physics, radius, wall_below=-0.5 * radius)
@@ -282,6 +289,10 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
         row["relax_steps"] = relax
         row.update(observe(sim, eq, steps, checks=20, relax_steps=relax))
         row["steps"] = sim.engine.step_count - relax
+        if any(sim.domain.get("outflow_lower")) or any(sim.domain.get("outflow_upper")):
+            out = sim.outflow
+            row["outflow_particles"] = int(out["particles"])
+            row["outflow_mass_fraction"] = float(out["mass_kg"] / (out["mass_kg"] + np.sum(sim.fluid.mass)))
         row["status"] = _classify(row)
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=row.get("steps", 0))

@@ -64,6 +64,17 @@ struct DomainParams {
   Vec3d lower{0, 0, 0};
   Vec3d upper{0, 0, 0};
   std::array<bool, 3> periodic{false, false, false};
+  /// Outflow faces: fluid that crosses the lower (upper) face of an axis marked here leaves the
+  /// simulation, and its mass is counted per face (Engine::outflow: the "digital scale" below a
+  /// fracture). A face not marked, on an axis not periodic, is closed: fluid crossing it stops
+  /// the run (a left-domain guard). An axis cannot be periodic and have an outflow face.
+  std::array<bool, 3> outflow_lower{false, false, false};
+  std::array<bool, 3> outflow_upper{false, false, false};
+  bool has_outflow() const {
+    for (int a = 0; a < 3; ++a)
+      if (outflow_lower[a] || outflow_upper[a]) return true;
+    return false;
+  }
   Vec3d length() const { return {upper[0] - lower[0], upper[1] - lower[1], upper[2] - lower[2]}; }
 };
 

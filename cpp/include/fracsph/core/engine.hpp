@@ -51,6 +51,9 @@ struct RestartState {
   std::int64_t ranks = 1;
   std::vector<std::int64_t> rank_counts;
   std::vector<double> partition;
+  /// Fluid that left through outflow faces so far (Engine::Outflow, faces x-, x+, y-, y+, z-, z+).
+  std::vector<std::int64_t> outflow_particles;
+  std::vector<double> outflow_mass;
 };
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.
@@ -136,6 +139,18 @@ public:
   std::int64_t list_rebuilds() const { return rebuilds_; }
   /// Fluid particles moved back out of a wall by the bounce-back so far (count of moves).
   std::int64_t bounce_backs() const { return bounce_backs_; }
+  /// Fluid that has left through the outflow faces (domain.outflow_lower / outflow_upper) so
+  /// far, on all ranks, per face in the order x-, x+, y-, y+, z-, z+: its particle count and
+  /// mass [kg]. A particle leaves at the step whose drift carries it across the face (it is
+  /// removed at once, and the lists rebuilt). Fluid mass on the ranks plus total_mass() is the
+  /// fluid mass at the start.
+  struct Outflow {
+    std::array<std::int64_t, 6> particles{0, 0, 0, 0, 0, 0};
+    std::array<double, 6> mass{0, 0, 0, 0, 0, 0};
+    double total_mass() const { double t = 0; for (double m : mass) t += m; return t; }
+    std::int64_t total_particles() const { std::int64_t t = 0; for (auto n : particles) t += n; return t; }
+  };
+  const Outflow& outflow() const { return outflow_; }
   /// Solid fraction phi_s = n^s / n_0 of every owned fluid particle at the current positions.
   std::vector<double> solid_fraction();
   /// Mean number of neighbours within h per owned fluid particle (fluid and wall), LAMMPS style.
@@ -234,6 +249,12 @@ private:
   void validate_initial(const InitialParticles& init) const;
   void setup_walls();
   void rebuild_neighbors();
+  /// Whether some owned fluid particle (on any rank) lies beyond an outflow face. Collective.
+  bool outflow_crossed() const;
+  /// Removes the owned fluid beyond the outflow faces and adds it to outflow_ (summed over the
+  /// ranks). Collective; called first at every list rebuild, before migration.
+  void remove_outflow();
+  Outflow outflow_;
   void compute_density();
   void compute_forces();
   /// Bounce-back (physics.md s4): returns the number of particles moved.
@@ -276,6 +297,8 @@ private:
   /// Writes the dump of stop_if_any on this rank and names it in the report's detail.
   void write_guard_dump_for(GuardReport& report, std::size_t fluid_index);
   void maybe_output();
+  /// A frame's outflow attributes (none without outflow faces).
+  std::vector<std::pair<std::string, double>> frame_attributes() const;
   void progress(bool force);
   void check_initial_spacing() const;
   void check_initial_wall_overlap();

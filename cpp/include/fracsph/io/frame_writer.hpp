@@ -4,12 +4,16 @@
 //   OUT/walls.h5                 walls, written once
 //   OUT/frames/frame_NNNNNN.h5   one file per output time: /particles/{position, velocity,
 //                                density, pressure, mass, id, kind}; attributes time, step, dt,
-//                                units, version, h_over_dx and the case (JSON)
+//                                units, version, h_over_dx and the case (JSON); with
+//                                outflow faces also outflow_particles, outflow_mass_kg and
+//                                outflow_mass_kg_<face> (x-, x+, ...: each outflow face), the
+//                                fluid that has left so far
 //   OUT/fracsph.xdmf             index of walls + the time series, rewritten atomically after
 //                                every frame so ParaView can open a run that is still going
 // Also used for the initial-particle file of a case (write_particles) and read back by
 // read_particles: one layout for every particle file fracsph writes.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fracsph/core/case.hpp"
@@ -25,9 +29,11 @@ public:
   /// Creates the output folder (CaseError if it cannot be written).
   explicit FrameWriter(const Case& c);
   void write_walls(const ParticleStore& walls);
-  void write_frame(const ParticleStore& fluid, double time, std::int64_t step, double dt);
+  /// Scalar attributes of a frame beyond time, step and dt (name, value).
+  using Attributes = std::vector<std::pair<std::string, double>>;
+  void write_frame(const ParticleStore& fluid, double time, std::int64_t step, double dt, const Attributes& extra = {});
   /// Writes a last frame unless the latest one is at this step.
-  void finish(const ParticleStore& fluid, double time, std::int64_t step, double dt);
+  void finish(const ParticleStore& fluid, double time, std::int64_t step, double dt, const Attributes& extra = {});
   const std::string& directory() const { return dir_; }
   /// The frames written so far as JSON (checkpointed), and their restoration on restart.
   std::string frames_json() const;
