@@ -10,6 +10,8 @@ equilibrium_density(phys)   density at which a cohesive bulk has zero pressure, 
                             the lattice spacing: start fluid there or it contracts at t = 0
 nearest_neighbour_stats(p)  minimum and 1st percentile of nearest-neighbour distances
 read_frame(path)            one output frame as a dict of numpy arrays plus its attributes
+outflow_series(out_dir)     the fluid that has left through the outflow faces by each frame of a
+                            run's output folder: the digital scale against time
 """
 from __future__ import annotations
 
@@ -128,3 +130,34 @@ def read_frame(path):
     out["attrs"] = attrs
     out["case"] = json.loads(attrs["case"]) if "case" in attrs else None
     return out
+
+
+def outflow_series(out_dir):
+    """The digital scale of a finished or running run: for each frame in OUT/frames (in order),
+    its time [s] and the fluid that had left through the outflow faces by then. Returns
+    {"time": (F,), "step": (F,), "particles": (F,), "mass_kg": (F,), "faces": {"z-": (F,) mass_kg,
+    ...}} with one entry in "faces" per outflow face of the case. Reads attributes only."""
+    import glob
+    import os
+
+    import h5py
+
+    paths = sorted(glob.glob(os.path.join(str(out_dir), "frames", "frame_*.h5")))
+    if not paths:
+        raise CaseError(f"no frames in {os.path.join(str(out_dir), 'frames')}", key="out_dir",
+                        value=str(out_dir), allowed="an output folder with frames")
+    rows = []
+    for path in paths:
+        with h5py.File(path, "r") as f:
+            a = dict(f.attrs)
+        if "outflow_mass_kg" not in a:
+            raise CaseError(f"{path} has no outflow attributes: its case has no outflow faces "
+                            "(domain.outflow_lower / outflow_upper)", key="domain.outflow_lower",
+                            value="[false, false, false]", allowed="an outflow face")
+        rows.append(a)
+    faces = sorted(k[len("outflow_mass_kg_"):] for k in rows[0] if k.startswith("outflow_mass_kg_"))
+    return {"time": np.array([float(r["time"]) for r in rows]),
+            "step": np.array([int(r["step"]) for r in rows]),
+            "particles": np.array([int(r["outflow_particles"]) for r in rows]),
+            "mass_kg": np.array([float(r["outflow_mass_kg"]) for r in rows]),
+            "faces": {face: np.array([float(r["outflow_mass_kg_" + face]) for r in rows]) for face in faces}}

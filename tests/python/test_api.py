@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import fracsph
+from fracsph import analysis
 
 
 def test_fields_before_and_after_run(make_channel):
@@ -204,15 +205,21 @@ def test_outflow_face_counts_what_leaves_and_frames_record_it(tmp_path):
     for _, m, k in scale:
         assert m + k * m0 / n == pytest.approx(m0, rel=1e-12)      # fluid + outflow = start
     frames = sorted((tmp_path / "out" / "frames").glob("frame_*.h5"))
-    seen = []
-    for fr in frames:
+    series = analysis.outflow_series(tmp_path / "out")      # the scale, read back
+    assert list(series["faces"]) == ["z-"]                         # only the outflow faces
+    assert len(series["time"]) == len(frames) and np.all(np.diff(series["time"]) > 0)
+    assert series["mass_kg"][0] == 0.0 and series["mass_kg"][-1] == pytest.approx(m0, rel=1e-12)
+    assert np.array_equal(series["mass_kg"], series["faces"]["z-"])
+    for fr, count in zip(frames, series["particles"]):
         with h5py.File(fr, "r") as f:
-            seen.append((f.attrs["outflow_mass_kg"], f.attrs["outflow_mass_kg_z-"], f.attrs["outflow_particles"],
-                         len(f["particles/id"])))
-            assert "outflow_mass_kg_z+" not in f.attrs                  # only the outflow faces
-    assert seen[0][0] == 0.0 and seen[-1][0] == pytest.approx(m0, rel=1e-12)
-    for total, z_minus, count, k in seen:
-        assert total == z_minus and count + k == n
+            assert count + len(f["particles/id"]) == n
+    with pytest.raises(fracsph.CaseError, match="no outflow faces"):
+        no_faces = tmp_path / "closed"
+        sim2 = fracsph.Simulation(physics=sim.physics, domain=fracsph.Domain(lower=(0, 0, -1e-3), upper=(3e-3, 3e-3, 4e-3)),
+                                  output=fracsph.Output(directory=str(no_faces), quiet=True))
+        sim2.add_fluid_block(lower=(5e-4, 5e-4, 5e-4), upper=(2.5e-3, 2.5e-3, 2.5e-3))
+        sim2.run(steps=2)
+        analysis.outflow_series(no_faces)
 
 
 def test_outflow_is_the_same_through_fracsph_run(tmp_path):
