@@ -170,13 +170,14 @@ PYBIND11_MODULE(_fracsph, m) {
       "(Engine, notes): continue case_json from 'latest' or a checkpoint file (io/checkpoint.hpp)");
   m.def("checkpoint_case", [](const std::string& restart, const std::string& directory) {
         // What a Python-composed run needs before it continues: which file, and the case it was
-        // written with (its physics carries set_viscosity's changes). Read and checksum-verified.
+        // written with (its physics carries set_viscosity's changes). Read and checksum-verified;
+        // the case completed with today's defaults, as restart_engine compares it.
         std::vector<std::string> notes;
         std::string path = restart, case_json;
         {
           py::gil_scoped_release release;
           if (restart == "latest") path = find_latest_checkpoint(directory, notes);
-          if (!path.empty()) case_json = read_checkpoint_file(path).case_json;
+          if (!path.empty()) case_json = parse_case(Json::parse(read_checkpoint_file(path).case_json)).source.dump();
         }
         return py::make_tuple(path, case_json, notes);
       }, py::arg("restart"), py::arg("directory") = "",

@@ -18,6 +18,11 @@ endif()
 # sqrt is a possible call with a side effect and no pair loop can be vectorised. IEEE results
 # are unchanged (this is not -ffast-math).
 add_compile_options(-fno-math-errno)
+# Floating-point operations do not trap (fracsph enables no FP exceptions; Clang's default). With
+# GCC's default -ftrapping-math a compare is an operation that may trap, so the out-of-range
+# select of the pair loop cannot be if-converted and the loop is not vectorised on AVX2.
+# Measured on the 2 mL puddle checkpoint (AVX2, one thread): see the commit that added it.
+add_compile_options(-fno-trapping-math)
 if(FRACSPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

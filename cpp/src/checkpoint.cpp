@@ -186,7 +186,9 @@ std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& 
                       "--restart latest: no usable checkpoint in " + run_case.output.directory + "/checkpoints");
   }
   const Checkpoint cp = read_checkpoint_file(path);
-  const Json saved = Json::parse(cp.case_json);
+  // The saved case completed with today's defaults: a key added since the checkpoint was written
+  // (domain.outflow_lower, say) reads as its default there, as it did in that run.
+  const Json saved = parse_case(Json::parse(cp.case_json)).source;
   for (const char* section : {"physics", "domain", "neighbors"})
     if (saved.at(section) != run_case.source.at(section))
       throw CaseError(std::string("restart.") + section, path, std::string("the same ") + section + " as the checkpoint",

@@ -96,7 +96,7 @@ void FrameWriter::write_frame(const ParticleStore& fluid, double time, std::int6
     f.attribute("/", "step", step);
     f.attribute("/", "dt", dt);
     f.attribute("/", "h_over_dx", h_over_dx_);
-    for (const auto& [name, value] : extra) f.attribute("/", name, value);
+    for (const auto& [key, value] : extra) f.attribute("/", key, value);
   });
   frames_.push_back({rel, time, fluid.n_owned(), step});
   write_index();

@@ -100,10 +100,14 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
           const double r2 = rx * rx + ry * ry + rz * rz;
           double oi[D], oj[D];
           ev(i, j, rx, ry, rz, std::sqrt(r2), oi, oj);
-          const bool in_range = !(r2 >= rc2);       // as `continue` on r2 >= rc2 did: NaN stays in
+          // Out of range: times 0 (finite by the evaluator's contract), as `continue` on r2 >= rc2
+          // did; a NaN r2 keeps its pair, so NaN propagates to the guard. A multiply, not a
+          // select: GCC sinks the evaluator under a select's condition, and a masked gather
+          // (inv_m[j]) has no AVX2 form, so the loop stayed scalar on AVX2 (vectorised on AVX-512).
+          const double keep = r2 >= rc2 ? 0.0 : 1.0;
           for (int c = 0; c < D; ++c) {
-            out_i[c][k] = in_range ? oi[c] : 0.0;
-            out_j[c][k] = in_range ? oj[c] : 0.0;
+            out_i[c][k] = oi[c] * keep;
+            out_j[c][k] = oj[c] * keep;
           }
         }
         for (std::uint32_t k = 0; k < n; ++k) {
