@@ -142,3 +142,28 @@ TEST_CASE("a restart keeps the count of fluid that left through outflow faces", 
   REQUIRE(b.outflow().mass == a.outflow().mass);
   REQUIRE(b.fluid().x == a.fluid().x);
 }
+
+TEST_CASE("a checkpoint written before a case key existed restarts: the key reads as its default",
+          "[checkpoint][case]") {
+  // An older fracsph wrote its case without the domain's outflow keys; today's completed case
+  // has them at their defaults, and the two are the same run.
+  const double dx = 5e-4;
+  const int n = 6;
+  const std::string out = temp_dir("restart-older-case");
+  const Json j = test::scene_case(out, dx, n);
+  Engine a(parse_case(j), test::scene_particles(dx, n));
+  a.run_steps(20);
+  Checkpoint cp = read_checkpoint_file(a.write_checkpoint());
+  Json older = Json::parse(cp.case_json);
+  older["domain"].erase("outflow_lower");
+  older["domain"].erase("outflow_upper");
+  cp.case_json = older.dump();
+  const std::string path = out + "/older.h5";
+  write_checkpoint_file(path, cp);
+  std::vector<std::string> notes;
+  auto b = restart_engine(parse_case(j), path, notes);
+  REQUIRE(b->step_count() == 20);
+  Json other = j;   // a domain that does differ is still refused
+  other["domain"]["outflow_upper"] = {false, false, true};
+  REQUIRE_THROWS_AS(restart_engine(parse_case(other), path, notes), CaseError);
+}
