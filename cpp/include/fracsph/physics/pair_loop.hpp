@@ -15,11 +15,11 @@
 //
 // Vectorisation: a source's list is taken in chunks of kPairChunk. For each chunk the evaluator
 // runs over every listed pair, in range or not (the list reaches cutoff + skin), into local
-// arrays, and the pairs out of range are zeroed by a select; then the chunk is summed into i and
+// arrays, and the pairs out of range are multiplied by 0; then the chunk is summed into i and
 // scattered to j in list order. The first loop has no branches and no scatter, so the compiler
 // vectorises it (gathers of the j fields); the sums are taken in the same order as pair by pair.
 // So an evaluator must be branch-free (selects, std::max) and must return finite values for any
-// r >= 0 its list holds, also r = 0 and r beyond its support (they are discarded); out of range it
+// r >= 0 its list holds, also r = 0 and r beyond its support (they are multiplied by 0); out of range it
 // costs the evaluation, which is cheaper than a mispredicted branch per pair (the pair-force
 // list's shell beyond 2h is a quarter of it). Figures: ARCHITECTURE.md, "The pair-loop driver".
 #include <algorithm>
