@@ -437,6 +437,22 @@ def test_sessile_size_dependence_fit_recovers_a_line_tension():
     assert sessile.angle_against_size(rows[:2], dx)["line_tension_n"] is None
 
 
+def test_sessile_report_fails_while_a_drop_is_missing_at_the_finest_spacing(tmp_path):
+    """A merge of an unfinished sweep: every drop within the bar, but one volume that ran at
+    0.5 mm has no 0.25 mm row. The report names it and does not pass until it is there."""
+    from fracsph.validation import sessile
+
+    def row(dx, v):
+        return {"dx": dx, "volume_ml": v, "status": "ran", "error_rel": 0.01, "height_m": 2e-3,
+                "theta_apparent_deg": 65.0}
+
+    rows = [row(5e-4, 0.1), row(5e-4, 0.2), row(2.5e-4, 0.1)]
+    rep = sessile.write_report(str(tmp_path), rows, plot=False)
+    assert rep["missing_at_finest_ml"] == [0.2] and rep["pass"] is False
+    rep = sessile.write_report(str(tmp_path), rows + [row(2.5e-4, 0.2)], plot=False)
+    assert rep["missing_at_finest_ml"] == [] and rep["pass"] is True
+
+
 def test_hydrostatic_arrangements_are_judged_by_their_mean():
     """The calibrated column's bar applies to the mean bottom pressure over its arrangements
     (hydrostatic.COHESIVE_SEEDS); spread and standard error come from the sample deviation."""

@@ -344,13 +344,16 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
     volumes = sorted({r["volume_ml"] for r in runs})
     finest = min(resolutions)
     fine = [r for r in runs if r["dx"] == finest]
-    passed = bool(fine) and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
+    # A drop that ran at a coarser spacing but not at the finest is missing there (a merge of an
+    # unfinished sweep): the bar is for every drop at the finest resolution.
+    missing = sorted(set(volumes) - {r["volume_ml"] for r in fine})
+    passed = bool(fine) and not missing and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
     rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
            "setup": {"volumes_ml": volumes, "resolutions_m": resolutions, "ring_time_s": wetting.RING_TIME,
                      "damp_time_s": wetting.DAMP_TIME, "mu_ring_pa_s": wetting.MU_RING, "mu_pa_s": wetting.MU_STATICS,
                      "free_steps": FREE_STEPS, "gravity_m_s2": G},
            "runs": runs, "size_dependence": {f"{dx:g}": angle_against_size(runs, dx) for dx in resolutions},
-           "quick": quick, "pass": passed}
+           "missing_at_finest_ml": missing, "quick": quick, "pass": passed}
 
     def figure(path):
         import matplotlib.pyplot as plt
