@@ -393,10 +393,12 @@ def angle_against_size(runs, dx, min_height_dx=3.0):
     drop at its apparent angle; and the least-squares fit of the modified Young equation
     cos theta(r) = cos theta_inf - tau / (sigma r) (a line tension tau [N]) over them.
 
-    This model's contact line acts as a negative line tension: at 0.25 mm with the shipped h =
-    2.4 dx calibration the Fig. 2 drops of 0.005-0.5 mL fit theta_inf = 64.9 deg and tau =
-    -1.4e-5 N, so the 0.005 mL drop (1.8 mm base radius, 7 spacings; 3.7 spacings high) stands
-    7 deg below a wide one, and its apex 7 % below the reference. Returns {theta_inf_deg, line_tension_n, drops:
+    This model's contact line acts as a negative line tension: at 0.25 mm with the h = 2.4 dx
+    calibration at c0 = 1.5 m/s the Fig. 2 drops of 0.005-0.5 mL fit theta_inf = 64.9 deg and
+    tau = -1.4e-5 N, so the 0.005 mL drop (1.8 mm base radius, 7 spacings; 3.7 spacings high)
+    stood 7 deg below a wide one, and its apex 7 % below the reference. With the shipped one (c0 =
+    2.5 m/s, theta read on the 0.02 mL drop) they fit 66.1 deg and -5.1e-6 N, and the 0.005 mL
+    drop stands 3.8 deg below theta_inf, its apex 3.2 % low (issue 3's notes). Returns {theta_inf_deg, line_tension_n, drops:
     [{volume_ml, base_radius_m, base_radius_dx, height_dx, theta_apparent_deg}]}; the fit needs
     three drops (else theta_inf_deg and line_tension_n are None)."""
     drops = []
