@@ -255,13 +255,12 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("bounce_backs", &Engine::bounce_backs)
       .def("outflow", [](const Engine& e) {
         const auto& o = e.outflow();
-        static const char* faces[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
         py::dict d;
         for (int f = 0; f < 6; ++f) {
           py::dict face;
           face["particles"] = o.particles[f];
           face["mass_kg"] = o.mass[f];
-          d[faces[f]] = face;
+          d[Engine::Outflow::kFaceNames[f]] = face;
         }
         d["particles"] = o.total_particles();
         d["mass_kg"] = o.total_mass();

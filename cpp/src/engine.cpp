@@ -313,7 +313,6 @@ void Engine::rebuild_neighbors() {
   const auto t_start = Clock::now();
   double t_comm = 0.0;
   const int ranks = comm_->size();
-  if (case_.domain.has_outflow()) remove_outflow();
   wrap_periodic(fluid_, case_.domain);
   bool rebalanced = false;
   if (ranks > 1) {
@@ -421,23 +420,7 @@ void Engine::rebuild_neighbors() {
   times_.neighbors += seconds_since(t_start) - t_comm;
 }
 
-bool Engine::outflow_crossed() const {
-  const auto& d = case_.domain;
-  const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
-  std::int64_t crossed = 0;
-  for (int a = 0; a < 3 && !crossed; ++a) {
-    if (!d.outflow_lower[a] && !d.outflow_upper[a]) continue;
-    const auto& c = *coord[a];
-    for (std::size_t i = 0; i < fluid_.n_owned(); ++i)
-      if ((d.outflow_lower[a] && c[i] < d.lower[a]) || (d.outflow_upper[a] && c[i] >= d.upper[a])) {
-        crossed = 1;
-        break;
-      }
-  }
-  return comm_->max(crossed) > 0;
-}
-
-void Engine::remove_outflow() {
+bool Engine::remove_outflow() {
   const auto& d = case_.domain;
   const std::size_t nf = fluid_.n_owned();
   const std::vector<double>* coord[3] = {&fluid_.x, &fluid_.y, &fluid_.z};
@@ -455,12 +438,13 @@ void Engine::remove_outflow() {
     }
   }
   comm_->sum_in_place(here);
-  if (here[0] + here[1] + here[2] + here[3] + here[4] + here[5] == 0.0) return;
+  if (here[0] + here[1] + here[2] + here[3] + here[4] + here[5] == 0.0) return false;
   fluid_.remove_if(leaving);
   for (int f = 0; f < 6; ++f) {
     outflow_.particles[f] += static_cast<std::int64_t>(here[f]);
     outflow_.mass[f] += here[6 + f];
   }
+  return true;
 }
 
 double Engine::measure_work() {
@@ -967,9 +951,10 @@ void Engine::step() {
   // NaN displacement compares false: a non-finite position (on any rank) also forces a
   // rebuild, and check_state() then reports it.
   const bool nonfinite = comm_->max(static_cast<std::int64_t>(!std::isfinite(max_disp2))) > 0;
-  // Fluid beyond an outflow face leaves now: the rebuild removes it (remove_outflow).
-  const bool crossed = case_.domain.has_outflow() && outflow_crossed();
-  if (nonfinite || crossed || comm_->max(std::isfinite(max_disp2) ? max_disp2 : 0.0) > 0.25 * skin_ * skin_) {
+  // Fluid the drift carried beyond an outflow face leaves now; the store is renumbered, so the
+  // lists are rebuilt.
+  const bool left = case_.domain.has_outflow() && remove_outflow();
+  if (nonfinite || left || comm_->max(std::isfinite(max_disp2) ? max_disp2 : 0.0) > 0.25 * skin_ * skin_) {
     check_state();
     rebuild_neighbors();
   } else {
@@ -1453,7 +1438,7 @@ FrameWriter::Attributes Engine::frame_attributes() const {
   // The digital scale: what has left through the outflow faces by this frame.
   FrameWriter::Attributes a;
   if (!case_.domain.has_outflow()) return a;
-  static const char* faces[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
+  const auto& faces = Outflow::kFaceNames;
   a.emplace_back("outflow_particles", static_cast<double>(outflow_.total_particles()));
   a.emplace_back("outflow_mass_kg", outflow_.total_mass());
   for (int f = 0; f < 6; ++f) {

@@ -123,12 +123,7 @@ TEST_CASE("a restart keeps the count of fluid that left through outflow faces", 
   const double dx = 5e-4;
   const int n = 6;
   const std::string out = temp_dir("restart-outflow");
-  Json j = test::scene_case(out, dx, n);
-  j["domain"]["periodic"] = {false, true, false};
-  j["domain"]["lower"][0] = -2.0 * dx;
-  j["domain"]["upper"][0] = (n + 0.5) * dx;
-  j["domain"]["outflow_upper"] = {true, false, false};
-  j["physics"]["body_force"] = {2.0, 0.0, -9.81};
+  const Json j = test::sliding_off_case(out, dx, n);
   Engine a(parse_case(j), test::scene_particles(dx, n, 0.0));
   a.run_steps(150);
   REQUIRE(a.outflow().total_particles() > 0);   // the checkpoint holds a partial count

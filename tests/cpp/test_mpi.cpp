@@ -278,13 +278,8 @@ TEST_CASE("fluid leaving through an outflow face is counted once on many ranks, 
   auto comm = world();
   const double dx = 5e-4;
   const int n = 8;
-  Json j = test::scene_case("", dx, n);
+  Json j = test::sliding_off_case("", dx, n);
   j["output"].erase("directory");
-  j["domain"]["periodic"] = {false, true, false};
-  j["domain"]["lower"][0] = -2.0 * dx;   // room behind the block, whose back spreads
-  j["domain"]["upper"][0] = (n + 0.5) * dx;
-  j["domain"]["outflow_upper"] = {true, false, false};
-  j["physics"]["body_force"] = {2.0, 0.0, -9.81};
   const InitialParticles init = test::scene_particles(dx, n, 0.0);
   Engine par(parse_case(j), init, comm);
   Engine ser(parse_case(j), init);

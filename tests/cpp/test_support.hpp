@@ -54,6 +54,18 @@ inline Json scene_case(const std::string& out, double dx, int n) {
   return j;
 }
 
+/// scene_case with the block sliding off its plate through an outflow face at x+ (periodic in y;
+/// room behind the block, whose back spreads).
+inline Json sliding_off_case(const std::string& out, double dx, int n) {
+  Json j = scene_case(out, dx, n);
+  j["domain"]["periodic"] = {false, true, false};
+  j["domain"]["lower"][0] = -2.0 * dx;
+  j["domain"]["upper"][0] = (n + 0.5) * dx;
+  j["domain"]["outflow_upper"] = {true, false, false};
+  j["physics"]["body_force"] = {2.0, 0.0, -9.81};
+  return j;
+}
+
 /// Appends a 3-layer wall plate of nx x ny lattice columns under z = 0 (ids continue).
 inline void add_wall_plate(InitialParticles& p, double dx, int nx, int ny) {
   std::uint64_t id = p.id.size();

@@ -145,6 +145,7 @@ public:
   /// removed at once, and the lists rebuilt). Fluid mass on the ranks plus total_mass() is the
   /// fluid mass at the start.
   struct Outflow {
+    static constexpr const char* kFaceNames[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
     std::array<std::int64_t, 6> particles{0, 0, 0, 0, 0, 0};
     std::array<double, 6> mass{0, 0, 0, 0, 0, 0};
     double total_mass() const { double t = 0; for (double m : mass) t += m; return t; }
@@ -249,11 +250,10 @@ private:
   void validate_initial(const InitialParticles& init) const;
   void setup_walls();
   void rebuild_neighbors();
-  /// Whether some owned fluid particle (on any rank) lies beyond an outflow face. Collective.
-  bool outflow_crossed() const;
   /// Removes the owned fluid beyond the outflow faces and adds it to outflow_ (summed over the
-  /// ranks). Collective; called first at every list rebuild, before migration.
-  void remove_outflow();
+  /// ranks); whether any left, on any rank (the step then rebuilds the lists). Collective;
+  /// called after the drift, in scenes with outflow faces.
+  bool remove_outflow();
   Outflow outflow_;
   void compute_density();
   void compute_forces();
