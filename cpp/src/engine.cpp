@@ -397,6 +397,10 @@ void Engine::rebuild_neighbors() {
     };
     inverse(fluid_.m, fluid_inv_mass_);
     inverse(active_.m, active_inv_mass_);
+    // One mass for all fluid here (owned and ghosts): the fluid-fluid pass needs no 1/m_j gather.
+    // Decided per rank; the two evaluators give the same values, so ranks may differ.
+    const bool one_mass = std::all_of(fluid_.m.begin(), fluid_.m.end(), [&](double m) { return m == fluid_.m[0]; });
+    fluid_one_inv_mass_ = one_mass && !fluid_inv_mass_.empty() ? fluid_inv_mass_[0] : 0.0;
   }
 
   x_at_build_.assign(fluid_.x.begin(), fluid_.x.begin() + static_cast<std::ptrdiff_t>(fluid_.n_owned()));
@@ -561,7 +565,8 @@ void force_dispatch(bool pressure, bool viscosity, const NeighborList& list, std
 
 template <class Fn>
 void Engine::with_cohesion_evaluator(Fn&& fn) const {
-  for_pair_force(pf_profile_, case_.physics.s_ff, fluid_inv_mass_.data(), fluid_inv_mass_.data(), std::forward<Fn>(fn));
+  for_pair_force(pf_profile_, case_.physics.s_ff, fluid_inv_mass_.data(), fluid_inv_mass_.data(), std::forward<Fn>(fn),
+                 fluid_one_inv_mass_);
 }
 
 void Engine::compute_forces() {

@@ -211,3 +211,38 @@ TEST_CASE("pair_pass over a list with skin equals the pair-by-pair sum, coincide
     }
   }
 }
+
+TEST_CASE("the one-mass pair force gives the general evaluator's accelerations bit for bit", "[pairforce][pairloop]") {
+  // The fluid-fluid pass of a scene of one mass takes 1/m once (no gather of 1/m_j) and sets
+  // a_j = -a_i; the engine chooses it at each list rebuild, so the two must agree exactly.
+  const double h = 1e-3;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ParticleStore s;
+  for (std::uint64_t id = 0; id < 300; ++id)
+    s.add({u(rng) * 5 * h, u(rng) * 5 * h, u(rng) * 5 * h}, {0, 0, 0}, 1.3e-9, 1000.0, id, Kind::fluid);
+  const std::vector<double> inv_m(s.size(), 1.0 / 1.3e-9);
+  const PairPositions p{s.x.data(), s.y.data(), s.z.data()};
+  for (const char* name : {"literal_core", "cosine"}) {
+    const auto prof = PairForceProfile::named(name, h);
+    CellGrid grid;
+    grid.build(s.x.data(), s.y.data(), s.z.data(), s.size(), 1.2 * prof.range(), {0, 0, 0});
+    NeighborList list;
+    build_half_list(s, grid, 1.2 * prof.range(), list);
+    auto accelerations = [&](double one_inv_mass) {
+      PairAccumulator<3> acc;
+      acc.reset(s.size(), omp_get_max_threads());
+      for_pair_force(prof, 3e-5, inv_m.data(), inv_m.data(), [&](const auto& ev) {
+        pair_pass<3>(list, s.size(), p, p, prof.range(), ev, s.size(), s.size(), acc, acc);
+      }, one_inv_mass);
+      std::vector<double> a(3 * s.size(), 0.0);
+      double* out[3] = {a.data(), a.data() + s.size(), a.data() + 2 * s.size()};
+      acc.reduce_into(out, s.size());
+      return a;
+    };
+    const auto general = accelerations(0.0), one_mass = accelerations(inv_m[0]);
+    INFO(name);
+    REQUIRE(*std::max_element(general.begin(), general.end()) > 0.0);
+    REQUIRE(general == one_mass);
+  }
+}

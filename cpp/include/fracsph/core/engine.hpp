@@ -327,6 +327,7 @@ private:
   std::vector<double> active_base_density_;   // wall-wall density part (frozen) of active walls
   std::vector<double> wall_base_density_;     // same, for every wall in walls_
   std::vector<double> fluid_inv_mass_, active_inv_mass_;   // 1/m of fluid_ and active_, set with the lists
+  double fluid_one_inv_mass_ = 0.0;   // 1/m when every fluid particle here has one mass, else 0
 
   CellGrid fluid_grid_, wall_grid_, fluid_pf_grid_, wall_pf_grid_;
   NeighborList ff_list_, fw_list_, ff_pf_list_, fw_pf_list_;

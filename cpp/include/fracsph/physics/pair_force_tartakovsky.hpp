@@ -92,12 +92,16 @@ struct PairForceProfile {
 /// Evaluator for pair_pass (D = 3): writes a_i and a_j contributions of F_ij. kCosine picks the
 /// profile at compile time: a call to cos in the loop (even one not taken) keeps the compiler
 /// from vectorising it, so the polynomial profiles get a loop of their own (for_pair_force).
-template <bool kCosine>
+/// kOneMass: every source and target has the same mass, 1/m = `inv_m`, so a_j = -a_i: no gather
+/// of 1/m_j and half the products (the fluid-fluid pass of a scene filled at one spacing; the
+/// same values as the general evaluator, bit for bit, since (-f) c = -(f c) in IEEE arithmetic).
+template <bool kCosine, bool kOneMass = false>
 struct PairForceEvaluator {
   PairForceProfile profile;
   double s = 0.0;
-  const double* inv_m_i;   // 1 / mass of the sources and of the targets
+  const double* inv_m_i;   // 1 / mass of the sources and of the targets (unused with kOneMass)
   const double* inv_m_j;
+  double inv_m = 0.0;      // kOneMass: the one 1 / mass
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
                   double* out_i, double* out_j) const {
@@ -105,17 +109,30 @@ struct PairForceEvaluator {
     const double inv_r = r > 0.0 ? 1.0 / r : 0.0;   // coincident particles: no direction, no force
     const double f = s * v * inv_r;                  // F_ij / r: times r_ij gives F e_ij
     const double fx = f * rx, fy = f * ry, fz = f * rz;
-    const double inv_mi = inv_m_i[i], inv_mj = inv_m_j[j];
-    out_i[0] = fx * inv_mi; out_i[1] = fy * inv_mi; out_i[2] = fz * inv_mi;
-    out_j[0] = -fx * inv_mj; out_j[1] = -fy * inv_mj; out_j[2] = -fz * inv_mj;
+    if constexpr (kOneMass) {
+      out_i[0] = fx * inv_m; out_i[1] = fy * inv_m; out_i[2] = fz * inv_m;
+      out_j[0] = -out_i[0]; out_j[1] = -out_i[1]; out_j[2] = -out_i[2];
+    } else {
+      const double inv_mi = inv_m_i[i], inv_mj = inv_m_j[j];
+      out_i[0] = fx * inv_mi; out_i[1] = fy * inv_mi; out_i[2] = fz * inv_mi;
+      out_j[0] = -fx * inv_mj; out_j[1] = -fy * inv_mj; out_j[2] = -fz * inv_mj;
+    }
   }
 };
 
 /// Calls fn(evaluator) with the evaluator of `profile`'s kind, for s, 1/m of sources and targets.
+/// `one_inv_mass` > 0 says every source and target has that 1/m (the kOneMass evaluator).
 template <class Fn>
-void for_pair_force(const PairForceProfile& profile, double s, const double* inv_m_i, const double* inv_m_j, Fn&& fn) {
-  if (profile.cosine) fn(PairForceEvaluator<true>{profile, s, inv_m_i, inv_m_j});
-  else fn(PairForceEvaluator<false>{profile, s, inv_m_i, inv_m_j});
+void for_pair_force(const PairForceProfile& profile, double s, const double* inv_m_i, const double* inv_m_j, Fn&& fn,
+                    double one_inv_mass = 0.0) {
+  if (one_inv_mass > 0.0) {
+    if (profile.cosine) fn(PairForceEvaluator<true, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
+    else fn(PairForceEvaluator<false, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
+  } else if (profile.cosine) {
+    fn(PairForceEvaluator<true>{profile, s, inv_m_i, inv_m_j});
+  } else {
+    fn(PairForceEvaluator<false>{profile, s, inv_m_i, inv_m_j});
+  }
 }
 
 }  // namespace fracsph
