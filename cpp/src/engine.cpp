@@ -1483,13 +1483,19 @@ void Engine::progress(bool force) {
     std::fprintf(stderr, "  outflow = %lld (%.4g kg)", static_cast<long long>(outflow_.total_particles()),
                  outflow_.total_mass());
   if (comm_->size() > 1) std::fprintf(stderr, "  ranks %d, imbalance %.3f", comm_->size(), imbalance_);
-  if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s", eta);
+  // The ETA is this call's, so it says where the call ends (a script may make several).
+  if (eta >= 0 && run_step_end_ >= 0)
+    std::fprintf(stderr, "  ETA %.0f s to step %lld", eta, static_cast<long long>(run_step_end_));
+  else if (eta >= 0)
+    std::fprintf(stderr, "  ETA %.0f s to t = %.4g s", eta, run_t_end_);
   std::fprintf(stderr, "\n");
   last_progress_ = Clock::now();
 }
 
 void Engine::run_steps(std::int64_t n) {
-  wall_start_ = last_progress_ = Clock::now();
+  // last_progress_ runs on across calls: a caller that runs in short calls (a callback every
+  // few steps) still gets a line per progress interval.
+  wall_start_ = Clock::now();
   progress_step0_ = step_;
   run_step_end_ = step_ + n;
   try {
@@ -1505,7 +1511,7 @@ void Engine::run_steps(std::int64_t n) {
 }
 
 void Engine::run_until(double t_end, std::int64_t max_steps) {
-  wall_start_ = last_progress_ = Clock::now();
+  wall_start_ = Clock::now();
   progress_step0_ = step_;
   run_t_end_ = t_end;
   const std::int64_t stop = max_steps >= 0 ? step_ + max_steps : -1;

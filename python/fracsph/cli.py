@@ -5,6 +5,7 @@
                                                       laplace, pair-force-map, static-drop, stability,
                                                       contact-angle, sessile
     fracsph validate decomposition --ranks 1,2,3,4 [--out DIR]
+    fracsph validate sessile --workers 2 [--out DIR]  the drops in 2 processes, costliest first
     fracsph bench NAME [--json FILE] [--ranks 1,2]    NAME: tank
     fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 [--h-over-dx 3.42] [--json FILE] [--store NAME]
 Exit codes: 0 done, 2 bad input, 3 run-time guard, 1 anything else.
@@ -70,7 +71,8 @@ def _validate(args):
         except ValueError:
             raise CaseError(f"--ranks {args.ranks}: a comma-separated list of rank counts, e.g. 1,2,3,4",
                             key="ranks", value=args.ranks, allowed="1,2,...") from None
-    rep = validation.run(args.name, args.out, quick=args.quick, plot=not args.no_plot, ranks=ranks)
+    rep = validation.run(args.name, args.out, quick=args.quick, plot=not args.no_plot, ranks=ranks,
+                         workers=args.workers)
     return 0 if rep["pass"] else 4
 
 
@@ -137,6 +139,8 @@ def main(argv=None):
     v.add_argument("--quick", action="store_true", help="coarsest resolution only")
     v.add_argument("--no-plot", action="store_true")
     v.add_argument("--ranks", help="rank counts for 'decomposition', e.g. 1,2,3,4 (each run under mpirun)")
+    v.add_argument("--workers", type=int, default=None,
+                   help="'sessile': run the drops in this many processes side by side, costliest first")
     v.set_defaults(func=_validate)
     b = sub.add_parser("bench", help="run a benchmark and print (and write) its figures")
     b.add_argument("name")

@@ -5,8 +5,9 @@ import pytest
 import fracsph
 
 
-def channel(n_across=8, out=None, **physics):
-    """A small Poiseuille channel (periodic x, z; plates at y = 0 and L)."""
+def channel(n_across=8, out=None, output=None, **physics):
+    """A small Poiseuille channel (periodic x, z; plates at y = 0 and L); `output` replaces the
+    quiet fracsph.Output (or the one writing to `out`)."""
     L = 1e-3
     dx = L / n_across
     w = 5 * dx
@@ -15,7 +16,8 @@ def channel(n_across=8, out=None, **physics):
     sim = fracsph.Simulation(
         physics=fracsph.Physics(**kw),
         domain=fracsph.Domain(lower=(0, -4 * dx, 0), upper=(w, L + 4 * dx, w), periodic=(True, False, True)),
-        output=fracsph.Output(directory=str(out), every_steps=5, quiet=True) if out else fracsph.Output(quiet=True))
+        output=output or (fracsph.Output(directory=str(out), every_steps=5, quiet=True) if out
+                          else fracsph.Output(quiet=True)))
     sim.add_fluid_block(lower=(0, 0, 0), upper=(w, L, w))
     sim.add_wall_plate(axis="y", at=0.0, facing=+1)
     sim.add_wall_plate(axis="y", at=L, facing=-1)

@@ -40,6 +40,25 @@ def test_run_lands_on_t_end_and_calls_back(make_channel):
     assert count == [4, 8, 10]
 
 
+def test_progress_lines_keep_their_interval_over_short_runs_and_name_where_the_eta_ends(make_channel, capfd):
+    """A script that runs in short calls (a callback every few steps, or run(steps=5) in a loop)
+    still gets a progress line per interval, and each line's ETA names the end of its call."""
+    import re
+    import time
+
+    sim = make_channel(output=fracsph.Output(progress_interval_s=0.02))
+    start = time.perf_counter()
+    while time.perf_counter() - start < 0.5:
+        sim.run(steps=2)
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if ln.startswith("fracsph: step")]
+    assert len(lines) >= 3
+    assert all(re.search(r"ETA \d+ s to step \d+$", ln) for ln in lines if "ETA" in ln)
+    t_end = sim.time + 400 * sim.dt
+    sim.run(t_end=t_end, callback=lambda s: None, every=2)
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if "ETA" in ln]
+    assert lines and all(ln.endswith(f"to t = {t_end:.4g} s") for ln in lines)
+
+
 def test_poiseuille_flow_develops_in_the_right_direction(make_channel):
     sim = make_channel()
     sim.run(t_end=0.05)

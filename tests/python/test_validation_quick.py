@@ -503,3 +503,76 @@ def test_hydrostatic_calibrated_arrangements_continue_after_a_stop(tmp_path, mon
     assert rep["calibrated_model_bars_met"] == arr["bars_met"]
     assert arr["error_rel"] == pytest.approx(abs(sum(arr["errors_signed"]) / 2))
     assert not (tmp_path / "hydrostatic.partial.json").exists()
+
+
+def _short_sessile_schedule(monkeypatch):
+    """The sessile sweep's schedule cut to the quick run's (0.05 s ring, 0.03 s damp, 200 free
+    steps): run_drop gets it from sessile(), also in its worker processes."""
+    from fracsph.validation import sessile, wetting
+
+    monkeypatch.setattr(wetting, "RING_TIME", sessile.QUICK_RING)
+    monkeypatch.setattr(wetting, "DAMP_TIME", sessile.QUICK_DAMP)
+    monkeypatch.setattr(sessile, "FREE_STEPS", 200)
+
+
+def test_sessile_workers_run_the_drops_of_one_process(tmp_path, monkeypatch):
+    """Two drops in two worker processes give the rows one process gives (one thread each, the
+    same arithmetic: bitwise), in the report's order, costliest first in the queue."""
+    from fracsph.validation import sessile
+
+    _short_sessile_schedule(monkeypatch)
+    volumes = (0.005, 0.01)
+    rep = sessile.sessile(str(tmp_path / "two"), volumes=volumes, resolutions=(5e-4,), workers=2, plot=False)
+    assert [r["volume_ml"] for r in rep["runs"]] == list(volumes)
+    assert not (tmp_path / "two" / "sessile.partial.json").exists()
+    threads = fracsph.get_threads()
+    fracsph.set_threads(1)
+    try:
+        one = sessile.sessile(str(tmp_path / "one"), volumes=volumes, resolutions=(5e-4,), plot=False)
+    finally:
+        fracsph.set_threads(threads)
+    for a, b in zip(rep["runs"], one["runs"]):
+        assert a["status"] == b["status"] == "ran"
+        assert a["steps"] == b["steps"] and a["height_m"] == b["height_m"]
+    assert sessile.drop_cost(2.0, 2.5e-4, 0.6) > sessile.drop_cost(1.0, 2.5e-4, 0.6) > sessile.drop_cost(2.0, 5e-4, 0.6)
+
+
+def test_sessile_workers_are_refused_where_they_cannot_run(tmp_path, monkeypatch):
+    from fracsph.validation import sessile
+
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(fracsph.CaseError, match="workers"):
+            sessile.sessile(str(tmp_path), workers=bad)
+    with pytest.raises(fracsph.CaseError, match="--workers is for sessile"):
+        validation.run("laplace", str(tmp_path), quick=True, workers=2)
+    monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "2")
+    with pytest.raises(fracsph.CaseError, match="under mpirun"):
+        sessile.sessile(str(tmp_path), workers=2)
+    assert not os.listdir(tmp_path)        # refused before anything is written
+
+
+def test_a_sessile_drop_tells_its_own_eta(tmp_path, monkeypatch, capsys):
+    """The drop's progress line counts the steps left in the whole drop (ring, damp and the
+    measurement), not in the run it is in: from the ring's end on, step plus steps left is the
+    drop's length, and the last line has none left. Telling does not change the steps: the
+    drop is the one settle gives without its progress calls, bit for bit (a work_dir does
+    change the round-off: each checkpoint rebuilds the lists)."""
+    import re
+
+    from fracsph.validation import sessile, wetting
+
+    _short_sessile_schedule(monkeypatch)
+    monkeypatch.setattr(sessile, "PROGRESS_INTERVAL_S", 1e-6)     # every call (> 0: the engine checks it)
+    rep = sessile.sessile(str(tmp_path), volumes=(0.005,), resolutions=(5e-4,), plot=False)
+    lines = [(float(t), int(step), int(left)) for step, t, left in re.findall(
+        r"step (\d+), t = (\S+) s, about (\d+) steps left in this drop, ETA \d+ s", capsys.readouterr().out)]
+    steps = rep["runs"][0]["steps"]
+    assert len(lines) >= 21                 # 1 ring and 10 damp stages, 10 measurement chunks
+    assert all(left == 0 for t, step, left in lines if step == steps) and lines[-1][1] == steps
+    for t, step, left in lines:
+        assert step + left == pytest.approx(steps, rel=0.05 if t >= wetting.RING_TIME else 0.3)
+    settle = wetting.settle
+    monkeypatch.setattr(wetting, "settle", lambda *a, **k: settle(*a, **{**k, "progress": None}))
+    untold = sessile.run_drop(0.005, 5e-4, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME,
+                              free_steps=200, work_dir=str(tmp_path / "untold"))
+    assert untold["steps"] == steps and untold["height_m"] == rep["runs"][0]["height_m"]

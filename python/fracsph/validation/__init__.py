@@ -21,25 +21,29 @@ CASES = {
 }
 #: Cases that take a list of rank counts (--ranks).
 TAKES_RANKS = {"decomposition"}
+#: Cases whose runs can go side by side in separate processes (--workers).
+TAKES_WORKERS = {"sessile"}
 
 
-def run(name, out_dir, quick=False, plot=True, ranks=None):
+def run(name, out_dir, quick=False, plot=True, ranks=None, workers=None):
     """Runs validation case `name`, writes out_dir/<name>.json (and .png); returns the report.
-    `ranks` (a list of rank counts) only for the cases in TAKES_RANKS."""
+    `ranks` (a list of rank counts) only for the cases in TAKES_RANKS; `workers` (processes
+    running its runs side by side) only for those in TAKES_WORKERS."""
+    from ..errors import CaseError
+
     if name not in CASES:
         import difflib
-
-        from ..errors import CaseError
 
         close = difflib.get_close_matches(name, list(CASES), n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise CaseError(f"unknown validation case '{name}'{hint} Known: {', '.join(sorted(CASES))}",
                         key="validate", value=name, allowed=", ".join(sorted(CASES)))
-    if name in TAKES_RANKS:
-        return CASES[name](out_dir, quick=quick, plot=plot, ranks=ranks)
-    if ranks is not None:
-        from ..errors import CaseError
-
-        raise CaseError(f"--ranks is for {', '.join(sorted(TAKES_RANKS))}, not '{name}'", key="ranks",
-                        value=str(ranks), allowed="only with " + ", ".join(sorted(TAKES_RANKS)))
-    return CASES[name](out_dir, quick=quick, plot=plot)
+    extra = {}
+    for option, value, takes in (("ranks", ranks, TAKES_RANKS), ("workers", workers, TAKES_WORKERS)):
+        if value is None:
+            continue
+        if name not in takes:
+            raise CaseError(f"--{option} is for {', '.join(sorted(takes))}, not '{name}'", key=option,
+                            value=str(value), allowed="only with " + ", ".join(sorted(takes)))
+        extra[option] = value
+    return CASES[name](out_dir, quick=quick, plot=plot, **extra)

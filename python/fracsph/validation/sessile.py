@@ -252,11 +252,16 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         else:
             sim.rank == 0 and print(f"fracsph validate sessile: {volume_ml:g} mL at dx = {dx * 1e3:g} mm: "
                                     f"{'; '.join(resumed)}: step {sim.step}, t = {sim.time:.4f} s", flush=True)
-        wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring, start_time=0.0)
+        # A drop with a work_dir is a long one: it tells its own ETA (the quiet ones do not).
+        clock = _DropClock(f"{volume_ml:g} mL at dx = {dx * 1e3:g} mm", sim, PROGRESS_INTERVAL_S)
+        tell = (lambda s, t_end: clock.tell(t_end, free_steps)) if work_dir is not None else None
+        wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring, start_time=0.0, progress=tell)
         heights = []
         chunk = max(1, free_steps // 10)
-        for _ in range(10):
+        for k in range(10):
             sim.run(steps=chunk)
+            if work_dir is not None:
+                clock.tell(sim.time, free_steps - (k + 1) * chunk)
             # The whole drop on every rank (under MPI each rank owns a share of it).
             pos = sim.everywhere("position")["position"]
             heights.append(float(pos[:, 2].max()) + 0.5 * a)
@@ -277,6 +282,37 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         # This run did steps - resumed_at_step of them; the whole drop at the same rate:
         row["wall_s_total_estimate"] = row["wall_s"] * row["steps"] / (row["steps"] - row["resumed_at_step"])
     return row
+
+
+class _DropClock:
+    """The drop's own progress line: a drop is several runs (settle's ring and damp stages, then
+    the measurement's chunks), and the engine's progress line gives the ETA of the run it is in
+    (at 0.25 mm the 2 mL drop's ring stage ends about 13 000 steps before the drop does).
+    Called every few hundred steps, tell(schedule_end, free_left) prints, at most every
+    `interval` wall seconds, the steps left, (schedule_end - t) / dt + free_left with this
+    process's mean dt, and their ETA at its rate so far. An estimate: dt varies (the ringing
+    start, the viscous limit)."""
+
+    def __init__(self, label, sim, interval):
+        self.label, self.sim, self.interval = label, sim, interval
+        self.t0 = self.last = time.perf_counter()
+        self.step0, self.time0 = sim.step, sim.time
+
+    def tell(self, schedule_end, free_left):
+        now = time.perf_counter()
+        if now - self.last < self.interval or self.sim.rank != 0:
+            return
+        e = self.sim.engine
+        done = e.step_count - self.step0
+        if done <= 0:
+            return
+        # The mean dt so far: the last step of a run is cut to land on its end time.
+        mean_dt = (e.time - self.time0) / done
+        left = max(0.0, (schedule_end - e.time) / mean_dt) + max(0, free_left)
+        eta = f", ETA {left * (now - self.t0) / done:.0f} s"
+        print(f"fracsph validate sessile: {self.label}: step {e.step_count}, t = {e.time:.4f} s, about "
+              f"{left:.0f} steps left in this drop{eta}", flush=True)
+        self.last = now
 
 
 def _schedule(volume_ml, dx, kw, start_theta, start_shape, ring_time, damp_time, free_steps):
@@ -303,37 +339,114 @@ def drop_dir(out_dir, key):
     return os.path.join(out_dir, "drops", f"{volume_ml:g}ml-{dx * 1e3:g}mm-{digest}")
 
 
-def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS):
+def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS, workers=1):
     """Every drop of `volumes` [mL] at every spacing of `resolutions` [m]. The finished drops are
     kept in DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a
     later run in the same DIR runs only the drops not done with the same calibration and
     schedule. A drop in progress writes a checkpoint every CHECKPOINT_EVERY steps into
-    drop_dir(DIR, key) and continues from it (the frames stay there, for ParaView)."""
+    drop_dir(DIR, key) and continues from it (the frames stay there, for ParaView).
+
+    `workers` > 1 runs the drops in that many processes, each with 1/workers of this process's
+    threads, the costliest first (drop_cost) so that the 2 mL drop at 0.25 mm, half of the
+    sweep, starts at once and the others fill the remaining workers (on two cores the sweep
+    takes about as long as that drop). This process keeps the rows and writes the report. Not
+    under mpirun: there each drop already runs on every rank."""
+    from .. import parallel
+
     if quick:
         volumes, resolutions = (0.05,), (5e-4,)
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise CaseError(f"sessile: workers = {workers!r}", key="workers", value=repr(workers), allowed="an integer >= 1")
+    if workers > 1 and parallel.launched_ranks() > 1:
+        raise CaseError(f"sessile: workers = {workers} under mpirun with {parallel.launched_ranks()} ranks",
+                        key="workers", value=str(workers), allowed="1 under mpirun (each drop runs on every rank)")
     table = reference_table()
     ring, damp = (QUICK_RING, QUICK_DAMP) if quick else (wetting.RING_TIME, wetting.DAMP_TIME)
     free = 200 if quick else FREE_STEPS
     kept = report.Resumable(out_dir, "sessile", _resume_key, enabled=not quick)
+    todo = []
     for dx in resolutions:
         kw, theta = calibrated(CALIBRATION, dx=dx), calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
         for v in volumes:
             key = _resume_key(_schedule(v, dx, kw, theta, "young-laplace", ring, damp, free))
-            if kept.get(key) is not None:
-                continue
-            work = None if quick else drop_dir(out_dir, key)
-            r = run_drop(v, dx, ring_time=ring, damp_time=damp, free_steps=free, table=table, work_dir=work)
-            kept.add(r)
-            if work is not None and r["status"] == "ran":      # its row is kept: the restart files are not needed
-                shutil.rmtree(os.path.join(work, "checkpoints"), ignore_errors=True)
-            report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
-                f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
-                f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
-                f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
-                f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
-    rep = write_report(out_dir, kept.runs, quick=quick, plot=plot, table=table)
+            if kept.get(key) is None:
+                todo.append((v, dx, None if quick else drop_dir(out_dir, key)))
+
+    def finished(v, dx, work, r):
+        kept.add(r)
+        if work is not None and r["status"] == "ran":      # its row is kept: the restart files are not needed
+            shutil.rmtree(os.path.join(work, "checkpoints"), ignore_errors=True)
+        report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
+            f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
+            f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
+            f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
+            f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
+
+    drop_kw = {"ring_time": ring, "damp_time": damp, "free_steps": free}
+    if workers == 1 or len(todo) <= 1:
+        for v, dx, work in todo:
+            finished(v, dx, work, run_drop(v, dx, table=table, work_dir=work, **drop_kw))
+    else:
+        _run_in_workers(sorted(todo, key=lambda t: -drop_cost(t[0], t[1], ring + damp)), workers, drop_kw, finished)
+    runs = sorted(kept.runs, key=lambda r: (-r["dx"], r["volume_ml"]))
+    rep = write_report(out_dir, runs, quick=quick, plot=plot, table=table)
     kept.finish()
     return rep
+
+
+def drop_cost(volume_ml, dx, schedule_time):
+    """A drop's cost in fluid particle-steps, to order the work (sessile's workers): particles
+    V / dx^3 times steps schedule_time / dt, with dt proportional to h / c0 (the acoustic limit)."""
+    kw = calibrated(CALIBRATION, dx=dx)
+    h = float(kw.get("h_over_dx", 3.42)) * dx
+    return volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
+
+
+def _drop_in_worker(v, dx, work, drop_kw):
+    return run_drop(v, dx, work_dir=work, **drop_kw)
+
+
+def _run_in_workers(todo, workers, drop_kw, finished):
+    """Runs the drops `todo` [(volume, dx, work_dir)] in `workers` spawned processes, in that
+    order, and hands each row to finished(v, dx, work, row) here as it comes. Spawned, not
+    forked: a forked OpenMP runtime can hang in the child. A drop that raises (run_drop turns
+    a CaseError or a guard into a "stopped" row, so this is a bug or a lost worker) cancels the
+    drops not started; those running finish and are kept, then the error is raised. Ctrl-C
+    stops every worker; each drop continues from its checkpoint when run again."""
+    import concurrent.futures as cf
+    import multiprocessing
+
+    from .. import get_threads
+
+    threads = max(1, get_threads() // workers)
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                  initializer=_worker_threads, initargs=(threads,))
+    failure = None
+    try:
+        running = {pool.submit(_drop_in_worker, v, dx, work, drop_kw): (v, dx, work) for v, dx, work in todo}
+        for done in cf.as_completed(running):
+            try:
+                row = done.result()
+            except cf.CancelledError:
+                continue
+            except Exception as err:
+                failure = failure or err
+                for f in running:
+                    f.cancel()
+                continue
+            finished(*running[done], row)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    if failure is not None:
+        raise failure
+
+
+def _worker_threads(threads):
+    from .. import set_threads
+
+    set_threads(threads)
 
 
 def write_report(out_dir, runs, quick=False, plot=True, table=None):

@@ -38,7 +38,7 @@ THETA_TARGET = 65.0
 
 
 def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_final=MU_STATICS, stages=10,
-           start_time=None):
+           start_time=None, progress=None, progress_every=200):
     """Brings a wetting drop to its most stable state: `ring_time` [s] at the low viscosity
     `mu_ring` (water's), then `damp_time` [s] in which mu rises geometrically to `mu_final` in
     `stages` steps, where it stays for the measurement.
@@ -55,7 +55,9 @@ def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_fi
     The schedule counts from `start_time` [s] (default: the simulation's time now). A simulation
     resumed from a checkpoint part-way (Simulation.resume) and given the schedule's original
     start skips the stages already run and continues the one it was in, at its viscosity.
-    Returns the simulation."""
+    `progress(sim, schedule_end)` is called every `progress_every` steps and at each stage's end
+    (schedule_end: the time [s] the whole schedule ends at; run_drop prints the drop's ETA from
+    it); the steps are the same as without it. Returns the simulation."""
     if not (ring_time >= 0 and damp_time >= 0 and mu_ring > 0 and mu_final > 0 and stages >= 1):
         raise CaseError(f"settle: ring_time = {ring_time!r} s, damp_time = {damp_time!r} s, mu_ring = {mu_ring!r}, "
                         f"mu_final = {mu_final!r} Pa s, stages = {stages!r}", key="settle", value="see message",
@@ -67,7 +69,10 @@ def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_fi
     for t_end, mu in zip(stage_ends, stage_mus):
         if sim.engine.time < t_end * (1 - 1e-14):     # stages a resumed run has done are skipped
             sim.set_viscosity(mu)
-            sim.run(t_end=t_end)
+            if progress is None:
+                sim.run(t_end=t_end)
+            else:
+                sim.run(t_end=t_end, callback=lambda s: progress(s, stage_ends[-1]), every=progress_every)
     sim.set_viscosity(mu_final)      # also where damp_time = 0 ran no stage
     return sim
 
