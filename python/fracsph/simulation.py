@@ -236,6 +236,9 @@ class Simulation:
                             value=repr(steps), allowed="[0, inf)")
         if t_end is not None:
             Time(t_end=t_end)  # validates the value
+        if callback is not None and (int(every) != every or every < 1):
+            raise CaseError(f"every = {every!r}: the callback's interval must be a whole number of steps >= 1",
+                            key="every", value=repr(every), allowed="[1, inf)")
         e = self.engine
         if callback is None:
             e.run_steps(int(steps)) if steps is not None else e.run_until(float(t_end))

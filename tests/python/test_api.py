@@ -53,7 +53,8 @@ def test_progress_lines_keep_their_interval_over_short_runs_and_name_where_the_e
     lines = [ln for ln in capfd.readouterr().err.splitlines() if ln.startswith("fracsph: step")]
     assert len(lines) >= 3
     assert all(re.search(r"ETA \d+ s to step \d+$", ln) for ln in lines if "ETA" in ln)
-    t_end = sim.time + 400 * sim.dt
+    rate = sim.step / (time.perf_counter() - start)          # steps per wall second here
+    t_end = sim.time + 0.3 * rate * sim.dt                    # about 0.3 s of steps
     sim.run(t_end=t_end, callback=lambda s: None, every=2)
     lines = [ln for ln in capfd.readouterr().err.splitlines() if "ETA" in ln]
     assert lines and all(ln.endswith(f"to t = {t_end:.4g} s") for ln in lines)

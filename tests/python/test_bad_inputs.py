@@ -215,3 +215,12 @@ def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path, monkeypatch)
     for field in ("kind=", "rank=", "step=", "time=", "particle_id=", "field=", "value="):
         assert field in lines[0]
     assert len(list((tmp_path / "out").glob("fracsph-guard-*.h5"))) == 1
+
+
+@pytest.mark.parametrize("every", [0, -3, 2.5])
+def test_a_callback_interval_below_one_step_is_refused(make_channel, every):
+    # every = 0 ran no step per call and never returned.
+    sim = make_channel()
+    with pytest.raises(CaseError) as e:
+        sim.run(steps=5, callback=lambda s: None, every=every)
+    assert e.value.key == "every" and sim.step == 0

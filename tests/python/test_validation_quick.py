@@ -516,8 +516,8 @@ def _short_sessile_schedule(monkeypatch):
 
 
 def test_sessile_workers_run_the_drops_of_one_process(tmp_path, monkeypatch):
-    """Two drops in two worker processes give the rows one process gives (one thread each, the
-    same arithmetic: bitwise), in the report's order, costliest first in the queue."""
+    """Two drops in two worker processes give the rows one process gives at their thread count
+    (half of this one's: the same arithmetic, bit for bit), in the report's order."""
     from fracsph.validation import sessile
 
     _short_sessile_schedule(monkeypatch)
@@ -526,7 +526,7 @@ def test_sessile_workers_run_the_drops_of_one_process(tmp_path, monkeypatch):
     assert [r["volume_ml"] for r in rep["runs"]] == list(volumes)
     assert not (tmp_path / "two" / "sessile.partial.json").exists()
     threads = fracsph.get_threads()
-    fracsph.set_threads(1)
+    fracsph.set_threads(max(1, threads // 2))
     try:
         one = sessile.sessile(str(tmp_path / "one"), volumes=volumes, resolutions=(5e-4,), plot=False)
     finally:
@@ -535,6 +535,18 @@ def test_sessile_workers_run_the_drops_of_one_process(tmp_path, monkeypatch):
         assert a["status"] == b["status"] == "ran"
         assert a["steps"] == b["steps"] and a["height_m"] == b["height_m"]
     assert sessile.drop_cost(2.0, 2.5e-4, 0.6) > sessile.drop_cost(1.0, 2.5e-4, 0.6) > sessile.drop_cost(2.0, 5e-4, 0.6)
+
+
+def test_a_sessile_drop_that_fails_in_its_worker_is_named():
+    """A drop whose worker raises (here a bad keyword reaches run_drop) is named with its error,
+    after the other drops have run; nothing is handed over for it."""
+    from fracsph.validation import sessile
+
+    rows = []
+    with pytest.raises(RuntimeError, match=r"0\.005 mL at dx = 0\.5 mm: TypeError.*0\.01 mL at dx = 0\.5 mm: TypeError"):
+        sessile._run_in_workers([(0.005, 5e-4, None), (0.01, 5e-4, None)], 2, {"free_steps": "many"},
+                                lambda *row: rows.append(row))
+    assert rows == []
 
 
 def test_sessile_workers_are_refused_where_they_cannot_run(tmp_path, monkeypatch):

@@ -254,14 +254,14 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
                                     f"{'; '.join(resumed)}: step {sim.step}, t = {sim.time:.4f} s", flush=True)
         # A drop with a work_dir is a long one: it tells its own ETA (the quiet ones do not).
         clock = _DropClock(f"{volume_ml:g} mL at dx = {dx * 1e3:g} mm", sim, PROGRESS_INTERVAL_S)
-        tell = (lambda s, t_end: clock.tell(t_end, free_steps)) if work_dir is not None else None
+        chunk = max(1, free_steps // 10)      # the measurement: 10 chunks
+        tell = (lambda s, t_end: clock.tell(t_end, 10 * chunk)) if work_dir is not None else None
         wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring, start_time=0.0, progress=tell)
         heights = []
-        chunk = max(1, free_steps // 10)
         for k in range(10):
             sim.run(steps=chunk)
             if work_dir is not None:
-                clock.tell(sim.time, free_steps - (k + 1) * chunk)
+                clock.tell(sim.time, (9 - k) * chunk)
             # The whole drop on every rank (under MPI each rank owns a share of it).
             pos = sim.everywhere("position")["position"]
             heights.append(float(pos[:, 2].max()) + 0.5 * a)
@@ -402,51 +402,84 @@ def drop_cost(volume_ml, dx, schedule_time):
     return volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
 
 
-def _drop_in_worker(v, dx, work, drop_kw):
-    return run_drop(v, dx, work_dir=work, **drop_kw)
+def _drop_in_worker(v, dx, work, drop_kw, threads, results):
+    """One drop in a spawned process: its row, or the error it raised, goes to `results`. The
+    process dies with its parent (Linux PR_SET_PDEATHSIG): a sweep killed by a batch system
+    leaves no drop writing into DIR/drops behind it."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))     # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):      # not Linux: the parent's terminate() still stops it
+        pass
+    from .. import set_threads
+
+    set_threads(threads)
+    try:
+        results.put((v, dx, run_drop(v, dx, work_dir=work, **drop_kw), None))
+    except BaseException as err:            # a bug: run_drop turns guards and CaseErrors into rows
+        results.put((v, dx, None, f"{type(err).__name__}: {err}"))
 
 
 def _run_in_workers(todo, workers, drop_kw, finished):
     """Runs the drops `todo` [(volume, dx, work_dir)] in `workers` spawned processes, in that
-    order, and hands each row to finished(v, dx, work, row) here as it comes. Spawned, not
-    forked: a forked OpenMP runtime can hang in the child. A drop that raises (run_drop turns
-    a CaseError or a guard into a "stopped" row, so this is a bug or a lost worker) cancels the
-    drops not started; those running finish and are kept, then the error is raised. Ctrl-C
-    stops every worker; each drop continues from its checkpoint when run again."""
-    import concurrent.futures as cf
+    order, with 1/workers of this process's threads each, and hands each row to
+    finished(v, dx, work, row) here as it comes. One process per drop, spawned, not forked (a
+    forked OpenMP runtime can hang in the child): a drop that raises or whose process dies
+    (killed, out of memory) is named and the others go on; the error is raised at the end.
+    Ctrl-C or SIGTERM here terminates every running drop at once (the C++ step loop does not
+    look at signals); each continues from its last checkpoint when the sweep is run again."""
     import multiprocessing
+    import queue
+    import signal
+    import threading
 
     from .. import get_threads
 
+    workers = min(workers, len(todo))
     threads = max(1, get_threads() // workers)
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_worker_threads, initargs=(threads,))
-    failure = None
+    ctx = multiprocessing.get_context("spawn")
+    results = ctx.Queue()
+    waiting, running, failures = list(todo), {}, []
+
+    def terminate(signum, frame):
+        raise SystemExit(f"fracsph validate sessile: signal {signum}: the running drops are stopped")
+
+    main_thread = threading.current_thread() is threading.main_thread()    # signal() works there only
+    previous = signal.signal(signal.SIGTERM, terminate) if main_thread else None
     try:
-        running = {pool.submit(_drop_in_worker, v, dx, work, drop_kw): (v, dx, work) for v, dx, work in todo}
-        for done in cf.as_completed(running):
+        while waiting or running:
+            while waiting and len(running) < workers:
+                v, dx, work = waiting.pop(0)
+                proc = ctx.Process(target=_drop_in_worker, args=(v, dx, work, drop_kw, threads, results), daemon=True)
+                proc.start()
+                running[(v, dx)] = (proc, work)
             try:
-                row = done.result()
-            except cf.CancelledError:
+                v, dx, row, error = results.get(timeout=5.0)
+            except queue.Empty:
+                for key, (proc, work) in list(running.items()):
+                    # Died without a word: killed, or out of memory (exit code 0: its row is queued).
+                    if not proc.is_alive() and proc.exitcode != 0:
+                        del running[key]
+                        failures.append(f"{key[0]:g} mL at dx = {key[1] * 1e3:g} mm: its process ended with "
+                                        f"exit code {proc.exitcode} and no result")
                 continue
-            except Exception as err:
-                failure = failure or err
-                for f in running:
-                    f.cancel()
-                continue
-            finished(*running[done], row)
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
-    if failure is not None:
-        raise failure
-
-
-def _worker_threads(threads):
-    from .. import set_threads
-
-    set_threads(threads)
+            proc, work = running.pop((v, dx))
+            proc.join()
+            if error is not None:
+                failures.append(f"{v:g} mL at dx = {dx * 1e3:g} mm: {error}")
+            else:
+                finished(v, dx, work, row)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+        for proc, _ in running.values():
+            proc.terminate()
+        for proc, _ in running.values():
+            proc.join()
+    if failures:
+        raise RuntimeError("fracsph validate sessile: " + "; ".join(failures))
 
 
 def write_report(out_dir, runs, quick=False, plot=True, table=None):
