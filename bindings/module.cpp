@@ -1,6 +1,8 @@
 // _fracsph: the pybind11 face of the C++ core. Thin by design: Python composes cases and
 // analyses results; the time loop, the case schema and the file formats live in C++.
 #include <algorithm>
+#include <chrono>
+#include <functional>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -15,6 +17,42 @@
 #include "fracsph/io/frame_writer.hpp"
 
 namespace py = pybind11;
+
+namespace {
+
+/// Runs `run` (a step loop of `e`) without the GIL, and stops it at a step's end on Ctrl-C.
+/// Without the GIL Python's SIGINT handler only sets a flag, which Python would look at once
+/// the loop returned: hours later for a large drop. So at most every 0.2 s of wall time the
+/// stop request takes the GIL and runs PyErr_CheckSignals; a KeyboardInterrupt stops the loop
+/// (on every rank: Engine::stop_requested) and is raised here. The engine is left at a whole
+/// step, so the run can go on. The request the engine had (SIGTERM, wall time) still applies.
+template <class Run>
+void run_interruptible(fracsph::Engine& e, Run&& run) {
+  const std::function<bool()> previous = e.stop_request();
+  bool interrupted = false;
+  auto last_check = std::chrono::steady_clock::now();
+  e.set_stop_request([&]() {
+    if (previous && previous()) return true;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_check < std::chrono::milliseconds(200)) return false;
+    last_check = now;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() == 0) return false;
+    interrupted = true;   // the KeyboardInterrupt stays set, for error_already_set below
+    return true;
+  });
+  try {
+    py::gil_scoped_release release;
+    run();
+  } catch (...) {
+    e.set_stop_request(previous);
+    throw;
+  }
+  e.set_stop_request(previous);
+  if (interrupted) throw py::error_already_set();
+}
+
+}  // namespace
 using namespace fracsph;
 
 namespace {
@@ -199,11 +237,15 @@ PYBIND11_MODULE(_fracsph, m) {
            py::arg("depth") = py::none(), py::arg("comm") = py::none(),
            "comm: an mpi4py communicator (every rank passes all particles; each keeps its share), or None")
       .def("step", &Engine::step, py::call_guard<py::gil_scoped_release>())
-      .def("run_steps", &Engine::run_steps, py::arg("n"), py::call_guard<py::gil_scoped_release>())
-      .def("run_until", &Engine::run_until, py::arg("t_end"), py::arg("max_steps") = -1,
-           py::call_guard<py::gil_scoped_release>())
+      .def("run_steps", [](Engine& e, std::int64_t n) { run_interruptible(e, [&] { e.run_steps(n); }); }, py::arg("n"),
+           "n steps; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
+      .def("run_until", [](Engine& e, double t_end, std::int64_t max_steps) {
+             run_interruptible(e, [&] { e.run_until(t_end, max_steps); });
+           }, py::arg("t_end"), py::arg("max_steps") = -1,
+           "to time t_end (at most max_steps steps); Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
       .def("finish_output", &Engine::finish_output, py::call_guard<py::gil_scoped_release>())
-      .def("run", &Engine::run, py::call_guard<py::gil_scoped_release>())
+      .def("run", [](Engine& e) { run_interruptible(e, [&] { e.run(); }); },
+           "the case's time control; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
       .def("write_checkpoint", &Engine::write_checkpoint, py::call_guard<py::gil_scoped_release>(),
            "Writes a restart checkpoint into OUT/checkpoints; returns its path")
       .def("stop_on_sigterm_or_walltime", &Engine::stop_on_sigterm_or_walltime, py::arg("walltime_s"))

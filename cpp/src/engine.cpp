@@ -994,8 +994,13 @@ void Engine::step() {
 }
 
 namespace {
-std::atomic<bool> g_sigterm{false};
-extern "C" void fracsph_on_sigterm(int) { g_sigterm = true; }
+// The signal that asked the run to stop (SIGTERM from a batch system, SIGINT from Ctrl-C), or 0.
+// The handler restores the default action, so a second Ctrl-C ends the process at once.
+std::atomic<int> g_stop_signal{0};
+extern "C" void fracsph_on_stop_signal(int sig) {
+  g_stop_signal = sig;
+  std::signal(sig, SIG_DFL);
+}
 }  // namespace
 
 void Engine::validate_walltime(double walltime_s) {
@@ -1006,11 +1011,12 @@ void Engine::validate_walltime(double walltime_s) {
 
 void Engine::stop_on_sigterm_or_walltime(double walltime_s) {
   validate_walltime(walltime_s);
-  std::signal(SIGTERM, fracsph_on_sigterm);
+  std::signal(SIGTERM, fracsph_on_stop_signal);
+  std::signal(SIGINT, fracsph_on_stop_signal);
   const auto t0 = Clock::now();
   stop_request_ = [this, t0, walltime_s] {
-    if (g_sigterm) {
-      stop_reason_ = "SIGTERM";
+    if (const int sig = g_stop_signal) {
+      stop_reason_ = sig == SIGINT ? "SIGINT (Ctrl-C)" : "SIGTERM";
       return true;
     }
     if (std::isfinite(walltime_s) && seconds_since(t0) >= walltime_s) {

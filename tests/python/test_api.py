@@ -60,6 +60,29 @@ def test_progress_lines_keep_their_interval_over_short_runs_and_name_where_the_e
     assert lines and all(ln.endswith(f"to t = {t_end:.4g} s") for ln in lines)
 
 
+def test_ctrl_c_stops_a_long_run_at_a_step_and_the_run_can_go_on(make_channel):
+    """The step loop runs without the GIL; Ctrl-C (SIGINT) must still stop it within a moment,
+    not when the call would have ended, and leave the simulation at a whole step."""
+    import signal
+    import threading
+    import time
+
+    sim = make_channel()
+    start = time.perf_counter()
+    sim.run(steps=20)
+    long_run = int(60 * 20 / (time.perf_counter() - start))     # about a minute of steps
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(steps=long_run)       # without the check, raised only after the minute
+    elapsed = time.perf_counter() - start
+    assert 20 < sim.step < 20 + long_run and elapsed < 20
+    at = sim.step
+    sim.run(steps=3)
+    assert sim.step == at + 3 and np.all(np.isfinite(sim.fluid.position))
+
+
 def test_poiseuille_flow_develops_in_the_right_direction(make_channel):
     sim = make_channel()
     sim.run(t_end=0.05)

@@ -77,6 +77,17 @@ def test_sigterm_and_walltime_write_a_checkpoint_and_exit_0(tmp_path):
     assert "SIGTERM" in err and "checkpoint" in err
     assert len(list((out / "checkpoints").glob("checkpoint_*.h5"))) == 1
 
+    # Ctrl-C is the same, through either front end: stop at a step, checkpoint, exit 0.
+    for name, command in (("fracsph-run", [EXE]), ("fracsph run", [FRACSPH, "run"])):
+        out_int = tmp_path / ("int-exe" if name == "fracsph-run" else "int-python")
+        p = subprocess.Popen(command + [case, "-o", str(out_int), "-q"], env=ENV, stderr=subprocess.PIPE, text=True)
+        time.sleep(1.5 if name == "fracsph-run" else 4.0)        # the Python front end imports first
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 0, (name, err)
+        assert "SIGINT (Ctrl-C)" in err and "checkpoint" in err, (name, err)
+        assert len(list((out_int / "checkpoints").glob("checkpoint_*.h5"))) == 1
+
     out2 = tmp_path / "wall"
     r = subprocess.run([FRACSPH, "run", case, "-o", str(out2), "-q", "--walltime", "1"], capture_output=True,
                        text=True, env=ENV, timeout=120)

@@ -106,8 +106,9 @@ public:
   /// A function asked after every step of run()/run_steps()/run_until(); when it returns true
   /// the loop stops after that step (SIGTERM, a wall-time limit). stopped_early() then says so.
   void set_stop_request(std::function<bool()> f) { stop_request_ = std::move(f); }
+  const std::function<bool()>& stop_request() const { return stop_request_; }
   bool stopped_early() const { return stopped_early_; }
-  /// The stop request fracsph-run and `fracsph run` use: SIGTERM (from then on), or `walltime_s`
+  /// The stop request fracsph-run and `fracsph run` use: SIGTERM or SIGINT (from then on), or `walltime_s`
   /// wall-clock seconds from now (+infinity: no limit; not > 0 is a CaseError). stop_reason()
   /// then names what stopped the run.
   void stop_on_sigterm_or_walltime(double walltime_s);
