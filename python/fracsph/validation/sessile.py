@@ -395,8 +395,10 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
 
 
 def drop_cost(volume_ml, dx, schedule_time):
-    """A drop's cost in fluid particle-steps, to order the work (sessile's workers): particles
-    V / dx^3 times steps schedule_time / dt, with dt proportional to h / c0 (the acoustic limit)."""
+    """A number proportional to a drop's cost in fluid particle-steps, to order the work
+    (sessile's workers): particles V / dx^3 times steps schedule_time c0 / h (the acoustic dt
+    limit is a fixed fraction of h / c0). The 2 mL drop at 0.25 mm is about half of the sweep:
+    every other drop together costs 1.02 times as much."""
     kw = calibrated(CALIBRATION, dx=dx)
     h = float(kw.get("h_over_dx", 3.42)) * dx
     return volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
