@@ -543,9 +543,12 @@ def test_a_sessile_drop_that_fails_in_its_worker_is_named():
     from fracsph.validation import sessile
 
     rows = []
-    with pytest.raises(RuntimeError, match=r"0\.005 mL at dx = 0\.5 mm: TypeError.*0\.01 mL at dx = 0\.5 mm: TypeError"):
+    with pytest.raises(RuntimeError) as failed:
         sessile._run_in_workers([(0.005, 5e-4, None), (0.01, 5e-4, None)], 2, {"free_steps": "many"},
                                 lambda *row: rows.append(row))
+    # In the order the workers failed, which the machine decides.
+    assert "0.005 mL at dx = 0.5 mm: TypeError" in str(failed.value)
+    assert "0.01 mL at dx = 0.5 mm: TypeError" in str(failed.value)
     assert rows == []
 
 
