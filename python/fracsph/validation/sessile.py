@@ -430,8 +430,9 @@ def _run_in_workers(todo, workers, drop_kw, finished):
     finished(v, dx, work, row) here as it comes. One process per drop, spawned, not forked (a
     forked OpenMP runtime can hang in the child): a drop that raises or whose process dies
     (killed, out of memory) is named and the others go on; the error is raised at the end.
-    Ctrl-C or SIGTERM here terminates every running drop at once (the C++ step loop does not
-    look at signals); each continues from its last checkpoint when the sweep is run again."""
+    Ctrl-C or SIGTERM here terminates every running drop at once (a SIGTERM sent to this
+    process alone does not reach them); each continues from its last checkpoint when the sweep
+    is run again."""
     import multiprocessing
     import queue
     import signal
