@@ -1478,10 +1478,17 @@ void Engine::progress(bool force) {
   const double elapsed = seconds_since(wall_start_);
   const double steps_done = static_cast<double>(step_ - progress_step0_);
   const double rate = elapsed > 0 ? steps_done * static_cast<double>(n_fluid_total_) / elapsed : 0.0;
+  // The ETA is this call's, so the line says where the call ends (a script may make several).
   double eta = -1;
+  std::string eta_end;
   if (steps_done > 0 && elapsed > 0) {
-    if (run_step_end_ >= 0) eta = (run_step_end_ - step_) * elapsed / steps_done;
-    else if (run_t_end_ >= 0 && time_ > 0) eta = (run_t_end_ - time_) / dt_ * elapsed / steps_done;
+    if (run_step_end_ >= 0) {
+      eta = (run_step_end_ - step_) * elapsed / steps_done;
+      eta_end = fmt("step %.0f", static_cast<double>(run_step_end_));
+    } else if (run_t_end_ >= 0 && time_ > 0) {
+      eta = (run_t_end_ - time_) / dt_ * elapsed / steps_done;
+      eta_end = fmt("t = %.4g s", run_t_end_);
+    }
   }
   std::fprintf(stderr, "fracsph: step %lld  t = %.6e s  dt = %.3e s (%s)  fluid = %lld  %.3e particle-steps/s",
                static_cast<long long>(step_), time_, dt_, dt_limit_.c_str(), static_cast<long long>(n_fluid_total_), rate);
@@ -1489,11 +1496,7 @@ void Engine::progress(bool force) {
     std::fprintf(stderr, "  outflow = %lld (%.4g kg)", static_cast<long long>(outflow_.total_particles()),
                  outflow_.total_mass());
   if (comm_->size() > 1) std::fprintf(stderr, "  ranks %d, imbalance %.3f", comm_->size(), imbalance_);
-  // The ETA is this call's, so it says where the call ends (a script may make several).
-  if (eta >= 0 && run_step_end_ >= 0)
-    std::fprintf(stderr, "  ETA %.0f s to step %lld", eta, static_cast<long long>(run_step_end_));
-  else if (eta >= 0)
-    std::fprintf(stderr, "  ETA %.0f s to t = %.4g s", eta, run_t_end_);
+  if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s to %s", eta, eta_end.c_str());
   std::fprintf(stderr, "\n");
   last_progress_ = Clock::now();
 }

@@ -250,10 +250,10 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
             sim.add_fluid_points(pts)
             sim.add_wall_plate(axis="z", at=0.0, facing=+1)
         else:
-            sim.rank == 0 and print(f"fracsph validate sessile: {volume_ml:g} mL at dx = {dx * 1e3:g} mm: "
+            sim.rank == 0 and print(f"fracsph validate sessile: {drop_label(volume_ml, dx)}: "
                                     f"{'; '.join(resumed)}: step {sim.step}, t = {sim.time:.4f} s", flush=True)
         # A drop with a work_dir is a long one: it tells its own ETA (the quiet ones do not).
-        clock = _DropClock(f"{volume_ml:g} mL at dx = {dx * 1e3:g} mm", sim, PROGRESS_INTERVAL_S)
+        clock = _DropClock(drop_label(volume_ml, dx), sim, PROGRESS_INTERVAL_S)
         chunk = max(1, free_steps // 10)      # the measurement: 10 chunks
         tell = (lambda s, t_end: clock.tell(t_end, 10 * chunk)) if work_dir is not None else None
         wetting.settle(sim, ring_time, damp_time, mu_ring=mu_ring, start_time=0.0, progress=tell)
@@ -331,6 +331,11 @@ def _resume_key(row):
     return tuple(row.get(k) for k in _RESUME_FIELDS)
 
 
+def drop_label(volume_ml, dx):
+    """How the progress lines and errors name a drop: "0.5 mL at dx = 0.25 mm"."""
+    return f"{volume_ml:g} mL at dx = {dx * 1e3:g} mm"
+
+
 def drop_dir(out_dir, key):
     """DIR/drops/<volume>ml-<dx>mm-<hash of the resume key>: one drop's frames and checkpoints.
     The hash keeps a drop of another calibration or schedule from continuing this one's."""
@@ -376,7 +381,7 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
         kept.add(r)
         if work is not None and r["status"] == "ran":      # its row is kept: the restart files are not needed
             shutil.rmtree(os.path.join(work, "checkpoints"), ignore_errors=True)
-        report.progress("sessile", f"{v:g} mL at dx = {dx * 1e3:g} mm", r, lambda r: (
+        report.progress("sessile", drop_label(v, dx), r, lambda r: (
             f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
             f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
             f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
@@ -465,13 +470,13 @@ def _run_in_workers(todo, workers, drop_kw, finished):
                     # Died without a word: killed, or out of memory (exit code 0: its row is queued).
                     if not proc.is_alive() and proc.exitcode != 0:
                         del running[key]
-                        failures.append(f"{key[0]:g} mL at dx = {key[1] * 1e3:g} mm: its process ended with "
+                        failures.append(f"{drop_label(*key)}: its process ended with "
                                         f"exit code {proc.exitcode} and no result")
                 continue
             proc, work = running.pop((v, dx))
             proc.join()
             if error is not None:
-                failures.append(f"{v:g} mL at dx = {dx * 1e3:g} mm: {error}")
+                failures.append(f"{drop_label(v, dx)}: {error}")
             else:
                 finished(v, dx, work, row)
     finally:

@@ -69,10 +69,8 @@ def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_fi
     for t_end, mu in zip(stage_ends, stage_mus):
         if sim.engine.time < t_end * (1 - 1e-14):     # stages a resumed run has done are skipped
             sim.set_viscosity(mu)
-            if progress is None:
-                sim.run(t_end=t_end)
-            else:
-                sim.run(t_end=t_end, callback=lambda s: progress(s, stage_ends[-1]), every=progress_every)
+            sim.run(t_end=t_end, every=progress_every,
+                    callback=None if progress is None else lambda s: progress(s, stage_ends[-1]))
     sim.set_viscosity(mu_final)      # also where damp_time = 0 ran no stage
     return sim
 
