@@ -10,7 +10,7 @@ cmake -S . -B build-tests -G Ninja -DFRACSPH_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=R
 cmake --build build-tests
 ctest --test-dir build-tests --output-on-failure --no-tests=error
 set +e
-python -m pytest -q
+python -m pytest -q --durations=15
 rc=$?
 set -e
 if [ $rc -eq 5 ]; then echo "pytest collected no tests: failing" >&2; exit 1; fi

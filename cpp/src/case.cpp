@@ -69,6 +69,8 @@ const std::vector<SectionSpec>& schema() {
            {"periodic", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "periodic axes"},
            {"outflow_lower", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: fluid crossing the lower face leaves the simulation and is counted (Engine.outflow); unmarked faces of non-periodic axes are closed"},
            {"outflow_upper", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: fluid crossing the upper face leaves the simulation and is counted"},
+           {"symmetry_lower", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: the lower face is a mirror plane (fluid and walls beyond it are mirror images; fluid crossing it is reflected back)"},
+           {"symmetry_upper", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: the upper face is a mirror plane"},
        }},
       {"time",
        {
@@ -349,6 +351,21 @@ Case parse_case(const Json& document) {
       throw CaseError("domain." + name, value, "false on a periodic axis",
                       "case key 'domain." + name + "' = " + value + ": axis " + std::string(1, "xyz"[a]) +
                           " is periodic (domain.periodic), so its faces cannot be outflow faces");
+    }
+    c.domain.symmetry_lower[a] = d["symmetry_lower"][a].get<bool>();
+    c.domain.symmetry_upper[a] = d["symmetry_upper"][a].get<bool>();
+    for (const char* side : {"lower", "upper"}) {
+      const bool lower = side[0] == 'l';
+      if (!(lower ? c.domain.symmetry_lower[a] : c.domain.symmetry_upper[a])) continue;
+      const std::string name = std::string("symmetry_") + side, value = d[name].dump();
+      const std::string where = "case key 'domain." + name + "' = " + value + ": the " + side + " face of axis " +
+                                std::string(1, "xyz"[a]);
+      if (c.domain.periodic[a])
+        throw CaseError("domain." + name, value, "false on a periodic axis",
+                        where + " cannot be a mirror plane: the axis is periodic (domain.periodic)");
+      if (lower ? c.domain.outflow_lower[a] : c.domain.outflow_upper[a])
+        throw CaseError("domain." + name, value, "false on an outflow face",
+                        where + " is an outflow face (domain.outflow_" + side + "), so it cannot be a mirror plane");
     }
   }
   for (int a = 0; a < 3; ++a) {

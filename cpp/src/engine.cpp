@@ -271,13 +271,22 @@ void Engine::validate_initial(const InitialParticles& init) const {
         o << "inside the domain [" << d.lower[a] << ", " << d.upper[a] << ") on axis " << a;
         bad("position", i, x, o.str().c_str());
       }
+      // A particle on a mirror plane coincides with its own image: its mass would count twice.
+      const double off_plane = 1e-2 * case_.physics.dx;
+      if ((d.symmetry_lower[a] && x - d.lower[a] < off_plane) || (d.symmetry_upper[a] && d.upper[a] - x < off_plane)) {
+        std::ostringstream o;
+        o << "at least 0.01 dx from the mirror plane on axis " << a
+          << " (domain.symmetry_lower/upper): a particle on the plane coincides with its own image; put the lattice "
+             "half a spacing off the plane";
+        bad("position", i, x, o.str().c_str());
+      }
     }
   }
 }
 
 void Engine::setup_walls() {
-  // Periodic images of walls, their cell grid and their mutual (frozen) density: once per run.
-  build_periodic_ghosts(walls_, case_.domain, ghost_cutoff_);
+  // Periodic and mirror images of walls, their cell grid and their mutual (frozen) density: once per run.
+  build_image_ghosts(walls_, case_.domain, ghost_cutoff_);
   wall_grid_.build(walls_.x.data(), walls_.y.data(), walls_.z.data(), walls_.size(), cutoff_, case_.domain.lower);
   if (cohesion_)
     wall_pf_grid_.build(walls_.x.data(), walls_.y.data(), walls_.z.data(), walls_.size(), pf_cutoff_,
@@ -313,7 +322,7 @@ void Engine::rebuild_neighbors() {
   const auto t_start = Clock::now();
   double t_comm = 0.0;
   const int ranks = comm_->size();
-  wrap_periodic(fluid_, case_.domain);
+  fold_into_domain(fluid_, case_.domain);
   bool rebalanced = false;
   if (ranks > 1) {
     const auto t0 = Clock::now();
@@ -375,7 +384,7 @@ void Engine::rebuild_neighbors() {
     const std::size_t gidx = j - walls_.n_owned();
     const auto owner = static_cast<std::uint32_t>(compact[walls_.ghost_source[gidx]]);
     compact[j] = static_cast<std::int64_t>(active_.size());
-    active_.add_ghost(owner, {walls_.ghost_shift[3 * gidx], walls_.ghost_shift[3 * gidx + 1], walls_.ghost_shift[3 * gidx + 2]});
+    active_.add_ghost(owner, walls_.ghost_map[gidx]);
     active_.x.back() = walls_.x[j];
     active_.y.back() = walls_.y[j];
     active_.z.back() = walls_.z[j];
@@ -705,7 +714,19 @@ Engine::Compressibility Engine::compressibility() const {
   }
   Compressibility c;
   double extent[3];
-  for (int a = 0; a < 3; ++a) extent[a] = comm_->max(hi[a]) + comm_->max(-lo[a]);   // hi - lo, global
+  const auto& d = case_.domain;
+  for (int a = 0; a < 3; ++a) {
+    double top = comm_->max(hi[a]), bottom = -comm_->max(-lo[a]);                        // global
+    // Across a mirror plane the body goes on in its image: the extent of both together.
+    for (int side = 0; side < 2 && top >= bottom; ++side) {
+      if (!(side == 0 ? d.symmetry_lower[a] : d.symmetry_upper[a])) continue;
+      const double plane = side == 0 ? d.lower[a] : d.upper[a];
+      const double image_top = 2.0 * plane - bottom, image_bottom = 2.0 * plane - top;
+      top = std::max(top, image_top);
+      bottom = std::min(bottom, image_bottom);
+    }
+    extent[a] = top - bottom;
+  }
   v2 = comm_->max(v2);
   if (!(extent[0] >= 0.0) || ph.c0 <= 0.0) return c;                                 // no fluid anywhere
   // A lattice body of n layers spans (n - 1) spacings between centres and n spacings of fluid.
@@ -1342,8 +1363,11 @@ std::unique_ptr<GuardReport> Engine::first_bad_state() {
   for (int a = 0; a < 3; ++a) {
     if (d.periodic[a]) continue;
     const auto& c = *coord[a];
-    // Beyond an outflow face is not an error: the next list rebuild removes the particle.
-    const bool closed_lower = !d.outflow_lower[a], closed_upper = !d.outflow_upper[a];
+    // Beyond an outflow face is not an error: the next list rebuild removes the particle. Nor is
+    // beyond a mirror plane: the rebuild reflects it back (fold_into_domain), and till then its
+    // image inside stands in for it.
+    const bool closed_lower = !d.outflow_lower[a] && !d.symmetry_lower[a];
+    const bool closed_upper = !d.outflow_upper[a] && !d.symmetry_upper[a];
     for (std::size_t i = 0; i < nf; ++i)
       if ((closed_lower && c[i] < d.lower[a]) || (closed_upper && c[i] >= d.upper[a])) {
         first_bad_index_ = i;

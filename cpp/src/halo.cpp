@@ -15,38 +15,48 @@ void Halo::build(ParticleStore& s, const DomainParams& domain, const RcbPartitio
   s.clear_ghosts();
   const int P = comm.size(), me = comm.rank();
   send_index_.assign(static_cast<std::size_t>(P), {});
-  send_shift_.assign(static_cast<std::size_t>(P), {});
+  send_map_.assign(static_cast<std::size_t>(P), {});
   const auto len = domain.length();
-  int images[3];
-  for (int a = 0; a < 3; ++a) images[a] = domain.periodic[a] ? static_cast<int>(std::ceil(cutoff / len[a])) : 0;
+  // Per axis, the maps an image may apply on it: the periodic shifts k L (|k| up to what the
+  // cutoff spans; k = 0 is the identity), then the reflections in the mirror planes, x' = 2c - x.
+  struct AxisMap { double sign, shift; bool identity; };
+  std::vector<AxisMap> axis_maps[3];
+  for (int a = 0; a < 3; ++a) {
+    const int images = domain.periodic[a] ? static_cast<int>(std::ceil(cutoff / len[a])) : 0;
+    for (int k = -images; k <= images; ++k) axis_maps[a].push_back({1.0, k * len[a], k == 0});
+    if (domain.symmetry_lower[a]) axis_maps[a].push_back({-1.0, 2.0 * domain.lower[a], false});
+    if (domain.symmetry_upper[a]) axis_maps[a].push_back({-1.0, 2.0 * domain.upper[a], false});
+  }
   const std::vector<double>* coord[3] = {&s.x, &s.y, &s.z};
   std::vector<int> near;
   const std::size_t n = s.n_owned();
   for (std::size_t i = 0; i < n; ++i) {
-    for (int kx = -images[0]; kx <= images[0]; ++kx)
-      for (int ky = -images[1]; ky <= images[1]; ++ky)
-        for (int kz = -images[2]; kz <= images[2]; ++kz) {
-          const int k[3] = {kx, ky, kz};
-          std::array<double, 3> shift{0, 0, 0}, at{0, 0, 0};
-          bool inside = true;
+    for (std::size_t kx = 0; kx < axis_maps[0].size(); ++kx)
+      for (std::size_t ky = 0; ky < axis_maps[1].size(); ++ky)
+        for (std::size_t kz = 0; kz < axis_maps[2].size(); ++kz) {
+          const std::size_t k[3] = {kx, ky, kz};
+          ImageMap map;
+          std::array<double, 3> at{0, 0, 0};
+          bool inside = true, image = false;
           for (int a = 0; a < 3; ++a) {
-            shift[a] = k[a] * len[a];
-            at[a] = (*coord[a])[i] + shift[a];
+            const AxisMap& m = axis_maps[a][k[a]];
+            map.sign[a] = m.sign;
+            map.shift[a] = m.shift;
+            at[a] = map.position(a, (*coord[a])[i]);
+            image = image || !m.identity;
             // An image is kept only where it lands within the cutoff of the box.
-            if (k[a] != 0 && !(at[a] >= domain.lower[a] - cutoff && at[a] < domain.upper[a] + cutoff)) inside = false;
+            if (!m.identity && !(at[a] >= domain.lower[a] - cutoff && at[a] < domain.upper[a] + cutoff)) inside = false;
           }
           if (!inside) continue;
-          const bool image = kx != 0 || ky != 0 || kz != 0;
           near.clear();
           if (P == 1) near.push_back(0);
           else partition.parts_near(at, cutoff, near);
           for (int r : near) {
             if (r == me) {
-              if (image) s.add_ghost(static_cast<std::uint32_t>(i), shift);
+              if (image) s.add_ghost(static_cast<std::uint32_t>(i), map);
             } else {
               send_index_[static_cast<std::size_t>(r)].push_back(static_cast<std::uint32_t>(i));
-              auto& sh = send_shift_[static_cast<std::size_t>(r)];
-              sh.insert(sh.end(), shift.begin(), shift.end());
+              send_map_[static_cast<std::size_t>(r)].push_back(map);
             }
           }
         }
@@ -60,7 +70,7 @@ void Halo::build(ParticleStore& s, const DomainParams& domain, const RcbPartitio
   for (std::size_t r = 0; r < send.size(); ++r) {
     send[r].reserve(send_index_[r].size() * rec);
     for (std::size_t e = 0; e < send_index_[r].size(); ++e)
-      s.pack(send_index_[r][e], {send_shift_[r][3 * e], send_shift_[r][3 * e + 1], send_shift_[r][3 * e + 2]}, send[r]);
+      s.pack(send_index_[r][e], send_map_[r][e], send[r]);
   }
   comm.exchange(send, recv);
   for (std::size_t r = 0; r < recv.size(); ++r) {
@@ -84,7 +94,7 @@ void Halo::forward(ParticleStore& s, const Communicator& comm, Pack pack, Unpack
   std::vector<std::vector<double>> send(P), recv(P);
   for (std::size_t r = 0; r < P; ++r) {
     send[r].resize(send_index_[r].size() * K);
-    for (std::size_t e = 0; e < send_index_[r].size(); ++e) pack(send_index_[r][e], &send_shift_[r][3 * e], &send[r][K * e]);
+    for (std::size_t e = 0; e < send_index_[r].size(); ++e) pack(send_index_[r][e], send_map_[r][e], &send[r][K * e]);
     recv[r].resize(recv_count_[r] * K);
   }
   comm.exchange(send, recv, true);
@@ -95,10 +105,10 @@ void Halo::forward(ParticleStore& s, const Communicator& comm, Pack pack, Unpack
 void Halo::forward_kinematics(ParticleStore& s, const Communicator& comm) const {
   s.forward_kinematics();
   forward<9>(s, comm,
-             [&s](std::size_t i, const double* sh, double* o) {
-               o[0] = s.x[i] + sh[0], o[1] = s.y[i] + sh[1], o[2] = s.z[i] + sh[2];
-               o[3] = s.vx[i], o[4] = s.vy[i], o[5] = s.vz[i];
-               o[6] = s.vex[i], o[7] = s.vey[i], o[8] = s.vez[i];
+             [&s](std::size_t i, const ImageMap& im, double* o) {
+               o[0] = im.position(0, s.x[i]), o[1] = im.position(1, s.y[i]), o[2] = im.position(2, s.z[i]);
+               o[3] = im.sign[0] * s.vx[i], o[4] = im.sign[1] * s.vy[i], o[5] = im.sign[2] * s.vz[i];
+               o[6] = im.sign[0] * s.vex[i], o[7] = im.sign[1] * s.vey[i], o[8] = im.sign[2] * s.vez[i];
              },
              [&s](std::size_t g, const double* v) {
                s.x[g] = v[0], s.y[g] = v[1], s.z[g] = v[2];
@@ -110,7 +120,7 @@ void Halo::forward_kinematics(ParticleStore& s, const Communicator& comm) const 
 void Halo::forward_density_pressure(ParticleStore& s, const Communicator& comm) const {
   s.forward_density_pressure();
   forward<4>(s, comm,
-             [&s](std::size_t i, const double*, double* o) {
+             [&s](std::size_t i, const ImageMap&, double* o) {
                o[0] = s.rho[i], o[1] = s.p[i], o[2] = s.inv_rho[i], o[3] = s.p_over_rho2[i];
              },
              [&s](std::size_t g, const double* v) {
@@ -118,24 +128,38 @@ void Halo::forward_density_pressure(ParticleStore& s, const Communicator& comm) 
              });
 }
 
-void build_periodic_ghosts(ParticleStore& s, const DomainParams& domain, double cutoff) {
+void build_image_ghosts(ParticleStore& s, const DomainParams& domain, double cutoff) {
   Halo halo;
   halo.build(s, domain, RcbPartition(domain_box(domain)), cutoff, Communicator{});
 }
 
-void wrap_periodic(ParticleStore& s, const DomainParams& domain) {
+void fold_into_domain(ParticleStore& s, const DomainParams& domain) {
   const auto len = domain.length();
   std::vector<double>* coord[3] = {&s.x, &s.y, &s.z};
   for (int a = 0; a < 3; ++a) {
-    if (!domain.periodic[a]) continue;
     auto& c = *coord[a];
-    for (std::size_t i = 0; i < s.n_owned(); ++i) {
-      if (c[i] < domain.lower[a] || c[i] >= domain.upper[a]) {
-        double w = domain.lower[a] + std::fmod(c[i] - domain.lower[a], len[a]);
-        if (w < domain.lower[a]) w += len[a];
-        if (w >= domain.upper[a]) w -= len[a];
-        c[i] = w;
+    if (domain.periodic[a]) {
+      for (std::size_t i = 0; i < s.n_owned(); ++i) {
+        if (c[i] < domain.lower[a] || c[i] >= domain.upper[a]) {
+          double w = domain.lower[a] + std::fmod(c[i] - domain.lower[a], len[a]);
+          if (w < domain.lower[a]) w += len[a];
+          if (w >= domain.upper[a]) w -= len[a];
+          c[i] = w;
+        }
       }
+      continue;
+    }
+    if (!domain.symmetry_lower[a] && !domain.symmetry_upper[a]) continue;
+    // A particle beyond a mirror plane and its image inside have swapped roles: it becomes its
+    // image (position reflected, and the normal component of every vector field flipped).
+    std::vector<double>* vectors[] = {&s.vx, &s.vy, &s.vz, &s.vex, &s.vey, &s.vez, &s.ax, &s.ay, &s.az};
+    for (std::size_t i = 0; i < s.n_owned(); ++i) {
+      double plane;
+      if (domain.symmetry_lower[a] && c[i] < domain.lower[a]) plane = domain.lower[a];
+      else if (domain.symmetry_upper[a] && c[i] > domain.upper[a]) plane = domain.upper[a];
+      else continue;
+      c[i] = 2.0 * plane - c[i];
+      for (int k = 0; k < 3; ++k) (*vectors[3 * k + a])[i] = -(*vectors[3 * k + a])[i];
     }
   }
 }

@@ -35,14 +35,15 @@ std::size_t PS::packed_size() {
   return n;
 }
 
-void PS::pack(std::size_t i, const std::array<double, 3>& shift, std::vector<double>& out) const {
+void PS::pack(std::size_t i, const ImageMap& image, std::vector<double>& out) const {
   for (const auto& f : real_fields())
-    for (int c = 0; c < f.components; ++c) out.push_back((this->*f.comp[c])[i]);
+    for (int c = 0; c < f.components; ++c) {
+      const double v = (this->*f.comp[c])[i];
+      out.push_back(f.components == 3 ? image.sign[c] * v : v);   // vectors reflect with the image
+    }
   // position is the first field
   const std::size_t base = out.size() - packed_size() + 2;
-  out[base] += shift[0];
-  out[base + 1] += shift[1];
-  out[base + 2] += shift[2];
+  for (int c = 0; c < 3; ++c) out[base + c] += image.shift[c];
   double idbits;
   static_assert(sizeof(double) == sizeof(std::uint64_t), "ids travel as the bits of a double");
   std::memcpy(&idbits, &id[i], sizeof idbits);
@@ -61,7 +62,7 @@ void PS::append_packed(const double* record, bool as_ghost) {
   kind[i] = static_cast<std::uint8_t>(record[k]);
   if (as_ghost) {
     ghost_source.push_back(kRemoteGhost);
-    for (int c = 0; c < 3; ++c) ghost_shift.push_back(0.0);
+    ghost_map.push_back(ImageMap{});
   } else {
     n_owned_ = i + 1;
   }
@@ -96,7 +97,7 @@ void PS::add(const std::array<double, 3>& pos, const std::array<double, 3>& vel,
 void PS::clear_ghosts() {
   resize(n_owned_);
   ghost_source.clear();
-  ghost_shift.clear();
+  ghost_map.clear();
 }
 
 void PS::remove_if(const std::vector<char>& remove) {
@@ -135,24 +136,27 @@ void PS::permute(const std::vector<std::uint32_t>& order) {
   kind.swap(tk);
 }
 
-void PS::add_ghost(std::uint32_t source, const std::array<double, 3>& shift) {
+void PS::add_ghost(std::uint32_t source, const ImageMap& image) {
   const std::size_t g = size();
   resize(g + 1);
   for (const auto& f : real_fields())
-    for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[g] = (this->*f.comp[c])[source];
-  x[g] += shift[0]; y[g] += shift[1]; z[g] += shift[2];
+    for (int c = 0; c < f.components; ++c) {
+      const double v = (this->*f.comp[c])[source];
+      (this->*f.comp[c])[g] = f.components == 3 ? image.sign[c] * v : v;
+    }
+  x[g] += image.shift[0]; y[g] += image.shift[1]; z[g] += image.shift[2];
   id[g] = id[source];
   kind[g] = kind[source];
-  // A ghost of a ghost (corner images) points at the original owner with the summed shift.
+  // A ghost of a ghost (corner images) points at the original owner with the composed map.
   std::uint32_t owner = source;
-  std::array<double, 3> total = shift;
+  ImageMap total = image;
   if (source >= n_owned_) {
     const std::size_t s = source - n_owned_;
     owner = ghost_source[s];
-    for (int c = 0; c < 3; ++c) total[c] += ghost_shift[3 * s + c];
+    total = ghost_map[s].then(image);
   }
   ghost_source.push_back(owner);
-  for (int c = 0; c < 3; ++c) ghost_shift.push_back(total[c]);
+  ghost_map.push_back(total);
 }
 
 void PS::update_force_factors() {
@@ -177,11 +181,12 @@ void PS::forward_kinematics() {
   for (std::size_t g = 0; g < n_ghost(); ++g) {
     const std::size_t i = n_owned_ + g, s = ghost_source[g];
     if (s == kRemoteGhost) continue;
-    x[i] = x[s] + ghost_shift[3 * g];
-    y[i] = y[s] + ghost_shift[3 * g + 1];
-    z[i] = z[s] + ghost_shift[3 * g + 2];
-    vex[i] = vex[s]; vey[i] = vey[s]; vez[i] = vez[s];
-    vx[i] = vx[s]; vy[i] = vy[s]; vz[i] = vz[s];
+    const ImageMap& im = ghost_map[g];
+    x[i] = im.position(0, x[s]);
+    y[i] = im.position(1, y[s]);
+    z[i] = im.position(2, z[s]);
+    vex[i] = im.sign[0] * vex[s]; vey[i] = im.sign[1] * vey[s]; vez[i] = im.sign[2] * vez[s];
+    vx[i] = im.sign[0] * vx[s]; vy[i] = im.sign[1] * vy[s]; vz[i] = im.sign[2] * vz[s];
   }
 }
 
@@ -190,7 +195,7 @@ std::size_t PS::bytes() const {
   for (const auto& f : real_fields())
     for (int c = 0; c < f.components; ++c) b += (this->*f.comp[c]).capacity() * sizeof(double);
   b += id.capacity() * sizeof(std::uint64_t) + kind.capacity();
-  b += ghost_source.capacity() * sizeof(std::uint32_t) + ghost_shift.capacity() * sizeof(double);
+  b += ghost_source.capacity() * sizeof(std::uint32_t) + ghost_map.capacity() * sizeof(ImageMap);
   return b;
 }
 

@@ -6,6 +6,7 @@
                                                       contact-angle, sessile
     fracsph validate decomposition --ranks 1,2,3,4 [--out DIR]
     fracsph validate sessile --workers 2 [--out DIR]  the drops in 2 processes, costliest first
+    fracsph validate sessile --symmetry none          whole drops (default: a quarter, 2 mirror planes)
     fracsph bench NAME [--json FILE] [--ranks 1,2]    NAME: tank
     fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 [--h-over-dx 3.42] [--json FILE] [--store NAME]
 Exit codes: 0 done, 2 bad input, 3 run-time guard, 1 anything else.
@@ -72,7 +73,7 @@ def _validate(args):
             raise CaseError(f"--ranks {args.ranks}: a comma-separated list of rank counts, e.g. 1,2,3,4",
                             key="ranks", value=args.ranks, allowed="1,2,...") from None
     rep = validation.run(args.name, args.out, quick=args.quick, plot=not args.no_plot, ranks=ranks,
-                         workers=args.workers)
+                         workers=args.workers, symmetry=args.symmetry)
     return 0 if rep["pass"] else 4
 
 
@@ -141,6 +142,9 @@ def main(argv=None):
     v.add_argument("--ranks", help="rank counts for 'decomposition', e.g. 1,2,3,4 (each run under mpirun)")
     v.add_argument("--workers", type=int, default=None,
                    help="'sessile': run the drops in this many processes side by side, costliest first")
+    v.add_argument("--symmetry", choices=("quarter", "none"), default=None,
+                   help="'sessile': run each drop as a quarter with mirror planes at x = 0 and y = 0 (the "
+                        "default, a quarter of the cost), or whole ('none')")
     v.set_defaults(func=_validate)
     b = sub.add_parser("bench", help="run a benchmark and print (and write) its figures")
     b.add_argument("name")

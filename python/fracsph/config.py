@@ -96,8 +96,10 @@ class Physics(Section):
 class Domain(Section):
     """Simulation box: lower, upper [m] corners; periodic: three booleans; outflow_lower,
     outflow_upper: three booleans each, the faces through which fluid leaves the simulation and
-    is counted (``Simulation.outflow``). Other faces of non-periodic axes are closed: fluid that
-    crosses one stops the run."""
+    is counted (``Simulation.outflow``); symmetry_lower, symmetry_upper: three booleans each, the
+    faces that are mirror planes (the fluid and walls beyond are mirror images; fluid crossing
+    one is reflected back). Other faces of non-periodic axes are closed: fluid that crosses one
+    stops the run."""
 
     section = "domain"
 

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <set>
@@ -78,7 +79,7 @@ TEST_CASE("cell-list half list matches brute force, with periodic wraps and part
     s.add({1.5, 1.5, 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
     s.add({1.5 + std::nextafter(rc, 2.0), 1.5, 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
     s.add({1.5, 1.5 + std::nextafter(rc, 0.0), 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
-    build_periodic_ghosts(s, d, rc);
+    build_image_ghosts(s, d, rc);
     CellGrid grid;
     grid.build(s.x.data(), s.y.data(), s.z.data(), s.size(), rc, d.lower);
     NeighborList list;
@@ -105,7 +106,7 @@ TEST_CASE("a periodic box shorter than the cutoff gets several images", "[neighb
   d.periodic = {true, false, false};
   ParticleStore s;
   s.add({0.3, 2.5, 2.5}, {0, 0, 0}, 1, 1, 0, Kind::fluid);
-  build_periodic_ghosts(s, d, 1.0);
+  build_image_ghosts(s, d, 1.0);
   // Images at x = 0.3 + k 0.6 within [-1, 1.6): k = -2, -1, 1, 2.
   REQUIRE(s.n_ghost() == 4);
   CellGrid grid;
@@ -113,6 +114,58 @@ TEST_CASE("a periodic box shorter than the cutoff gets several images", "[neighb
   NeighborList list;
   build_half_list(s, grid, 1.0, list);
   REQUIRE(list.pairs() == 2);   // images at distance 0.6 (k = +-1); 1.2 is beyond the cutoff
+}
+
+TEST_CASE("mirror planes: images reflect position and every vector field; corners get both reflections",
+          "[neighbors][symmetry]") {
+  DomainParams d;
+  d.lower = {0, 0, 0};
+  d.upper = {4.0, 4.0, 4.0};
+  d.symmetry_lower = {true, true, false};
+  d.symmetry_upper = {true, false, false};
+  ParticleStore s;
+  s.add({0.3, 0.2, 2.0}, {1.0, 2.0, 3.0}, 1, 1, 7, Kind::wall, {0.6, 0.0, 0.8}, 0.25);
+  s.add({2.0, 2.0, 2.0}, {1.0, 1.0, 1.0}, 1, 1, 8, Kind::fluid);   // beyond the cutoff of every plane
+  s.add({3.6, 2.0, 2.0}, {-1.0, 0.0, 0.0}, 1, 1, 9, Kind::fluid);  // near the upper x plane only
+  build_image_ghosts(s, d, 1.0);
+  // Particle 7: images in x = 0, in y = 0, and in both (the corner); particle 9: in x = 4.
+  REQUIRE(s.n_ghost() == 4);
+  std::set<std::array<double, 3>> at;
+  for (std::size_t g = s.n_owned(); g < s.size(); ++g) {
+    at.insert({s.x[g], s.y[g], s.z[g]});
+    const double sx = s.id[g] == 9 ? -1.0 : (s.x[g] < 0 ? -1.0 : 1.0), sy = s.y[g] < 0 ? -1.0 : 1.0;
+    const std::size_t src = s.id[g] == 7 ? 0 : 2;
+    REQUIRE(s.ghost_source[g - s.n_owned()] == src);
+    REQUIRE(s.vx[g] == sx * s.vx[src]);
+    REQUIRE(s.vy[g] == sy * s.vy[src]);
+    REQUIRE(s.vz[g] == s.vz[src]);
+    REQUIRE(s.nx[g] == sx * s.nx[src]);
+    REQUIRE(s.nz[g] == s.nz[src]);
+    REQUIRE(s.depth[g] == s.depth[src]);
+  }
+  REQUIRE(at == std::set<std::array<double, 3>>{{-0.3, 0.2, 2.0}, {0.3, -0.2, 2.0}, {-0.3, -0.2, 2.0}, {4.4, 2.0, 2.0}});
+  // Forward refreshes an image through its map.
+  s.x[0] = 0.5;
+  s.vx[0] = -2.0;
+  s.forward_kinematics();
+  for (std::size_t g = s.n_owned(); g < s.size(); ++g)
+    if (s.id[g] == 7 && s.x[g] < 0) {
+      REQUIRE(s.x[g] == -0.5);
+      REQUIRE(s.vx[g] == 2.0);
+    }
+  // A particle beyond a mirror plane is reflected back, its vector fields with it.
+  s.clear_ghosts();
+  s.x[1] = -0.1;
+  s.vx[1] = -3.0;
+  s.ax[1] = -4.0;
+  s.x[2] = 4.2;
+  fold_into_domain(s, d);
+  REQUIRE(s.x[1] == Approx(0.1));
+  REQUIRE(s.vx[1] == 3.0);
+  REQUIRE(s.ax[1] == 4.0);
+  REQUIRE(s.vy[1] == 1.0);
+  REQUIRE(s.x[2] == Approx(3.8));
+  REQUIRE(s.vx[2] == 1.0);
 }
 
 TEST_CASE("cross list lists a pair when either side is owned", "[neighbors]") {
@@ -124,8 +177,8 @@ TEST_CASE("cross list lists a pair when either side is owned", "[neighbors]") {
   fluid.add({0.1, 1.0, 1.0}, {0, 0, 0}, 1, 1, 0, Kind::fluid);
   walls.add({2.9, 1.0, 1.5}, {0, 0, 0}, 1, 1, 1, Kind::wall);
   walls.add({1.5, 1.0, 1.0}, {0, 0, 0}, 1, 1, 2, Kind::wall);
-  build_periodic_ghosts(fluid, d, 1.0);
-  build_periodic_ghosts(walls, d, 1.0);
+  build_image_ghosts(fluid, d, 1.0);
+  build_image_ghosts(walls, d, 1.0);
   CellGrid grid;
   grid.build(walls.x.data(), walls.y.data(), walls.z.data(), walls.size(), 1.0, d.lower);
   std::vector<char> owned(walls.size(), 0);
@@ -152,7 +205,7 @@ TEST_CASE("particle store: add, remove, permute keep every field together", "[st
   REQUIRE(s.rho == std::vector<double>{1004.0, 1002.0, 1000.0});
   REQUIRE(s.z[1] == 6.0);
   // A ghost copies its source and keeps the shift; forward refreshes it.
-  s.add_ghost(0, {10.0, 0.0, 0.0});
+  s.add_ghost(0, ImageMap::shifted({10.0, 0.0, 0.0}));
   REQUIRE(s.n_ghost() == 1);
   REQUIRE(s.x[3] == 14.0);
   s.x[0] = 5.0;

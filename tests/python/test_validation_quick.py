@@ -161,6 +161,27 @@ def test_young_laplace_drop_reproduces_the_reference_table():
         sessile.run_drop(0.01, 5e-4, start_shape="sphere")
 
 
+def test_a_quarter_sessile_drop_starts_as_the_quarter_of_the_whole_drop():
+    """run_drop(symmetry="quarter") fills x, y > 0 half a spacing off the mirror planes; its
+    three images are the rest of the whole drop's lattice, point for point."""
+    import numpy as np
+
+    from fracsph.validation import sessile
+
+    a = 2.5e-4
+    for make in (lambda q: sessile.young_laplace_points(0.05e-6, 65.0, a, quarter=q),
+                 lambda q: sessile.cap_points(0.05e-6, 65.0, a, quarter=q)):
+        quarter, hq, bq = make(True)
+        whole, hw, bw = make(False)
+        assert (hq, bq) == (hw, bw)
+        assert quarter[:, :2].min() == pytest.approx(0.5 * a)
+        images = np.concatenate([quarter * s for s in ((1, 1, 1), (-1, 1, 1), (1, -1, 1), (-1, -1, 1))])
+        key = lambda p: set(map(tuple, np.rint(p / (0.5 * a)).astype(int)))
+        assert len(images) == len(whole) and key(images) == key(whole)
+    with pytest.raises(fracsph.CaseError, match="symmetry"):
+        sessile.run_drop(0.01, 5e-4, symmetry="half")
+
+
 def test_cap_angle_from_centroid_inverts_the_cap():
     import numpy as np
 

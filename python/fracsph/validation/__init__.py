@@ -23,12 +23,15 @@ CASES = {
 TAKES_RANKS = {"decomposition"}
 #: Cases whose runs can go side by side in separate processes (--workers).
 TAKES_WORKERS = {"sessile"}
+#: Cases that can run a quarter of an axisymmetric scene with two mirror planes (--symmetry).
+TAKES_SYMMETRY = {"sessile"}
 
 
-def run(name, out_dir, quick=False, plot=True, ranks=None, workers=None):
+def run(name, out_dir, quick=False, plot=True, ranks=None, workers=None, symmetry=None):
     """Runs validation case `name`, writes out_dir/<name>.json (and .png); returns the report.
     `ranks` (a list of rank counts) only for the cases in TAKES_RANKS; `workers` (processes
-    running its runs side by side) only for those in TAKES_WORKERS."""
+    running its runs side by side) only for those in TAKES_WORKERS; `symmetry` ("quarter" or
+    "none") only for those in TAKES_SYMMETRY."""
     from ..errors import CaseError
 
     if name not in CASES:
@@ -39,7 +42,8 @@ def run(name, out_dir, quick=False, plot=True, ranks=None, workers=None):
         raise CaseError(f"unknown validation case '{name}'{hint} Known: {', '.join(sorted(CASES))}",
                         key="validate", value=name, allowed=", ".join(sorted(CASES)))
     extra = {}
-    for option, value, takes in (("ranks", ranks, TAKES_RANKS), ("workers", workers, TAKES_WORKERS)):
+    for option, value, takes in (("ranks", ranks, TAKES_RANKS), ("workers", workers, TAKES_WORKERS),
+                                 ("symmetry", symmetry, TAKES_SYMMETRY)):
         if value is None:
             continue
         if name not in takes:

@@ -12,6 +12,13 @@ a drop damped from the start froze wherever it first pinned (0.2 mL at dx = 0.5 
 height (highest particle plus half a spacing, above the wall surface) is averaged over the
 last `free_steps`, at 0.05 Pa s.
 
+The sweep runs each drop as a quarter (run_drop's symmetry="quarter"): the fluid and plate in
+x, y > 0 with mirror planes at x = 0 and y = 0 (domain.symmetry_lower), whose images are the
+other three quarters. The drop is axisymmetric, so nothing is lost but the modes that break the
+symmetry, and the cost falls fourfold (the 2 mL drop at 0.25 mm: 31 701 fluid particles instead
+of 126 837). symmetry="none" runs whole drops; both start from the same particles (the lattice
+is half a spacing off the axis).
+
 The reference is sessile_drop_heights.csv (a copy, shipped with the package, of the project's
 ../shared/reference table: axisymmetric Young-Laplace, rho 930 kg/m^3, sigma 0.07 N/m), interpolated linearly in theta to the angle the calibration measured.
 error_rel = |H - H_ref| / H_ref; the bar is 5 % for every drop at the finer resolution. The plot is
@@ -42,6 +49,7 @@ BAR = 0.05
 G = 9.81
 RHO_TABLE, SIGMA_TABLE = 930.0, 0.07     # the reference table's liquid (sessile_drop_heights.csv)
 QUICK_RING, QUICK_DAMP = 0.05, 0.03     # the CI run: the schedule's shape, not a settled drop
+SYMMETRIES = ("none", "quarter")        # run_drop's symmetry: the whole drop, or a quarter and two mirror planes
 CHECKPOINT_EVERY = 500                  # steps between a drop's checkpoints (run_drop's work_dir)
 PROGRESS_INTERVAL_S = 300.0             # wall seconds between a checkpointed drop's progress lines
 
@@ -85,9 +93,20 @@ def reference_height(table, volume_ml, theta_deg):
     return (1 - w) * at(lo) + w * at(hi)
 
 
-def cap_points(volume, theta_deg, spacing):
+def _axis_lattice(n, spacing, quarter):
+    """Lattice coordinates across the drop's axis, half a spacing off it: +-(k + 1/2) spacing for
+    k = 0 .. n, or only the positive ones for a quarter drop (x, y > 0, mirror planes at 0). No
+    point lies on a plane (it would coincide with its own image), and the whole drop is the
+    quarter and its three mirror images, point for point, so a quarter drop and a whole one
+    start from the same particles."""
+    k = np.arange(0 if quarter else -n - 1, n + 1)
+    return (k + 0.5) * spacing
+
+
+def cap_points(volume, theta_deg, spacing, quarter=False):
     """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
-    z = 0, axis along z; the lattice is centred on the axis."""
+    z = 0, axis along z; the lattice is centred on the axis, half a spacing off it (`quarter`:
+    only x, y > 0, see _axis_lattice)."""
     th = np.radians(theta_deg)
     # V = (pi R^3 / 3)(2 + cos th)(1 - cos th)^2 for a cap of sphere radius R.
     radius = (3 * volume / (np.pi * (2 + np.cos(th)) * (1 - np.cos(th)) ** 2)) ** (1 / 3)
@@ -95,7 +114,7 @@ def cap_points(volume, theta_deg, spacing):
     height = radius + centre_z
     base = radius * np.sin(th) if theta_deg <= 90 else radius
     n = int(np.ceil(base / spacing)) + 1
-    xs = (np.arange(-n, n + 1)) * spacing
+    xs = _axis_lattice(n, spacing, quarter)
     zs = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
     gx, gy, gz = np.meshgrid(xs, xs, zs, indexing="ij")
     pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
@@ -151,12 +170,13 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
             return float(zs[-1]), float(rs[-1]), (rs, zs)
 
 
-def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
+def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G, quarter=False):
     """Lattice points filling the Young-Laplace drop of `volume` [m^3] (base on z = 0, axis along
-    z, lattice centred on the axis); returns (points, apex height, base radius)."""
+    z, lattice centred on the axis, half a spacing off it; `quarter`: only x, y > 0, see
+    _axis_lattice); returns (points, apex height, base radius)."""
     height, base, (rs, zs) = young_laplace_drop(volume, theta_deg, rho, sigma, g)
     n = int(np.ceil(max(rs.max(), base) / spacing)) + 1
-    xs = np.arange(-n, n + 1) * spacing
+    xs = _axis_lattice(n, spacing, quarter)
     zl = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
     gx, gy, gz = np.meshgrid(xs, xs, zl, indexing="ij")
     pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
@@ -183,7 +203,7 @@ def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
 
 def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
              name=CALIBRATION, start_theta=None, mu_ring=wetting.MU_RING, start_shape="young-laplace",
-             physics_kw=None, theta_reference=None, work_dir=None, checkpoint_every=None):
+             physics_kw=None, theta_reference=None, work_dir=None, checkpoint_every=None, symmetry="none"):
     """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
     `physics_kw` (Physics keywords, with s_ff and s_sf) and `theta_reference` [deg] replace the
     stored calibration and its angle (the calibration's own sessile measurement uses them).
@@ -203,10 +223,21 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     CHECKPOINT_EVERY). A drop killed part-way continues from its newest checkpoint when it is run
     again with the same work_dir: a 2 mL puddle at 0.25 mm takes hours. A checkpoint written
     with other physics is refused (Simulation.resume). The settling schedule continues where it
-    was; a drop cut in its measurement (the last `free_steps`) measures them again from there."""
+    was; a drop cut in its measurement (the last `free_steps`) measures them again from there.
+
+    `symmetry`: "none" runs the whole drop; "quarter" runs the quarter x, y > 0 with mirror planes
+    at x = 0 and y = 0 (domain.symmetry_lower), a quarter of the particles and of the cost. The
+    drop and its wall are axisymmetric, so the images stand for the other three quarters exactly:
+    over 150 steps a quarter drop moves as the same quarter of the whole one to 3e-12 dx
+    (tests/python/test_symmetry.py). What it gives up: modes that break the symmetry (a drop
+    that slides off sideways) cannot appear. fluid_particles in the row counts the quarter."""
     if start_shape not in ("young-laplace", "cap"):
         raise CaseError(f"sessile: start_shape = {start_shape!r}", key="start_shape", value=repr(start_shape),
                         allowed="young-laplace, cap")
+    if symmetry not in SYMMETRIES:
+        raise CaseError(f"sessile: symmetry = {symmetry!r}", key="symmetry", value=repr(symmetry),
+                        allowed=", ".join(SYMMETRIES))
+    quarter = symmetry == "quarter"
     if physics_kw is None:
         entry = calibration_entry(name, dx=dx)
         kw = calibrated(name, dx=dx)
@@ -221,18 +252,20 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
     row = {"theta_calibrated_deg": theta, "height_reference_m": h_ref, "calibration": name,
-           **_schedule(volume_ml, dx, kw, start, start_shape, ring_time, damp_time, free_steps)}
+           **_schedule(volume_ml, dx, kw, start, start_shape, ring_time, damp_time, free_steps, symmetry)}
     t0 = time.perf_counter()
     try:
         eq = analysis.equilibrium_density(physics)
         a = eq["spacing"]
         volume = volume_ml * 1e-6      # filled at the equilibrium spacing: the volume at that density
         if start_shape == "young-laplace":
-            pts, h0, base0 = young_laplace_points(volume, start, a, g=G)
+            pts, h0, base0 = young_laplace_points(volume, start, a, g=G, quarter=quarter)
         else:
-            pts, h0, base0 = cap_points(volume, start, a)
+            pts, h0, base0 = cap_points(volume, start, a, quarter=quarter)
         h = float(kw.get("h_over_dx", 3.42)) * dx
-        half = max(3.0 * base0, base0 + 12 * dx) + 4 * h
+        # A whole number of spacings: the plate's lattice, (k + 1/2) dx from the box's side, is
+        # then symmetric about the axis, and the quarter drop's plate and its images are it.
+        half = np.ceil((max(3.0 * base0, base0 + 12 * dx) + 4 * h) / dx) * dx
         # Headroom: a drop that retracts rises, up to the hemisphere of its volume (90 deg), and
         # a start far from the drop's angle throws spray up at first (0.02 mL at 0.1 mm, started
         # at 75 deg: one particle left through a top 6 h above the start's apex, at 0.35 m/s).
@@ -242,7 +275,9 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         else:
             output = Output(directory=str(work_dir), checkpoint_every_steps=int(checkpoint_every or CHECKPOINT_EVERY),
                             progress_interval_s=PROGRESS_INTERVAL_S)
-        sim = Simulation(physics=physics, domain=Domain(lower=(-half, -half, -4 * dx), upper=(half, half, top)),
+        side = 0.0 if quarter else -half
+        planes = dict(symmetry_lower=(True, True, False)) if quarter else {}
+        sim = Simulation(physics=physics, domain=Domain(lower=(side, side, -4 * dx), upper=(half, half, top), **planes),
                          output=output)
         resumed = sim.resume() if work_dir is not None else None
         row["resumed_at_step"] = sim.step       # wall_s counts from there
@@ -315,15 +350,15 @@ class _DropClock:
         self.last = now
 
 
-def _schedule(volume_ml, dx, kw, start_theta, start_shape, ring_time, damp_time, free_steps):
+def _schedule(volume_ml, dx, kw, start_theta, start_shape, ring_time, damp_time, free_steps, symmetry):
     """What makes a finished drop reusable, as run_drop records it in its row: the drop, the
-    physics it ran with (Physics keywords `kw`), its start and its schedule."""
+    physics it ran with (Physics keywords `kw`), its start, its schedule and its symmetry."""
     return {"volume_ml": volume_ml, "dx": dx, "s_ff": kw["s_ff"], "s_sf": kw["s_sf"],
             "h_over_dx": kw.get("h_over_dx", 3.42), "start_shape": start_shape, "start_theta_deg": start_theta,
-            "ring_time_s": ring_time, "damp_time_s": damp_time, "free_steps_asked": free_steps}
+            "ring_time_s": ring_time, "damp_time_s": damp_time, "free_steps_asked": free_steps, "symmetry": symmetry}
 
 
-_RESUME_FIELDS = tuple(_schedule(0, 0, {"s_ff": 0, "s_sf": 0}, 0, "", 0, 0, 0))
+_RESUME_FIELDS = tuple(_schedule(0, 0, {"s_ff": 0, "s_sf": 0}, 0, "", 0, 0, 0, ""))
 
 
 def _resume_key(row):
@@ -344,7 +379,8 @@ def drop_dir(out_dir, key):
     return os.path.join(out_dir, "drops", f"{volume_ml:g}ml-{dx * 1e3:g}mm-{digest}")
 
 
-def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS, workers=1):
+def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS, workers=1,
+            symmetry="quarter"):
     """Every drop of `volumes` [mL] at every spacing of `resolutions` [m]. The finished drops are
     kept in DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a
     later run in the same DIR runs only the drops not done with the same calibration and
@@ -355,7 +391,10 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     threads, the costliest first (drop_cost) so that the 2 mL drop at 0.25 mm, half of the
     sweep, starts at once and the others fill the remaining workers (on two cores the sweep
     takes about as long as that drop). This process keeps the rows and writes the report. Not
-    under mpirun: there each drop already runs on every rank."""
+    under mpirun: there each drop already runs on every rank.
+
+    `symmetry` (run_drop): "quarter", the default, runs each drop as a quarter with two mirror
+    planes, at a quarter of the cost; "none" runs whole drops."""
     from .. import parallel
 
     if quick:
@@ -373,7 +412,7 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     for dx in resolutions:
         kw, theta = calibrated(CALIBRATION, dx=dx), calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
         for v in volumes:
-            key = _resume_key(_schedule(v, dx, kw, theta, "young-laplace", ring, damp, free))
+            key = _resume_key(_schedule(v, dx, kw, theta, "young-laplace", ring, damp, free, symmetry))
             if kept.get(key) is None:
                 todo.append((v, dx, None if quick else drop_dir(out_dir, key)))
 
@@ -385,28 +424,31 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
             f"height {r['height_m'] * 1e3:.3f} mm (reference {r['height_reference_m'] * 1e3:.3f} mm at "
             f"{r['theta_calibrated_deg']:.1f} deg), error {r['error_rel']:.3f}, stands at "
             f"{r['theta_apparent_deg'] or float('nan'):.1f} deg, {r['fluid_particles']} fluid "
-            f"particles, {r['steps']} steps, {r['wall_s']:.0f} s"))
+            f"particles{' (a quarter drop)' if r.get('symmetry') == 'quarter' else ''}, {r['steps']} steps, "
+            f"{r['wall_s']:.0f} s"))
 
-    drop_kw = {"ring_time": ring, "damp_time": damp, "free_steps": free}
+    drop_kw = {"ring_time": ring, "damp_time": damp, "free_steps": free, "symmetry": symmetry}
     if workers == 1 or len(todo) <= 1:
         for v, dx, work in todo:
             finished(v, dx, work, run_drop(v, dx, table=table, work_dir=work, **drop_kw))
     else:
-        _run_in_workers(sorted(todo, key=lambda t: -drop_cost(t[0], t[1], ring + damp)), workers, drop_kw, finished)
+        _run_in_workers(sorted(todo, key=lambda t: -drop_cost(t[0], t[1], ring + damp, symmetry)), workers, drop_kw,
+                        finished)
     runs = sorted(kept.runs, key=lambda r: (-r["dx"], r["volume_ml"]))
     rep = write_report(out_dir, runs, quick=quick, plot=plot, table=table)
     kept.finish()
     return rep
 
 
-def drop_cost(volume_ml, dx, schedule_time):
+def drop_cost(volume_ml, dx, schedule_time, symmetry="none"):
     """A number proportional to a drop's cost in fluid particle-steps, to order the work
-    (sessile's workers): particles V / dx^3 times steps schedule_time c0 / h (the acoustic dt
-    limit is a fixed fraction of h / c0). The 2 mL drop at 0.25 mm is about half of the sweep:
-    every other drop together costs 1.02 times as much."""
+    (sessile's workers): particles V / dx^3 (a quarter of them for a quarter drop) times steps
+    schedule_time c0 / h (the acoustic dt limit is a fixed fraction of h / c0). The 2 mL drop
+    at 0.25 mm is about half of the sweep: every other drop together costs 1.02 times as much."""
     kw = calibrated(CALIBRATION, dx=dx)
     h = float(kw.get("h_over_dx", 3.42)) * dx
-    return volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
+    share = 0.25 if symmetry == "quarter" else 1.0
+    return share * volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
 
 
 def _drop_in_worker(v, dx, work, drop_kw, threads, results):
@@ -505,7 +547,8 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
     rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
            "setup": {"volumes_ml": volumes, "resolutions_m": resolutions, "ring_time_s": wetting.RING_TIME,
                      "damp_time_s": wetting.DAMP_TIME, "mu_ring_pa_s": wetting.MU_RING, "mu_pa_s": wetting.MU_STATICS,
-                     "free_steps": FREE_STEPS, "gravity_m_s2": G},
+                     "free_steps": FREE_STEPS, "gravity_m_s2": G,
+                     "symmetry": sorted({r.get("symmetry") or "none" for r in runs})},
            "runs": runs, "size_dependence": {f"{dx:g}": angle_against_size(runs, dx) for dx in resolutions},
            "missing_at_finest_ml": missing, "quick": quick, "pass": passed}
 

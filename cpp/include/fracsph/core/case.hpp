@@ -70,6 +70,18 @@ struct DomainParams {
   /// the run (a left-domain guard). An axis cannot be periodic and have an outflow face.
   std::array<bool, 3> outflow_lower{false, false, false};
   std::array<bool, 3> outflow_upper{false, false, false};
+  /// Symmetry faces: the lower (upper) face of an axis marked here is a mirror plane. The fluid
+  /// and walls beyond it are the mirror images of those inside (ghosts whose position and every
+  /// vector field are reflected), and fluid that crosses it is reflected back. A quarter of an
+  /// axisymmetric scene then stands for the whole at a quarter of the cost. Not on a periodic
+  /// axis, not on an outflow face.
+  std::array<bool, 3> symmetry_lower{false, false, false};
+  std::array<bool, 3> symmetry_upper{false, false, false};
+  bool has_symmetry() const {
+    for (int a = 0; a < 3; ++a)
+      if (symmetry_lower[a] || symmetry_upper[a]) return true;
+    return false;
+  }
   bool has_outflow() const {
     for (int a = 0; a < 3; ++a)
       if (outflow_lower[a] || outflow_upper[a]) return true;

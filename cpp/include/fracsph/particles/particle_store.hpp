@@ -2,10 +2,10 @@
 // Structure-of-arrays particle store with a field table.
 //
 // Layout: [0, n_owned) are the particles this rank owns; [n_owned, size()) are ghosts: first the
-// periodic images of this rank's own particles, then copies received from other ranks (MPI). A
-// local ghost remembers its source (a local index) and the shift added to the source position,
-// so "forward" (owner -> ghost) is a copy; a remote ghost's source is kRemoteGhost and the Halo
-// (parallel/halo.hpp) forwards it by message.
+// periodic and mirror images of this rank's own particles, then copies received from other ranks
+// (MPI). A local ghost remembers its source (a local index) and the ImageMap that takes the
+// source to it, so "forward" (owner -> ghost) is a copy through the map; a remote ghost's source
+// is kRemoteGhost and the Halo (parallel/halo.hpp) forwards it by message.
 // The field table says, per field, whether it is forwarded to ghosts each step, written to
 // output frames and written to checkpoints: resize, permute and remove go through it, so a new
 // field cannot be forgotten by one of them.
@@ -18,6 +18,27 @@
 namespace fracsph {
 
 enum class Kind : std::uint8_t { fluid = 0, wall = 1 };
+
+/// Where an image (a ghost) of a particle lies: per axis, x' = sign x + shift. A periodic image
+/// has sign +1 and shift k L; the image in a mirror plane at c (domain.symmetry_lower/upper) has
+/// sign -1 and shift 2c. Every vector field (velocity, acceleration, wall normal: the fields of 3
+/// components) is reflected with the position, v' = sign v, so a mirror image moves as the mirror
+/// image of its source.
+struct ImageMap {
+  std::array<double, 3> shift{0.0, 0.0, 0.0};
+  std::array<double, 3> sign{1.0, 1.0, 1.0};
+  static ImageMap shifted(const std::array<double, 3>& by) { return {by, {1.0, 1.0, 1.0}}; }
+  double position(int axis, double x) const { return sign[axis] * x + shift[axis]; }
+  /// This map followed by `outer` (the image of an image: corner images).
+  ImageMap then(const ImageMap& outer) const {
+    ImageMap m;
+    for (int a = 0; a < 3; ++a) {
+      m.sign[a] = outer.sign[a] * sign[a];
+      m.shift[a] = outer.sign[a] * shift[a] + outer.shift[a];
+    }
+    return m;
+  }
+};
 
 class ParticleStore {
 public:
@@ -47,15 +68,15 @@ public:
 
   // Ghost bookkeeping, indexed by (i - n_owned).
   std::vector<std::uint32_t> ghost_source;
-  std::vector<double> ghost_shift;    // 3 per ghost
+  std::vector<ImageMap> ghost_map;    // source -> ghost
 
   static const std::vector<RealField>& real_fields();
   /// ghost_source of a ghost received from another rank.
   static constexpr std::uint32_t kRemoteGhost = 0xFFFFFFFFu;
   /// Doubles per particle in a packed record: every real field, then id (bit copy) and kind.
   static std::size_t packed_size();
-  /// Appends particle i (owned or ghost) to `out` as a packed record, position shifted by `shift`.
-  void pack(std::size_t i, const std::array<double, 3>& shift, std::vector<double>& out) const;
+  /// Appends particle i (owned or ghost) to `out` as a packed record, mapped by `image`.
+  void pack(std::size_t i, const ImageMap& image, std::vector<double>& out) const;
   /// Appends a packed record as an owned particle (no ghosts may be present) or as a remote ghost.
   void append_packed(const double* record, bool as_ghost);
 
@@ -72,8 +93,8 @@ public:
   /// Reorders owned particles: new[i] = old[order[i]]. Clears ghosts.
   void permute(const std::vector<std::uint32_t>& order);
   void clear_ghosts();
-  /// Appends a ghost copy of local particle `source`, position shifted by `shift`.
-  void add_ghost(std::uint32_t source, const std::array<double, 3>& shift);
+  /// Appends a ghost copy of local particle `source` mapped by `image`.
+  void add_ghost(std::uint32_t source, const ImageMap& image);
   /// Sets inv_rho and p_over_rho2 of the owned particles from rho and p.
   void update_force_factors();
   /// Owner -> ghost copy of density, pressure and their force factors (after the density pass).
