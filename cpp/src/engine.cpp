@@ -149,7 +149,7 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   // Every rank is handed all particles; it keeps every wall (walls are static: no rank ever
   // sends one) and a share of the fluid, which the first list rebuild moves to its owner.
   const auto& ph = case_.physics;
-  validate_initial(init);
+  validate_initial(init, restore != nullptr);
   kernel_ = WendlandC2(ph.h());
   const double floor = ph.pressure_floor.value_or(-std::numeric_limits<double>::infinity());
   eos_fluid_ = EosTait(ph.rho0, ph.c0, ph.gamma, ph.p0, floor);
@@ -168,6 +168,19 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
     agitation_speed_scale_ = std::sqrt(std::max(pair_force_estimates()[0], 0.0) / (ph.rho0 * ph.dx));
   }
   ghost_cutoff_ = std::max(cutoff_, pf_cutoff_);
+  for (int a = 0; a < 3; ++a) {
+    // Images of images (x + 2L, ...) are not made: an axis mirrored at both faces must be at
+    // least the ghost reach long, or particles near one plane would miss the far plane's images.
+    const double len = case_.domain.upper[a] - case_.domain.lower[a];
+    if (case_.domain.symmetry_lower[a] && case_.domain.symmetry_upper[a] && len < ghost_cutoff_) {
+      std::ostringstream o;
+      o << "domain axis " << "xyz"[a] << " is " << len << " m long and mirrored at both faces (domain.symmetry_lower "
+        << "and symmetry_upper): it must be at least the ghost reach, " << ghost_cutoff_
+        << " m (the longest interaction range + skin), long";
+      throw CaseError("domain.upper", std::to_string(len), ">= " + std::to_string(ghost_cutoff_) + " m along the axis",
+                      o.str());
+    }
+  }
   quiet_ = case_.output.quiet;
   lattice_n0_ = lattice_number_density(kernel_, ph.dx);
   phi_inside_ = half_space_number_density(kernel_, ph.dx, -0.5 * ph.dx) / lattice_n0_;
@@ -231,7 +244,7 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
 
 Engine::~Engine() = default;
 
-void Engine::validate_initial(const InitialParticles& init) const {
+void Engine::validate_initial(const InitialParticles& init, bool restart) const {
   const std::size_t n = init.size();
   auto need = [&](const char* name, std::size_t got, std::size_t want) {
     if (got != want)
@@ -266,14 +279,19 @@ void Engine::validate_initial(const InitialParticles& init) const {
       const double x = init.position[3 * i + a];
       if (!std::isfinite(x)) bad("position", i, x, "finite");
       if (!std::isfinite(init.velocity[3 * i + a])) bad("velocity", i, init.velocity[3 * i + a], "finite");
-      if (x < d.lower[a] || x >= d.upper[a]) {
+      // A checkpoint may hold a particle right on an upper mirror plane (2 U - x rounds to U).
+      const bool on_upper_plane = restart && d.symmetry_upper[a] && x == d.upper[a];
+      if (x < d.lower[a] || (x >= d.upper[a] && !on_upper_plane)) {
         std::ostringstream o;
         o << "inside the domain [" << d.lower[a] << ", " << d.upper[a] << ") on axis " << a;
         bad("position", i, x, o.str().c_str());
       }
       // A particle on a mirror plane coincides with its own image: its mass would count twice.
+      // Only at a fresh start: during a run nothing keeps fluid off a plane (a particle and its
+      // image repel in proportion to their distance), so a checkpoint may hold one close to it.
       const double off_plane = 1e-2 * case_.physics.dx;
-      if ((d.symmetry_lower[a] && x - d.lower[a] < off_plane) || (d.symmetry_upper[a] && d.upper[a] - x < off_plane)) {
+      if (!restart &&
+          ((d.symmetry_lower[a] && x - d.lower[a] < off_plane) || (d.symmetry_upper[a] && d.upper[a] - x < off_plane))) {
         std::ostringstream o;
         o << "at least 0.01 dx from the mirror plane on axis " << a
           << " (domain.symmetry_lower/upper): a particle on the plane coincides with its own image; put the lattice "

@@ -174,7 +174,7 @@ std::size_t migrate(ParticleStore& s, const RcbPartition& partition, const Commu
   for (std::size_t i = 0; i < s.n_owned(); ++i) {
     const int r = partition.locate({s.x[i], s.y[i], s.z[i]});
     if (r == me) continue;
-    s.pack(i, {0, 0, 0}, send[static_cast<std::size_t>(r)]);
+    s.pack(i, ImageMap{}, send[static_cast<std::size_t>(r)]);
     leaving[i] = 1;
     ++left;
   }
@@ -198,7 +198,7 @@ ParticleStore gather_owned(const ParticleStore& s, const Communicator& comm, int
     c.assign(1, static_cast<std::int64_t>(s.n_owned()));
   } else {
     mine.reserve(s.n_owned() * rec);
-    for (std::size_t i = 0; i < s.n_owned(); ++i) s.pack(i, {0, 0, 0}, mine);
+    for (std::size_t i = 0; i < s.n_owned(); ++i) s.pack(i, ImageMap{}, mine);
     const std::vector<double> all = comm.gather(mine, root, c);
     for (auto& v : c) v /= static_cast<std::int64_t>(rec);
     for (std::size_t k = 0; k < all.size() / rec; ++k) out.append_packed(&all[k * rec], false);

@@ -162,3 +162,31 @@ TEST_CASE("a checkpoint written before a case key existed restarts: the key read
   other["domain"]["outflow_upper"] = {false, false, true};
   REQUIRE_THROWS_AS(restart_engine(parse_case(other), path, notes), CaseError);
 }
+
+TEST_CASE("a checkpoint with fluid right at a mirror plane restarts (a run can put it there)",
+          "[checkpoint][symmetry]") {
+  // A particle and its own image repel in proportion to their distance, and a fold leaves a
+  // particle that was d beyond the plane d inside it: nothing keeps a run's fluid 0.01 dx off the
+  // plane, as the fresh-start check asks of composed particles.
+  const double dx = 5e-4;
+  const int n = 6;
+  const std::string out = temp_dir("restart-mirror");
+  Json j = test::scene_case(out, dx, n);
+  j["domain"]["periodic"] = {false, true, false};
+  j["domain"]["symmetry_lower"] = {true, false, false};
+  j["domain"]["upper"][0] = 3.0 * n * dx;
+  Engine a(parse_case(j), test::scene_particles(dx, n));
+  a.run_steps(10);
+  Checkpoint cp = read_checkpoint_file(a.write_checkpoint());
+  std::size_t fluid = 0;
+  while (cp.particles.kind[fluid] != 0) ++fluid;
+  cp.particles.position[3 * fluid] = 1e-6 * dx;
+  const std::string path = out + "/at-the-plane.h5";
+  write_checkpoint_file(path, cp);
+  std::vector<std::string> notes;
+  auto b = restart_engine(parse_case(j), path, notes);
+  b->run_steps(5);
+  REQUIRE(b->step_count() == 15);
+  // A fresh start from the same particles is refused, naming the plane.
+  REQUIRE_THROWS_WITH(Engine(parse_case(j), cp.particles), Catch::Contains("mirror plane"));
+}

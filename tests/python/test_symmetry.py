@@ -59,6 +59,46 @@ def test_a_quarter_drop_with_two_mirror_planes_moves_as_the_quarter_of_the_whole
     assert cq["capillary"] == pytest.approx(cf["capillary"], rel=1e-9)
 
 
+def _folded(position, velocity):
+    """Positions and velocities seen through the plane x = 0: a particle at x < 0 as its image."""
+    sign = np.where(position[:, 0] < 0, -1.0, 1.0)
+    p, v = position.copy(), velocity.copy()
+    p[:, 0] *= sign
+    v[:, 0] *= sign
+    return p, v
+
+
+def _crossing(mirrored, steps):
+    """A block of nearly pressureless fluid (c0 = 0.01 m/s, Mach 10) flying at 0.1 m/s (0.4 dx a
+    step) into the plane x = 0, through which it passes: with `mirrored`, the plane is a mirror (the block meets
+    its image; each particle that crosses is folded back at a list rebuild); without, the block
+    meets an explicit mirror copy flying the other way. Returns the first block's particles."""
+    physics = fracsph.Physics(dx=DX, rho0=1000.0, c0=0.01, mu=1e-6)
+    k = (np.arange(3) + 0.5) * DX
+    block = np.stack(np.meshgrid(k + DX, k + 4 * DX, k + 4 * DX, indexing="ij"), axis=-1).reshape(-1, 3)
+    lower = (0.0 if mirrored else -10 * DX, 0.0, 0.0)
+    extra = dict(symmetry_lower=(True, False, False)) if mirrored else {}
+    sim = Simulation(physics=physics, domain=Domain(lower=lower, upper=(10 * DX,) * 3, **extra), output=Output(quiet=True))
+    sim.add_fluid_points(block, velocity=(-0.1, 0.0, 0.0))
+    if not mirrored:
+        sim.add_fluid_points(block * (-1, 1, 1), velocity=(0.1, 0.0, 0.0))
+    sim.run(steps=steps)
+    g = sim.gathered("position", "velocity")
+    return g["position"][:len(block)], g["velocity"][:len(block)], sim
+
+
+def test_fluid_that_crosses_a_mirror_plane_is_folded_back_as_its_image():
+    xm, vm, mirrored = _crossing(True, 20)
+    xw, vw, whole = _crossing(False, 20)
+    assert (xw[:, 0] < 0).sum() >= 9, "the explicit block did not pass through the plane"
+    assert xm[:, 0].min() >= -0.2 * DX      # folded at the rebuilds (one may be between two)
+    assert mirrored.engine.list_rebuilds > 3
+    pm, um = _folded(xm, vm)
+    pw, uw = _folded(xw, vw)
+    assert np.abs(pm - pw).max() / DX < 1e-8
+    assert np.abs(um - uw).max() / 0.1 < 1e-8
+
+
 def test_mirror_planes_are_refused_where_they_cannot_be():
     physics = fracsph.Physics(dx=DX, rho0=1000.0, c0=1.0)
     for faces, key in ((dict(periodic=(True, False, False), symmetry_lower=(True, False, False)), "domain.symmetry_lower"),
@@ -66,6 +106,14 @@ def test_mirror_planes_are_refused_where_they_cannot_be():
         with pytest.raises(CaseError) as e:
             Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(10 * DX,) * 3, **faces))
         assert e.value.key == key
+    # Both faces of an axis mirrored: the axis must be at least the ghost reach (images of
+    # images are not made).
+    narrow = Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(2 * DX, 10 * DX, 10 * DX),
+                                                       symmetry_lower=(True, False, False),
+                                                       symmetry_upper=(True, False, False)), output=Output(quiet=True))
+    narrow.add_fluid_points([[DX, 5 * DX, 5 * DX]])
+    with pytest.raises(CaseError, match="mirrored at both faces"):
+        narrow.run(steps=1)
     # A particle on a mirror plane coincides with its own image: refused before the run starts.
     sim = Simulation(physics=physics,
                      domain=Domain(lower=(0, 0, 0), upper=(10 * DX,) * 3, symmetry_lower=(True, False, False)),

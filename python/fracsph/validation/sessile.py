@@ -301,6 +301,8 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
             pos = sim.everywhere("position")["position"]
             heights.append(float(pos[:, 2].max()) + 0.5 * a)
         hm = float(np.mean(heights[len(heights) // 2:]))
+        if quarter:      # with the images in the planes x = 0 and y = 0: a particle's neighbours across them
+            pos = np.concatenate([pos * m for m in ((1, 1, 1), (-1, 1, 1), (1, -1, 1), (-1, -1, 1))])
         nn = analysis.nearest_neighbour_stats(pos)
         n_fluid = sim.engine.fluid_count
         # The settled drop's Laplace and hydrostatic pressure against this c0 (physics.md s5).

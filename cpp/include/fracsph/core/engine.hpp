@@ -248,7 +248,8 @@ private:
   /// Creates the frame writer on rank 0 when the case has an output folder (collective: a
   /// folder that cannot be written is a CaseError on every rank).
   void open_writer();
-  void validate_initial(const InitialParticles& init) const;
+  /// `restart`: the particles come from a checkpoint (states a run makes are allowed).
+  void validate_initial(const InitialParticles& init, bool restart) const;
   void setup_walls();
   void rebuild_neighbors();
   /// Removes the owned fluid beyond the outflow faces and adds it to outflow_ (summed over the
@@ -322,8 +323,8 @@ private:
   double pf_cutoff_ = 0;       // pair-force range + skin
   double ghost_cutoff_ = 0;    // max of the list cutoffs
 
-  ParticleStore fluid_;      // owned fluid, then periodic ghosts
-  ParticleStore walls_;      // all walls (static), then periodic ghosts (built once)
+  ParticleStore fluid_;      // owned fluid, then its ghosts (periodic and mirror images, other ranks')
+  ParticleStore walls_;      // all walls (static), then their periodic and mirror images (built once)
   ParticleStore active_;     // walls within reach of fluid, compact copy, rebuilt with the lists
   std::vector<double> active_base_density_;   // wall-wall density part (frozen) of active walls
   std::vector<double> wall_base_density_;     // same, for every wall in walls_
