@@ -206,8 +206,10 @@ def test_cap_angle_from_centroid_inverts_the_cap():
 
 
 def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
-    """0.05 mL at dx = 0.5 mm with the shipped calibration (h = 2.4 dx): 1.928 mm against 1.996 mm,
-    3.5 % (the h = 3.42 dx calibration's drop stood at 1.83 against 2.01 mm)."""
+    """0.05 mL at dx = 0.5 mm with the shipped calibration (h = 2.4 dx), a quarter drop (the
+    sweep's default) on the quick 0.08 s schedule: 1.757 mm against 1.996 mm, 12 %; the whole
+    drop from the same particles, 1.915 mm, 4 %. Unsettled, 99 or 396 particles still ring;
+    settled (0.6 s), quarter and whole stood at 1.902 and 1.925 mm (issue 3's notes)."""
     rep = validation.run("sessile", tmp_path, quick=True, plot=False)
     r = rep["runs"][0]
     assert r["status"] == "ran"
