@@ -68,16 +68,19 @@ def test_ctrl_c_stops_a_long_run_at_a_step_and_the_run_can_go_on(make_channel):
     import time
 
     sim = make_channel()
+    sim.run(steps=20)                 # builds the engine: not part of the rate
     start = time.perf_counter()
     sim.run(steps=20)
-    long_run = int(60 * 20 / (time.perf_counter() - start))     # about a minute of steps
+    # About a minute of steps. (Timed with the engine's construction, on a loaded machine the
+    # estimate came out short enough for the run to end before the signal.)
+    long_run = int(60 * 20 / (time.perf_counter() - start))
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     start = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
         sim.run(steps=long_run)       # without the check, raised only after the minute
     elapsed = time.perf_counter() - start
-    assert 20 < sim.step < 20 + long_run and elapsed < 20
+    assert 40 < sim.step < 40 + long_run and elapsed < 20
     at = sim.step
     sim.run(steps=3)
     assert sim.step == at + 3 and np.all(np.isfinite(sim.fluid.position))

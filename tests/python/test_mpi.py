@@ -267,13 +267,17 @@ def test_a_sessile_drop_under_mpirun_measures_what_one_rank_measures(tmp_path):
     # rank), so a validation runs unchanged under mpirun; only rank 0 writes the report. The drop
     # is damped throughout (mu_ring = 0.05 Pa s): ringing at water's viscosity grows the 1e-13
     # round-off of another summation order into a different apex particle (3e-5 m in 0.08 s,
-    # measured), which is chaos, not a decomposition error.
+    # measured), which is chaos, not a decomposition error. A quarter drop (mirror planes, as the
+    # sweep runs): the whole drop's lattice and plate are exactly symmetric about its axis, and the
+    # symmetric state breaks up at round-off even damped (7e-6 m apart on 1 and 2 ranks, measured);
+    # the planes hold the quarter to the symmetry.
     script = tmp_path / "sessile_drop.py"
     script.write_text(textwrap.dedent("""
         import json, sys
         from fracsph import parallel
         from fracsph.validation import sessile
-        row = sessile.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200, mu_ring=0.05)
+        row = sessile.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200, mu_ring=0.05,
+                               symmetry="quarter")
         if parallel.rank(parallel.world()) == 0:
             json.dump(row, open(sys.argv[1], "w"), default=float)
     """))
