@@ -337,7 +337,7 @@ def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path, monkeypatc
 
     calls, dirs = [], {}
 
-    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table, work_dir):
+    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table, work_dir, symmetry):
         calls.append(volume_ml)
         dirs.setdefault(volume_ml, set()).add(work_dir)
         if len(calls) == 2 and not getattr(fake, "resumed", False):
@@ -348,7 +348,7 @@ def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path, monkeypatc
                 "fluid_particles": 1, "particles": 1, "steps": 1, "wall_s": 0.0, "nn_p01_dx": 0.9,
                 "start_theta_deg": e["theta_measured"], "start_shape": "young-laplace", "s_ff": e["s_ff"],
                 "s_sf": e["s_sf"], "h_over_dx": e["physics"].get("h_over_dx", 3.42), "ring_time_s": ring_time,
-                "damp_time_s": damp_time, "free_steps_asked": free_steps}
+                "damp_time_s": damp_time, "free_steps_asked": free_steps, "symmetry": symmetry}
 
     monkeypatch.setattr(sessile, "run_drop", fake)
     vols = (0.005, 0.01, 0.02)
