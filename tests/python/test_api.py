@@ -67,13 +67,21 @@ def test_ctrl_c_stops_a_long_run_at_a_step_and_the_run_can_go_on(make_channel):
     import threading
     import time
 
+    # Python raises KeyboardInterrupt only if SIGINT is not ignored, and a process started in the
+    # background by a non-interactive shell (`nohup bash .ci/run &`) inherits it ignored.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _interrupt_a_long_run(make_channel, signal, threading, time)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _interrupt_a_long_run(make_channel, signal, threading, time):
     sim = make_channel()
     sim.run(steps=20)                 # builds the engine: not part of the rate
     start = time.perf_counter()
     sim.run(steps=20)
-    # About a minute of steps. (Timed with the engine's construction, on a loaded machine the
-    # estimate came out short enough for the run to end before the signal.)
-    long_run = int(60 * 20 / (time.perf_counter() - start))
+    long_run = int(60 * 20 / (time.perf_counter() - start))     # about a minute of steps
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     start = time.perf_counter()
     timer.start()

@@ -612,5 +612,5 @@ def test_a_sessile_drop_tells_its_own_eta(tmp_path, monkeypatch, capsys):
     settle = wetting.settle
     monkeypatch.setattr(wetting, "settle", lambda *a, **k: settle(*a, **{**k, "progress": None}))
     untold = sessile.run_drop(0.005, 5e-4, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME,
-                              free_steps=200, work_dir=str(tmp_path / "untold"))
+                              free_steps=200, work_dir=str(tmp_path / "untold"), symmetry="quarter")
     assert untold["steps"] == steps and untold["height_m"] == rep["runs"][0]["height_m"]
