@@ -96,15 +96,18 @@ def test_executable_and_cli_on_several_ranks_match_one_rank_in_the_same_layout(t
         sorted(p.name for p in (tmp_path / "r1" / "frames").iterdir())
 
 
-def test_python_script_under_mpirun_runs_on_comm_world(tmp_path):
+def drop_script_on_one_and_three_ranks(tmp_path, domain, fluid):
+    """Writes a Python script of a cohesive, wetting drop on a plate (100 steps; `domain`: its
+    fracsph.Domain(...) source, `fluid`: the lines that add its fluid to `sim`), runs it on one
+    rank and under mpirun on 3; returns the two runs' gathered fluid (npz)."""
     script = tmp_path / "drop.py"
     script.write_text(textwrap.dedent(f"""
         import sys, numpy as np, fracsph
         sim = fracsph.Simulation(
             physics=fracsph.Physics(dx={DX}, rho0=1000.0, c0=1.5, s_ff=8e-6, s_sf=4e-6, body_force=(0, 0, -9.81)),
-            domain=fracsph.Domain(lower=(0, 0, -2e-3), upper=(8e-3, 8e-3, 8e-3), periodic=(False, False, False)),
+            domain={domain},
             output=fracsph.Output(quiet=True))
-        sim.add_fluid_sphere(center=(4e-3, 4e-3, 2e-3), radius=1.5e-3)
+    """) + textwrap.dedent(fluid) + textwrap.dedent("""
         sim.add_wall_plate(axis="z", at=0.0, facing=+1)
         sim.run(steps=100)
         g = sim.gathered("position", "velocity", "mass", "id")
@@ -113,7 +116,13 @@ def test_python_script_under_mpirun_runs_on_comm_world(tmp_path):
     """))
     run([sys.executable, str(script), str(tmp_path / "one.npz")])
     run(mpirun(3, [sys.executable, str(script), str(tmp_path / "three.npz")]))
-    one, three = np.load(tmp_path / "one.npz"), np.load(tmp_path / "three.npz")
+    return np.load(tmp_path / "one.npz"), np.load(tmp_path / "three.npz")
+
+
+def test_python_script_under_mpirun_runs_on_comm_world(tmp_path):
+    one, three = drop_script_on_one_and_three_ranks(
+        tmp_path, "fracsph.Domain(lower=(0, 0, -2e-3), upper=(8e-3, 8e-3, 8e-3), periodic=(False, False, False))",
+        "sim.add_fluid_sphere(center=(4e-3, 4e-3, 2e-3), radius=1.5e-3)\n")
     assert int(one["ranks"]) == 1 and int(three["ranks"]) == 3
     assert int(three["local"]) < len(three["id"])          # rank 0 held only its share
     assert_close(one, three, "python on 3 ranks")
@@ -122,27 +131,15 @@ def test_python_script_under_mpirun_runs_on_comm_world(tmp_path):
 def test_a_quarter_drop_with_mirror_planes_on_three_ranks_matches_one_rank(tmp_path):
     # Mirror images cross rank boundaries too: an image is sent to the rank whose box it lands
     # near, reflected (halo.cpp). A cohesive, wetting quarter drop with planes at x = 0, y = 0.
-    script = tmp_path / "quarter.py"
-    script.write_text(textwrap.dedent(f"""
-        import sys, numpy as np, fracsph
-        sim = fracsph.Simulation(
-            physics=fracsph.Physics(dx={DX}, rho0=1000.0, c0=1.5, s_ff=8e-6, s_sf=4e-6, body_force=(0, 0, -9.81)),
-            domain=fracsph.Domain(lower=(0, 0, -2e-3), upper=(5e-3, 5e-3, 6e-3), symmetry_lower=(True, True, False)),
-            output=fracsph.Output(quiet=True))
+    one, three = drop_script_on_one_and_three_ranks(
+        tmp_path, "fracsph.Domain(lower=(0, 0, -2e-3), upper=(5e-3, 5e-3, 6e-3), symmetry_lower=(True, True, False))",
+        f"""
         rng = np.random.default_rng(3)
         k = (np.arange(6) + 0.5) * {DX}
         pts = np.stack(np.meshgrid(k, k, k, indexing="ij"), axis=-1).reshape(-1, 3)
         pts = pts[np.linalg.norm(pts, axis=1) < 2.6e-3]
         sim.add_fluid_points(pts + rng.uniform(-0.05, 0.05, pts.shape) * {DX})
-        sim.add_wall_plate(axis="z", at=0.0, facing=+1)
-        sim.run(steps=100)
-        g = sim.gathered("position", "velocity", "mass", "id")
-        if sim.rank == 0:
-            np.savez(sys.argv[1], ranks=sim.engine.ranks, local=len(sim.fluid), **g)
-    """))
-    run([sys.executable, str(script), str(tmp_path / "one.npz")])
-    run(mpirun(3, [sys.executable, str(script), str(tmp_path / "three.npz")]))
-    one, three = np.load(tmp_path / "one.npz"), np.load(tmp_path / "three.npz")
+        """)
     assert int(three["ranks"]) == 3 and int(three["local"]) < len(three["id"])
     assert_close(one, three, "quarter drop on 3 ranks")
 
