@@ -73,12 +73,32 @@ def _bulk(physics, spacing, cells):
     return sim
 
 
+# equilibrium_density's answers in this process, by everything they depend on (see there).
+_EQUILIBRIA = {}
+
+
 def equilibrium_density(physics, *, cells=10, tol=1e-4, pressure_pa=0.0):
     """Density [kg/m^3] at which a periodic bulk lattice of this physics has the total pressure
     (EOS + pair virial) `pressure_pa` (0: the free liquid; 2 sigma / R: the inside of a drop of
     radius R), found by bisection on the lattice spacing (mass stays rho0 dx^3). Returns
     {"density", "spacing", "pressure_at_nominal_pa"}. Without a pair force the answer is the
-    density at which the EOS pressure is `pressure_pa`."""
+    density at which the EOS pressure is `pressure_pa`.
+
+    The bisection builds and evaluates about 17 periodic bulks (1.8 s for the calibrated
+    water-pmma at 0.5 and 0.25 mm, one thread), and a sweep asks the same question for each of
+    its drops, a test suite for each of its scenes: the answer is
+    kept for the rest of the process, keyed by every physics key given, the arguments and the
+    thread count (a thread count is a summation order, so a kept answer is the one a new
+    bisection would give, to the bit)."""
+    from . import get_threads
+
+    key = (json.dumps(physics.to_dict(), sort_keys=True), int(cells), float(tol), float(pressure_pa), get_threads())
+    if key not in _EQUILIBRIA:
+        _EQUILIBRIA[key] = _bisect_equilibrium(physics, cells, tol, pressure_pa)
+    return dict(_EQUILIBRIA[key])
+
+
+def _bisect_equilibrium(physics, cells, tol, pressure_pa):
     dx = float(physics.get("dx"))
     rho0 = float(physics.get("rho0"))
     mass = rho0 * dx ** 3

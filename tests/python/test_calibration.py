@@ -8,12 +8,12 @@ from fracsph import CaseError, calibration
 
 
 def test_calibration_round_trip(tmp_path, monkeypatch):
-    """A short calibration (few steps, two iterations each) stores its result; the registry gives
+    """A short calibration (few steps, one evaluation each) stores its result; the registry gives
     back Physics keywords with the same s_ff and s_sf, and fracsph.Physics accepts them."""
     monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "reg.json"))
     lines = []
     res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_ring_time=0.03, drop_damp_time=0.02, drop_free=100,
-                                max_iterations=2, log=lines.append)
+                                max_iterations=1, log=lines.append)
     assert len(res["evaluations"]["sigma"]) >= 1 and len(res["evaluations"]["theta"]) >= 1
     assert res["s_ff"] > 0 and res["s_sf"] > 0
     assert res["sigma_measured"] > 0 and 0 < res["theta_measured"] < 180

@@ -496,14 +496,17 @@ def test_hydrostatic_arrangements_are_judged_by_their_mean():
 def test_hydrostatic_calibrated_arrangements_continue_after_a_stop(tmp_path, monkeypatch):
     """hydrostatic() keeps each finished calibrated column (DIR/hydrostatic.partial.json): stopped
     during the second arrangement, it runs only that one again, then reports both, judged by
-    their mean, and removes the partial file. A small column (16 layers at 0.25 mm, 1000 steps)."""
+    their mean, and removes the partial file. A small column (16 layers at 0.25 mm, 6 spacings
+    wide, 1000 steps): this is the bookkeeping; the calibrated column's physics is the test above."""
+    import functools
+
     from fracsph.validation import hydrostatic
 
     monkeypatch.setattr(hydrostatic, "STEPS", 1000)
     monkeypatch.setattr(hydrostatic, "COHESIVE_LAYERS", 16)
     monkeypatch.setattr(hydrostatic, "COHESIVE_SEEDS", (0, 1))
     monkeypatch.setattr(hydrostatic, "COHESIVE_CALIBRATIONS", ("water-pmma",))
-    real, calls = hydrostatic.run_cohesive, []
+    real, calls = functools.partial(hydrostatic.run_cohesive, width_cells=6), []
 
     def stopped_in_the_second(*a, **kw):
         calls.append(kw["seed"])
