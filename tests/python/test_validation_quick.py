@@ -138,6 +138,29 @@ def test_sessile_reference_and_initial_cap():
     assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
 
 
+def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_its_angle():
+    """The solver's drop holds the volume asked for, also a puddle whose apex radius is far beyond
+    the first bracket (1 mL at 2 deg: the bisection it replaced stopped at b = 10 m and returned
+    a drop 17 mm in base radius holding 0.065 mL, where the puddle is 59 mm in radius and
+    2 lambda_c sin(theta/2) high); young_laplace_angle gives back the angle of a solved drop's
+    height to its 1e-4 deg."""
+    import math
+
+    import numpy as np
+
+    from fracsph.validation import sessile
+
+    lc = math.sqrt(sessile.SIGMA_TABLE / (sessile.RHO_TABLE * sessile.G))
+    for volume, theta in ((1e-6, 2.0), (2e-6, 65.0), (5e-9, 150.0)):
+        height, base, (rs, zs) = sessile.young_laplace_drop(volume, theta)
+        held = math.pi * np.sum((0.5 * (rs[1:] + rs[:-1])) ** 2 * np.diff(zs))
+        assert held == pytest.approx(volume, rel=1e-6)
+        assert rs[-1] == base and zs[-1] == height
+        assert sessile.young_laplace_angle(volume, height) == pytest.approx(theta, abs=2e-4)
+    height, base, _ = sessile.young_laplace_drop(1e-6, 2.0)
+    assert height == pytest.approx(2 * lc * math.sin(math.radians(1.0)), rel=0.05) and base > 0.05
+
+
 def test_young_laplace_drop_reproduces_the_reference_table():
     """The start shape's solver against sessile_drop_heights.csv (computed independently): apex
     heights and base radii within 1e-3 from a cap-like drop to a puddle, for the table's three

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import math
 import os
 import shutil
 import time
@@ -122,6 +123,38 @@ def cap_points(volume, theta_deg, spacing, quarter=False):
     return pts[inside], height, base
 
 
+def _bracketed_root(f, lo, hi, xtol, f_lo=None, f_hi=None):
+    """A root of the continuous f in [lo, hi], where f(lo) < 0 < f(hi), to a bracket narrower
+    than xtol: regula falsi with the Illinois modification (the end that stays is weighted by 1/2
+    each time it stays again), which converges superlinearly where plain regula falsi would
+    creep from one end. f_lo, f_hi: f at the ends, if known. Returns (x, f(x)) of its last
+    evaluation."""
+    f_lo = f(lo) if f_lo is None else f_lo
+    f_hi = f(hi) if f_hi is None else f_hi
+    if not (f_lo < 0.0 < f_hi):
+        raise ValueError(f"_bracketed_root: f({lo}) = {f_lo}, f({hi}) = {f_hi}: no sign change")
+    stayed = 0                   # -1: lo stayed last time, +1: hi stayed
+    while True:
+        x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        if not (lo < x < hi):    # round-off at a bracket of a few ulps
+            x = 0.5 * (lo + hi)
+        fx = f(x)
+        if fx == 0.0:
+            return x, fx
+        if fx < 0.0:
+            lo, f_lo = x, fx
+            if stayed == +1:
+                f_hi *= 0.5
+            stayed = +1
+        else:
+            hi, f_hi = x, fx
+            if stayed == -1:
+                f_lo *= 0.5
+            stayed = -1
+        if hi - lo < xtol:
+            return x, fx
+
+
 def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G, ds_over_l=2e-3):
     """The axisymmetric sessile drop of `volume` [m^3] at contact angle `theta_deg` under gravity
     g [m/s^2]: (apex height [m], base radius [m], profile as arrays (r, depth below the apex)).
@@ -129,45 +162,77 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
     Young-Laplace from the apex, in arc length s along the meridian with tangent angle phi:
     dr/ds = cos phi, dzeta/ds = sin phi, dphi/ds = 2/b + zeta/l_c^2 - sin(phi)/r, l_c^2 =
     sigma/(rho g), b the apex radius of curvature; integrated (RK4, step ds_over_l min(b, l_c))
-    until phi = theta, and b found by bisection so that the volume pi int r^2 dzeta matches. It
-    reproduces every row of sessile_drop_heights.csv (heights and base radii, three liquids)
-    within 1e-4 (test_young_laplace_drop_reproduces_the_reference_table checks 27 of them)."""
-    th = np.radians(theta_deg)
+    until phi = theta, and b found so that the volume pi int r^2 dzeta matches. It reproduces
+    every row of sessile_drop_heights.csv (heights and base radii, three liquids) within 1e-4
+    (test_young_laplace_drop_reproduces_the_reference_table checks 27 of them)."""
     if not (0 < theta_deg < 180 and volume > 0):
         raise CaseError(f"young_laplace_drop: volume = {volume!r} m^3, theta = {theta_deg!r} deg", key="theta",
                         value=repr(theta_deg), allowed="volume > 0, 0 < theta < 180 deg")
-    lc2 = sigma / (rho * g) if g > 0 else np.inf
-
-    def rhs(r, zeta, phi, b):
-        return np.cos(phi), np.sin(phi), 2.0 / b + zeta / lc2 - (1.0 / b if r < 1e-12 * b else np.sin(phi) / r)
+    th = math.radians(theta_deg)
+    inv_lc2 = rho * g / sigma if g > 0 else 0.0
+    lc = math.sqrt(sigma / (rho * g)) if g > 0 else math.inf
+    sin, cos = math.sin, math.cos
 
     def shoot(b):
-        ds = ds_over_l * min(b, np.sqrt(lc2))
+        # RK4 written out on scalars with math's sin and cos: a drop's root takes ~10 shots of
+        # ~1000 steps, young_laplace_angle ~10 roots (numpy's scalar functions and tuples made
+        # a whole run_drop's solves cost 15 s of its 19 s for 0.005 mL at 0.5 mm).
+        ds = ds_over_l * min(b, lc)
+        h2, h6 = 0.5 * ds, ds / 6.0
+        curv, tiny = 2.0 / b, 1e-12 * b
+
+        def dphi(r, zeta, phi):
+            return curv + zeta * inv_lc2 - (1.0 / b if r < tiny else sin(phi) / r)
+
         r = zeta = phi = vol = 0.0
         rs, zs = [0.0], [0.0]
         while phi < th:
-            k1 = rhs(r, zeta, phi, b)
-            k2 = rhs(r + 0.5 * ds * k1[0], zeta + 0.5 * ds * k1[1], phi + 0.5 * ds * k1[2], b)
-            k3 = rhs(r + 0.5 * ds * k2[0], zeta + 0.5 * ds * k2[1], phi + 0.5 * ds * k2[2], b)
-            k4 = rhs(r + ds * k3[0], zeta + ds * k3[1], phi + ds * k3[2], b)
-            d = [ds / 6 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c]) for c in range(3)]
-            if phi + d[2] > th:          # the last step ends on the contact angle
-                d = [x * (th - phi) / d[2] for x in d]
-            vol += np.pi * (r + 0.5 * d[0]) ** 2 * d[1]
-            r, zeta, phi = r + d[0], zeta + d[1], phi + d[2]
+            c1, s1 = cos(phi), sin(phi)
+            p1 = dphi(r, zeta, phi)
+            c2, s2 = cos(phi + h2 * p1), sin(phi + h2 * p1)
+            p2 = dphi(r + h2 * c1, zeta + h2 * s1, phi + h2 * p1)
+            c3, s3 = cos(phi + h2 * p2), sin(phi + h2 * p2)
+            p3 = dphi(r + h2 * c2, zeta + h2 * s2, phi + h2 * p2)
+            c4, s4 = cos(phi + ds * p3), sin(phi + ds * p3)
+            p4 = dphi(r + ds * c3, zeta + ds * s3, phi + ds * p3)
+            dr, dz, dp = h6 * (c1 + 2 * c2 + 2 * c3 + c4), h6 * (s1 + 2 * s2 + 2 * s3 + s4), h6 * (p1 + 2 * p2 + 2 * p3 + p4)
+            if phi + dp > th:            # the last step ends on the contact angle
+                w = (th - phi) / dp
+                dr, dz, dp = dr * w, dz * w, th - phi
+            vol += math.pi * (r + 0.5 * dr) ** 2 * dz
+            r, zeta, phi = r + dr, zeta + dz, phi + dp
             rs.append(r)
             zs.append(zeta)
-        return vol, np.array(rs), np.array(zs)
+        return vol, rs, zs
 
-    # Bisection in log b to a relative 1e-10 (34 shots): the volume is monotone in b. It ran 60
-    # shots, to 1e-18, and young_laplace_angle runs it ~20 times.
-    lo, hi = 1e-6, 10.0
-    while True:
-        b = np.sqrt(lo * hi)
-        vol, rs, zs = shoot(b)
-        lo, hi = (b, hi) if vol < volume else (lo, b)
-        if hi / lo < 1.0 + 1e-10:
-            return float(zs[-1]), float(rs[-1]), (rs, zs)
+    # The root in log b of log(volume(b) / volume), to a bracket of 1e-10 (relative in b): the
+    # volume is monotone in b, about as b^3 for small drops, so in logs it is nearly a line and
+    # the root takes ~10 shots (the bisection it replaced took 34). The bracket starts at 1 um
+    # and 10 m and widens by 1e3 while it holds no root: a wide puddle at a small angle has a
+    # flat top, and its b grows exponentially with its radius (1 mL at 2 deg, 59 mm in base radius, has b = 2.8e7 m).
+    last = {}
+
+    def excess(log_b):
+        vol, rs, zs = shoot(math.exp(log_b))
+        last.update(rs=rs, zs=zs)
+        return math.log(vol / volume)
+
+    lo, hi, widen = math.log(1e-6), math.log(10.0), math.log(1e3)
+    f_lo, f_hi = excess(lo), excess(hi)
+    while f_hi < 0.0 or f_lo > 0.0:
+        if hi > math.log(1e30) or lo < math.log(1e-30):
+            raise CaseError(f"young_laplace_drop: no drop of {volume!r} m^3 at {theta_deg!r} deg has an apex radius "
+                            "between 1e-30 and 1e30 m", key="volume", value=repr(volume),
+                            allowed="a drop the meridian integration can reach")
+        if f_hi < 0.0:
+            lo, f_lo, hi = hi, f_hi, hi + widen
+            f_hi = excess(hi)
+        else:
+            hi, f_hi, lo = lo, f_lo, lo - widen
+            f_lo = excess(lo)
+    _bracketed_root(excess, lo, hi, 1e-10, f_lo, f_hi)
+    rs, zs = np.array(last["rs"]), np.array(last["zs"])
+    return float(zs[-1]), float(rs[-1]), (rs, zs)
 
 
 def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G, quarter=False):
@@ -188,17 +253,16 @@ def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_
 
 def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
     """The contact angle [deg] of the Young-Laplace drop of `volume` [m^3] whose apex is `height`
-    [m] high (bisection on young_laplace_drop; the height rises monotonically with the angle);
-    None if no drop of that volume is that high. It says which angle a drop stands at: the
-    angle of this model depends on a drop's size in spacings. (Inverting the reference table
-    piecewise linearly in theta instead read up to 0.5 deg high between its 65 and 90 deg rows.)"""
+    [m] high (the root in theta of young_laplace_drop's height, to 1e-4 deg; the height rises
+    monotonically with the angle); None if no drop of that volume is that high. It says which
+    angle a drop stands at: the angle of this model depends on a drop's size in spacings.
+    (Inverting the reference table piecewise linearly in theta instead read up to 0.5 deg high
+    between its 65 and 90 deg rows.)"""
     lo, hi = 1.0, 179.0
     if not young_laplace_drop(volume, lo, rho, sigma, g)[0] < height < young_laplace_drop(volume, hi, rho, sigma, g)[0]:
         return None
-    while hi - lo > 1e-4:      # 21 halvings to 1e-4 deg (it ran 30, to 1.7e-7 deg)
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if young_laplace_drop(volume, mid, rho, sigma, g)[0] < height else (lo, mid)
-    return 0.5 * (lo + hi)
+    theta, _ = _bracketed_root(lambda t: young_laplace_drop(volume, t, rho, sigma, g)[0] / height - 1.0, lo, hi, 1e-4)
+    return theta
 
 
 def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME, free_steps=FREE_STEPS, table=None,
