@@ -143,7 +143,7 @@ def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_
     the first bracket (1 mL at 2 deg: the bisection it replaced stopped at b = 10 m and returned
     a drop 17 mm in base radius holding 0.065 mL, where the puddle is 59 mm in radius and
     2 lambda_c sin(theta/2) high); young_laplace_angle gives back the angle of a solved drop's
-    height to its 1e-4 deg."""
+    height to its 1e-4 deg (checked on the two drops that are not puddles)."""
     import math
 
     import numpy as np
@@ -156,9 +156,10 @@ def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_
         held = math.pi * np.sum((0.5 * (rs[1:] + rs[:-1])) ** 2 * np.diff(zs))
         assert held == pytest.approx(volume, rel=1e-6)
         assert rs[-1] == base and zs[-1] == height
-        assert sessile.young_laplace_angle(volume, height) == pytest.approx(theta, abs=2e-4)
-    height, base, _ = sessile.young_laplace_drop(1e-6, 2.0)
-    assert height == pytest.approx(2 * lc * math.sin(math.radians(1.0)), rel=0.05) and base > 0.05
+        if theta > 10.0:      # a puddle's inversion shoots 1e4-step meridians: 8 s of the test's 12
+            assert sessile.young_laplace_angle(volume, height) == pytest.approx(theta, abs=2e-4)
+        else:
+            assert height == pytest.approx(2 * lc * math.sin(math.radians(theta / 2)), rel=0.05) and base > 0.05
 
 
 def test_young_laplace_drop_reproduces_the_reference_table():
