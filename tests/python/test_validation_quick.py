@@ -242,6 +242,9 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
     est = r["density_variation_estimate"]       # 2 sigma / (rho0 R c0^2) of the settled drop, about 1 %
     assert 0.002 < est["capillary"] < 0.03 and est["worst"] >= est["hydrostatic"] > 0
     assert json.load(open(tmp_path / "sessile.json"))["runs"][0]["volume_ml"] == 0.05
+    from fracsph.validation import report
+
+    assert r["core_build"] == report.core_build() and rep["core_builds"] == [report.core_build()]
 
 
 
@@ -498,6 +501,26 @@ def test_sessile_report_fails_while_a_drop_is_missing_at_the_finest_spacing(tmp_
     assert rep["missing_at_finest_ml"] == [0.2] and rep["pass"] is False
     rep = sessile.write_report(str(tmp_path), rows + [row(2.5e-4, 0.2)], plot=False)
     assert rep["missing_at_finest_ml"] == [] and rep["pass"] is True
+    assert rep["core_builds"] == ["unrecorded"]
+
+
+def test_reports_and_sessile_rows_name_the_core_build_that_made_them(tmp_path):
+    """report.write records the SHA-256 (16 hex digits) of the loaded _fracsph module; a sessile
+    report lists the builds of its rows, so a merge of jobs from different builds shows it."""
+    import hashlib
+
+    from fracsph import _fracsph
+    from fracsph.validation import report, sessile
+
+    with open(_fracsph.__file__, "rb") as f:
+        mine = hashlib.sha256(f.read()).hexdigest()[:16]
+    assert report.core_build() == mine
+    rows = [{"dx": 5e-4, "volume_ml": v, "status": "ran", "error_rel": 0.01, "height_m": 2e-3,
+             "theta_apparent_deg": 65.0, "core_build": b} for v, b in ((0.1, mine), (0.2, "0123456789abcdef"))]
+    rep = sessile.write_report(str(tmp_path), rows, plot=False)
+    assert rep["core_builds"] == sorted([mine, "0123456789abcdef"])
+    saved = json.load(open(tmp_path / "sessile.json"))
+    assert saved["core_build"] == mine and saved["core_builds"] == rep["core_builds"]
 
 
 def test_hydrostatic_arrangements_are_judged_by_their_mean():

@@ -1,6 +1,8 @@
 """Writing validation reports: DIR/<name>.json and DIR/<name>.png, error against wall time."""
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import math
 import os
@@ -29,6 +31,17 @@ def progress(case, label, row, describe):
     print(f"fracsph validate {case}: {label}: {text}", flush=True)
 
 
+@functools.lru_cache(maxsize=None)
+def core_build():
+    """The first 16 hex digits of the SHA-256 of the compiled core this process loaded (the
+    _fracsph extension module): which build produced a report or a row, so that a report merged
+    from jobs run at different times can say whether they all ran the same core."""
+    from .. import _fracsph
+
+    with open(_fracsph.__file__, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:16]
+
+
 def write(out_dir, name, report, figure=None):
     """Writes the JSON report atomically; `figure(path)` draws the PNG when matplotlib exists.
     Under MPI only rank 0 writes (every rank holds the same report)."""
@@ -40,6 +53,7 @@ def write(out_dir, name, report, figure=None):
     os.makedirs(out_dir, exist_ok=True)
     report = dict(report)
     report.setdefault("fracsph_version", __version__)
+    report.setdefault("core_build", core_build())
     report.setdefault("machine", {"python": sys.version.split()[0], "platform": platform.platform(),
                                   "threads": get_threads()})
     tmp = path + ".tmp"

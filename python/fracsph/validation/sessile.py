@@ -315,7 +315,7 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
     start = theta if start_theta is None else float(start_theta)
     table = table or reference_table()
     h_ref = reference_height(table, volume_ml, theta)
-    row = {"theta_calibrated_deg": theta, "height_reference_m": h_ref, "calibration": name,
+    row = {"theta_calibrated_deg": theta, "height_reference_m": h_ref, "calibration": name, "core_build": report.core_build(),
            **_schedule(volume_ml, dx, kw, start, start_shape, ring_time, damp_time, free_steps, symmetry)}
     t0 = time.perf_counter()
     try:
@@ -616,7 +616,10 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
                      "free_steps": FREE_STEPS, "gravity_m_s2": G,
                      "symmetry": sorted({r.get("symmetry") or "none" for r in runs})},
            "runs": runs, "size_dependence": {f"{dx:g}": angle_against_size(runs, dx) for dx in resolutions},
-           "missing_at_finest_ml": missing, "quick": quick, "pass": passed}
+           "missing_at_finest_ml": missing, "quick": quick, "pass": passed,
+           # The cores that ran the rows (report.core_build; rows from before it was recorded say
+           # so): a merged report of one build lists one.
+           "core_builds": sorted({r.get("core_build") or "unrecorded" for r in runs})}
 
     def figure(path):
         import matplotlib.pyplot as plt
