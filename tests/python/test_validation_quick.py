@@ -138,6 +138,23 @@ def test_sessile_reference_and_initial_cap():
     assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
 
 
+def test_the_young_laplace_root_finder_brackets_steep_and_flat_roots_and_refuses_a_bracket_without_one():
+    """sessile._bracketed_root (Illinois regula falsi): a root of x^2 - 2, of a steep exponential
+    (where plain regula falsi creeps from one end), an end that is the root, and no sign change."""
+    import math
+
+    from fracsph.validation import sessile
+
+    x, _ = sessile._bracketed_root(lambda x: x * x - 2.0, 0.0, 2.0, 1e-12)
+    assert x == pytest.approx(math.sqrt(2.0), abs=1e-12)
+    calls = []
+    x, _ = sessile._bracketed_root(lambda x: (calls.append(x), math.exp(10 * x) - 1e4)[1], -1.0, 1.0, 1e-12)
+    assert x == pytest.approx(math.log(1e4) / 10, abs=1e-12) and len(calls) < 40
+    assert sessile._bracketed_root(lambda x: x, 0.0, 2.0, 1e-9) == (0.0, 0.0)
+    with pytest.raises(ValueError, match="no sign change"):
+        sessile._bracketed_root(lambda x: x + 5.0, 0.0, 2.0, 1e-9)
+
+
 def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_its_angle():
     """The solver's drop holds the volume asked for, also a puddle whose apex radius is far beyond
     the first bracket (1 mL at 2 deg: the bisection it replaced stopped at b = 10 m and returned

@@ -124,15 +124,17 @@ def cap_points(volume, theta_deg, spacing, quarter=False):
 
 
 def _bracketed_root(f, lo, hi, xtol, f_lo=None, f_hi=None):
-    """A root of the continuous f in [lo, hi], where f(lo) < 0 < f(hi), to a bracket narrower
+    """A root of the continuous f in [lo, hi], where f(lo) <= 0 <= f(hi), to a bracket narrower
     than xtol: regula falsi with the Illinois modification (the end that stays is weighted by 1/2
     each time it stays again), which converges superlinearly where plain regula falsi would
-    creep from one end. f_lo, f_hi: f at the ends, if known. Returns (x, f(x)) of its last
-    evaluation."""
+    creep from one end. f_lo, f_hi: f at the ends, if known. Returns (x, f(x)): its last
+    evaluation, or an end where f is 0."""
     f_lo = f(lo) if f_lo is None else f_lo
     f_hi = f(hi) if f_hi is None else f_hi
-    if not (f_lo < 0.0 < f_hi):
+    if not (f_lo <= 0.0 <= f_hi):
         raise ValueError(f"_bracketed_root: f({lo}) = {f_lo}, f({hi}) = {f_hi}: no sign change")
+    if f_lo == 0.0 or f_hi == 0.0:
+        return (lo, f_lo) if f_lo == 0.0 else (hi, f_hi)
     stayed = 0                   # -1: lo stayed last time, +1: hi stayed
     while True:
         x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
@@ -214,7 +216,7 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
 
     def excess(log_b):
         vol, rs, zs = shoot(math.exp(log_b))
-        last.update(rs=rs, zs=zs)
+        last.update(log_b=log_b, rs=rs, zs=zs)
         return math.log(vol / volume)
 
     lo, hi, widen = math.log(1e-6), math.log(10.0), math.log(1e3)
@@ -230,7 +232,9 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
         else:
             hi, f_hi, lo = lo, f_lo, lo - widen
             f_lo = excess(lo)
-    _bracketed_root(excess, lo, hi, 1e-10, f_lo, f_hi)
+    log_b, _ = _bracketed_root(excess, lo, hi, 1e-10, f_lo, f_hi)
+    if last["log_b"] != log_b:      # the root is a bracket end evaluated before the last shot
+        excess(log_b)
     rs, zs = np.array(last["rs"]), np.array(last["zs"])
     return float(zs[-1]), float(rs[-1]), (rs, zs)
 
