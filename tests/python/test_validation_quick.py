@@ -157,10 +157,12 @@ def test_the_young_laplace_root_finder_brackets_steep_and_flat_roots_and_refuses
 
 def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_its_angle():
     """The solver's drop holds the volume asked for, also a puddle whose apex radius is far beyond
-    the first bracket (1 mL at 2 deg: the bisection it replaced stopped at b = 10 m and returned
-    a drop 17 mm in base radius holding 0.065 mL, where the puddle is 59 mm in radius and
-    2 lambda_c sin(theta/2) high); young_laplace_angle gives back the angle of a solved drop's
-    height to its 1e-4 deg (checked on the two drops that are not puddles)."""
+    the first bracket: 2 mL at 1 deg has b = 4e16 m, a base radius of 117 mm, and stands 1.2 %
+    above the 2D limit 2 lambda_c sin(theta/2), lifted by its rim's azimuthal curvature. The
+    bisection it replaced stopped at b = 10 m and returned a drop of 15 mm holding 0.024 mL; with
+    an apex test scaled by b (r < 1e-12 b) every r of this puddle counted as the apex, dropped
+    sin(phi)/r and gave the 2D limit itself. young_laplace_angle gives back the angle of a solved
+    drop's height to its 1e-4 deg (checked on the two drops that are not puddles)."""
     import math
 
     import numpy as np
@@ -168,15 +170,15 @@ def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_
     from fracsph.validation import sessile
 
     lc = math.sqrt(sessile.SIGMA_TABLE / (sessile.RHO_TABLE * sessile.G))
-    for volume, theta in ((1e-6, 2.0), (2e-6, 65.0), (5e-9, 150.0)):
+    for volume, theta in ((2e-6, 1.0), (2e-6, 65.0), (5e-9, 150.0)):
         height, base, (rs, zs) = sessile.young_laplace_drop(volume, theta)
         held = math.pi * np.sum((0.5 * (rs[1:] + rs[:-1])) ** 2 * np.diff(zs))
         assert held == pytest.approx(volume, rel=1e-6)
         assert rs[-1] == base and zs[-1] == height
-        if theta > 10.0:      # a puddle's inversion shoots 1e4-step meridians: 8 s of the test's 12
+        if theta > 10.0:      # a puddle's inversion shoots 2e4-step meridians: seconds
             assert sessile.young_laplace_angle(volume, height) == pytest.approx(theta, abs=2e-4)
         else:
-            assert height == pytest.approx(2 * lc * math.sin(math.radians(theta / 2)), rel=0.05) and base > 0.05
+            assert 1.005 < height / (2 * lc * math.sin(math.radians(theta / 2))) < 1.05 and base > 0.1
 
 
 def test_young_laplace_drop_reproduces_the_reference_table():

@@ -181,7 +181,9 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
         # a whole run_drop's solves cost 15 s of its 19 s for 0.005 mL at 0.5 mm).
         ds = ds_over_l * min(b, lc)
         h2, h6 = 0.5 * ds, ds / 6.0
-        curv, tiny = 2.0 / b, 1e-12 * b
+        # sin(phi)/r -> 1/b at the apex, r = 0: only the first stage is there. tiny scales with the
+        # step, not with b: a wide puddle's b of 1e16 m would take every r for the apex.
+        curv, tiny = 2.0 / b, 1e-12 * ds
 
         def dphi(r, zeta, phi):
             return curv + zeta * inv_lc2 - (1.0 / b if r < tiny else sin(phi) / r)
@@ -211,7 +213,8 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
     # volume is monotone in b, about as b^3 for small drops, so in logs it is nearly a line and
     # the root takes ~10 shots (the bisection it replaced took 34). The bracket starts at 1 um
     # and 10 m and widens by 1e3 while it holds no root: a wide puddle at a small angle has a
-    # flat top, and its b grows exponentially with its radius (1 mL at 2 deg, 59 mm in base radius, has b = 2.8e7 m).
+    # flat top, and its b grows exponentially with its radius (2 mL at 1 deg, 117 mm in base
+    # radius, has b = 4e16 m).
     last = {}
 
     def excess(log_b):
@@ -222,9 +225,9 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
     lo, hi, widen = math.log(1e-6), math.log(10.0), math.log(1e3)
     f_lo, f_hi = excess(lo), excess(hi)
     while f_hi < 0.0 or f_lo > 0.0:
-        if hi > math.log(1e30) or lo < math.log(1e-30):
+        if hi > math.log(1e100) or lo < math.log(1e-100):
             raise CaseError(f"young_laplace_drop: no drop of {volume!r} m^3 at {theta_deg!r} deg has an apex radius "
-                            "between 1e-30 and 1e30 m", key="volume", value=repr(volume),
+                            "between 1e-100 and 1e100 m", key="volume", value=repr(volume),
                             allowed="a drop the meridian integration can reach")
         if f_hi < 0.0:
             lo, f_lo, hi = hi, f_hi, hi + widen
@@ -263,7 +266,11 @@ def young_laplace_angle(volume, height, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G):
     (Inverting the reference table piecewise linearly in theta instead read up to 0.5 deg high
     between its 65 and 90 deg rows.)"""
     lo, hi = 1.0, 179.0
-    if not young_laplace_drop(volume, lo, rho, sigma, g)[0] < height < young_laplace_drop(volume, hi, rho, sigma, g)[0]:
+    try:
+        flattest = young_laplace_drop(volume, lo, rho, sigma, g)[0]
+    except CaseError:       # a puddle too wide to integrate (b > 1e100 m): lower than any drop measured
+        flattest = 0.0
+    if not flattest < height < young_laplace_drop(volume, hi, rho, sigma, g)[0]:
         return None
     theta, _ = _bracketed_root(lambda t: young_laplace_drop(volume, t, rho, sigma, g)[0] / height - 1.0, lo, hi, 1e-4)
     return theta
