@@ -67,27 +67,23 @@ def test_ctrl_c_stops_a_long_run_at_a_step_and_the_run_can_go_on(make_channel):
     import threading
     import time
 
-    # Python raises KeyboardInterrupt only if SIGINT is not ignored, and a process started in the
-    # background by a non-interactive shell (`nohup bash .ci/run &`) inherits it ignored.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        _interrupt_a_long_run(make_channel, signal, threading, time)
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _interrupt_a_long_run(make_channel, signal, threading, time):
     sim = make_channel()
     sim.run(steps=20)                 # builds the engine: not part of the rate
     start = time.perf_counter()
     sim.run(steps=20)
     long_run = int(60 * 20 / (time.perf_counter() - start))     # about a minute of steps
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    start = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        sim.run(steps=long_run)       # without the check, raised only after the minute
-    elapsed = time.perf_counter() - start
+    # Python raises KeyboardInterrupt only if SIGINT is not ignored, and a process started in the
+    # background by a non-interactive shell (`nohup bash .ci/run &`) inherits it ignored.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+        start = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            sim.run(steps=long_run)   # without the check, raised only after the minute
+        elapsed = time.perf_counter() - start
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert 40 < sim.step < 40 + long_run and elapsed < 20
     at = sim.step
     sim.run(steps=3)
