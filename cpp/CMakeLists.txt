@@ -2,7 +2,19 @@ add_library(fracsph_core STATIC
   src/case.cpp
   src/case_file.cpp
   src/checkpoint.cpp
-  src/engine.cpp
+  src/engine/boundaries.cpp
+  src/engine/decomposition.cpp
+  src/engine/engine.cpp
+  src/engine/engine_analysis.cpp
+  src/engine/engine_input_checks.cpp
+  src/engine/engine_run.cpp
+  src/engine/engine_setup.cpp
+  src/engine/guards.cpp
+  src/engine/integrator.cpp
+  src/engine/interaction_lists.cpp
+  src/engine/output_schedule.cpp
+  src/engine/sph_passes.cpp
+  src/engine/watches.cpp
   src/frame_writer.cpp
   src/hdf5_file.cpp
   src/neighbors.cpp

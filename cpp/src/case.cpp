@@ -87,12 +87,13 @@ const std::vector<SectionSpec>& schema() {
            {"skin_over_h", KeyType::number, false, 0.2, 0, 1, true, false, "1", "Verlet skin / h"},
            {"sort_every", KeyType::integer, false, 1, 0, 1e9, false, false, "1", "re-sort by cell every N list rebuilds (0: never)"},
            {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1", "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
+           {"watch_every_steps", KeyType::integer, false, 10, 1, 1e9, false, false, "1", "the pairing and agitation watches look at the fluid every this many steps"},
            {"collapse_distance_over_dx", KeyType::number, false, 0.25, 0, 1, false, true, "1", "pairing watch: a fluid particle whose nearest neighbour is closer than this many dx counts as collapsed (0: off)"},
-           {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked at list rebuilds)"},
-           {"collapse_persist_steps", KeyType::integer, false, 200, 1, 1e9, false, false, "1", "pairing watch: act only when the fraction stayed above collapse_fraction for this many steps (checked every 10 steps; a lattice start's transient close passes last tens of steps)"},
+           {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked every watch_every_steps steps)"},
+           {"collapse_persist_steps", KeyType::integer, false, 200, 1, 1e9, false, false, "1", "pairing watch: act only when the fraction stayed above collapse_fraction for this many steps (checked every watch_every_steps steps; a lattice start's transient close passes last tens of steps)"},
            {"collapse_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "pairing watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=collapse guard, with a dump)", "warn,stop"},
            {"agitation_limit", KeyType::number, false, 0.25, 0, inf, false, true, "1", "agitation watch (scenes with cohesion): act when the RMS velocity of particles relative to their neighbours' kernel mean exceeds this many particle-scale capillary speeds sqrt(sigma_pair/(rho0 dx)) (0: off)"},
-           {"agitation_persist_steps", KeyType::integer, false, 1500, 1, 1e9, false, false, "1", "agitation watch: act only when it stayed above agitation_limit for this many steps (checked every 10 steps, on a ~200-step exponential mean; a drop thrown at a wall at 1 m/s stays above 0.25 for its first ~900 steps)"},
+           {"agitation_persist_steps", KeyType::integer, false, 1500, 1, 1e9, false, false, "1", "agitation watch: act only when it stayed above agitation_limit for this many steps (checked every watch_every_steps steps, on an exponential mean over ~20 checks; a drop thrown at a wall at 1 m/s stays above 0.25 for its first ~900 steps)"},
            {"agitation_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "agitation watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=agitation guard, with a dump)", "warn,stop"},
        }},
       {"output",
@@ -393,6 +394,7 @@ Case parse_case(const Json& document) {
   c.neighbors.skin_over_h = n["skin_over_h"];
   c.neighbors.sort_every = n["sort_every"];
   c.neighbors.rebalance_threshold = n["rebalance_threshold"];
+  c.neighbors.watch_every_steps = n["watch_every_steps"].get<std::int64_t>();
   c.neighbors.collapse_distance_over_dx = n["collapse_distance_over_dx"];
   c.neighbors.collapse_fraction = n["collapse_fraction"];
   c.neighbors.collapse_stop = n["collapse_action"].get<std::string>() == "stop";

@@ -153,3 +153,24 @@ TEST_CASE("overlapping particles at t = 0 are refused", "[engine][case]") {
   p.position[2] = p.position[5];
   REQUIRE_THROWS_AS(Engine(parse_case(test::basic_case(dx, 4 * dx, true)), p), CaseError);
 }
+
+TEST_CASE("the watches look at the fluid every neighbors.watch_every_steps steps", "[engine][watch]") {
+  // The agitation watch's mean is 0 until its first check and > 0 after it (a jittered, stirred
+  // cohesive block always has velocity relative to its neighbours).
+  const double dx = 5e-4;
+  const int n = 6;
+  for (const std::int64_t every : {std::int64_t(7), std::int64_t(10)}) {
+    Json j = test::scene_case("", dx, n);
+    j["output"].erase("directory");
+    j["neighbors"]["watch_every_steps"] = every;
+    Engine e(parse_case(j), test::scene_particles(dx, n, 0.05));
+    e.run_steps(every - 1);
+    INFO("watch_every_steps = " << every);
+    REQUIRE(e.agitation() == 0.0);
+    e.run_steps(1);
+    REQUIRE(e.agitation() > 0.0);
+  }
+  Json bad = test::scene_case("", dx, n);
+  bad["neighbors"]["watch_every_steps"] = 0;
+  REQUIRE_THROWS_AS(parse_case(bad), CaseError);
+}

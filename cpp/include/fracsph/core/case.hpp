@@ -109,7 +109,9 @@ struct NeighborParams {
   /// Domain decomposition (MPI): at a list rebuild, the RCB cuts are recomputed when the work of
   /// the busiest rank exceeds this many times the mean (fluid plus walls within reach of fluid).
   double rebalance_threshold = 1.10;
-  /// The pairing watch (every 10 steps): when more than `collapse_fraction` of the fluid has its
+  /// The pairing and agitation watches look at the fluid every this many steps.
+  std::int64_t watch_every_steps = 10;
+  /// The pairing watch (every watch_every_steps steps): when more than `collapse_fraction` of the fluid has its
   /// nearest neighbour closer than `collapse_distance_over_dx` dx, a warning is printed once (the
   /// pairing of a pair force against a stiff EOS looks like this; so do hard-stirred flows), or,
   /// with collapse_action "stop", the run stops (a guard: kind "collapse").
@@ -121,12 +123,12 @@ struct NeighborParams {
   /// start breathes through close passes (8-17 % of a c0 = 4 drop under 0.25 dx for a few steps,
   /// measured) that a paired arrangement never leaves.
   std::int64_t collapse_persist_steps = 200;
-  /// The agitation watch (every 10 steps, scenes with cohesion): u' is the mass-weighted RMS of
+  /// The agitation watch (every watch_every_steps steps, scenes with cohesion): u' is the mass-weighted RMS of
   /// each fluid particle's velocity relative to the kernel (Shepard) mean of its neighbours',
   /// measured against the particle-scale capillary speed u_c = sqrt(sigma_pair / (rho0 dx))
   /// (sigma_pair: the start-up estimate). A drop whose arrangement boils instead of pairing (a
   /// stiff EOS against a short kernel) has no lasting close pairs for the pairing watch to see.
-  /// When u'/u_c (an exponential mean over ~200 steps) stays above `agitation_limit` for
+  /// When u'/u_c (an exponential mean over ~20 checks) stays above `agitation_limit` for
   /// `agitation_persist_steps`, a warning is
   /// printed once, or, with agitation_action "stop", the run stops (a guard: kind "agitation").
   /// Measured u'/u_c (fracsph validate stability's drops, 5 spacings): at rest 0.03 (h = 3.42

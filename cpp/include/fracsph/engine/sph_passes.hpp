@@ -1,0 +1,51 @@
+#pragma once
+// The SPH passes of the time step (physics.md s1-s3), each one sweep of the pair-loop driver
+// (physics/pair_loop.hpp) over the interaction lists:
+//   density    rho_i = m_i W(0) + sum_j m_j W_ij (fluid-fluid; fluid-wall unless walls are out of
+//              the sum), then the Tait EOS (walls: no tension)
+//   forces     pressure + Morris viscosity (fluid-fluid, fluid-wall with no-slip), then the pair
+//              force (cohesion s_ff, adhesion s_sf) over its own lists, + body force
+//   proximity  n^s_i and grad c_i from the wall neighbours (bounce-back, solid fraction)
+// The analyses (virial, per-particle stress) use the same evaluators: one formula per force.
+#include <utility>
+#include <vector>
+
+#include "fracsph/engine/interaction_lists.hpp"
+#include "fracsph/engine/state.hpp"
+#include "fracsph/physics/pair_force_tartakovsky.hpp"
+#include "fracsph/physics/pair_loop.hpp"
+#include "fracsph/physics/pressure_viscosity.hpp"
+
+namespace fracsph {
+
+class SphPasses {
+public:
+  SphPasses(SimState& s, const InteractionLists& lists) : s_(s), lists_(lists) {}
+
+  /// Density summation and EOS of the owned fluid and the active walls (the ghost refresh of
+  /// rho and P is the decomposition's: Decomposition::forward_density_pressure).
+  void density();
+  /// Accelerations of the owned fluid: pressure, viscosity, pair force, body force.
+  void forces();
+  /// n^s (kernel sum over wall neighbours) and grad c of every owned fluid particle.
+  void wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
+                      std::vector<double>& gz);
+
+  /// The force pass's fluid-fluid pressure evaluator (for the virial).
+  PressureViscosity<true, false> pressure_evaluator() const;
+  /// Calls fn(evaluator) with the force pass's fluid-fluid pair-force evaluator.
+  template <class Fn>
+  void with_cohesion_evaluator(Fn&& fn) const {
+    for_pair_force(s_.pf_profile, s_.physics().s_ff, lists_.fluid_inv_mass.data(), lists_.fluid_inv_mass.data(),
+                   std::forward<Fn>(fn), lists_.fluid_one_inv_mass);
+  }
+
+private:
+  SimState& s_;
+  const InteractionLists& lists_;
+  PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_;
+  PairAccumulator<3> acc_force_fluid_, acc_force_wall_;
+  PairAccumulator<4> acc_proximity_, acc_proximity_unused_;
+};
+
+}  // namespace fracsph

@@ -1,0 +1,58 @@
+#pragma once
+// Watches: quantities checked every neighbors.watch_every_steps steps that warn once, or stop
+// the run (a guard), when they stay over a limit for a number of steps.
+//   pairing    the fraction of the fluid with a neighbour closer than collapse_distance_over_dx
+//   agitation  u'/u_c, the RMS velocity of fluid relative to the kernel mean of its neighbours
+//              over the capillary speed of one spacing (scenes with cohesion)
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "fracsph/engine/guards.hpp"
+#include "fracsph/engine/interaction_lists.hpp"
+#include "fracsph/engine/state.hpp"
+
+namespace fracsph {
+
+class Watches {
+public:
+  Watches(SimState& s, const InteractionLists& lists, const Guards& guards) : s_(s), lists_(lists), guards_(guards) {}
+
+  /// u_c = sqrt(sigma_pair / (rho0 dx)), from the pair force's mean-field sigma (0: no watch).
+  void set_capillary_speed_scale(double u_c) { agitation_speed_scale_ = u_c; }
+  /// The watches due at this step (every neighbors.watch_every_steps). Collective.
+  void after_step();
+  /// The pairing watch now. Collective.
+  void check_collapse();
+  /// The agitation watch now (scenes with cohesion). Collective.
+  void check_agitation();
+
+  double collapsed_fraction() const { return collapsed_fraction_; }
+  /// The exponential mean of u'/u_c; 0 before the first check.
+  double agitation() const { return agitation_ > 0.0 ? agitation_ : 0.0; }
+
+private:
+  /// A watch that acts when its quantity stays over a limit: since which step it has been over
+  /// (-1: it is not), and whether it has warned.
+  struct Watch {
+    std::int64_t since_step = -1;
+    bool warned = false;
+  };
+  /// Records this check's verdict in `w`. Once it has been over for `persist` steps: with `stop`,
+  /// stops the run with make_report(steps over), made on the ranks that name a fluid particle
+  /// `index` (Guards::kNoParticle: none here); else prints warning(steps over) once. Collective.
+  void act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool stop, std::size_t index,
+                    const std::function<GuardReport(std::int64_t)>& make_report,
+                    const std::function<std::string(std::int64_t)>& warning);
+
+  SimState& s_;
+  const InteractionLists& lists_;
+  const Guards& guards_;
+  double collapsed_fraction_ = 0.0;
+  Watch collapse_watch_;
+  double agitation_ = -1.0;               ///< exponential mean of u'/u_c over ~20 checks; < 0: no check yet
+  double agitation_speed_scale_ = 0.0;    ///< u_c
+  Watch agitation_watch_;
+};
+
+}  // namespace fracsph

@@ -1,0 +1,179 @@
+// Run control (the step loops, stop requests, signals and wall-time limits) and checkpoints.
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+
+#include "fracsph/core/engine.hpp"
+#include "fracsph/io/checkpoint.hpp"
+#include "fracsph/parallel/halo.hpp"
+
+namespace fracsph {
+
+namespace {
+// The signal that asked the run to stop (SIGTERM from a batch system, SIGINT from Ctrl-C), or 0.
+// The handler restores the default action, so a second Ctrl-C ends the process at once.
+std::atomic<int> g_stop_signal{0};
+extern "C" void fracsph_on_stop_signal(int sig) {
+  g_stop_signal = sig;
+  std::signal(sig, SIG_DFL);
+}
+}  // namespace
+
+void Engine::validate_walltime(double walltime_s) {
+  // The one check of the limit, for both front ends; +infinity is "no limit".
+  if (!(walltime_s > 0.0))
+    throw CaseError("--walltime", fmt("%g", walltime_s), "> 0 s", "--walltime must be > 0 s");
+}
+
+void Engine::stop_on_sigterm_or_walltime(double walltime_s) {
+  validate_walltime(walltime_s);
+  std::signal(SIGTERM, fracsph_on_stop_signal);
+  std::signal(SIGINT, fracsph_on_stop_signal);
+  const auto t0 = Clock::now();
+  stop_request_ = [this, t0, walltime_s] {
+    if (const int sig = g_stop_signal) {
+      stop_reason_ = sig == SIGINT ? "SIGINT (Ctrl-C)" : "SIGTERM";
+      return true;
+    }
+    if (std::isfinite(walltime_s) && seconds_since(t0) >= walltime_s) {
+      stop_reason_ = "wall-time limit " + fmt("%.6g", walltime_s) + " s reached";
+      return true;
+    }
+    return false;
+  };
+}
+
+bool Engine::stop_requested() {
+  if (!stop_request_) return false;   // set on every rank alike by the front end, or on none
+  const bool mine = stop_request_();
+  const int who = s_.comm->first_rank_with(mine);
+  if (who < 0) return false;
+  // Every rank stops at this step and names the same reason (the lowest requesting rank's).
+  std::string reason = s_.comm->rank() == who ? stop_reason_ : std::string();
+  s_.comm->broadcast(reason, who);
+  stop_reason_ = reason;
+  return true;
+}
+
+void Engine::run_steps(std::int64_t n) {
+  output_.start_run_call();
+  s_.run_step_end = s_.step + n;
+  try {
+    for (std::int64_t k = 0; k < n; ++k) {
+      step();
+      if (stop_requested()) { stopped_early_ = true; break; }
+    }
+  } catch (...) {
+    s_.run_step_end = -1;
+    throw;
+  }
+  s_.run_step_end = -1;
+}
+
+void Engine::run_until(double t_end, std::int64_t max_steps) {
+  output_.start_run_call();
+  s_.run_t_end = t_end;
+  const std::int64_t stop = max_steps >= 0 ? s_.step + max_steps : -1;
+  try {
+    while (s_.time < t_end * (1.0 - 1e-14) && (stop < 0 || s_.step < stop)) {
+      step();
+      if (stop_requested()) { stopped_early_ = true; break; }
+    }
+  } catch (...) {
+    s_.run_t_end = -1;
+    throw;
+  }
+  s_.run_t_end = -1;
+}
+
+void Engine::run() {
+  // time.steps counts from step 0, so a restarted run stops where the uninterrupted one would.
+  if (s_.run_case.time.steps) run_steps(std::max<std::int64_t>(0, *s_.run_case.time.steps - s_.step));
+  else if (s_.run_case.time.t_end) run_until(*s_.run_case.time.t_end);
+  else
+    throw CaseError("time.t_end", "", "time.t_end or time.steps",
+                    "the case says neither time.t_end nor time.steps: how long should it run?");
+  output_.progress(true);
+  finish_output();
+}
+
+std::string Engine::write_checkpoint() {
+  if (s_.run_case.output.directory.empty())
+    throw CaseError("output.directory", "\"\"", "an output folder",
+                    "write_checkpoint needs output.directory: checkpoints go to OUT/checkpoints");
+  ScopedTimer timer(s_.times.output);
+  rebuild_neighbors();   // the restart rebuilds from this order: do it here too, so both agree
+  // Fluid rows: every rank's particles in rank order (not sorted), so a restart on as many ranks
+  // takes each rank's rows back in the order it had them. Walls: every rank holds them all.
+  std::vector<std::int64_t> counts;
+  const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, false, &counts);
+  std::string path;
+  if (s_.comm->rank() == 0) {
+    Checkpoint cp;
+    const std::size_t nf = all.n_owned(), nw = s_.walls.n_owned();
+    cp.n_fluid = nf;
+    auto& P = cp.particles;
+    const std::size_t n = nf + nw;
+    P.position.resize(3 * n);
+    P.velocity.resize(3 * n);
+    P.normal.resize(3 * n);
+    P.mass.resize(n);
+    P.density.resize(n);
+    P.depth.resize(n);
+    P.id.resize(n);
+    P.kind.resize(n);
+    auto put = [&](const ParticleStore& st, std::size_t i, std::size_t row) {
+      P.position[3 * row] = st.x[i], P.position[3 * row + 1] = st.y[i], P.position[3 * row + 2] = st.z[i];
+      P.velocity[3 * row] = st.vx[i], P.velocity[3 * row + 1] = st.vy[i], P.velocity[3 * row + 2] = st.vz[i];
+      P.normal[3 * row] = st.nx[i], P.normal[3 * row + 1] = st.ny[i], P.normal[3 * row + 2] = st.nz[i];
+      P.mass[row] = st.m[i];
+      P.density[row] = st.rho[i];
+      P.depth[row] = st.depth[i];
+      P.id[row] = st.id[i];
+      P.kind[row] = st.kind[i];
+    };
+    for (std::size_t i = 0; i < nf; ++i) put(all, i, i);
+    for (std::size_t i = 0; i < nw; ++i) put(s_.walls, i, nf + i);
+    cp.velocity_extrapolated.resize(3 * nf);
+    cp.acceleration.resize(3 * nf);
+    cp.pressure.resize(nf);
+    for (std::size_t i = 0; i < nf; ++i) {
+      cp.velocity_extrapolated[3 * i] = all.vex[i], cp.velocity_extrapolated[3 * i + 1] = all.vey[i],
+      cp.velocity_extrapolated[3 * i + 2] = all.vez[i];
+      cp.acceleration[3 * i] = all.ax[i], cp.acceleration[3 * i + 1] = all.ay[i], cp.acceleration[3 * i + 2] = all.az[i];
+      cp.pressure[i] = all.p[i];
+    }
+    RestartState& st = cp.state;
+    st.step = s_.step;
+    st.rebuilds = s_.rebuilds;
+    st.bounce_backs = bounce_back_.count();
+    const OutflowTotals& outflow = outflow_faces_.totals();
+    st.outflow_particles.assign(outflow.particles.begin(), outflow.particles.end());
+    st.outflow_mass.assign(outflow.mass.begin(), outflow.mass.end());
+    st.time = s_.time;
+    st.dt = s_.dt;
+    st.dt_limit = s_.dt_limit;
+    st.next_id = s_.next_id;
+    st.next_output_time = output_.next_output_time();
+    st.next_output_step = output_.next_output_step();
+    st.frames_json = output_.frames_json();
+    st.ranks = s_.comm->size();
+    st.rank_counts = counts;
+    st.partition = decomposition_.partition().serialize();
+    cp.case_json = s_.run_case.source.dump();
+    char name[64];
+    std::snprintf(name, sizeof name, "checkpoint_%012lld.h5", static_cast<long long>(s_.step));
+    const std::string dir = s_.run_case.output.directory + "/checkpoints";
+    std::filesystem::create_directories(dir);
+    path = dir + "/" + name;
+    write_checkpoint_file(path, cp);
+    prune_checkpoints(dir, static_cast<std::size_t>(s_.run_case.output.checkpoint_keep));
+  }
+  // Every rank returns once the file is complete on disk.
+  s_.comm->broadcast(path, 0);
+  return path;
+}
+
+}  // namespace fracsph

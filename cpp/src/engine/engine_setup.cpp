@@ -1,0 +1,196 @@
+// Engine construction: a fresh start or a restart, the input checks, and the first lists.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <unordered_set>
+
+#include "fracsph/core/engine.hpp"
+#include "fracsph/io/checkpoint.hpp"
+#include "fracsph/parallel/halo.hpp"
+#include "fracsph/physics/bounce_back_holmes.hpp"
+
+namespace fracsph {
+
+Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicator> comm) {
+  s_.run_case = std::move(c);
+  s_.comm = std::move(comm);
+  setup(init, nullptr);
+  check_initial_spacing();
+  check_initial_wall_overlap();
+  const auto& ph = s_.physics();
+  if (s_.cohesion && s_.speaks()) {
+    const auto est = pair_force_estimates();
+    std::fprintf(stderr,
+                 "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N, range %.3g h: mean-field scale "
+                 "sigma_pair = %.4g N/m, cohesive pressure = %.4g Pa (estimates; measure sigma)\n",
+                 ph.pair_force.c_str(), ph.s_ff, ph.s_sf, s_.pf_profile.range() / ph.h(), est[0], est[1]);
+  }
+  warn_if_compressible();
+  output_.open();
+  compute_density();
+  sph_.forces();
+  guards_.check_state();
+  if (output_.has_output()) {
+    output_.write_walls();
+    output_.write_frame();
+  }
+  output_.start_schedule();
+  output_.reset_clocks();
+}
+
+Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm) {
+  // The checkpoint was written right after a list rebuild, in cell order; adding the particles in
+  // that order and rebuilding again reproduces the same order, ghosts and lists bitwise. Fields
+  // the next step reads before recomputing them (v_est, a) and the output fields are restored,
+  // not recomputed: a recomputation would sum in another order than the run that wrote them.
+  s_.run_case = std::move(c);
+  s_.comm = std::move(comm);
+  const RestartState& st = cp.state;
+  s_.rebuilds = st.rebuilds - 1;   // setup() rebuilds once more, landing on the checkpoint's count
+  setup(cp.particles, &st);
+  if (s_.n_fluid_total != static_cast<std::int64_t>(cp.n_fluid))
+    throw CaseError("restart", std::to_string(s_.n_fluid_total), std::to_string(cp.n_fluid),
+                    "checkpoint holds " + std::to_string(cp.n_fluid) + " fluid particles, restored " +
+                        std::to_string(s_.n_fluid_total));
+  ParticleStore& f = s_.fluid;
+  // Map by id: robust even if the cell sort were not the identity on sorted input.
+  std::vector<std::size_t> row_of(f.n_owned());
+  {
+    std::vector<std::pair<std::uint64_t, std::size_t>> by_id(cp.n_fluid);
+    for (std::size_t k = 0; k < cp.n_fluid; ++k) by_id[k] = {cp.particles.id[k], k};
+    std::sort(by_id.begin(), by_id.end());
+    for (std::size_t i = 0; i < f.n_owned(); ++i) {
+      auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(f.id[i], std::size_t(0)));
+      row_of[i] = it->second;
+    }
+  }
+  for (std::size_t i = 0; i < f.n_owned(); ++i) {
+    const std::size_t k = row_of[i];
+    f.vex[i] = cp.velocity_extrapolated[3 * k];
+    f.vey[i] = cp.velocity_extrapolated[3 * k + 1];
+    f.vez[i] = cp.velocity_extrapolated[3 * k + 2];
+    f.ax[i] = cp.acceleration[3 * k];
+    f.ay[i] = cp.acceleration[3 * k + 1];
+    f.az[i] = cp.acceleration[3 * k + 2];
+    f.rho[i] = cp.particles.density[k];
+    f.p[i] = cp.pressure[k];
+  }
+  forward_kinematics();
+  s_.step = st.step;
+  s_.time = st.time;
+  s_.dt = st.dt;
+  s_.dt_limit = st.dt_limit;
+  s_.next_id = st.next_id;
+  bounce_back_.restore_count(st.bounce_backs);
+  outflow_faces_.restore(st.outflow_particles, st.outflow_mass);
+  output_.open();
+  output_.restore(st.next_output_time, st.next_output_step, st.frames_json);
+  output_.write_walls();
+  if (s_.speaks())
+    std::fprintf(stderr, "fracsph: restarted at step %lld, t = %.6e s, %lld fluid particles on %d rank(s)%s\n",
+                 static_cast<long long>(s_.step), s_.time, static_cast<long long>(s_.n_fluid_total), s_.comm->size(),
+                 st.ranks == s_.comm->size() ? "" : " (re-cut: the checkpoint was written on another rank count)");
+  output_.reset_clocks();
+}
+
+Engine::~Engine() = default;
+
+void Engine::setup(const InitialParticles& init, const RestartState* restore) {
+  // Every rank is handed all particles; it keeps every wall (walls are static: no rank ever
+  // sends one) and a share of the fluid, which the first list rebuild moves to its owner.
+  const auto& ph = s_.physics();
+  const auto& domain = s_.domain();
+  validate_initial(init, restore != nullptr);
+  s_.kernel = WendlandC2(ph.h());
+  const double floor = ph.pressure_floor.value_or(-std::numeric_limits<double>::infinity());
+  s_.eos_fluid = EosTait(ph.rho0, ph.c0, ph.gamma, ph.p0, floor);
+  // A wall's pressure is never a tension. Its surface layer has a half-empty kernel, so its
+  // summed density is ~40 % low and an unclamped Tait EOS gives P ~ -B: the wall would suck
+  // fluid into its lattice (measured: a drop on a dry wall drained through all 3 layers in 300
+  // steps). Walls push; attraction to walls is the pair force's job (s_sf).
+  s_.eos_wall = EosTait(ph.wall_rho0(), ph.c0, ph.gamma, ph.p0, std::max(floor, 0.0));
+  s_.skin = s_.run_case.neighbors.skin_over_h * ph.h();
+  s_.cutoff = ph.h() + s_.skin;
+  s_.cohesion = ph.has_pair_force();
+  if (s_.cohesion) {
+    s_.pf_profile = PairForceProfile::from(ph);
+    s_.pf_cutoff = s_.pf_profile.range() + s_.skin;
+    // The agitation watch's speed scale depends on the parameters only: once, here.
+    watches_.set_capillary_speed_scale(std::sqrt(std::max(pair_force_estimates()[0], 0.0) / (ph.rho0 * ph.dx)));
+  }
+  s_.ghost_cutoff = std::max(s_.cutoff, s_.pf_cutoff);
+  for (int a = 0; a < 3; ++a) {
+    // Images of images (x + 2L, ...) are not made: an axis mirrored at both faces must be at
+    // least the ghost reach long, or particles near one plane would miss the far plane's images.
+    const double len = domain.upper[a] - domain.lower[a];
+    if (domain.symmetry_lower[a] && domain.symmetry_upper[a] && len < s_.ghost_cutoff) {
+      std::ostringstream o;
+      o << "domain axis " << "xyz"[a] << " is " << len << " m long and mirrored at both faces (domain.symmetry_lower "
+        << "and symmetry_upper): it must be at least the ghost reach, " << s_.ghost_cutoff
+        << " m (the longest interaction range + skin), long";
+      throw CaseError("domain.upper", std::to_string(len), ">= " + std::to_string(s_.ghost_cutoff) + " m along the axis",
+                      o.str());
+    }
+  }
+  s_.quiet = s_.run_case.output.quiet;
+  s_.lattice_n0 = lattice_number_density(s_.kernel, ph.dx);
+  s_.phi_inside = half_space_number_density(s_.kernel, ph.dx, -0.5 * ph.dx) / s_.lattice_n0;
+
+  const int ranks = s_.comm->size(), me = s_.comm->rank();
+  std::size_t n_fluid_all = 0;
+  for (std::size_t i = 0; i < init.size(); ++i) n_fluid_all += init.kind[i] == static_cast<std::uint8_t>(Kind::fluid);
+  std::size_t first = 0, last = n_fluid_all;
+  if (restore && restore->ranks == ranks && restore->rank_counts.size() == static_cast<std::size_t>(ranks) &&
+      !restore->partition.empty()) {
+    // Same rank count: each rank takes back its own rows and cuts (a bitwise continuation).
+    for (int r = 0; r < me; ++r) first += static_cast<std::size_t>(restore->rank_counts[static_cast<std::size_t>(r)]);
+    last = first + static_cast<std::size_t>(restore->rank_counts[static_cast<std::size_t>(me)]);
+    decomposition_.resume(restore->partition);
+  } else {
+    // A contiguous share now; the first rebuild cuts the domain over the work and migrates.
+    first = n_fluid_all * static_cast<std::size_t>(me) / static_cast<std::size_t>(ranks);
+    last = n_fluid_all * static_cast<std::size_t>(me + 1) / static_cast<std::size_t>(ranks);
+    decomposition_.start_fresh();
+  }
+  std::uint64_t max_id = 0;
+  std::size_t fluid_row = 0;
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    const std::array<double, 3> pos{init.position[3 * i], init.position[3 * i + 1], init.position[3 * i + 2]};
+    const std::array<double, 3> vel{init.velocity[3 * i], init.velocity[3 * i + 1], init.velocity[3 * i + 2]};
+    const bool wall = init.kind[i] == static_cast<std::uint8_t>(Kind::wall);
+    std::array<double, 3> normal{0, 0, 0};
+    double depth = 0.0;
+    if (wall && !init.normal.empty()) {
+      normal = {init.normal[3 * i], init.normal[3 * i + 1], init.normal[3 * i + 2]};
+      depth = init.depth[i];
+    }
+    max_id = std::max(max_id, init.id[i]);
+    if (!wall && !(fluid_row >= first && fluid_row < last)) {
+      ++fluid_row;
+      continue;
+    }
+    fluid_row += !wall;
+    (wall ? s_.walls : s_.fluid)
+        .add(pos, vel, init.mass[i], init.density[i], init.id[i], static_cast<Kind>(init.kind[i]), normal, depth);
+  }
+  s_.next_id = init.size() ? max_id + 1 : 0;
+  // A wall's density sums the fluid within h of it, and the wall may be h away from this rank's
+  // fluid: on many ranks the ghosts must reach 2h (+ skin), not h, or a wall at a rank boundary
+  // would miss fluid on the far side. (One rank needs no more: its walls see all fluid.)
+  if (ranks > 1 && s_.walls.n_owned() > 0 && ph.walls_in_density)
+    s_.ghost_cutoff = std::max(s_.ghost_cutoff, s_.kernel.h + s_.cutoff);
+
+  lists_.setup_walls();
+  const bool first_cut = decomposition_.rebalance_requested();
+  rebuild_neighbors();
+  if (first_cut) {
+    // The first cut could weigh fluid only (which walls are within reach of fluid is known
+    // only once the lists exist): cut again now that it is, and rebuild on that.
+    decomposition_.request_rebalance();
+    rebuild_neighbors();
+  }
+}
+
+}  // namespace fracsph

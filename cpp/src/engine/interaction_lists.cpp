@@ -1,0 +1,136 @@
+#include "fracsph/engine/interaction_lists.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fracsph/parallel/halo.hpp"
+
+namespace fracsph {
+
+void InteractionLists::setup_walls() {
+  ParticleStore& walls = s_.walls;
+  const auto& domain = s_.domain();
+  build_image_ghosts(walls, domain, s_.ghost_cutoff);
+  wall_grid_.build(walls.x.data(), walls.y.data(), walls.z.data(), walls.size(), s_.cutoff, domain.lower);
+  if (s_.cohesion)
+    wall_pf_grid_.build(walls.x.data(), walls.y.data(), walls.z.data(), walls.size(), s_.pf_cutoff, domain.lower);
+  const WendlandC2& kernel = s_.kernel;
+  const double h = kernel.h;
+  wall_base_density_.assign(walls.size(), 0.0);
+  const auto& order = wall_grid_.order();
+#pragma omp parallel for schedule(static)
+  for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(walls.n_owned()); ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    double rho = walls.m[i] * kernel.w_at_zero();
+    wall_grid_.for_each_neighbor_column(wall_grid_.coords_of(walls.x[i], walls.y[i], walls.z[i]),
+                                        [&](CellGrid::Range r) {
+      for (std::uint32_t k = r.begin; k < r.end; ++k) {
+        const std::uint32_t j = order[k];
+        if (j == i) continue;
+        const double dx = walls.x[i] - walls.x[j], dy = walls.y[i] - walls.y[j], dz = walls.z[i] - walls.z[j];
+        const double rr = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (rr < h) rho += walls.m[j] * kernel.w(rr);
+      }
+    });
+    wall_base_density_[i] = rho;
+  }
+  for (std::size_t g = 0; g < walls.n_ghost(); ++g)
+    wall_base_density_[walls.n_owned() + g] = wall_base_density_[walls.ghost_source[g]];
+  for (std::size_t i = 0; i < walls.size(); ++i) {
+    walls.rho[i] = wall_base_density_[i];
+    walls.p[i] = s_.eos_wall.pressure(walls.rho[i]);
+  }
+}
+
+void InteractionLists::sort_by_cell() {
+  ParticleStore& fluid = s_.fluid;
+  const int sort_every = s_.run_case.neighbors.sort_every;
+  if (!(sort_every > 0 && s_.rebuilds % sort_every == 0 && fluid.n_owned() > 1)) return;
+  // Cell order keeps neighbours close in memory; the grid's order is that permutation.
+  fluid.clear_ghosts();
+  CellGrid g;
+  g.build(fluid.x.data(), fluid.y.data(), fluid.z.data(), fluid.n_owned(), s_.cutoff, s_.domain().lower);
+  fluid.permute(g.order());
+}
+
+void InteractionLists::build() {
+  ParticleStore& fluid = s_.fluid;
+  const ParticleStore& walls = s_.walls;
+  const auto& lower = s_.domain().lower;
+  fluid_grid_.build(fluid.x.data(), fluid.y.data(), fluid.z.data(), fluid.size(), s_.cutoff, lower);
+  build_half_list(fluid, fluid_grid_, s_.cutoff, ff);
+  if (s_.cohesion) {
+    fluid_pf_grid_.build(fluid.x.data(), fluid.y.data(), fluid.z.data(), fluid.size(), s_.pf_cutoff, lower);
+    build_half_list(fluid, fluid_pf_grid_, s_.pf_cutoff, ff_pf);
+  }
+
+  // Fluid-wall lists against all walls, then compacted onto the walls they touch.
+  NeighborList full, full_pf;
+  std::vector<char> wall_owned(walls.size(), 0);
+  std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls.n_owned()), 1);
+  build_cross_list(fluid, fluid.size(), fluid.n_owned(), walls, wall_owned, wall_grid_, s_.cutoff, full);
+  if (s_.cohesion && s_.physics().s_sf > 0.0)
+    build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_pf_grid_, s_.pf_cutoff, full_pf);
+  std::vector<std::int64_t> compact(walls.size(), -1);
+  std::vector<char> used(walls.size(), 0);
+  for (const NeighborList* l : {&full, &full_pf})
+    for (std::uint32_t j : l->index) {
+      used[j] = 1;
+      if (j >= walls.n_owned()) used[walls.ghost_source[j - walls.n_owned()]] = 1;
+    }
+  ParticleStore& active = s_.active;
+  active = ParticleStore{};
+  active_base_density.clear();
+  for (std::size_t j = 0; j < walls.n_owned(); ++j) {
+    if (!used[j]) continue;
+    compact[j] = static_cast<std::int64_t>(active.size());
+    active.add({walls.x[j], walls.y[j], walls.z[j]}, {walls.vx[j], walls.vy[j], walls.vz[j]}, walls.m[j], walls.rho[j],
+               walls.id[j], Kind::wall, {walls.nx[j], walls.ny[j], walls.nz[j]}, walls.depth[j]);
+    active_base_density.push_back(wall_base_density_[j]);
+  }
+  for (std::size_t j = walls.n_owned(); j < walls.size(); ++j) {
+    if (!used[j]) continue;
+    const std::size_t gidx = j - walls.n_owned();
+    const auto owner = static_cast<std::uint32_t>(compact[walls.ghost_source[gidx]]);
+    compact[j] = static_cast<std::int64_t>(active.size());
+    active.add_ghost(owner, walls.ghost_map[gidx]);
+    active.x.back() = walls.x[j];
+    active.y.back() = walls.y[j];
+    active.z.back() = walls.z[j];
+    active_base_density.push_back(wall_base_density_[j]);
+  }
+  fw.offset = std::move(full.offset);
+  fw.index = std::move(full.index);
+  for (auto& j : fw.index) j = static_cast<std::uint32_t>(compact[j]);
+  fw_pf.offset = std::move(full_pf.offset);
+  fw_pf.index = std::move(full_pf.index);
+  for (auto& j : fw_pf.index) j = static_cast<std::uint32_t>(compact[j]);
+
+  // The pair force's 1/m (PairForceEvaluator): the stores change only here, with the lists. A
+  // scene without cohesion does not need them.
+  if (s_.cohesion) {
+    auto inverse = [](const std::vector<double>& m, std::vector<double>& out) {
+      out.resize(m.size());
+      for (std::size_t k = 0; k < m.size(); ++k) out[k] = 1.0 / m[k];
+    };
+    inverse(fluid.m, fluid_inv_mass);
+    inverse(active.m, active_inv_mass);
+    // One mass for all fluid here (owned and ghosts): the fluid-fluid pass needs no 1/m_j gather.
+    // Decided per rank; the two evaluators give the same values, so ranks may differ.
+    const bool one_mass = std::all_of(fluid.m.begin(), fluid.m.end(), [&](double m) { return m == fluid.m[0]; });
+    fluid_one_inv_mass = one_mass && !fluid_inv_mass.empty() ? fluid_inv_mass[0] : 0.0;
+  }
+
+  const auto owned = static_cast<std::ptrdiff_t>(fluid.n_owned());
+  x_at_build.assign(fluid.x.begin(), fluid.x.begin() + owned);
+  y_at_build.assign(fluid.y.begin(), fluid.y.begin() + owned);
+  z_at_build.assign(fluid.z.begin(), fluid.z.begin() + owned);
+  ++s_.rebuilds;
+}
+
+std::size_t InteractionLists::bytes() const {
+  return ff.bytes() + fw.bytes() +
+         (x_at_build.capacity() * 3 + wall_base_density_.capacity() + active_base_density.capacity()) * sizeof(double);
+}
+
+}  // namespace fracsph

@@ -1,0 +1,144 @@
+#include "fracsph/engine/sph_passes.hpp"
+
+#include "fracsph/physics/bounce_back_holmes.hpp"
+#include "fracsph/physics/density_summation.hpp"
+
+namespace fracsph {
+
+void SphPasses::density() {
+  ScopedTimer timer(s_.times.density);
+  ParticleStore &fluid = s_.fluid, &active = s_.active;
+  const WendlandC2& kernel = s_.kernel;
+  const int threads = omp_get_max_threads();
+  const std::size_t nf = fluid.n_owned(), na = active.n_owned();
+  const bool walls_in = s_.physics().walls_in_density;
+  for (std::size_t i = 0; i < nf; ++i) fluid.rho[i] = fluid.m[i] * kernel.w_at_zero();
+  for (std::size_t k = 0; k < active.size(); ++k) active.rho[k] = lists_.active_base_density[k];
+
+  DensitySummation ff{kernel, fluid.m.data(), fluid.m.data()};
+  acc_rho_fluid_.reset(nf, threads);
+  pair_pass<1>(lists_.ff, nf, {fluid.x.data(), fluid.y.data(), fluid.z.data()},
+               {fluid.x.data(), fluid.y.data(), fluid.z.data()}, kernel.h, ff, nf, nf, acc_rho_fluid_, acc_rho_fluid_);
+  if (walls_in && lists_.fw.pairs() > 0) {
+    DensitySummation fw{kernel, fluid.m.data(), active.m.data()};
+    acc_rho_wall_.reset(na, threads);
+    pair_pass<1>(lists_.fw, fluid.size(), {fluid.x.data(), fluid.y.data(), fluid.z.data()},
+                 {active.x.data(), active.y.data(), active.z.data()}, kernel.h, fw, nf, na, acc_rho_fluid_,
+                 acc_rho_wall_);
+    double* wall_out[1] = {active.rho.data()};
+    acc_rho_wall_.reduce_into(wall_out, na);
+  }
+  double* fluid_out[1] = {fluid.rho.data()};
+  acc_rho_fluid_.reduce_into(fluid_out, nf);
+  for (std::size_t i = 0; i < nf; ++i) fluid.p[i] = s_.eos_fluid.pressure(fluid.rho[i]);
+  for (std::size_t k = 0; k < na; ++k) active.p[k] = s_.eos_wall.pressure(active.rho[k]);
+  fluid.update_force_factors();
+  active.update_force_factors();
+  active.forward_density_pressure();
+}
+
+namespace {
+
+struct ViscosityParams {
+  double mu, eta2, beta_max;
+};
+
+template <bool kP, bool kV, bool kNoSlip>
+void force_pass(const NeighborList& list, std::size_t n_sources, const ParticleStore& a, const ParticleStore& b,
+                const WendlandC2& kernel, ViscosityParams vp, std::size_t j_owned, PairAccumulator<3>& acc_i,
+                PairAccumulator<3>& acc_j) {
+  PressureViscosity<kP, kV, kNoSlip> eval{
+      kernel,
+      {a.vex.data(), a.vey.data(), a.vez.data(), a.inv_rho.data(), a.p_over_rho2.data(), a.m.data()},
+      {b.vex.data(), b.vey.data(), b.vez.data(), b.inv_rho.data(), b.p_over_rho2.data(), b.m.data(), b.nx.data(),
+       b.ny.data(), b.nz.data(), b.depth.data()},
+      vp.mu, vp.mu, vp.eta2, vp.beta_max};
+  pair_pass<3>(list, n_sources, {a.x.data(), a.y.data(), a.z.data()}, {b.x.data(), b.y.data(), b.z.data()}, kernel.h,
+               eval, n_sources, j_owned, acc_i, acc_j);
+}
+
+template <bool kNoSlip>
+void force_dispatch(bool pressure, bool viscosity, const NeighborList& list, std::size_t n_sources,
+                    const ParticleStore& a, const ParticleStore& b, const WendlandC2& kernel, ViscosityParams vp,
+                    std::size_t j_owned, PairAccumulator<3>& acc_i, PairAccumulator<3>& acc_j) {
+  // A term a scene does not use is not compiled into its loop.
+  if (pressure && viscosity)
+    force_pass<true, true, kNoSlip>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+  else if (pressure)
+    force_pass<true, false, false>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+  else if (viscosity)
+    force_pass<false, true, kNoSlip>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+}
+
+}  // namespace
+
+void SphPasses::forces() {
+  auto t_forces = Clock::now();
+  ParticleStore &fluid = s_.fluid, &active = s_.active;
+  const WendlandC2& kernel = s_.kernel;
+  const int threads = omp_get_max_threads();
+  const std::size_t nf = fluid.n_owned();
+  const auto& ph = s_.physics();
+  const bool viscous = ph.mu > 0.0;
+  const double eta2 = ph.eta2_over_h2 * kernel.h2;
+  acc_force_fluid_.reset(nf, threads);
+  acc_force_wall_.reset(0, threads);
+  const ViscosityParams vp{ph.mu, eta2, ph.wall_beta_max};
+  force_dispatch<false>(true, viscous, lists_.ff, nf, fluid, fluid, kernel, vp, nf, acc_force_fluid_, acc_force_fluid_);
+  if (lists_.fw.pairs() > 0)
+    force_dispatch<true>(ph.walls_in_density, viscous, lists_.fw, nf, fluid, active, kernel, vp, 0, acc_force_fluid_,
+                         acc_force_wall_);
+  s_.times.forces += seconds_since(t_forces);
+  if (s_.cohesion) {
+    ScopedTimer cohesion_timer(s_.times.cohesion);
+    const double range = s_.pf_profile.range();
+    const PairPositions fp{fluid.x.data(), fluid.y.data(), fluid.z.data()};
+    if (ph.s_ff > 0.0 && lists_.ff_pf.pairs() > 0)
+      with_cohesion_evaluator([&](const auto& ff) {
+        pair_pass<3>(lists_.ff_pf, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
+      });
+    if (ph.s_sf > 0.0 && lists_.fw_pf.pairs() > 0)
+      for_pair_force(s_.pf_profile, ph.s_sf, lists_.fluid_inv_mass.data(), lists_.active_inv_mass.data(),
+                     [&](const auto& sf) {
+        pair_pass<3>(lists_.fw_pf, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, range, sf, nf, 0,
+                     acc_force_fluid_, acc_force_wall_);
+      });
+  }
+  ScopedTimer timer(s_.times.forces);
+  for (std::size_t i = 0; i < nf; ++i) {
+    fluid.ax[i] = ph.body_force[0];
+    fluid.ay[i] = ph.body_force[1];
+    fluid.az[i] = ph.body_force[2];
+  }
+  double* out[3] = {fluid.ax.data(), fluid.ay.data(), fluid.az.data()};
+  acc_force_fluid_.reduce_into(out, nf);
+}
+
+void SphPasses::wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
+                               std::vector<double>& gz) {
+  const ParticleStore &fluid = s_.fluid, &active = s_.active;
+  const std::size_t nf = fluid.n_owned();
+  const int threads = omp_get_max_threads();
+  ns.assign(nf, 0.0);
+  gx.assign(nf, 0.0);
+  gy.assign(nf, 0.0);
+  gz.assign(nf, 0.0);
+  if (lists_.fw.pairs() == 0) return;
+  WallProximity eval{s_.kernel, active.m.data(), 1.0 / s_.physics().wall_rho0()};
+  acc_proximity_.reset(nf, threads);
+  acc_proximity_unused_.reset(0, threads);
+  pair_pass<4>(lists_.fw, nf, {fluid.x.data(), fluid.y.data(), fluid.z.data()},
+               {active.x.data(), active.y.data(), active.z.data()}, s_.kernel.h, eval, nf, 0, acc_proximity_,
+               acc_proximity_unused_);
+  double* out[4] = {ns.data(), gx.data(), gy.data(), gz.data()};
+  acc_proximity_.reduce_into(out, nf);
+}
+
+PressureViscosity<true, false> SphPasses::pressure_evaluator() const {
+  const ParticleStore& f = s_.fluid;
+  return {s_.kernel,
+          {f.vex.data(), f.vey.data(), f.vez.data(), f.inv_rho.data(), f.p_over_rho2.data(), f.m.data()},
+          {f.vex.data(), f.vey.data(), f.vez.data(), f.inv_rho.data(), f.p_over_rho2.data(), f.m.data()}};
+}
+
+}  // namespace fracsph
