@@ -23,13 +23,6 @@ add_compile_options(-fno-math-errno)
 # select of the pair loop cannot be if-converted and the loop is not vectorised on AVX2.
 # Measured on the 2 mL puddle checkpoint (AVX2, one thread): see the commit that added it.
 add_compile_options(-fno-trapping-math)
-# No FMA contraction: a * b + c is rounded twice, as written, on every CPU. GCC contracts by
-# default in C++ (-ffp-contract=fast), and whether it fuses a given multiply-add depends on the
-# surrounding code after inlining: on an AVX2 + FMA machine (AMD EPYC) the one-mass pair-force
-# evaluator and the general one, the same formula in two loops, then differed in the last bit for
-# 2 of 900 components (on an AVX-512 Skylake they agreed), and native and portable builds give
-# different trajectories. Without contraction the results depend on the source alone.
-add_compile_options(-ffp-contract=off)
 if(FRACSPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

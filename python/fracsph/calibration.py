@@ -26,19 +26,19 @@ The result can be stored under a name and recalled in a script:
     fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 --store water-pmma
     phys = fracsph.Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
 
-Stored calibrations live in the user registry ($FRACSPH_CALIBRATIONS, else
-~/.local/share/fracsph/calibrations.json); fracsph ships its own in the package
-(fracsph/calibrations.json), which the user registry overrides entry by entry.
+The registry (fracsph.materials) keeps stored calibrations: the user's ($FRACSPH_CALIBRATIONS,
+else ~/.local/share/fracsph/calibrations.json) over the package's (fracsph/calibrations.json),
+entry by entry. This module is the fitting procedure; it sits above the validation cases whose
+measurements it uses, and they take their calibrated physics from fracsph.materials.
 """
 from __future__ import annotations
 
 import datetime
-import json
 import math
-import os
 import time
 
 from .errors import CaseError, SimulationError
+from .validation import drops, sessile, slab, wetting
 
 # literal_core at the printed low-res set (s_ff = 3e-5 N, dx = 0.5 mm, c0 = 1.5 m/s): Kirkwood-Buff
 # sigma 0.198 N/m over 3000 steps (fracsph validate slab). Only the first guess uses it.
@@ -50,8 +50,6 @@ DROP_CELLS = 6
 
 
 def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
-    from .validation import drops
-
     return drops.low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff,
                                  s_sf=s_sf)
 
@@ -66,8 +64,6 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     `s_ff_guess` [N] and `ratio_guess` (s_sf/s_ff) replace the first guesses (the Fowler scaling
     and 0.3), e.g. with a neighbouring resolution's calibration or an interrupted run's last
     evaluations: at 0.25 mm a sessile theta drop costs about 10 min per evaluation."""
-    from .validation import slab, wetting
-
     drop_ring_time = wetting.RING_TIME if drop_ring_time is None else drop_ring_time
     drop_damp_time = wetting.DAMP_TIME if drop_damp_time is None else drop_damp_time
     if not (0.0 < theta < 180.0):
@@ -169,8 +165,6 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
 def _theta_drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
     """One evaluation of the angle at s_sf = q s_ff: a row with status, theta_deg, theta_std_deg,
     nn_p01_dx and wall_s."""
-    from .validation import sessile, wetting
-
     if kind == "zero-gravity":
         return wetting.run_ratio(q, dx=dx, ring_time=ring, damp_time=damp, free_steps=free, radius=DROP_CELLS * dx,
                                  gravity=0.0, s_ff=s_ff, c0=physics["c0"], rho0=physics["rho0"],
@@ -185,76 +179,3 @@ def _theta_drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
         spread = [sessile.young_laplace_angle(v, hm + d) for d in (-hs, hs)] if hs > 0 else [None]
         row["theta_std_deg"] = 0.5 * (spread[1] - spread[0]) if None not in spread else 0.0
     return row
-
-
-# ---- registry -------------------------------------------------------------------------------
-
-def _builtin_path():
-    return os.path.join(os.path.dirname(__file__), "calibrations.json")
-
-
-def user_registry_path():
-    return os.environ.get("FRACSPH_CALIBRATIONS") or os.path.join(
-        os.path.expanduser("~"), ".local", "share", "fracsph", "calibrations.json")
-
-
-def _load(path):
-    if not os.path.exists(path):
-        return {}
-    try:
-        with open(path) as f:
-            data = json.load(f)
-    except (OSError, ValueError) as err:
-        raise CaseError(f"calibration registry {path}: unreadable ({err})", key="calibrations", value=path,
-                        allowed="a JSON file written by fracsph calibrate") from err
-    return data.get("calibrations", {})
-
-
-def _key(dx):
-    return f"{dx:.6g}"
-
-
-def store(name, result, path=None):
-    """Adds `result` (from calibrate) under `name` at its dx to the user registry (atomically)."""
-    path = path or user_registry_path()
-    entries = _load(path)
-    entries.setdefault(name, {})[_key(result["physics"]["dx"])] = result
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump({"calibrations": entries}, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, path)
-    return path
-
-
-def available():
-    """{name: [dx, ...]} of every stored calibration (built-in and the user's)."""
-    out = {}
-    for src in (_load(_builtin_path()), _load(user_registry_path())):
-        for name, by_dx in src.items():
-            out.setdefault(name, set()).update(float(k) for k in by_dx)
-    return {k: sorted(v) for k, v in out.items()}
-
-
-def entry(name, *, dx):
-    """The whole stored calibration `name` at spacing `dx` [m] (the user's registry first, then
-    the package's): physics, s_ff, s_sf, the measured sigma and theta, the evaluations. Raises
-    CaseError naming what is stored when there is no such calibration."""
-    for src in (_load(user_registry_path()), _load(_builtin_path())):
-        found = src.get(name, {}).get(_key(dx))
-        if found is not None:
-            return found
-    have = available()
-    raise CaseError(f"no calibration '{name}' at dx = {dx:g} m; stored: "
-                    + (", ".join(f"{k} at dx = {v}" for k, v in have.items()) or "none")
-                    + f". Make one: fracsph calibrate --dx {dx:g} --store {name}",
-                    key="calibration", value=f"{name}@{dx:g}", allowed=", ".join(have) or "none stored")
-
-
-def calibrated(name, *, dx):
-    """Physics keywords of calibration `name` at spacing `dx` [m]: pass them to fracsph.Physics."""
-    found = entry(name, dx=dx)
-    kw = dict(found["physics"])
-    kw.update(s_ff=found["s_ff"], s_sf=found["s_sf"])
-    return kw

@@ -88,7 +88,7 @@ def _bench(args):
 
 
 def _calibrate(args):
-    from . import calibration
+    from . import calibration, materials
 
     res = calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
                                 profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
@@ -110,7 +110,7 @@ def _calibrate(args):
 
         os.replace(tmp, args.json)
     if args.store:
-        path = calibration.store(args.store, res)
+        path = materials.store(args.store, res)
         print(f"fracsph calibrate: stored as '{args.store}' at dx = {args.dx:g} m in {path}; use "
               f"fracsph.Physics(**fracsph.calibrated('{args.store}', dx={args.dx:g}))")
     ok = res["sigma_within_tolerance"] and res["theta_within_tolerance"]

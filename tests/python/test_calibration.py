@@ -4,7 +4,7 @@ import json
 import pytest
 
 import fracsph
-from fracsph import CaseError, calibration
+from fracsph import CaseError, calibration, materials
 
 
 def test_calibration_round_trip(tmp_path, monkeypatch):
@@ -20,12 +20,12 @@ def test_calibration_round_trip(tmp_path, monkeypatch):
     # The first guess scales the reference: within a factor 2 of the target after one film.
     assert 0.035 < res["evaluations"]["sigma"][0]["sigma"] < 0.14
     assert any("sigma =" in l for l in lines) and any("theta =" in l for l in lines)
-    path = calibration.store("test-water", res)
+    path = materials.store("test-water", res)
     kw = fracsph.calibrated("test-water", dx=5e-4)
     assert kw["s_ff"] == res["s_ff"] and kw["s_sf"] == res["s_sf"] and kw["pair_force"] == "literal_core"
     fracsph.Physics(**kw)
     assert json.load(open(path))["calibrations"]["test-water"]
-    assert "test-water" in calibration.available()
+    assert "test-water" in materials.available()
 
 
 def test_calibration_on_a_sessile_drop_reads_its_young_laplace_angle(tmp_path, monkeypatch):
@@ -77,8 +77,8 @@ def test_shipped_calibrations_are_complete_and_within_their_tolerances(tmp_path,
     longer kernel's as water-pmma-h3.42) load as Physics and record measured values within the
     calibration's tolerances."""
     monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "empty.json"))
-    have = calibration.available()
-    stored = json.load(open(calibration._builtin_path()))["calibrations"]
+    have = materials.available()
+    stored = json.load(open(materials._builtin_path()))["calibrations"]
     for name, h_over_dx in (("water-pmma", 2.4), ("water-pmma-h3.42", 3.42)):
         assert have[name] == [1e-4, 2.5e-4, 5e-4]
         for dx in have[name]:

@@ -423,7 +423,7 @@ def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatc
     """The calibrated set's physics is the stored calibration as it is (no s_sf: no wall); an
     unknown set names the allowed ones; the pass is the calibrated set's agreement, with the paper
     sets' reported beside it. (The drops and films are stand-ins: this is the bookkeeping.)"""
-    from fracsph.calibration import calibrated
+    from fracsph.materials import calibrated
     from fracsph.validation import laplace, slab
 
     p, physics = slab.physics_for("water-pmma 0.5 mm", mu=0.05)

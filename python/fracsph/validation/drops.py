@@ -37,6 +37,7 @@ import numpy as np
 from .. import Domain, Neighbors, Output, Physics, Simulation, Time
 from .. import analysis
 from ..errors import CaseError, SimulationError
+from ..materials import calibrated
 from . import report
 
 PROFILES = ("literal_core", "literal", "repulsive_core", "attractive_only", "cosine")
@@ -239,8 +240,6 @@ def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
     users run) or the paper's printed low-res strength ("printed"), s_ff and s_sf times s_scale."""
     if strength == "printed":
         return low_res_physics(dx, "literal_core", s_scale, **overrides)
-    from ..calibration import calibrated
-
     kw = calibrated("water-pmma", dx=dx)
     kw["s_ff"] *= s_scale
     kw["s_sf"] *= s_scale

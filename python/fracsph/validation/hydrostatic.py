@@ -46,6 +46,7 @@ import numpy as np
 
 from .. import Domain, Neighbors, Output, Physics, Simulation, analysis
 from ..errors import CaseError
+from ..materials import calibrated
 from . import report
 
 H = 4.0e-3
@@ -139,8 +140,6 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     `jitter` > 0 moves every lattice site by a uniform random offset of up to `jitter` lattice
     spacings along each axis (numpy generator `seed`): each seed is another arrangement of the same
     column, so the spread of the bottom pressure between arrangements can be measured."""
-    from ..calibration import calibrated
-
     if not (0.0 <= jitter < 0.25):
         raise CaseError(f"hydrostatic column: jitter = {jitter!r} lattice spacings", key="jitter",
                         value=repr(jitter), allowed="0 <= jitter < 0.25")

@@ -38,7 +38,7 @@ import numpy as np
 
 from .. import Domain, Output, Physics, Simulation
 from .. import analysis
-from ..calibration import calibrated, entry as calibration_entry
+from ..materials import calibrated, entry as calibration_entry
 from ..errors import CaseError, SimulationError
 from . import report, wetting
 

@@ -18,6 +18,7 @@ import numpy as np
 from .. import Domain, Output, Physics, Simulation
 from .. import analysis
 from ..errors import CaseError, SimulationError
+from ..materials import calibrated
 from . import report
 
 SIGMA_PAPER = 0.07
@@ -34,8 +35,6 @@ def physics_for(set_name, profile="literal", s_factor=1.0, **overrides):
     `overrides` are Physics keywords replacing the set's (c0=..., pair_force_A=...). A set of
     CALIBRATED_SETS is the stored calibration as it is (its own profile, s_ff, c0 and h/dx)."""
     if set_name in CALIBRATED_SETS:
-        from ..calibration import calibrated
-
         name, dx = CALIBRATED_SETS[set_name]
         kw = calibrated(name, dx=dx)
         kw.pop("s_sf", None)            # no wall in a free drop or a film
