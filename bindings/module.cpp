@@ -309,6 +309,29 @@ PYBIND11_MODULE(_fracsph, m) {
         return d;
       }, "Fluid that has left through the outflow faces (domain.outflow_lower / outflow_upper) so far, on all "
          "ranks: {'x-': {'particles', 'mass_kg'}, ..., 'z+': {...}, 'particles': total, 'mass_kg': total}")
+      .def("inlets", [](const Engine& e) {
+        const Inlets& in = e.inlets();
+        py::list out;
+        for (std::size_t k = 0; k < in.size(); ++k) {
+          const InletState& st = in.state(k);
+          const double m = in.particle_mass();
+          py::dict d;
+          d["kind"] = in.params(k).kind == InletParams::Kind::tube ? "tube" : "area";
+          d["flow_rate_m3_s"] = in.params(k).flow_rate;
+          d["speed_m_s"] = in.speed(k);
+          d["sites"] = in.sites(k);
+          d["particle_mass_kg"] = m;
+          d["due_mass_kg"] = st.due_mass;
+          d["emitted"] = st.emitted;
+          d["injected_mass_kg"] = static_cast<double>(st.emitted) * m;
+          d["backlog_kg"] = st.due_mass - static_cast<double>(st.emitted) * m;
+          d["blocked_steps"] = st.blocked_steps;
+          out.append(d);
+        }
+        return out;
+      }, "Per inlet (case order), the same on every rank: kind, flow_rate_m3_s, speed_m_s, sites (tube), "
+         "particle_mass_kg, due_mass_kg (rho0 Q (t - start), times the rate noise), emitted, injected_mass_kg, "
+         "backlog_kg (due but not yet in: the mouth was blocked), blocked_steps")
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
       .def("pair_virial_per_particle", [](const Engine& e) {
         auto v = e.pair_virial_per_particle();

@@ -1,5 +1,6 @@
 add_library(fracsph_core STATIC
   src/case.cpp
+  src/case_schema.cpp
   src/case_file.cpp
   src/checkpoint.cpp
   src/engine/boundaries.cpp
@@ -10,6 +11,7 @@ add_library(fracsph_core STATIC
   src/engine/engine_run.cpp
   src/engine/engine_setup.cpp
   src/engine/guards.cpp
+  src/engine/inlets.cpp
   src/engine/integrator.cpp
   src/engine/interaction_lists.cpp
   src/engine/output_schedule.cpp

@@ -6,113 +6,15 @@
 #include <sstream>
 
 #include "fracsph/core/errors.hpp"
+#include "case_schema.hpp"
 
 namespace fracsph {
 namespace {
 
-enum class KeyType { number, integer, boolean, vec3, bool3, string };
-
-struct KeySpec {
-  const char* name;
-  KeyType type;
-  bool required;
-  Json default_value;  // null: no default (optional key that may be absent)
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  bool lo_open = false;
-  bool hi_open = false;
-  const char* unit = "";
-  const char* doc = "";
-  const char* choices = "";   // for strings: the allowed values, comma separated
-};
-
-constexpr double inf = std::numeric_limits<double>::infinity();
-
-struct SectionSpec {
-  const char* name;
-  std::vector<KeySpec> keys;
-};
-
-const std::vector<SectionSpec>& schema() {
-  static const std::vector<SectionSpec> s = {
-      {"physics",
-       {
-           {"dx", KeyType::number, true, nullptr, 0, inf, true, true, "m", "lattice spacing; particle mass m = rho dx^3"},
-           {"h_over_dx", KeyType::number, false, 3.42, 1, 5, true, false, "1", "kernel support h / dx (physics.md s1)"},
-           {"rho0", KeyType::number, true, nullptr, 0, inf, true, true, "kg/m^3", "fluid EOS reference density"},
-           {"c0", KeyType::number, true, nullptr, 0, inf, true, true, "m/s", "artificial speed of sound"},
-           {"gamma", KeyType::number, false, 7.0, 1, 20, false, false, "1", "Tait exponent"},
-           {"p0", KeyType::number, false, 0.0, -inf, inf, true, true, "Pa", "background pressure"},
-           {"pressure_floor", KeyType::number, false, nullptr, -inf, inf, true, true, "Pa", "clamp EOS pressure from below (unset: no clamp)"},
-           {"mu", KeyType::number, false, 1.0e-3, 0, inf, false, true, "Pa s", "dynamic viscosity"},
-           {"eta2_over_h2", KeyType::number, false, 0.0025, 0, 1, true, false, "1", "Morris regulariser eta^2/h^2 (eta = 0.1 h/2)"},
-           {"wall_beta_max", KeyType::number, false, 3.0, 1, 100, false, false, "1", "cap on the no-slip velocity extrapolation factor (Morris 1997)"},
-           {"body_force", KeyType::vec3, false, Json::array({0.0, 0.0, 0.0}), -inf, inf, true, true, "m/s^2", "body acceleration (gravity or driving force)"},
-           {"rho_wall", KeyType::number, false, 0.0, 0, inf, false, true, "kg/m^3", "wall reference density; 0 means rho0"},
-           {"bounce_back", KeyType::boolean, false, true, -inf, inf, true, true, "", "move fluid that penetrated a wall back out (Holmes et al. 2011; physics.md s4)"},
-           {"bounce_back_beta", KeyType::number, false, 2.0, 0, 10, true, false, "1", "bounce-back distance factor beta: dd = beta dx (phi_s/0.5 - 1)"},
-           {"bounce_back_velocity", KeyType::string, false, "remove_inward", -inf, inf, true, true, "", "velocity into the wall at a bounce-back: remove_inward drops it (the wall absorbs that momentum), keep leaves it (a position-only move; momentum untouched)", "remove_inward,keep"},
-           {"walls_in_density", KeyType::boolean, false, true, -inf, inf, true, true, "", "walls enter the fluid density sum and carry an EOS pressure"},
-           {"pair_force", KeyType::string, false, "literal_core", -inf, inf, true, true, "", "cohesion/adhesion pair-force profile (physics.md s3); acts only where s_ff or s_sf > 0. Default literal_core: the literal range-2h attraction plus a repulsive core of range h, the reading measured to hold drops and films (fracsph validate static-drop)", "none,literal,literal_core,repulsive_core,attractive_only,cosine"},
-           {"pair_force_A", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override A of F/s = A w(r/h1) - B w(r/h2)"},
-           {"pair_force_B", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override B"},
-           {"pair_force_h1_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h1/h"},
-           {"pair_force_h2_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h2/h"},
-           {"s_ff", KeyType::number, false, 0.0, 0, inf, false, true, "N", "fluid-fluid pair-force strength"},
-           {"s_sf", KeyType::number, false, 0.0, 0, inf, false, true, "N", "solid-fluid pair-force strength"},
-           {"surface_tension_hint", KeyType::number, false, 0.0, 0, inf, false, true, "N/m", "sigma for the capillary time-step limit (0: off)"},
-       }},
-      {"domain",
-       {
-           {"lower", KeyType::vec3, true, nullptr, -inf, inf, true, true, "m", "lower corner of the domain"},
-           {"upper", KeyType::vec3, true, nullptr, -inf, inf, true, true, "m", "upper corner of the domain"},
-           {"periodic", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "periodic axes"},
-           {"outflow_lower", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: fluid crossing the lower face leaves the simulation and is counted (Engine.outflow); unmarked faces of non-periodic axes are closed"},
-           {"outflow_upper", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: fluid crossing the upper face leaves the simulation and is counted"},
-           {"symmetry_lower", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: the lower face is a mirror plane (fluid and walls beyond it are mirror images; fluid crossing it is reflected back)"},
-           {"symmetry_upper", KeyType::bool3, false, Json::array({false, false, false}), -inf, inf, true, true, "", "per axis: the upper face is a mirror plane"},
-       }},
-      {"time",
-       {
-           {"cfl", KeyType::number, false, 0.25, 0, 1, true, false, "1", "factor on the acoustic limit h_M/(c0+v_max)"},
-           {"viscous_factor", KeyType::number, false, 0.0625, 0, 1, true, false, "1", "factor on the viscous limit h_M^2/nu"},
-           {"dt", KeyType::number, false, nullptr, 0, inf, true, true, "s", "fixed time step (adaptive when absent)"},
-           {"dt_max", KeyType::number, false, nullptr, 0, inf, true, true, "s", "upper bound on the adaptive step"},
-           {"dt_min", KeyType::number, false, 1.0e-12, 0, inf, true, true, "s", "floor: a smaller step stops the run"},
-           {"t_end", KeyType::number, false, nullptr, 0, inf, false, true, "s", "simulated end time"},
-           {"steps", KeyType::integer, false, nullptr, 0, 1e15, false, false, "1", "number of steps (instead of t_end)"},
-       }},
-      {"neighbors",
-       {
-           {"skin_over_h", KeyType::number, false, 0.2, 0, 1, true, false, "1", "Verlet skin / h"},
-           {"sort_every", KeyType::integer, false, 1, 0, 1e9, false, false, "1", "re-sort by cell every N list rebuilds (0: never)"},
-           {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1", "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
-           {"watch_every_steps", KeyType::integer, false, 10, 1, 1e9, false, false, "1", "the pairing and agitation watches look at the fluid every this many steps"},
-           {"collapse_distance_over_dx", KeyType::number, false, 0.25, 0, 1, false, true, "1", "pairing watch: a fluid particle whose nearest neighbour is closer than this many dx counts as collapsed (0: off)"},
-           {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked every watch_every_steps steps)"},
-           {"collapse_persist_steps", KeyType::integer, false, 200, 1, 1e9, false, false, "1", "pairing watch: act only when the fraction stayed above collapse_fraction for this many steps (checked every watch_every_steps steps; a lattice start's transient close passes last tens of steps)"},
-           {"collapse_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "pairing watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=collapse guard, with a dump)", "warn,stop"},
-           {"agitation_limit", KeyType::number, false, 0.25, 0, inf, false, true, "1", "agitation watch (scenes with cohesion): act when the RMS velocity of particles relative to their neighbours' kernel mean exceeds this many particle-scale capillary speeds sqrt(sigma_pair/(rho0 dx)) (0: off)"},
-           {"agitation_persist_steps", KeyType::integer, false, 1500, 1, 1e9, false, false, "1", "agitation watch: act only when it stayed above agitation_limit for this many steps (checked every watch_every_steps steps, on an exponential mean over ~20 checks; a drop thrown at a wall at 1 m/s stays above 0.25 for its first ~900 steps)"},
-           {"agitation_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "agitation watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=agitation guard, with a dump)", "warn,stop"},
-       }},
-      {"output",
-       {
-           {"directory", KeyType::string, false, "", -inf, inf, true, true, "", "output folder (empty: no output)"},
-           {"dump_directory", KeyType::string, false, "", -inf, inf, true, true, "", "folder for guard dump files (empty: the output folder, else the working folder)"},
-           {"every_time", KeyType::number, false, nullptr, 0, inf, true, true, "s", "frame interval in simulated time"},
-           {"every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "frame interval in steps"},
-           {"progress_interval_s", KeyType::number, false, 5.0, 0, inf, true, true, "s", "wall seconds between progress lines"},
-           {"checkpoint_every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "write a restart checkpoint (OUT/checkpoints) every this many steps"},
-           {"checkpoint_keep", KeyType::integer, false, 2, 1, 1000, false, false, "1", "newest checkpoints kept on disk"},
-           {"quiet", KeyType::boolean, false, false, -inf, inf, true, true, "", "no progress lines"},
-       }},
-  };
-  return s;
-}
+using namespace schema_table;
 
 const std::vector<std::string> kTopKeys = {"format", "version", "physics", "domain", "time",
-                                           "neighbors", "output", "particles"};
+                                           "neighbors", "output", "inlets", "particles"};
 
 std::string range_text(const KeySpec& k) {
   std::ostringstream o;
@@ -264,17 +166,75 @@ void validate_section(const std::string& section, const Json& value) {
   complete_section(find_section(section), value);
 }
 
+/// The case's "inlets" list, completed, and its typed entries; each entry's keys are named
+/// inlets[k].key in errors. Checks that need the physics (dx) are made here too.
+static std::vector<InletParams> parse_inlets(const Json& document, double dx, Json& full) {
+  std::vector<InletParams> inlets;
+  full["inlets"] = Json::array();
+  if (!document.contains("inlets")) return inlets;
+  const Json& list = document["inlets"];
+  if (!list.is_array()) fail("inlets", list, "a list of inlet objects", "wrong type");
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const std::string name = "inlets[" + std::to_string(k) + "]";
+    SectionSpec spec = inlet_spec();
+    spec.name = name.c_str();
+    const Json e = complete_section(spec, list[k]);
+    InletParams in;
+    in.kind = e["kind"].get<std::string>() == "area" ? InletParams::Kind::area : InletParams::Kind::tube;
+    in.center = vec3(e["center"]);
+    in.direction = vec3(e["direction"]);
+    const double norm = std::sqrt(in.direction[0] * in.direction[0] + in.direction[1] * in.direction[1] +
+                                  in.direction[2] * in.direction[2]);
+    if (!(norm > 0.0)) fail(name + ".direction", e["direction"], "a non-zero vector", "has no direction");
+    for (double& c : in.direction) c /= norm;
+    in.inner_diameter = e["inner_diameter"];
+    in.drive_length = e["drive_length"];
+    in.edge1 = vec3(e["edge1"]);
+    in.edge2 = vec3(e["edge2"]);
+    in.flow_rate = e["flow_rate"];
+    if (e.contains("speed")) in.speed = e["speed"].get<double>();
+    in.start = e["start"];
+    if (e.contains("stop")) in.stop = e["stop"].get<double>();
+    if (!(in.stop > in.start))
+      fail(name + ".stop", e["stop"], "> " + name + ".start = " + e["start"].dump() + " s", "the flow stops before it starts");
+    in.seed = e["seed"].get<std::uint64_t>();
+    in.rate_noise = e["rate_noise"];
+    in.rate_noise_time = e["rate_noise_time"];
+    in.position_jitter_over_dx = e["position_jitter_over_dx"];
+    in.min_spacing_over_dx = e["min_spacing_over_dx"];
+    if (in.kind == InletParams::Kind::tube && !(in.inner_diameter >= 2.0 * dx)) {
+      std::ostringstream o;
+      o << ">= 2 dx = " << 2.0 * dx << " m";
+      fail(name + ".inner_diameter", e["inner_diameter"], o.str(),
+           "a tube narrower than two spacings has no emission site a spacing from its wall");
+    }
+    if (in.kind == InletParams::Kind::area) {
+      const auto& a1 = in.edge1;
+      if (!(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2] > 0.0))
+        fail(name + ".edge1", e["edge1"], "a non-zero vector", "an area or line source needs an extent");
+    }
+    full["inlets"].push_back(e);
+    inlets.push_back(in);
+  }
+  return inlets;
+}
+
+/// One key's entry in the published schema.
+static Json key_doc(const KeySpec& k) {
+  return {{"type", type_name(k.type)}, {"required", k.required}, {"default", k.default_value},
+          {"range", *k.choices ? std::string(k.choices) : range_text(k)}, {"unit", k.unit}, {"doc", k.doc}};
+}
+
 Json case_schema() {
   Json out = Json::object();
   for (const auto& s : schema()) {
     Json keys = Json::object();
-    for (const auto& k : s.keys) {
-      keys[k.name] = {{"type", type_name(k.type)}, {"required", k.required},
-                      {"default", k.default_value}, {"range", *k.choices ? std::string(k.choices) : range_text(k)},
-                      {"unit", k.unit}, {"doc", k.doc}};
-    }
+    for (const auto& k : s.keys) keys[k.name] = key_doc(k);
     out[s.name] = keys;
   }
+  Json inlet = Json::object();   // one entry of the "inlets" list
+  for (const auto& k : inlet_spec().keys) inlet[k.name] = key_doc(k);
+  out["inlet"] = inlet;
   return out;
 }
 
@@ -419,6 +379,7 @@ Case parse_case(const Json& document) {
                     "an output.directory to write into",
                     "output.checkpoint_every_steps needs output.directory: checkpoints go to OUT/checkpoints");
   c.output.quiet = o["quiet"];
+  c.inlets = parse_inlets(document, c.physics.dx, full);
   c.source = full;
   return c;
 }

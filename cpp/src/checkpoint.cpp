@@ -38,7 +38,7 @@ std::string state_json(const RestartState& s) {
             {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
             {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
             {"partition", s.partition}, {"outflow_particles", s.outflow_particles},
-            {"outflow_mass", s.outflow_mass}};
+            {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}};
   return j.dump();
 }
 
@@ -62,6 +62,8 @@ RestartState parse_state(const std::string& text) {
   // What left through outflow faces; absent in checkpoints written before outflow faces existed.
   if (j.contains("outflow_particles")) s.outflow_particles = j.at("outflow_particles").get<std::vector<std::int64_t>>();
   if (j.contains("outflow_mass")) s.outflow_mass = j.at("outflow_mass").get<std::vector<double>>();
+  // The inlets' state; absent in checkpoints written before inlets existed (and so without any).
+  if (j.contains("inlet_state")) s.inlet_state = j.at("inlet_state").get<std::vector<double>>();
   return s;
 }
 
@@ -189,7 +191,7 @@ std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& 
   // The saved case completed with today's defaults: a key added since the checkpoint was written
   // (domain.outflow_lower, say) reads as its default there, as it did in that run.
   const Json saved = parse_case(Json::parse(cp.case_json)).source;
-  for (const char* section : {"physics", "domain", "neighbors"})
+  for (const char* section : {"physics", "domain", "neighbors", "inlets"})
     if (saved.at(section) != run_case.source.at(section))
       throw CaseError(std::string("restart.") + section, path, std::string("the same ") + section + " as the checkpoint",
                       "checkpoint " + path + " was written with another '" + section +

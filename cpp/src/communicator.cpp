@@ -43,6 +43,10 @@ public:
     check(MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM, comm_),
           "MPI_Allreduce");
   }
+  void max_in_place(std::vector<double>& v) const override {
+    check(MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_MAX, comm_),
+          "MPI_Allreduce");
+  }
   void barrier() const override { MPI_Barrier(comm_); }
 
   void exchange(const std::vector<std::vector<double>>& send, std::vector<std::vector<double>>& recv,

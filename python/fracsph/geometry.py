@@ -103,3 +103,56 @@ def wall_box(lower, upper, dx, layers=3, open_sides=("+z",)):
     depth = np.linalg.norm(gap, axis=1)
     normals = gap / np.maximum(depth, 1e-300)[:, None]
     return pts, normals, depth
+
+
+def inlet_basis(direction):
+    """Unit vectors (d, e1, e2) of an inlet: d along `direction`, e1 and e2 across it. The same
+    construction as the engine's (engine/inlets.cpp): e1 from the axis least aligned with d."""
+    d = _vec3("direction", direction)
+    norm = np.linalg.norm(d)
+    if not norm > 0:
+        raise CaseError(f"direction = {direction!r}: must not be zero", key="direction", value=repr(direction),
+                        allowed="a non-zero vector")
+    d = d / norm
+    axis = np.zeros(3)
+    axis[int(np.argmin(np.abs(d)))] = 1.0
+    e1 = axis - np.dot(axis, d) * d
+    e1 /= np.linalg.norm(e1)
+    return d, e1, np.cross(d, e1)
+
+
+def tube_wall(mouth, direction, inner_diameter, length, dx, layers=3):
+    """Wall particles of a tube that ends at `mouth` [m], open towards `direction`, closed at the
+    back: a shell of `layers` layers around the bore (radius inner_diameter/2) over `length` [m],
+    and a cap of `layers` layers behind it. The fluid enters one spacing in front of the cap, at
+    the emission disc whose centre `center` is returned with (points, normals, depths).
+
+    Shell layer k sits at radius r + (k + 1/2) dx, the cap's at (k + 1/2) dx behind its surface;
+    the normals point into the bore (the no-slip extrapolation's), the depths are the distances
+    behind the surfaces."""
+    d, e1, e2 = inlet_basis(direction)
+    mouth = _vec3("mouth", mouth)
+    r = 0.5 * float(inner_diameter)
+    n_axial = max(1, int(round(float(length) / dx)))
+    pts, normals, depth = [], [], []
+    for k in range(int(layers)):
+        radius = r + (k + 0.5) * dx
+        n_around = max(6, int(round(2.0 * np.pi * radius / dx)))
+        phi = 2.0 * np.pi * (np.arange(n_around) + 0.5 * (k % 2)) / n_around
+        ring = np.outer(np.cos(phi), e1) + np.outer(np.sin(phi), e2)
+        for i in range(n_axial):
+            s = -(i + 0.5) * dx
+            pts.append(mouth + s * d + radius * ring)
+            normals.append(-ring)
+            depth.append(np.full(n_around, (k + 0.5) * dx))
+    back = mouth - n_axial * dx * d          # the cap's surface
+    reach = r + layers * dx
+    m = int(np.ceil(reach / dx))
+    ij = np.array([(i, j) for i in range(-m, m + 1) for j in range(-m, m + 1) if np.hypot(i, j) * dx <= reach])
+    disc = ij[:, :1] * dx * e1 + ij[:, 1:] * dx * e2
+    for k in range(int(layers)):
+        pts.append(back - (k + 0.5) * dx * d + disc)
+        normals.append(np.tile(d, (len(disc), 1)))
+        depth.append(np.full(len(disc), (k + 0.5) * dx))
+    center = back + 0.5 * dx * d
+    return np.concatenate(pts), np.concatenate(normals), np.concatenate(depth), center

@@ -17,6 +17,7 @@ The same scene runs unchanged from the command line: ``sim.write_case("case.json
 from __future__ import annotations
 
 import json
+import math
 from typing import Callable, Optional
 
 import numpy as np
@@ -26,6 +27,8 @@ from .config import Domain, Neighbors, Output, Physics, Time
 from .errors import CaseError
 
 FLUID, WALL = 0, 1
+#: One mL/min in m^3/s (the lab's unit of flow rate, used at the inlets' edge of the API).
+ML_MIN = 1e-6 / 60.0
 
 
 class ParticleView:
@@ -78,6 +81,7 @@ class Simulation:
         self._periodic = list(domain.get("periodic"))
         self._lower, self._upper = lower, upper
         self._pos, self._vel, self._kind, self._normal, self._depth = [], [], [], [], []
+        self._inlets = []
         self._engine = None
         self.comm = comm if comm is not None else parallel.world()
         self.fluid = ParticleView(self, FLUID)
@@ -167,6 +171,82 @@ class Simulation:
         return self._add(pts, WALL, (0, 0, 0), normals, depth)
 
     # ---- the case ----------------------------------------------------------------------
+    # ---- inlets ------------------------------------------------------------------------
+    def _add_inlet(self, entry, flow_rate_ml_min):
+        if self._engine is not None:
+            raise CaseError("inlets can only be added before the first run", key="inlets", value="",
+                            allowed="before run()")
+        if not (isinstance(flow_rate_ml_min, (int, float)) and math.isfinite(flow_rate_ml_min)
+                and flow_rate_ml_min > 0):
+            raise CaseError(f"flow_rate_ml_min = {flow_rate_ml_min!r}: must be a finite number > 0 (mL/min)",
+                            key="flow_rate_ml_min", value=repr(flow_rate_ml_min), allowed="(0, inf) mL/min")
+        entry["flow_rate"] = float(flow_rate_ml_min) * ML_MIN
+        entry = {k: v for k, v in entry.items() if v is not None}
+        self._inlets.append(entry)
+        try:
+            self.case()   # the inlet's keys checked now, named inlets[k].key
+        except CaseError:
+            self._inlets.pop()
+            raise
+        return len(self._inlets) - 1
+
+    def add_tube_inlet(self, *, mouth, direction, flow_rate_ml_min, inner_diameter=1.5e-3, length=None,
+                       wall_layers=3, start=0.0, stop=None, seed=0, rate_noise=0.0, rate_noise_time=0.1,
+                       position_jitter=0.0, min_spacing=0.8) -> dict:
+        """A tube that delivers `flow_rate_ml_min` [mL/min, the lab's unit] of fluid out of its
+        `mouth` [m] along `direction`: its wall (`wall_layers` layers around a bore of
+        `inner_diameter` [m], `length` [m] long, default 4 dx, closed at the back; wettable like
+        every wall, through s_sf) and its source, a disc of emission sites one spacing in front of
+        the cap. Particles enter from `start` to `stop` [s] at Q over the sites' cross-section
+        (n dx^2) and move at that speed up to the mouth (plug flow, as a syringe pump drives it),
+        only where no fluid is closer than `min_spacing` dx; mass that cannot enter
+        waits (``Simulation.inlets``: backlog). `rate_noise` (relative std, correlated over
+        `rate_noise_time` [s]) and `position_jitter` [dx] are seeded by `seed`.
+        Returns {"inlet": its index, "center": the emission disc's centre, "wall_particles": n}."""
+        dx = self.dx
+        length = 4 * dx if length is None else float(length)
+        if not (length >= dx):
+            raise CaseError(f"length = {length!r}: a tube must be at least one spacing long (m)", key="length",
+                            value=repr(length), allowed=f">= dx = {dx:g} m")
+        pts, normals, depth, center = geometry.tube_wall(mouth, direction, inner_diameter, length, dx, wall_layers)
+        d, _, _ = geometry.inlet_basis(direction)
+        k = self._add_inlet({"kind": "tube", "center": center.tolist(), "direction": d.tolist(),
+                             "inner_diameter": float(inner_diameter),
+                             "drive_length": float(np.dot(geometry._vec3("mouth", mouth) - center, d)),
+                             "start": float(start),
+                             "stop": None if stop is None else float(stop), "seed": int(seed),
+                             "rate_noise": float(rate_noise), "rate_noise_time": float(rate_noise_time),
+                             "position_jitter_over_dx": float(position_jitter),
+                             "min_spacing_over_dx": float(min_spacing)}, flow_rate_ml_min)
+        self._add(pts, WALL, (0.0, 0.0, 0.0), normals, depth)
+        return {"inlet": k, "center": center, "wall_particles": len(pts)}
+
+    def add_area_inlet(self, *, center, edge1, edge2=(0.0, 0.0, 0.0), direction, flow_rate_ml_min, speed=None,
+                       start=0.0, stop=None, seed=0, rate_noise=0.0, rate_noise_time=0.1, min_spacing=0.8) -> int:
+        """A diffuse source (the lab's sponge): `flow_rate_ml_min` [mL/min] spread over the
+        parallelogram center + (u - 1/2) edge1 + (v - 1/2) edge2 [m] (edge2 zero: a line), at
+        positions drawn from `seed`, moving along `direction` at `speed` [m/s] (default Q over the
+        area; a line counts one spacing wide). A draw closer than `min_spacing` dx to fluid or
+        wall is spent and another is tried next step. Returns the inlet's index."""
+        d, _, _ = geometry.inlet_basis(direction)
+        return self._add_inlet({"kind": "area", "center": geometry._vec3("center", center).tolist(),
+                                "edge1": geometry._vec3("edge1", edge1).tolist(),
+                                "edge2": geometry._vec3("edge2", edge2).tolist(), "direction": d.tolist(),
+                                "speed": None if speed is None else float(speed), "start": float(start),
+                                "stop": None if stop is None else float(stop), "seed": int(seed),
+                                "rate_noise": float(rate_noise), "rate_noise_time": float(rate_noise_time),
+                                "min_spacing_over_dx": float(min_spacing)}, flow_rate_ml_min)
+
+    @property
+    def inlets(self) -> list:
+        """Per inlet (in the order added), the same on every rank: kind, flow_rate_m3_s,
+        flow_rate_ml_min, speed_m_s, sites, particle_mass_kg, due_mass_kg (rho0 Q (t - start),
+        times the rate noise), emitted, injected_mass_kg, backlog_kg, blocked_steps."""
+        out = self.engine.inlets()
+        for row in out:
+            row["flow_rate_ml_min"] = row["flow_rate_m3_s"] / ML_MIN
+        return out
+
     def particles(self) -> dict:
         """The initial particles as arrays (position, velocity, mass, density, id, kind, normal,
         depth)."""
@@ -193,7 +273,8 @@ class Simulation:
             time.update(Time(t_end=t_end, steps=steps).to_dict())
         doc = {"format": "fracsph-case", "version": 1, "physics": self.physics.to_dict(),
                "domain": self.domain.to_dict(), "time": time, "neighbors": self.neighbors.to_dict(),
-               "output": self.output.to_dict() if self.output else {}}
+               "output": self.output.to_dict() if self.output else {},
+               "inlets": list(getattr(self, "_inlets", []))}
         return json.loads(_fracsph.normalize_case(json.dumps(doc)))
 
     def _make_engine(self, doc, comm=None):

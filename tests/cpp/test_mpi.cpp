@@ -330,3 +330,42 @@ TEST_CASE("right after balancing, the work imbalance is <= 1.05 (block on a larg
                                      << e.imbalance_after_balance());
   REQUIRE(e.imbalance_after_balance() <= 1.05);
 }
+
+TEST_CASE("inlets let in the same particles, with the same ids, on many ranks as on one", "[mpi][inlet]") {
+  // A tube (with jitter and rate noise) and an area source over a cohesive block on its plate.
+  auto comm = world();
+  const double dx = 5e-4;
+  const int n = 8;
+  Json j = test::scene_case("", dx, n);
+  j["output"].erase("directory");
+  j["inlets"] = Json::array(
+      {Json{{"kind", "tube"}, {"center", {4 * dx, 4 * dx, 14 * dx}}, {"direction", {0.0, 0.0, -1.0}},
+            {"inner_diameter", 3 * dx}, {"flow_rate", 6.25e-8}, {"seed", 5}, {"rate_noise", 0.3},
+            {"rate_noise_time", 0.005}, {"position_jitter_over_dx", 0.2}},
+       Json{{"kind", "area"}, {"center", {4 * dx, 4 * dx, 20 * dx}}, {"direction", {0.0, 0.0, -1.0}},
+            {"edge1", {6 * dx, 0.0, 0.0}}, {"edge2", {0.0, 6 * dx, 0.0}}, {"flow_rate", 6e-8}, {"seed", 9}}});
+  const InitialParticles init = test::scene_particles(dx, n, 0.0);
+  Engine par(parse_case(j), init, comm);
+  Engine ser(parse_case(j), init);
+  par.run_steps(400);
+  ser.run_steps(400);
+  const ParticleStore a = par.gather_fluid();
+  const ParticleStore b = gather_owned(ser.fluid(), Communicator{}, 0, true);
+  Deviation dev;
+  if (comm->rank() == 0) dev = compare(a, b, dx);
+  const double pos = from_root(*comm, dev.position_dx), same = from_root(*comm, dev.same_ids ? 1.0 : 0.0);
+  INFO("ranks " << comm->size() << ": " << par.inlets().state(0).emitted << " + " << par.inlets().state(1).emitted
+                << " particles in, position deviation " << pos << " dx");
+  for (std::size_t k = 0; k < 2; ++k) {
+    REQUIRE(par.inlets().state(k).emitted == ser.inlets().state(k).emitted);
+    REQUIRE(par.inlets().state(k).draws == ser.inlets().state(k).draws);
+    REQUIRE(par.inlets().state(k).emitted > 5);
+  }
+  REQUIRE(par.next_id() == ser.next_id());
+  REQUIRE(same == 1.0);
+  // Round-off of the other summation order, grown by the falling particles' impacts on the block:
+  // 1.0e-9 dx on 2 ranks after 400 steps (a decision about a site is exact; its outcome matches).
+  REQUIRE(pos <= 1e-7);
+  REQUIRE(par.fluid_count() == static_cast<std::int64_t>(n * n * n) + par.inlets().state(0).emitted +
+                                   par.inlets().state(1).emitted);
+}

@@ -212,9 +212,11 @@ TEST_CASE("pair_pass over a list with skin equals the pair-by-pair sum, coincide
   }
 }
 
-TEST_CASE("the one-mass pair force gives the general evaluator's accelerations bit for bit", "[pairforce][pairloop]") {
+TEST_CASE("the one-mass pair force gives the general evaluator's accelerations to round-off", "[pairforce][pairloop]") {
   // The fluid-fluid pass of a scene of one mass takes 1/m once (no gather of 1/m_j) and sets
-  // a_j = -a_i; the engine chooses it at each list rebuild, so the two must agree exactly.
+  // a_j = -a_i. The same formula, so the same values up to how the compiler contracted the
+  // profile's multiply-adds in each loop: bit for bit on an AVX-512 Skylake, 2 of 900 components
+  // 2.5e-16 apart (relative) on an AVX2 + FMA EPYC. The engine picks one evaluator for all ranks.
   const double h = 1e-3;
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -243,6 +245,11 @@ TEST_CASE("the one-mass pair force gives the general evaluator's accelerations b
     const auto general = accelerations(0.0), one_mass = accelerations(inv_m[0]);
     INFO(name);
     REQUIRE(*std::max_element(general.begin(), general.end()) > 0.0);
-    REQUIRE(general == one_mass);
+    double scale = 0.0, worst = 0.0;
+    for (std::size_t k = 0; k < general.size(); ++k) {
+      scale = std::max(scale, std::abs(general[k]));
+      worst = std::max(worst, std::abs(general[k] - one_mass[k]));
+    }
+    REQUIRE(worst <= 1e-14 * scale);
   }
 }

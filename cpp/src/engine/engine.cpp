@@ -12,6 +12,9 @@ void Engine::step() {
   const double dt = dt_control_.choose();
   const VelocityVerlet::Drift drift = integrator_.drift(dt);          // v_est, v += dt/2 a, x += dt v
   check_step_length(drift.max_step2);
+  // Fluid enters at the inlets now (before anything renumbers the store: the emission's spacing
+  // check uses the lists of the last build); the new particles need the lists rebuilt.
+  const bool entered = inlets_.emit(s_.time + dt);
   // A non-finite displacement compares false: a NaN position (on any rank) also forces a
   // rebuild, and the state check before it reports the particle.
   const double moved2 = drift.max_displacement2;
@@ -19,7 +22,7 @@ void Engine::step() {
   // Fluid the drift carried beyond an outflow face leaves now; the store is renumbered, so the
   // lists are rebuilt.
   const bool left = s_.domain().has_outflow() && outflow_faces_.remove_beyond();
-  if (nonfinite || left || s_.comm->max(std::isfinite(moved2) ? moved2 : 0.0) > 0.25 * s_.skin * s_.skin) {
+  if (nonfinite || left || entered || s_.comm->max(std::isfinite(moved2) ? moved2 : 0.0) > 0.25 * s_.skin * s_.skin) {
     guards_.check_state();
     rebuild_neighbors();
   } else {
@@ -32,6 +35,7 @@ void Engine::step() {
   }
   compute_density();                                                   // rho, P (and ghosts')
   sph_.forces();                                                       // a at the new positions
+  inlets_.drive();                                                     // plug flow in the tubes
   integrator_.kick(dt);                                                // v += dt/2 a
   s_.time += dt;
   ++s_.step;

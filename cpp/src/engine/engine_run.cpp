@@ -152,6 +152,7 @@ std::string Engine::write_checkpoint() {
     const OutflowTotals& outflow = outflow_faces_.totals();
     st.outflow_particles.assign(outflow.particles.begin(), outflow.particles.end());
     st.outflow_mass.assign(outflow.mass.begin(), outflow.mass.end());
+    st.inlet_state = inlets_.serialize();
     st.time = s_.time;
     st.dt = s_.dt;
     st.dt_limit = s_.dt_limit;

@@ -85,6 +85,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   s_.next_id = st.next_id;
   bounce_back_.restore_count(st.bounce_backs);
   outflow_faces_.restore(st.outflow_particles, st.outflow_mass);
+  inlets_.restore(st.inlet_state);
   output_.open();
   output_.restore(st.next_output_time, st.next_output_step, st.frames_json);
   output_.write_walls();
@@ -183,6 +184,7 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
     s_.ghost_cutoff = std::max(s_.ghost_cutoff, s_.kernel.h + s_.cutoff);
 
   lists_.setup_walls();
+  inlets_.setup();   // its sites against the domain and the walls
   const bool first_cut = decomposition_.rebalance_requested();
   rebuild_neighbors();
   if (first_cut) {

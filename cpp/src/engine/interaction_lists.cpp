@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "fracsph/parallel/halo.hpp"
 
@@ -115,10 +116,18 @@ void InteractionLists::build() {
     };
     inverse(fluid.m, fluid_inv_mass);
     inverse(active.m, active_inv_mass);
-    // One mass for all fluid here (owned and ghosts): the fluid-fluid pass needs no 1/m_j gather.
-    // Decided per rank; the two evaluators give the same values, so ranks may differ.
-    const bool one_mass = std::all_of(fluid.m.begin(), fluid.m.end(), [&](double m) { return m == fluid.m[0]; });
-    fluid_one_inv_mass = one_mass && !fluid_inv_mass.empty() ? fluid_inv_mass[0] : 0.0;
+    // One mass for all fluid on all ranks: the fluid-fluid pass needs no 1/m_j gather. Decided
+    // for the whole run, not per rank: the two evaluators agree to round-off only (GCC may fuse
+    // their multiply-adds differently), and a run on K ranks must evaluate what one rank does.
+    // Ghosts are copies of fluid owned somewhere, so the owned masses decide.
+    double lightest = std::numeric_limits<double>::infinity(), heaviest = -lightest;
+    for (std::size_t i = 0; i < fluid.n_owned(); ++i) {
+      lightest = std::min(lightest, fluid.m[i]);
+      heaviest = std::max(heaviest, fluid.m[i]);
+    }
+    lightest = -s_.comm->max(-lightest);
+    heaviest = s_.comm->max(heaviest);
+    fluid_one_inv_mass = lightest == heaviest ? 1.0 / heaviest : 0.0;
   }
 
   const auto owned = static_cast<std::ptrdiff_t>(fluid.n_owned());

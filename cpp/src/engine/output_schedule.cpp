@@ -7,9 +7,15 @@
 
 namespace fracsph {
 
-OutputSchedule::OutputSchedule(SimState& s, const OutflowFaces& outflow, const Decomposition& decomposition,
-                               const Guards& guards)
-    : s_(s), outflow_(outflow), decomposition_(decomposition), guards_(guards) {}
+OutputSchedule::OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets,
+                               const Decomposition& decomposition, const Guards& guards)
+    : s_(s), outflow_(outflow), inlets_(inlets), decomposition_(decomposition), guards_(guards) {}
+
+std::vector<std::pair<std::string, double>> OutputSchedule::frame_attributes() const {
+  auto a = outflow_.frame_attributes();
+  for (auto& kv : inlets_.frame_attributes()) a.push_back(std::move(kv));
+  return a;
+}
 
 OutputSchedule::~OutputSchedule() = default;
 
@@ -51,7 +57,7 @@ void OutputSchedule::write_frame() {
   if (!has_output_) return;
   ScopedTimer timer(s_.times.output);
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, true);
-  if (writer_) writer_->write_frame(all, s_.time, s_.step, s_.dt, outflow_.frame_attributes());
+  if (writer_) writer_->write_frame(all, s_.time, s_.step, s_.dt, frame_attributes());
 }
 
 void OutputSchedule::after_step() {
@@ -69,7 +75,7 @@ void OutputSchedule::after_step() {
 void OutputSchedule::finish() {
   if (!has_output_) return;
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, true);
-  if (writer_) writer_->finish(all, s_.time, s_.step, s_.dt, outflow_.frame_attributes());
+  if (writer_) writer_->finish(all, s_.time, s_.step, s_.dt, frame_attributes());
 }
 
 void OutputSchedule::start_run_call() {
@@ -104,6 +110,9 @@ void OutputSchedule::progress(bool force) {
   if (s_.domain().has_outflow())
     std::fprintf(stderr, "  outflow = %lld (%.4g kg)", static_cast<long long>(outflow_.totals().total_particles()),
                  outflow_.totals().total_mass());
+  if (!inlets_.empty())
+    std::fprintf(stderr, "  injected %.4g kg (backlog %.3g particles)", inlets_.injected_mass(),
+                 inlets_.backlog_mass() / inlets_.particle_mass());
   if (s_.comm->size() > 1)
     std::fprintf(stderr, "  ranks %d, imbalance %.3f", s_.comm->size(), decomposition_.imbalance());
   if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s to %s", eta, eta_end.c_str());

@@ -5,6 +5,7 @@
 // once, for both front ends: unknown keys (with a "did you mean"), types and ranges, before
 // anything is allocated or written.
 #include <array>
+#include <limits>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -151,12 +152,35 @@ struct OutputParams {
   int checkpoint_keep = 2;             ///< newest checkpoints kept
 };
 
+/// A source of fluid (case key "inlets", a list; engine/inlets.hpp). Particles enter at sites
+/// on the source, with velocity `speed` along `direction`, as long as no fluid is closer than
+/// min_spacing_over_dx dx; the mass due (rho0 Q (t - start), times the optional rate noise) that
+/// could not enter yet waits as a backlog.
+struct InletParams {
+  enum class Kind { tube, area };
+  Kind kind = Kind::tube;
+  Vec3d center{0, 0, 0};       ///< tube: centre of the emission disc; area: centre of the source [m]
+  Vec3d direction{0, 0, -1};   ///< unit vector (normalised by parse_case): where the fluid goes
+  double inner_diameter = 1.5e-3;   ///< tube [m]: emission sites lie within inner_diameter/2 - dx/2
+  double drive_length = 0;     ///< tube [m]: fluid in the bore this far ahead of the disc moves at `speed`
+  Vec3d edge1{0, 0, 0}, edge2{0, 0, 0};   ///< area: its two edges [m] (edge2 = 0: a line source)
+  double flow_rate = 0;        ///< volume flow rate [m^3/s] (rho0 Q is the mass rate)
+  std::optional<double> speed; ///< emission speed [m/s]; default: Q over the sites' cross-section
+  double start = 0, stop = std::numeric_limits<double>::infinity();   ///< [s]
+  std::uint64_t seed = 0;      ///< for the jitter, the rate noise and the area source's positions
+  double rate_noise = 0;       ///< relative standard deviation of the flow rate (0: steady)
+  double rate_noise_time = 0.1;   ///< its correlation time [s]
+  double position_jitter_over_dx = 0;   ///< tube: random in-plane offset of each emission, in dx
+  double min_spacing_over_dx = 0.8;     ///< no emission where fluid is closer than this many dx
+};
+
 struct Case {
   PhysicsParams physics;
   DomainParams domain;
   TimeParams time;
   NeighborParams neighbors;
   OutputParams output;
+  std::vector<InletParams> inlets;
   std::string particles_file;   ///< initial particles (HDF5), relative to the case file
   Json source;                  ///< the validated document, stored in every output file
 };

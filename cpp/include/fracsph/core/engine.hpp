@@ -7,6 +7,7 @@
 //   Decomposition     RCB ownership, ghosts, migration, re-cuts    (engine/decomposition)
 //   SphPasses         density + EOS, forces, wall proximity        (engine/sph_passes)
 //   BounceBack, OutflowFaces                                       (engine/boundaries)
+//   Inlets            tube and area sources of fluid               (engine/inlets)
 //   VelocityVerlet, TimeStepControl                                (engine/integrator)
 //   Watches (pairing, agitation), Guards (collective stops)        (engine/watches, guards)
 //   OutputSchedule    frames and the progress line                 (engine/output_schedule)
@@ -27,6 +28,7 @@
 #include "fracsph/engine/boundaries.hpp"
 #include "fracsph/engine/decomposition.hpp"
 #include "fracsph/engine/guards.hpp"
+#include "fracsph/engine/inlets.hpp"
 #include "fracsph/engine/integrator.hpp"
 #include "fracsph/engine/interaction_lists.hpp"
 #include "fracsph/engine/output_schedule.hpp"
@@ -58,6 +60,8 @@ struct RestartState {
   /// Fluid that left through outflow faces so far (Engine::Outflow, faces x-, x+, y-, y+, z-, z+).
   std::vector<std::int64_t> outflow_particles;
   std::vector<double> outflow_mass;
+  /// The inlets' state (Inlets::serialize: due mass, emitted, next site, draws, blocked steps).
+  std::vector<double> inlet_state;
 };
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.
@@ -144,6 +148,9 @@ public:
   /// fluid mass at the start.
   using Outflow = OutflowTotals;
   const Outflow& outflow() const { return outflow_faces_.totals(); }
+  /// The inlets (case key "inlets"): their parameters, emission speeds and state, the same on
+  /// every rank. Injected mass plus backlog is the due mass rho0 Q (t - start) of each.
+  const Inlets& inlets() const { return inlets_; }
   /// Solid fraction phi_s = n^s / n_0 of every owned fluid particle at the current positions.
   std::vector<double> solid_fraction();
   /// Mean number of neighbours within h per owned fluid particle (fluid and wall), LAMMPS style.
@@ -252,6 +259,7 @@ private:
   SimState s_;
   InteractionLists lists_{s_};
   Decomposition decomposition_{s_};
+  Inlets inlets_{s_, lists_, decomposition_};
   SphPasses sph_{s_, lists_};
   Guards guards_{s_, lists_};
   BounceBack bounce_back_{s_, lists_, sph_, guards_};
@@ -259,7 +267,7 @@ private:
   VelocityVerlet integrator_{s_, lists_};
   TimeStepControl dt_control_{s_};
   Watches watches_{s_, lists_, guards_};
-  OutputSchedule output_{s_, outflow_faces_, decomposition_, guards_};
+  OutputSchedule output_{s_, outflow_faces_, inlets_, decomposition_, guards_};
 
   // Run control: the front end's stop request and what it said.
   std::function<bool()> stop_request_;

@@ -5,6 +5,7 @@
 // its own cell grid. Walls are frozen: their images, cell grid and mutual (wall-wall) density
 // are made once (setup_walls). At every list build the walls within reach of fluid are copied
 // into a compact "active" store (SimState::active); only they are touched during steps.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -33,11 +34,32 @@ public:
   std::vector<double> x_at_build, y_at_build, z_at_build;
   std::vector<double> active_base_density;   ///< wall-wall density part (frozen) of active walls
   std::vector<double> fluid_inv_mass, active_inv_mass;   ///< 1/m of fluid and active, set with the lists
-  double fluid_one_inv_mass = 0.0;   ///< 1/m when every fluid particle here has one mass, else 0
+  double fluid_one_inv_mass = 0.0;   ///< 1/m when all fluid on all ranks has one mass, else 0
 
   std::size_t bytes() const;
 
+  /// Calls f(j) for every fluid particle j (owned and ghosts: indices into SimState::fluid) whose
+  /// position at the last build lies in the cells around p (cell size: h + skin). Every particle
+  /// within h + skin/2 of p now is among them.
+  template <class F>
+  void for_fluid_near(const std::array<double, 3>& p, F&& f) const {
+    for_near(fluid_grid_, p, f);
+  }
+  /// The same over the walls (SimState::walls, with their images).
+  template <class F>
+  void for_walls_near(const std::array<double, 3>& p, F&& f) const {
+    for_near(wall_grid_, p, f);
+  }
+
 private:
+  template <class F>
+  static void for_near(const CellGrid& grid, const std::array<double, 3>& p, F& f) {
+    const auto& order = grid.order();
+    grid.for_each_neighbor_column(grid.coords_of(p[0], p[1], p[2]), [&](CellGrid::Range r) {
+      for (std::uint32_t k = r.begin; k < r.end; ++k) f(order[k]);
+    });
+  }
+
   SimState& s_;
   CellGrid fluid_grid_, wall_grid_, fluid_pf_grid_, wall_pf_grid_;
   std::vector<double> wall_base_density_;   ///< wall-wall density of every wall in SimState::walls

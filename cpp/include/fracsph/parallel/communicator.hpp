@@ -24,6 +24,8 @@ public:
   virtual std::int64_t max(std::int64_t v) const { return v; }
   /// Element-wise sum over ranks, in place (every rank gets the same result).
   virtual void sum_in_place(std::vector<double>& v) const {}
+  /// Element-wise maximum over ranks, in place.
+  virtual void max_in_place(std::vector<double>& v) const {}
   virtual void barrier() const {}
   /// Personalised all-to-all: send[r] goes to rank r; recv[r] is what rank r sent here. With
   /// `sizes_known`, recv[r] is already sized to what r sends (a fixed ghost plan: no size round).

@@ -93,8 +93,10 @@ struct PairForceProfile {
 /// profile at compile time: a call to cos in the loop (even one not taken) keeps the compiler
 /// from vectorising it, so the polynomial profiles get a loop of their own (for_pair_force).
 /// kOneMass: every source and target has the same mass, 1/m = `inv_m`, so a_j = -a_i: no gather
-/// of 1/m_j and half the products (the fluid-fluid pass of a scene filled at one spacing; the
-/// same values as the general evaluator, bit for bit, since (-f) c = -(f c) in IEEE arithmetic).
+/// of 1/m_j and half the products (the fluid-fluid pass of a scene filled at one spacing). The
+/// same formula as the general evaluator ((-f) c = -(f c) in IEEE arithmetic), but not always the
+/// same bits: GCC may contract the profile's multiply-adds into FMAs differently in the two loops
+/// (seen on an AVX2 + FMA machine; the engine therefore picks one evaluator for all ranks).
 template <bool kCosine, bool kOneMass = false>
 struct PairForceEvaluator {
   PairForceProfile profile;
