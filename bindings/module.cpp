@@ -332,6 +332,25 @@ PYBIND11_MODULE(_fracsph, m) {
       }, "Per inlet (case order), the same on every rank: kind, flow_rate_m3_s, speed_m_s, sites (tube), "
          "particle_mass_kg, due_mass_kg (rho0 Q (t - start), times the rate noise), emitted, injected_mass_kg, "
          "backlog_kg (due but not yet in: the mouth was blocked), blocked_steps")
+      .def("scale", [](const Engine& e) {
+        // The digital scale's rows as columns (output.scale_every; empty without it).
+        const auto& rows = e.mass_ledger().rows();
+        const std::string columns = MassLedger::kColumns;
+        py::dict d;
+        std::size_t c = 0;
+        for (std::size_t a = 0, b; a <= columns.size(); a = b + 1, ++c) {
+          b = columns.find(',', a);
+          if (b == std::string::npos) b = columns.size();
+          py::array_t<double> col(static_cast<py::ssize_t>(rows.size()));
+          auto w = col.mutable_unchecked<1>();
+          for (std::size_t r = 0; r < rows.size(); ++r) w(static_cast<py::ssize_t>(r)) = rows[r][c];
+          d[py::str(columns.substr(a, b - a))] = col;
+        }
+        return d;
+      }, "The digital scale (output.scale_every): {column: array} with time_s, outflow_kg, outflow_read_ml "
+         "(as a balance of output.scale_resolution_ml reads it), injected_kg, fluid_in_scene_kg, mass_balance_error_kg")
+      .def("mass_balance_error", [](const Engine& e) { return e.mass_ledger().balance_error(); },
+           "M(0) + injected - in the scene - out through the outflow faces [kg], on all ranks (collective)")
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
       .def("pair_virial_per_particle", [](const Engine& e) {
         auto v = e.pair_virial_per_particle();

@@ -14,6 +14,7 @@ add_library(fracsph_core STATIC
   src/engine/inlets.cpp
   src/engine/integrator.cpp
   src/engine/interaction_lists.cpp
+  src/engine/mass_ledger.cpp
   src/engine/output_schedule.cpp
   src/engine/sph_passes.cpp
   src/engine/watches.cpp

@@ -374,6 +374,8 @@ Case parse_case(const Json& document) {
   c.output.progress_interval_s = o["progress_interval_s"];
   if (o.contains("checkpoint_every_steps")) c.output.checkpoint_every_steps = o["checkpoint_every_steps"].get<std::int64_t>();
   c.output.checkpoint_keep = o["checkpoint_keep"].get<int>();
+  if (o.contains("scale_every")) c.output.scale_every = o["scale_every"].get<double>();
+  c.output.scale_resolution_ml = o["scale_resolution_ml"];
   if (c.output.checkpoint_every_steps && c.output.directory.empty())
     throw CaseError("output.checkpoint_every_steps", std::to_string(*c.output.checkpoint_every_steps),
                     "an output.directory to write into",

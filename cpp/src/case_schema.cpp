@@ -76,6 +76,8 @@ const std::vector<SectionSpec>& schema() {
            {"every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "frame interval in steps"},
            {"progress_interval_s", KeyType::number, false, 5.0, 0, inf, true, true, "s", "wall seconds between progress lines"},
            {"checkpoint_every_steps", KeyType::integer, false, nullptr, 1, 1e15, false, false, "1", "write a restart checkpoint (OUT/checkpoints) every this many steps"},
+           {"scale_every", KeyType::number, false, nullptr, 0, inf, true, true, "s", "the digital scale: every this many simulated seconds, a row of OUT/scale.csv (and Simulation.scale) with the mass that left through the outflow faces, exact and as a balance of scale_resolution_ml reads it, the injected mass, the fluid in the scene and the balance's error (absent: no scale)"},
+           {"scale_resolution_ml", KeyType::number, false, 0.1, 0, inf, false, true, "mL", "the digital scale's reading resolution (the lab's 0.1 mL; 0: exact); volume = mass / rho0"},
            {"checkpoint_keep", KeyType::integer, false, 2, 1, 1000, false, false, "1", "newest checkpoints kept on disk"},
            {"quiet", KeyType::boolean, false, false, -inf, inf, true, true, "", "no progress lines"},
        }},

@@ -38,7 +38,7 @@ std::string state_json(const RestartState& s) {
             {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
             {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
             {"partition", s.partition}, {"outflow_particles", s.outflow_particles},
-            {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}};
+            {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}, {"ledger", s.ledger}};
   return j.dump();
 }
 
@@ -64,6 +64,7 @@ RestartState parse_state(const std::string& text) {
   if (j.contains("outflow_mass")) s.outflow_mass = j.at("outflow_mass").get<std::vector<double>>();
   // The inlets' state; absent in checkpoints written before inlets existed (and so without any).
   if (j.contains("inlet_state")) s.inlet_state = j.at("inlet_state").get<std::vector<double>>();
+  if (j.contains("ledger")) s.ledger = j.at("ledger").get<std::vector<double>>();
   return s;
 }
 

@@ -247,6 +247,19 @@ class Simulation:
             row["flow_rate_ml_min"] = row["flow_rate_m3_s"] / ML_MIN
         return out
 
+    @property
+    def scale(self) -> dict:
+        """The digital scale (``Output(scale_every=...)`` [s]): {column: numpy array} with time_s,
+        outflow_kg (exact), outflow_read_ml (as a balance of ``scale_resolution_ml`` reads it;
+        volume = mass / rho0), injected_kg, fluid_in_scene_kg and mass_balance_error_kg
+        (M(0) + injected - in the scene - out). Also written to OUT/scale.csv."""
+        return self.engine.scale()
+
+    @property
+    def mass_balance_error(self) -> float:
+        """M(0) + injected - in the scene - out through the outflow faces [kg] now (collective)."""
+        return self.engine.mass_balance_error()
+
     def particles(self) -> dict:
         """The initial particles as arrays (position, velocity, mass, density, id, kind, normal,
         depth)."""

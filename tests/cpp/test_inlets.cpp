@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "fracsph/core/engine.hpp"
 #include "fracsph/core/errors.hpp"
@@ -175,5 +176,47 @@ TEST_CASE("a restart with an active inlet continues bitwise", "[inlet][checkpoin
   REQUIRE(differ == 0);
   // The rate noise moved the due mass off the steady rho0 Q t.
   REQUIRE(std::abs(sa.due_mass / (1000.0 * 6.25e-8 * a.time()) - 1.0) > 1e-3);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("the mass balance closes at every step and the digital scale samples the outflow", "[inlet][scale]") {
+  const auto dir = fs::temp_directory_path() / "fracsph-test-scale";
+  fs::remove_all(dir);
+  Json j = inlet_case(6.25e-8);
+  j["output"]["directory"] = dir.string();
+  j["output"]["scale_every"] = 0.02;
+  j["output"]["scale_resolution_ml"] = 0.001;
+  // Fluid at the start too: a block that falls out through the floor with the inlet's stream.
+  Engine e(parse_case(j), test::jittered_box(4, kDx, 0.0, 0.0, 3));
+  const MassLedger& ledger = e.mass_ledger();
+  const double m = e.inlets().particle_mass();
+  REQUIRE(ledger.initial_mass() == Approx(64 * 1000.0 * kDx * kDx * kDx).epsilon(1e-12));
+  double worst = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    e.step();
+    worst = std::max(worst, std::abs(ledger.balance_error()));
+  }
+  REQUIRE(e.outflow().total_particles() > 64);   // the block and some of the stream have left
+  REQUIRE(worst <= 1e-6 * m);                    // round-off of the sums, far below one particle
+  const auto& rows = ledger.rows();
+  REQUIRE(rows.size() == static_cast<std::size_t>(std::floor(e.time() / 0.02 * (1 + 1e-12))) + 1);
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    REQUIRE(rows[r][0] >= 0.02 * r * (1 - 1e-12));          // sampled at the first step past r every
+    REQUIRE(rows[r][1] >= rows[r - 1][1]);                  // the scale only gains
+    const double exact_ml = rows[r][1] / 1000.0 * 1e6;
+    REQUIRE(rows[r][2] <= exact_ml + 1e-9);                 // a balance reads down to its resolution
+    REQUIRE(rows[r][2] > exact_ml - 0.001 - 1e-9);
+    REQUIRE(std::abs(rows[r][5]) <= 1e-6 * m);
+  }
+  // The CSV holds the same rows (a comment, the header, then one line per row).
+  std::ifstream f(dir / "scale.csv");
+  std::size_t lines = 0;
+  for (std::string line; std::getline(f, line);) ++lines;
+  REQUIRE(lines == rows.size() + 2);
+  // A restart continues the scale where the checkpoint left it.
+  const std::string path = e.write_checkpoint();
+  Engine b(parse_case(j), read_checkpoint_file(path));
+  REQUIRE(b.mass_ledger().rows().size() == rows.size());
+  REQUIRE(b.mass_ledger().initial_mass() == ledger.initial_mass());
   fs::remove_all(dir);
 }

@@ -22,7 +22,8 @@ def _plate_scene(out=None, **domain):
     dom = dict(lower=(-4 * DX, 0.0, 0.0), upper=(w, w, h), periodic=(False, True, False),
                outflow_lower=(False, False, True))
     dom.update(domain)
-    output = fracsph.Output(directory=str(out), every_steps=200, quiet=True) if out else fracsph.Output(quiet=True)
+    output = (fracsph.Output(directory=str(out), every_steps=200, scale_every=0.02, quiet=True) if out
+              else fracsph.Output(quiet=True))
     sim = fracsph.Simulation(physics=fracsph.Physics(**phys), domain=fracsph.Domain(**dom), output=output)
     sim.add_wall_plate(axis="x", at=0.0, facing=+1, lower=(0, 0, 0), upper=(0, w, h))
     return sim, w, h
@@ -45,11 +46,21 @@ def test_a_tube_inlet_delivers_its_flow_and_the_mass_balance_closes(tmp_path):
     in_scene = float(np.sum(sim.fluid.mass))
     assert in_scene + sim.outflow["mass_kg"] == pytest.approx(row["injected_mass_kg"], rel=1e-12)
     assert len(sim.fluid) + sim.outflow["particles"] == row["emitted"]
+    # The digital scale: a row every 0.02 s, the balance closed in each, the same rows in scale.csv.
+    scale = sim.scale
+    assert len(scale["time_s"]) == int(sim.time / 0.02 + 1e-9) + 1
+    assert np.all(np.diff(scale["outflow_kg"]) >= 0)
+    assert np.all(np.abs(scale["mass_balance_error_kg"]) < 1e-6 * row["particle_mass_kg"])
+    assert scale["injected_kg"][-1] <= row["injected_mass_kg"]
+    csv = np.loadtxt(tmp_path / "out" / "scale.csv", delimiter=",", skiprows=2, ndmin=2)
+    assert np.array_equal(csv[:, 0], scale["time_s"])
+    assert abs(sim.mass_balance_error) < 1e-6 * row["particle_mass_kg"]
     # The frames record it for ParaView and scripts.
     frames = sorted((tmp_path / "out" / "frames").glob("frame_*.h5"))
     with h5py.File(frames[-1], "r") as f:
         assert f.attrs["inlet_injected_mass_kg"] == pytest.approx(row["injected_mass_kg"], rel=1e-12)
         assert "inlet_backlog_kg" in f.attrs
+        assert abs(f.attrs["mass_balance_error_kg"]) < 1e-6 * row["particle_mass_kg"]
 
 
 def test_an_area_source_draws_its_positions_from_its_seed():

@@ -41,6 +41,7 @@ void Engine::step() {
   ++s_.step;
   guards_.check_state();
   watches_.after_step();
+  ledger_.after_step();
   output_.after_step();
   const auto& checkpoint_every = s_.run_case.output.checkpoint_every_steps;
   if (checkpoint_every && s_.step % *checkpoint_every == 0) write_checkpoint();

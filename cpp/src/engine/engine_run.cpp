@@ -153,6 +153,7 @@ std::string Engine::write_checkpoint() {
     st.outflow_particles.assign(outflow.particles.begin(), outflow.particles.end());
     st.outflow_mass.assign(outflow.mass.begin(), outflow.mass.end());
     st.inlet_state = inlets_.serialize();
+    st.ledger = ledger_.serialize();
     st.time = s_.time;
     st.dt = s_.dt;
     st.dt_limit = s_.dt_limit;

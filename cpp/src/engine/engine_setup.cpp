@@ -32,6 +32,7 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   compute_density();
   sph_.forces();
   guards_.check_state();
+  ledger_.start();
   if (output_.has_output()) {
     output_.write_walls();
     output_.write_frame();
@@ -88,6 +89,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   inlets_.restore(st.inlet_state);
   output_.open();
   output_.restore(st.next_output_time, st.next_output_step, st.frames_json);
+  ledger_.restore(st.ledger);   // after the writer exists: it rewrites OUT/scale.csv
   output_.write_walls();
   if (s_.speaks())
     std::fprintf(stderr, "fracsph: restarted at step %lld, t = %.6e s, %lld fluid particles on %d rank(s)%s\n",

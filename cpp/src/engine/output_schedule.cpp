@@ -8,12 +8,13 @@
 namespace fracsph {
 
 OutputSchedule::OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets,
-                               const Decomposition& decomposition, const Guards& guards)
-    : s_(s), outflow_(outflow), inlets_(inlets), decomposition_(decomposition), guards_(guards) {}
+                               const MassLedger& ledger, const Decomposition& decomposition, const Guards& guards)
+    : s_(s), outflow_(outflow), inlets_(inlets), ledger_(ledger), decomposition_(decomposition), guards_(guards) {}
 
 std::vector<std::pair<std::string, double>> OutputSchedule::frame_attributes() const {
   auto a = outflow_.frame_attributes();
   for (auto& kv : inlets_.frame_attributes()) a.push_back(std::move(kv));
+  for (auto& kv : ledger_.frame_attributes()) a.push_back(std::move(kv));
   return a;
 }
 
@@ -57,7 +58,8 @@ void OutputSchedule::write_frame() {
   if (!has_output_) return;
   ScopedTimer timer(s_.times.output);
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, true);
-  if (writer_) writer_->write_frame(all, s_.time, s_.step, s_.dt, frame_attributes());
+  const auto attributes = frame_attributes();   // collective: on every rank, not only the writer's
+  if (writer_) writer_->write_frame(all, s_.time, s_.step, s_.dt, attributes);
 }
 
 void OutputSchedule::after_step() {
@@ -75,7 +77,8 @@ void OutputSchedule::after_step() {
 void OutputSchedule::finish() {
   if (!has_output_) return;
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, true);
-  if (writer_) writer_->finish(all, s_.time, s_.step, s_.dt, frame_attributes());
+  const auto attributes = frame_attributes();
+  if (writer_) writer_->finish(all, s_.time, s_.step, s_.dt, attributes);
 }
 
 void OutputSchedule::start_run_call() {

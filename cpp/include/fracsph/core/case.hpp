@@ -150,6 +150,8 @@ struct OutputParams {
   bool quiet = false;
   std::optional<std::int64_t> checkpoint_every_steps;   ///< restart checkpoints in OUT/checkpoints
   int checkpoint_keep = 2;             ///< newest checkpoints kept
+  std::optional<double> scale_every;   ///< digital scale: a row every this many simulated seconds
+  double scale_resolution_ml = 0.1;    ///< its reading resolution (0: exact)
 };
 
 /// A source of fluid (case key "inlets", a list; engine/inlets.hpp). Particles enter at sites

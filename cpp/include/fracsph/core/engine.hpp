@@ -8,6 +8,7 @@
 //   SphPasses         density + EOS, forces, wall proximity        (engine/sph_passes)
 //   BounceBack, OutflowFaces                                       (engine/boundaries)
 //   Inlets            tube and area sources of fluid               (engine/inlets)
+//   MassLedger        mass balance and the digital scale           (engine/mass_ledger)
 //   VelocityVerlet, TimeStepControl                                (engine/integrator)
 //   Watches (pairing, agitation), Guards (collective stops)        (engine/watches, guards)
 //   OutputSchedule    frames and the progress line                 (engine/output_schedule)
@@ -31,6 +32,7 @@
 #include "fracsph/engine/inlets.hpp"
 #include "fracsph/engine/integrator.hpp"
 #include "fracsph/engine/interaction_lists.hpp"
+#include "fracsph/engine/mass_ledger.hpp"
 #include "fracsph/engine/output_schedule.hpp"
 #include "fracsph/engine/sph_passes.hpp"
 #include "fracsph/engine/state.hpp"
@@ -62,6 +64,8 @@ struct RestartState {
   std::vector<double> outflow_mass;
   /// The inlets' state (Inlets::serialize: due mass, emitted, next site, draws, blocked steps).
   std::vector<double> inlet_state;
+  /// The mass ledger (MassLedger::serialize: M(0), the next scale row's time, the rows).
+  std::vector<double> ledger;
 };
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.
@@ -151,6 +155,8 @@ public:
   /// The inlets (case key "inlets"): their parameters, emission speeds and state, the same on
   /// every rank. Injected mass plus backlog is the due mass rho0 Q (t - start) of each.
   const Inlets& inlets() const { return inlets_; }
+  /// The mass balance (M(0) + injected = in the scene + out) and the digital scale's rows.
+  const MassLedger& mass_ledger() const { return ledger_; }
   /// Solid fraction phi_s = n^s / n_0 of every owned fluid particle at the current positions.
   std::vector<double> solid_fraction();
   /// Mean number of neighbours within h per owned fluid particle (fluid and wall), LAMMPS style.
@@ -267,7 +273,8 @@ private:
   VelocityVerlet integrator_{s_, lists_};
   TimeStepControl dt_control_{s_};
   Watches watches_{s_, lists_, guards_};
-  OutputSchedule output_{s_, outflow_faces_, inlets_, decomposition_, guards_};
+  MassLedger ledger_{s_, outflow_faces_, inlets_};
+  OutputSchedule output_{s_, outflow_faces_, inlets_, ledger_, decomposition_, guards_};
 
   // Run control: the front end's stop request and what it said.
   std::function<bool()> stop_request_;

@@ -10,6 +10,7 @@
 #include "fracsph/engine/decomposition.hpp"
 #include "fracsph/engine/guards.hpp"
 #include "fracsph/engine/inlets.hpp"
+#include "fracsph/engine/mass_ledger.hpp"
 #include "fracsph/engine/state.hpp"
 
 namespace fracsph {
@@ -18,8 +19,8 @@ class FrameWriter;
 
 class OutputSchedule {
 public:
-  OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets, const Decomposition& decomposition,
-                 const Guards& guards);
+  OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets, const MassLedger& ledger,
+                 const Decomposition& decomposition, const Guards& guards);
   ~OutputSchedule();
 
   /// Creates the frame writer on rank 0 when the case has an output folder (a folder that
@@ -34,7 +35,8 @@ public:
   /// The frames written so far, as JSON (for a checkpoint).
   std::string frames_json() const;
 
-  /// A frame's attributes beyond time, step and dt: outflow and inlet totals.
+  /// A frame's attributes beyond time, step and dt: outflow and inlet totals, the mass balance.
+  /// Collective.
   std::vector<std::pair<std::string, double>> frame_attributes() const;
   /// Writes the walls' file (once per run; rank 0).
   void write_walls();
@@ -57,6 +59,7 @@ private:
   SimState& s_;
   const OutflowFaces& outflow_;
   const Inlets& inlets_;
+  const MassLedger& ledger_;
   const Decomposition& decomposition_;
   const Guards& guards_;
   bool has_output_ = false;                 ///< output.directory set (frames are gathered then)
