@@ -57,35 +57,34 @@ bool Engine::stop_requested() {
   return true;
 }
 
+namespace {
+/// Clears where the run call ends (the progress line's ETA, dt's landing on t_end) when the call
+/// returns or throws.
+struct RunCallEnd {
+  SimState& s;
+  ~RunCallEnd() { s.run_step_end = -1, s.run_t_end = -1; }
+};
+}  // namespace
+
 void Engine::run_steps(std::int64_t n) {
   output_.start_run_call();
   s_.run_step_end = s_.step + n;
-  try {
-    for (std::int64_t k = 0; k < n; ++k) {
-      step();
-      if (stop_requested()) { stopped_early_ = true; break; }
-    }
-  } catch (...) {
-    s_.run_step_end = -1;
-    throw;
+  const RunCallEnd end{s_};
+  for (std::int64_t k = 0; k < n; ++k) {
+    step();
+    if (stop_requested()) { stopped_early_ = true; break; }
   }
-  s_.run_step_end = -1;
 }
 
 void Engine::run_until(double t_end, std::int64_t max_steps) {
   output_.start_run_call();
   s_.run_t_end = t_end;
+  const RunCallEnd end{s_};
   const std::int64_t stop = max_steps >= 0 ? s_.step + max_steps : -1;
-  try {
-    while (s_.time < t_end * (1.0 - 1e-14) && (stop < 0 || s_.step < stop)) {
-      step();
-      if (stop_requested()) { stopped_early_ = true; break; }
-    }
-  } catch (...) {
-    s_.run_t_end = -1;
-    throw;
+  while (s_.time < t_end * (1.0 - 1e-14) && (stop < 0 || s_.step < stop)) {
+    step();
+    if (stop_requested()) { stopped_early_ = true; break; }
   }
-  s_.run_t_end = -1;
 }
 
 void Engine::run() {
