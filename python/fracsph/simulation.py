@@ -165,6 +165,24 @@ class Simulation:
         pts, normals, depth = geometry.wall_plate(axis, float(at), facing, lo, hi, self.dx, layers)
         return self._add(pts, WALL, velocity, normals, depth)
 
+    def add_wall_points(self, points, *, normals, depth) -> int:
+        """Wall particles at `points` (N x 3) [m] with their surface normals into the fluid (unit)
+        and their depths behind the surface [m] (the no-slip extrapolation's): for shapes built
+        elsewhere (fracsph.scenes). Returns the count."""
+        pts = np.asarray(points, float).reshape(-1, 3)
+        n = np.asarray(normals, float).reshape(-1, 3)
+        d = np.asarray(depth, float).reshape(-1)
+        if len(n) != len(pts) or len(d) != len(pts):
+            raise CaseError(f"add_wall_points: {len(pts)} points, {len(n)} normals, {len(d)} depths", key="normals",
+                            value=f"{len(n)} rows", allowed=f"{len(pts)} rows")
+        if len(pts) and not np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-9):
+            raise CaseError("add_wall_points: normals must be unit vectors", key="normals", value="not unit",
+                            allowed="|n| = 1")
+        if np.any(~np.isfinite(d)) or np.any(d < 0):
+            raise CaseError("add_wall_points: depths must be finite and >= 0 (m)", key="depth", value="negative",
+                            allowed="[0, inf) m")
+        return self._add(pts, WALL, (0.0, 0.0, 0.0), n, d)
+
     def add_wall_box(self, *, lower, upper, layers=3, open_sides=("+z",)) -> int:
         """A container of `layers` wall layers around the inner box [lower, upper) [m]."""
         pts, normals, depth = geometry.wall_box(lower, upper, self.dx, layers, open_sides)

@@ -1,4 +1,4 @@
-"""The Python package's imports flow one way: library, materials, validation cases, calibration,
+"""The Python package's imports flow one way: library, materials, scenes, validation cases, calibration,
 benchmarks, command line. Read from the source (every import statement, at module level or inside
 a function), so a cycle cannot come back through an import hidden in a function."""
 import ast
@@ -15,6 +15,7 @@ LAYERS = [
     {"fracsph._fracsph", "fracsph.config", "fracsph.geometry", "fracsph.parallel"},
     {"fracsph.simulation"},
     {"fracsph.analysis", "fracsph.materials"},
+    {"fracsph.scenes"},
     {"fracsph.validation"},
     {"fracsph.calibration"},
     {"fracsph.bench"},

@@ -1,0 +1,195 @@
+"""The laboratory's scenes (Kordilla, Noffz & Tartakovsky 2016, Fig. 1; Noffz et al.), composed
+through the public API: a vertical plate with a tube inlet (the flow-mode bench, Fig. 5) and two
+blocks stacked with a horizontal fracture between them (Figs. 6-8).
+
+Coordinates [m]: the blocks' front face, the vertical fracture wall, is the plane x = 0 with the
+fluid on the x < 0 side; gravity is -z; the strip is periodic in y (width `width`); z = 0 is the
+floor, an outflow face: what reaches it is on the digital scale (``Simulation.scale``). Fluid that
+leaves the face and the tube's side of the box (x-) is counted there, apart from the scale.
+
+Only surfaces fluid can reach get wall particles (three layers behind each): the front faces and,
+up to the cut `fracture_depth`, the fracture's floor and roof (and optional spacers). Block
+interiors get none. The tube's outer wall touches the face, so the water makes a capillary
+connection to it as it leaves the tube, as in the lab.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import geometry
+from .config import Domain, Output, Physics
+from .errors import CaseError
+from .materials import calibrated
+from .simulation import Simulation
+
+GRAVITY = 9.81
+
+
+@dataclass
+class SceneInfo:
+    """What a scene is made of: its wall particles by part, the inlet's emission centre, and the
+    heights of the fracture (None on a plate)."""
+    wall_particles: dict = field(default_factory=dict)
+    inlet_center: tuple = ()
+    fracture_floor_z: float | None = None
+    fracture_roof_z: float | None = None
+    fracture_depth: float | None = None
+    fracture_back: str | None = None
+
+    @property
+    def total_wall_particles(self) -> int:
+        return int(sum(self.wall_particles.values()))
+
+
+def _spacings(name, value, dx, minimum=1):
+    """value / dx as a whole number >= minimum (the lattice must tile it)."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise CaseError(f"{name} = {value!r}: must be a finite length > 0 (m)", key=name, value=repr(value),
+                        allowed="(0, inf) m")
+    n = value / dx
+    if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < minimum:
+        raise CaseError(f"{name} = {value:g} m is {n:.6g} spacings: it must be a whole number of spacings "
+                        f"dx = {dx:g} m, at least {minimum}", key=name, value=repr(value),
+                        allowed=f"k dx, k >= {minimum}")
+    return int(round(n))
+
+
+def _skin(patches, dx, layers):
+    """Wall sites behind exposed rectangular patches of block faces, each site once.
+
+    A patch is (axis, at, facing, lo, hi): the face axis = at, fluid on the `facing` side (+1/-1),
+    spanning [lo, hi] (3-vectors; the axis entry ignored). Sites are the lattice (i + 1/2) dx from
+    the origin within `layers` dx behind a patch; normal and depth from the nearest patch."""
+    idx = []
+    for a, at, facing, lo, hi in patches:
+        blo, bhi = np.array(lo, float), np.array(hi, float)
+        blo[a], bhi[a] = (at - layers * dx, at) if facing > 0 else (at, at + layers * dx)
+        pts = geometry.lattice_block(blo, bhi, dx)
+        idx.append(np.rint(pts / dx - 0.5).astype(np.int64))
+    idx = np.unique(np.concatenate(idx), axis=0)
+    pts = (idx + 0.5) * dx
+    best = np.full(len(pts), np.inf)
+    normals = np.zeros_like(pts)
+    for a, at, facing, lo, hi in patches:
+        near = np.clip(pts, np.array(lo, float), np.array(hi, float))
+        near[:, a] = at
+        gap = near - pts
+        dist = np.linalg.norm(gap, axis=1)
+        # Only patches the site is behind (on the wall side of the face plane) define its normal.
+        behind = (pts[:, a] - at) * facing <= 0
+        take = behind & (dist < best)
+        best[take] = dist[take]
+        normals[take] = gap[take] / np.maximum(dist[take], 1e-300)[:, None]
+        flat = take & (dist < 1e-12)
+        normals[flat] = 0.0
+        normals[flat, a] = facing
+    return pts, normals, best
+
+
+def _spacer(center_xy, diameter, z0, z1, dx, layers):
+    """A cylinder of wall sites between z0 and z1 (the fracture's floor and roof), its outer
+    `layers` lattice layers, normals radially outward."""
+    r = 0.5 * diameter
+    lo = np.array([center_xy[0] - r, center_xy[1] - r, z0])
+    hi = np.array([center_xy[0] + r, center_xy[1] + r, z1])
+    lo[:2] = np.floor(lo[:2] / dx) * dx
+    hi[:2] = np.ceil(hi[:2] / dx) * dx
+    pts = geometry.lattice_block(lo, hi, dx)
+    rho = np.hypot(pts[:, 0] - center_xy[0], pts[:, 1] - center_xy[1])
+    keep = (rho <= r) & (rho > r - layers * dx)
+    pts, rho = pts[keep], rho[keep]
+    normals = np.zeros_like(pts)
+    normals[:, 0] = (pts[:, 0] - center_xy[0]) / np.maximum(rho, 1e-300)
+    normals[:, 1] = (pts[:, 1] - center_xy[1]) / np.maximum(rho, 1e-300)
+    return pts, normals, r - rho
+
+
+def _physics(dx, calibration, c0):
+    kw = dict(calibrated(calibration, dx=dx))
+    kw["body_force"] = (0.0, 0.0, -GRAVITY)
+    if c0 is not None:
+        kw["c0"] = float(c0)
+    return Physics(**kw)
+
+
+def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, lower_height=0.02, aperture=2.5e-3,
+                          width=0.02, fracture_depth=0.01, fracture_back="outflow", spacers=(), spacer_diameter=5e-3,
+                          inner_diameter=1.5e-3, calibration="water-pmma", c0=None, seed=0, rate_noise=0.0,
+                          rate_noise_time=0.1, position_jitter=0.0, output=None, wall_layers=3):
+    """Two blocks stacked with a horizontal fracture of `aperture` [m] (the lab's 2.5 mm spacers):
+    the upper block `upper_height` tall above the fracture, the lower `lower_height` below it,
+    their front face at x = 0; a tube inlet at the upper block's top edge, against the face,
+    delivering `flow_rate_ml_min`. The fracture reaches `fracture_depth` [m] into the blocks
+    and ends there in an outflow face (`fracture_back="outflow"`: what enters deeper is gone, as
+    into the lab's 20 cm of fracture) or a wall ("closed": it fills). `spacers`: (x, y) centres
+    [m] of cylinders of `spacer_diameter` across the fracture. Lengths must be whole numbers of
+    dx. Returns (Simulation, SceneInfo)."""
+    if fracture_back not in ("outflow", "closed"):
+        raise CaseError(f"fracture_back = {fracture_back!r}: must be 'outflow' or 'closed'", key="fracture_back",
+                        value=repr(fracture_back), allowed="outflow, closed")
+    n_up = _spacings("upper_height", upper_height, dx, 4)
+    n_low = _spacings("lower_height", lower_height, dx, wall_layers) if lower_height else 0
+    n_ap = _spacings("aperture", aperture, dx, 2) if n_low else 0
+    n_w = _spacings("width", width, dx, 4)
+    n_fd = _spacings("fracture_depth", fracture_depth, dx, wall_layers + 1)
+    if not (isinstance(inner_diameter, (int, float)) and inner_diameter >= 2 * dx):
+        raise CaseError(f"inner_diameter = {inner_diameter!r}: the tube's bore must be at least 2 dx = {2 * dx:g} m",
+                        key="inner_diameter", value=repr(inner_diameter), allowed=f">= {2 * dx:g} m")
+    r = 0.5 * float(inner_diameter)
+    z_f, z_r = n_low * dx, (n_low + n_ap) * dx          # fracture floor and roof
+    z_top = z_r + n_up * dx
+    axis_x = -(r + (wall_layers + 0.5) * dx)            # the tube's outer wall touches the face
+    tube_length = 4 * dx
+    x_lo = 2 * axis_x - 4 * dx
+    x_lo = math.floor(x_lo / dx) * dx
+    x_hi = n_fd * dx
+    z_hi = z_top + tube_length + (wall_layers + 4) * dx
+    domain = Domain(lower=(x_lo, 0.0, 0.0), upper=(x_hi, n_w * dx, z_hi), periodic=(False, True, False),
+                    outflow_lower=(True, False, True), outflow_upper=(fracture_back == "outflow", False, False))
+    sim = Simulation(physics=_physics(dx, calibration, c0), domain=domain, output=output)
+    W = n_w * dx
+    info = SceneInfo()
+    patches = [(0, 0.0, -1, (0.0, 0.0, z_r), (0.0, W, z_top)),                      # upper block's front
+               (2, z_top, +1, (0.0, 0.0, z_top), (x_hi, W, z_top))]                 # its top (water climbs)
+    if n_low:
+        patches += [(0, 0.0, -1, (0.0, 0.0, 0.0), (0.0, W, z_f)),                   # lower block's front
+                    (2, z_f, +1, (0.0, 0.0, z_f), (x_hi, W, z_f)),                  # fracture floor
+                    (2, z_r, -1, (0.0, 0.0, z_r), (x_hi, W, z_r))]                  # fracture roof
+    pts, normals, depth = _skin(patches, dx, wall_layers)
+    inside = pts[:, 0] < x_hi
+    sim.add_wall_points(pts[inside], normals=normals[inside], depth=depth[inside])
+    info.wall_particles["faces"] = int(inside.sum())
+    if n_low and fracture_back == "closed":
+        # A wall across the gap at the cut, its surface wall_layers dx before the domain's end.
+        back = geometry.wall_plate("x", x_hi - wall_layers * dx, -1, (0, 0, z_f), (0, W, z_r), dx, wall_layers)
+        sim.add_wall_points(back[0], normals=back[1], depth=back[2])
+        info.wall_particles["fracture back"] = len(back[0])
+    for k, c in enumerate(spacers):
+        if not n_low:
+            raise CaseError("spacers need a fracture (lower_height > 0)", key="spacers", value=repr(spacers),
+                            allowed="()")
+        sp = _spacer(c, spacer_diameter, z_f, z_r, dx, wall_layers)
+        sim.add_wall_points(sp[0], normals=sp[1], depth=sp[2])
+        info.wall_particles[f"spacer {k}"] = len(sp[0])
+    tube = sim.add_tube_inlet(mouth=(axis_x, 0.5 * W, z_top - 2 * dx), direction=(0, 0, -1),
+                              flow_rate_ml_min=flow_rate_ml_min, inner_diameter=inner_diameter, length=tube_length,
+                              wall_layers=wall_layers, seed=seed, rate_noise=rate_noise,
+                              rate_noise_time=rate_noise_time, position_jitter=position_jitter)
+    info.wall_particles["tube"] = tube["wall_particles"]
+    info.inlet_center = tuple(float(v) for v in tube["center"])
+    if n_low:
+        info.fracture_floor_z, info.fracture_roof_z = z_f, z_r
+        info.fracture_depth, info.fracture_back = x_hi, fracture_back
+    return sim, info
+
+
+def vertical_plate(*, dx=5e-4, flow_rate_ml_min=2.0, height=0.05, width=0.02, **kwargs):
+    """The flow-mode bench (Fig. 5): one block's front face `height` tall, a tube at its top edge,
+    the floor below it the scale. The same builder as fracture_intersection without the lower
+    block; `kwargs` are its (inner_diameter, calibration, c0, seed, rate_noise, output, ...).
+    Returns (Simulation, SceneInfo)."""
+    return fracture_intersection(dx=dx, flow_rate_ml_min=flow_rate_ml_min, upper_height=height, lower_height=0,
+                                 width=width, fracture_depth=(kwargs.pop("wall_layers", 3) + 1) * dx, **kwargs)

@@ -1,0 +1,99 @@
+"""The laboratory's scenes (fracsph.scenes): walls only where fluid can reach, each site once, the
+fracture's back as asked, refusals by name, and water that enters and is weighed."""
+import numpy as np
+import pytest
+
+import fracsph
+from fracsph import scenes
+
+DX = 5e-4
+
+
+def _walls(sim):
+    p = sim.particles()
+    w = p["kind"] == 1
+    return p["position"][w], p["normal"][w], p["depth"][w]
+
+
+def test_the_fracture_scene_has_walls_only_behind_reachable_faces():
+    sim, info = scenes.fracture_intersection(dx=DX, output=fracsph.Output(quiet=True))
+    pos, normal, depth = _walls(sim)
+    assert len(pos) == info.total_wall_particles
+    # Each lattice site once (the faces' skins meet at the fracture's edges).
+    assert len(np.unique(np.rint(pos / (0.01 * DX)).astype(np.int64), axis=0)) == len(pos)
+    assert np.allclose(np.linalg.norm(normal, axis=1), 1.0)
+    block = pos[:, 0] > 0
+    assert np.all(depth[block] > 0) and np.all(depth[block] < 3 * DX)
+    # Nothing deeper in the blocks than three layers behind the front face, the fracture's floor
+    # and roof, and the top: the interiors are empty.
+    x, z = pos[block, 0], pos[block, 2]
+    z_f, z_r = info.fracture_floor_z, info.fracture_roof_z
+    top = z.max() + 0.5 * DX
+    near_face = (x < 3 * DX) | ((z < z_f) & (z > z_f - 3 * DX)) | ((z > z_r) & (z < z_r + 3 * DX)) | (z > top - 3 * DX)
+    assert np.all(near_face)
+    # The fracture is open: no wall between its floor and roof.
+    assert not np.any((z > z_f) & (z < z_r))
+    # Normals: the front face's into -x, the floor's +z, the roof's -z (away from edges).
+    mid = block & (pos[:, 2] > z_r + 6 * DX) & (pos[:, 2] < top - 6 * DX)
+    assert np.allclose(normal[mid], [-1, 0, 0])
+    floor = block & (pos[:, 0] > 6 * DX) & (pos[:, 2] < z_f)
+    assert len(floor) and np.allclose(normal[floor], [0, 0, 1])
+    roof = block & (pos[:, 0] > 6 * DX) & (pos[:, 2] > z_r) & (pos[:, 2] < z_r + 3 * DX)
+    assert np.allclose(normal[roof], [0, 0, -1])
+    assert info.fracture_back == "outflow" and sim.domain.get("outflow_upper")[0]
+
+
+def test_a_taller_block_costs_its_face_only():
+    _, five = scenes.fracture_intersection(dx=DX, upper_height=0.05, output=fracsph.Output(quiet=True))
+    _, twenty = scenes.fracture_intersection(dx=DX, upper_height=0.20, output=fracsph.Output(quiet=True))
+    # 15 cm more of front face, 2 cm wide, 3 layers: 300 x 40 x 3 sites.
+    assert twenty.total_wall_particles - five.total_wall_particles == 300 * 40 * 3
+
+
+def test_a_closed_fracture_back_and_a_spacer_are_walls():
+    sim, info = scenes.fracture_intersection(dx=DX, fracture_back="closed", spacers=[(0.005, 0.01)],
+                                             output=fracsph.Output(quiet=True))
+    assert info.wall_particles["fracture back"] > 0 and info.wall_particles["spacer 0"] > 0
+    assert not sim.domain.get("outflow_upper")[0]
+    pos, normal, _ = _walls(sim)
+    gap = (pos[:, 2] > info.fracture_floor_z) & (pos[:, 2] < info.fracture_roof_z) & (pos[:, 0] > 0)
+    assert np.any(gap)   # the spacer and the back wall stand in the gap
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    (dict(aperture=2.6e-3), "aperture"),
+    (dict(upper_height=-0.05), "upper_height"),
+    (dict(fracture_back="open"), "fracture_back"),
+    (dict(inner_diameter=5e-4), "inner_diameter"),
+    (dict(width=float("nan")), "width"),
+])
+def test_bad_scene_parameters_are_refused_by_name(kwargs, key):
+    with pytest.raises(fracsph.CaseError) as err:
+        scenes.fracture_intersection(dx=DX, output=fracsph.Output(quiet=True), **kwargs)
+    assert err.value.key == key
+
+
+def test_water_enters_the_fracture_scene_and_the_balance_closes(tmp_path):
+    sim, info = scenes.fracture_intersection(dx=DX, upper_height=0.01, lower_height=0.005, width=0.01,
+                                             output=fracsph.Output(directory=str(tmp_path), scale_every=0.02,
+                                                                   quiet=True))
+    sim.run(t_end=0.1)
+    (row,) = sim.inlets
+    assert row["emitted"] > 10 and row["blocked_steps"] == 0
+    assert abs(sim.mass_balance_error) < 1e-6 * row["particle_mass_kg"]
+    assert len(sim.scale["time_s"]) == 6
+    # The emitted water is on the face side of the blocks, below the tube's mouth.
+    x = sim.fluid.position[:, 0]
+    assert np.all(x < 0)
+    assert info.inlet_center[2] > sim.fluid.position[:, 2].min()
+
+
+def test_the_vertical_plate_is_the_block_without_a_fracture():
+    sim, info = scenes.vertical_plate(dx=DX, height=0.02, width=0.01, output=fracsph.Output(quiet=True))
+    assert info.fracture_floor_z is None
+    pos, normal, _ = _walls(sim)
+    face = pos[:, 0] > 0
+    top = pos[face, 2].max() + 0.5 * DX
+    below_top = face & (pos[:, 2] < top - 3 * DX)
+    assert pos[below_top, 0].max() < 3 * DX                       # the face's three layers
+    assert pos[face, 0].max() < sim.domain.get("upper")[0]        # the top strip, to the box's back
