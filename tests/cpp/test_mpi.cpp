@@ -71,6 +71,20 @@ Deviation compare(const ParticleStore& a, const ParticleStore& b, double dx) {
   return d;
 }
 
+/// A decomposed run against the one-rank run of the same engine, on every rank: rank 0 gathers
+/// both and compares them, and every rank gets the verdict.
+Deviation against_one_rank(const Engine& par, const Engine& ser, const Communicator& comm, double dx) {
+  const ParticleStore a = par.gather_fluid();
+  const ParticleStore b = gather_owned(ser.fluid(), Communicator{}, 0, true);
+  Deviation dev;
+  if (comm.rank() == 0) dev = compare(a, b, dx);
+  dev.position_dx = from_root(comm, dev.position_dx);
+  dev.kinetic_rel = from_root(comm, dev.kinetic_rel);
+  dev.same_ids = from_root(comm, dev.same_ids ? 1.0 : 0.0) == 1.0;
+  dev.bitwise = from_root(comm, dev.bitwise ? 1.0 : 0.0) == 1.0;
+  return dev;
+}
+
 }  // namespace
 
 TEST_CASE("decomposed neighbour sets match brute force, and no particle is lost or doubled", "[mpi]") {
@@ -160,12 +174,8 @@ TEST_CASE("100 steps on many ranks match the one-rank run to 1e-10 dx", "[mpi]")
   par.run_steps(100);
   Engine ser(parse_case(j), init);   // every rank runs the one-rank reference itself
   ser.run_steps(100);
-  const ParticleStore a = par.gather_fluid();
-  const ParticleStore b = gather_owned(ser.fluid(), Communicator{}, 0, true);
-  Deviation dev;
-  if (comm->rank() == 0) dev = compare(a, b, dx);
-  const double pos = from_root(*comm, dev.position_dx), ke = from_root(*comm, dev.kinetic_rel);
-  const double same = from_root(*comm, dev.same_ids ? 1.0 : 0.0);
+  const Deviation dev = against_one_rank(par, ser, *comm, dx);
+  const double pos = dev.position_dx, ke = dev.kinetic_rel, same = dev.same_ids ? 1.0 : 0.0;
   INFO("ranks " << comm->size() << ": position deviation " << pos << " dx, kinetic energy " << ke << " relative, "
                 << par.rebalances() << " re-cuts, " << par.list_rebuilds() << " rebuilds");
   REQUIRE(same == 1.0);
@@ -349,11 +359,8 @@ TEST_CASE("inlets let in the same particles, with the same ids, on many ranks as
   Engine ser(parse_case(j), init);
   par.run_steps(400);
   ser.run_steps(400);
-  const ParticleStore a = par.gather_fluid();
-  const ParticleStore b = gather_owned(ser.fluid(), Communicator{}, 0, true);
-  Deviation dev;
-  if (comm->rank() == 0) dev = compare(a, b, dx);
-  const double pos = from_root(*comm, dev.position_dx), same = from_root(*comm, dev.same_ids ? 1.0 : 0.0);
+  const Deviation dev = against_one_rank(par, ser, *comm, dx);
+  const double pos = dev.position_dx, same = dev.same_ids ? 1.0 : 0.0;
   INFO("ranks " << comm->size() << ": " << par.inlets().state(0).emitted << " + " << par.inlets().state(1).emitted
                 << " particles in, position deviation " << pos << " dx");
   for (std::size_t k = 0; k < 2; ++k) {
