@@ -14,7 +14,7 @@ LAYERS = [
     {"fracsph.errors"},
     {"fracsph._fracsph", "fracsph.config", "fracsph.geometry", "fracsph.parallel"},
     {"fracsph.simulation"},
-    {"fracsph.analysis", "fracsph.flowmodes", "fracsph.materials"},
+    {"fracsph.analysis", "fracsph.flowmodes", "fracsph.materials", "fracsph.pictures"},
     {"fracsph.scenes"},
     {"fracsph.validation"},
     {"fracsph.calibration"},

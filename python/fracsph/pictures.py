@@ -1,0 +1,113 @@
+"""Pictures people would rather look at than read (issue 20 s5): the front view of a fracture
+face as the lab photographs it (Figs. 5, 8) and the digital scale against time (Fig. 7).
+
+    from fracsph import analysis, pictures
+    frame = analysis.read_frame("OUT/frames/frame_000010.h5")
+    pictures.front_view(frame["position"], dx=5e-4, path="front.png", inlet=(y, z), fracture=(z_f, z_r))
+    pictures.scale_plot(sim.scale, rho0=930.0, path="scale.png")
+
+Both write PNG atomically (a temporary file renamed into place). matplotlib is needed (the
+package's `plot` extra); without it they raise ImportError naming it.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .errors import CaseError
+
+
+def face_thickness(positions, *, dx, face_x=0.0, lateral_axis=1, vertical_axis=2, lateral_range=None,
+                   vertical_range=None):
+    """The water's thickness on the face x = face_x (water on the x < face_x side) in cells of
+    dx across it: per cell the largest face_x - x + dx/2 of the particles in it (a particle is
+    dx thick), 0 where there is none. Returns (thickness (nz, ny) [m], lateral edges, vertical
+    edges); only particles in front of the face count."""
+    p = np.asarray(positions, float).reshape(-1, 3)
+    if not (dx > 0):
+        raise CaseError(f"dx = {dx!r}: must be > 0 (m)", key="dx", value=repr(dx), allowed="(0, inf) m")
+    front = p[:, 0] < face_x
+    p = p[front]
+    lat, ver = p[:, lateral_axis], p[:, vertical_axis]
+    lr = lateral_range or ((lat.min(), lat.max()) if len(p) else (0.0, dx))
+    vr = vertical_range or ((ver.min(), ver.max()) if len(p) else (0.0, dx))
+    ny = max(1, int(np.ceil((lr[1] - lr[0]) / dx)))
+    nz = max(1, int(np.ceil((vr[1] - vr[0]) / dx)))
+    ey = lr[0] + dx * np.arange(ny + 1)
+    ez = vr[0] + dx * np.arange(nz + 1)
+    thick = np.zeros((nz, ny))
+    iy = np.clip(((lat - lr[0]) / dx).astype(int), 0, ny - 1)
+    iz = np.clip(((ver - vr[0]) / dx).astype(int), 0, nz - 1)
+    np.maximum.at(thick, (iz, iy), face_x - p[:, 0] + 0.5 * dx)
+    return thick, ey, ez
+
+
+def _save(fig, path):
+    tmp = f"{path}.tmp.png"
+    fig.savefig(tmp, dpi=120)
+    os.replace(tmp, path)
+
+
+def front_view(positions, *, dx, path, face_x=0.0, lateral_range=None, vertical_range=None, inlet=None,
+               fracture=None, title=None):
+    """A PNG of the face seen from the front: water coloured by its thickness [mm], the inlet
+    (lateral, vertical) [m] marked, the fracture (floor, roof) heights [m] drawn as a band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    thick, ey, ez = face_thickness(positions, dx=dx, face_x=face_x, lateral_range=lateral_range,
+                                   vertical_range=vertical_range)
+    fig, ax = plt.subplots(figsize=(4.0, 6.0))
+    shown = np.where(thick > 0, thick * 1e3, np.nan)
+    im = ax.pcolormesh(ey * 1e3, ez * 1e3, shown, cmap="Blues", vmin=0.0,
+                       vmax=max(np.nanmax(shown) if np.isfinite(shown).any() else 1.0, 0.5))
+    fig.colorbar(im, ax=ax, label="water thickness on the face [mm]")
+    if fracture is not None:
+        ax.axhspan(fracture[0] * 1e3, fracture[1] * 1e3, color="0.6", alpha=0.5, label="horizontal fracture")
+    if inlet is not None:
+        ax.plot([inlet[0] * 1e3], [inlet[1] * 1e3], "v", color="crimson", label="tube inlet")
+    ax.set_xlabel("across the face [mm]")
+    ax.set_ylabel("height [mm]")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title, fontsize=9)
+    if fracture is not None or inlet is not None:
+        ax.legend(loc="lower right", fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+    return path
+
+
+def scale_plot(scale, *, rho0, path, title=None):
+    """A PNG of the digital scale (Simulation.scale, or OUT/scale.csv read as columns): the mass
+    on the scale, as the balance reads it and exact, and the mass injected, as volumes [mL] of
+    fluid of density `rho0` [kg/m^3] (the scale's own conversion), against time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.asarray(scale["time_s"])
+    if len(t) == 0:
+        raise CaseError("the scale has no rows: run with Output(scale_every=...)", key="scale", value="empty",
+                        allowed="rows")
+    if not (rho0 > 0):
+        raise CaseError(f"rho0 = {rho0!r}: must be > 0 (kg/m^3)", key="rho0", value=repr(rho0), allowed="(0, inf)")
+    ml = 1e6 / rho0
+    fig, ax = plt.subplots(figsize=(6.0, 3.5))
+    ax.step(t, np.asarray(scale["outflow_read_ml"]), where="post", label="scale reading")
+    ax.plot(t, np.asarray(scale["outflow_kg"]) * ml, lw=0.8, label="on the scale, exact")
+    ax.plot(t, np.asarray(scale["injected_kg"]) * ml, "--", lw=0.8, label="injected")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("volume [mL]")
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+    return path
