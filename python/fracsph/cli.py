@@ -77,6 +77,17 @@ def _validate(args):
     return 0 if rep["pass"] else 4
 
 
+def _experiment(args):
+    from .experiments import EXPERIMENTS
+
+    if args.name not in EXPERIMENTS:
+        raise CaseError(f"unknown experiment '{args.name}'; known: {', '.join(sorted(EXPERIMENTS))}",
+                        key="experiment", value=args.name, allowed=", ".join(sorted(EXPERIMENTS)))
+    rep = EXPERIMENTS[args.name](args.out, quick=args.quick, flow_rate_ml_min=args.flow_rate, dx=args.dx,
+                                 height=args.height, t_end=args.t_end, seed=args.seed, plot=not args.no_plot)
+    return 0 if rep["pass"] else 4
+
+
 def _bench(args):
     from .bench import BENCHMARKS
 
@@ -146,6 +157,17 @@ def main(argv=None):
                    help="'sessile': run each drop as a quarter with mirror planes at x = 0 and y = 0 (the "
                         "default, a quarter of the cost), or whole ('none')")
     v.set_defaults(func=_validate)
+    x = sub.add_parser("experiment", help="run one of the paper's experiments and write DIR/<name>.json and PNGs")
+    x.add_argument("name", help="fracture-intersection")
+    x.add_argument("--out", default="experiment-out")
+    x.add_argument("--quick", action="store_true", help="a tiny version (a 1 cm block for 0.3 s)")
+    x.add_argument("--flow-rate", type=float, help="mL/min (default 2.0)")
+    x.add_argument("--dx", type=float, help="particle spacing [m] (default 5e-4)")
+    x.add_argument("--height", type=float, help="upper block height [m] (default 0.05)")
+    x.add_argument("--t-end", type=float, help="simulated seconds of flow (default 10)")
+    x.add_argument("--seed", type=int, default=0)
+    x.add_argument("--no-plot", action="store_true")
+    x.set_defaults(func=_experiment)
     b = sub.add_parser("bench", help="run a benchmark and print (and write) its figures")
     b.add_argument("name")
     b.add_argument("--json", help="write the results to this JSON file")

@@ -17,6 +17,7 @@ LAYERS = [
     {"fracsph.analysis", "fracsph.flowmodes", "fracsph.materials", "fracsph.pictures"},
     {"fracsph.scenes"},
     {"fracsph.validation"},
+    {"fracsph.experiments"},
     {"fracsph.calibration"},
     {"fracsph.bench"},
     {"fracsph.cli"},

@@ -1,0 +1,30 @@
+"""fracsph experiment fracture-intersection --quick: the report a script can read, and its pictures."""
+import json
+
+import pytest
+
+from fracsph import cli
+
+
+def test_quick_fracture_intersection_writes_its_report_and_pictures(tmp_path):
+    rc = cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path), "--quick", "--seed", "3"])
+    assert rc == 0
+    rep = json.load(open(tmp_path / "fracture-intersection.json"))
+    assert rep["pass"] and rep["core_build"]
+    (run,) = rep["runs"]
+    for key in ("flow_rate_ml_min", "dx", "seed", "ranks", "simulated_s", "wall_s", "particle_mass_kg",
+                "injected_mass_kg", "outflow_mass_kg", "fracture_mass_kg", "mass_balance_error_kg", "first_arrival_s",
+                "bypass_ratio", "mode", "trails", "outflow"):
+        assert key in run, key
+    assert run["seed"] == 3 and run["ranks"] == 1
+    assert run["simulated_s"] == pytest.approx(0.3)
+    assert run["injected_mass_kg"] > 0 and abs(run["mass_balance_error_kg"]) < run["particle_mass_kg"]
+    assert run["mode"] in ("droplet", "mixed", "rivulet")
+    assert run["outflow"][0][0] == 0.0 and len(run["outflow"]) > 3
+    assert (tmp_path / "fracture-intersection.png").exists()
+    assert (tmp_path / "fracture-intersection-end.png").exists()
+
+
+def test_unknown_experiment_is_refused(tmp_path, capsys):
+    assert cli.main(["experiment", "fifteen-tubes", "--out", str(tmp_path)]) == 2
+    assert "fracture-intersection" in capsys.readouterr().err
