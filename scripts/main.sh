@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
-# The main job: the paper's sessile-drop experiment (Fig. 2). Installs fracsph
-# (scripts/setup.sh), then runs drops of 0.005 to 2 mL on a horizontal wall at dx = 0.5 mm and
-# 0.25 mm with the shipped water-on-PMMA calibration, and writes validation-out/sessile.json and
-# validation-out/sessile.png (apex height against volume, the Young-Laplace reference and the
-# puddle limit). Each drop runs as a quarter with two mirror planes (a quarter of the cost). The
-# drops run in two processes, the costliest first (the 2 mL drop at 0.25 mm, about half of the
-# work, in one; the rest in the other): about 3 h on two cores of a 2.0 GHz Skylake-SP VM, well
-# under an hour on AMD EPYC Zen 3 cores (estimated; README). Progress lines name each drop as it finishes, and a drop in
-# progress prints its own ETA every 5 minutes. Run again, it continues: finished drops from
-# DIR/sessile.partial.json, the drops in progress from their last checkpoints (DIR/drops/).
-# `bash scripts/main.sh DIR --quick` runs one small drop; `--workers 1` runs them one by one.
+# The main job: the laboratory's fracture intersection (Kordilla, Noffz & Tartakovsky 2016,
+# Figs. 1, 6-8). Installs fracsph (scripts/setup.sh), then runs water from a 1.5 mm tube at
+# 2 mL/min down the face of a 5 cm PMMA block, across a 2.5 mm horizontal fracture and down the
+# block below onto the digital scale, for 10 s of flow at dx = 0.5 mm with the shipped
+# water-on-PMMA calibration (fracsph experiment fracture-intersection). It writes
+# experiment-out/fracture-intersection.json (injected, on the scale, in the fracture, first
+# arrival, bypass ratio, flow mode and trails, outflow against time), the scale against time and
+# two front views (PNG), and the frames (experiment-out/run-*/frames, HDF5 + XDMF for ParaView).
+# Measured: 213 s of wall time on a 2-core AMD EPYC VM (2 threads). Progress lines with an ETA
+# every 10 s. `bash scripts/main.sh DIR --quick` runs a 1 cm block for 0.3 s; other options are
+# fracsph experiment's (--flow-rate, --dx, --height, --t-end, --seed). The paper's sessile-drop
+# experiment (Fig. 2) stays available: fracsph validate sessile --out DIR --workers 2 (hours).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 . .venv/bin/activate
-out="${1:-validation-out}"
+out="${1:-experiment-out}"
 shift || true
-# Two processes even on one core: the total is the same, and the big drop starts at once.
-fracsph validate sessile --out "$out" --workers 2 "$@"
+fracsph experiment fracture-intersection --out "$out" "$@"

@@ -108,7 +108,8 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
                                 title=f"{p['flow_rate_ml_min']:g} mL/min, t = {sim.time:.2f} s: {row['mode']}", **view)
             pictures.scale_plot(scale, rho0=float(sim.physics.get("rho0")), path=os.path.join(out_dir, f"{NAME}.png"),
                                 title=f"digital scale, {p['flow_rate_ml_min']:g} mL/min, first arrival "
-                                      f"{row['first_arrival_s']} s")
+                                      + (f"{row['first_arrival_s']:.2f} s" if row["first_arrival_s"] is not None
+                                         else "none yet"))
         except ImportError:
             print("fracsph experiment: matplotlib not installed; no pictures (pip install matplotlib)")
     report.write(out_dir, NAME, rep)
@@ -116,6 +117,7 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
         print(f"fracsph experiment {NAME}: {row['simulated_s']:.3g} s of flow at {row['flow_rate_ml_min']:g} mL/min "
               f"in {row['wall_s']:.0f} s; injected {row['injected_mass_kg'] * 1e6:.3g} mg, on the scale "
               f"{row['outflow_mass_kg'] * 1e6:.3g} mg (bypass {row['bypass_ratio']:.2f}), first arrival "
-              f"{row['first_arrival_s']} s, mode {row.get('mode')}, {row.get('trails')} trail(s); "
+              f"{'none' if row['first_arrival_s'] is None else format(row['first_arrival_s'], '.2f') + ' s'}, "
+              f"mode {row.get('mode')}, {row.get('trails')} trail(s); "
               f"{'pass' if ok else 'FAIL'}", flush=True)
     return rep
