@@ -43,7 +43,9 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
     comm = parallel.world()
     root = parallel.rank(comm) == 0
     run_dir = os.path.join(out_dir, f"run-q{p['flow_rate_ml_min']:g}-dx{p['dx']:g}-seed{seed}")
-    frames_every = p["t_end"] / 20.0
+    # Frames every 0.1 s (at most 20 over a short run): a droplet slides down a 5 cm face in
+    # about a second, so coarser frames would miss the first one on the face.
+    frames_every = min(0.1, p["t_end"] / 20.0)
     sim, info = scenes.fracture_intersection(
         dx=p["dx"], flow_rate_ml_min=p["flow_rate_ml_min"], upper_height=p["upper_height"],
         lower_height=p["lower_height"], width=p["width"], fracture_depth=p["fracture_depth"], seed=seed,
