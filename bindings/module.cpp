@@ -413,6 +413,7 @@ PYBIND11_MODULE(_fracsph, m) {
         d["neighbors"] = t.neighbors; d["density"] = t.density; d["forces"] = t.forces;
         d["cohesion"] = t.cohesion; d["walls"] = t.walls; d["integration"] = t.integration;
         d["output"] = t.output; d["communication"] = t.communication;
+        d["inlets"] = t.inlets; d["ledger"] = t.ledger;
         return d;
       })
       .def("reset_phase_times", &Engine::reset_phase_times);

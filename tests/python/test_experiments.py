@@ -28,3 +28,14 @@ def test_quick_fracture_intersection_writes_its_report_and_pictures(tmp_path):
 def test_unknown_experiment_is_refused(tmp_path, capsys):
     assert cli.main(["experiment", "fifteen-tubes", "--out", str(tmp_path)]) == 2
     assert "fracture-intersection" in capsys.readouterr().err
+
+
+def test_the_fracture_benchmark_reports_every_phase(tmp_path):
+    """A smoke run of fracsph bench fracture: its phases, inlets and analysis included, add up to
+    the wall time (timings are never asserted)."""
+    out = tmp_path / "bench.json"
+    assert cli.main(["bench", "fracture", "--steps", "40", "--threads", "1", "--json", str(out)]) == 0
+    row = json.load(open(out))
+    assert {"inlets", "ledger", "flow-mode analysis", "neighbors", "cohesion"} <= set(row["phase_fraction"])
+    assert sum(row["phase_fraction"].values()) == pytest.approx(1.0, abs=0.05)
+    assert row["fluid_particle_steps_per_s"] >= 0 and row["steps"] == 40

@@ -214,6 +214,7 @@ double Inlets::nearest2(const std::array<double, 3>& p, double reach, bool walls
 
 bool Inlets::emit(double t_new) {
   if (params_.empty()) return false;
+  ScopedTimer timer(s_.times.inlets);
   const double t_old = s_.time, dx = s_.physics().dx, m = particle_mass_;
   const double rho0 = s_.physics().rho0;
   bool entered = false;
@@ -269,6 +270,8 @@ bool Inlets::emit(double t_new) {
 }
 
 void Inlets::drive() {
+  if (params_.empty()) return;
+  ScopedTimer timer(s_.times.inlets);
   ParticleStore& f = s_.fluid;
   const double dx = s_.physics().dx;
   for (std::size_t k = 0; k < params_.size(); ++k) {

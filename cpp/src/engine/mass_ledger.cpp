@@ -36,6 +36,7 @@ void MassLedger::after_step() {
 }
 
 void MassLedger::sample() {
+  ScopedTimer timer(s_.times.ledger);
   const double out = outflow_.totals().total_mass(), in_scene = fluid_mass();
   const double injected = inlets_.injected_mass();
   const double resolution_ml = s_.run_case.output.scale_resolution_ml;

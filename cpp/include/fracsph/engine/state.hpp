@@ -23,10 +23,14 @@ namespace fracsph {
 /// Wall-clock seconds spent in each part of the step (fracsph bench reports them).
 struct PhaseTimes {
   double neighbors = 0, density = 0, forces = 0, cohesion = 0, walls = 0, integration = 0, output = 0;
+  /// Emission, its spacing check and the driven bores (engine/inlets); the mass ledger's scale.
+  double inlets = 0, ledger = 0;
   /// Ghost exchange, ghost refresh, migration and rebalancing (MPI; ~0 on one rank). Not part
   /// of `neighbors`, which is the cell sort and list build alone.
   double communication = 0;
-  double total() const { return neighbors + density + forces + cohesion + walls + integration + output + communication; }
+  double total() const {
+    return neighbors + density + forces + cohesion + walls + integration + output + communication + inlets + ledger;
+  }
 };
 
 using Clock = std::chrono::steady_clock;
