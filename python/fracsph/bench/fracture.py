@@ -6,10 +6,10 @@ wall time, the inlets (emission, spacing checks, driven bores), the mass ledger'
 flow-mode analysis of the last state included. Not a test: numbers for the README and issues."""
 from __future__ import annotations
 
-import json
 import time
 
 from .. import Output, flowmodes, get_threads, scenes, set_threads
+from .results import write_json
 
 
 def fracture(args):
@@ -52,10 +52,5 @@ def _measure(args, threads):
           f"{row['fluid_particle_steps_per_s']:.3e} fluid particle-steps/s; "
           + ", ".join(f"{k} {100 * v:.1f} %" for k, v in row["phase_fraction"].items()), flush=True)
     if args.json:
-        tmp = args.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(row, f, indent=2)
-        import os
-
-        os.replace(tmp, args.json)
+        write_json(args.json, row)
     return row

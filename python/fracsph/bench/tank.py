@@ -14,13 +14,14 @@ the work imbalance after balancing.
 from __future__ import annotations
 
 import json
-import os
 import resource
 import subprocess
 import sys
 import time
 
 import numpy as np
+
+from .results import write_json
 
 
 VARIANTS = ("plain", "cohesion", "idle_walls")
@@ -141,8 +142,5 @@ def tank(args):
                 print(f"tank {r['variant']}: {r['ranks']} ranks / 1 rank at {r['threads']} thread(s) per rank: "
                       f"{r['speedup_vs_one_rank']:.2f}x")
     if args.json:
-        tmp = args.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(result, f, indent=2)
-        os.replace(tmp, args.json)
+        write_json(args.json, result)
     return result
