@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.18)
 project(fracsph VERSION 0.1.0 LANGUAGES C CXX)
-# C is enabled because FindHDF5 needs it (see shared/docs/toolchain.md).
+# C is enabled because FindHDF5 needs it (its checks compile C).
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -8,7 +8,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-bench-out}; steps=${2:-100}
 mkdir -p "$out"
 fracsph bench tank --threads 1,2 --steps "$steps" --json "$out/fracsph_tank.json"
-NS=$steps bash "$here/../shared/bench/run_lammps.sh" | tee "$out/lammps_tank.json"
+NS=$steps bash "$here/bench/run_lammps.sh" | tee "$out/lammps_tank.json"
 python3 - "$out/fracsph_tank.json" "$out/lammps_tank.json" <<'PY'
 import json, sys
 f = json.load(open(sys.argv[1])); l = json.loads(open(sys.argv[2]).read().strip().splitlines()[-1])

@@ -1,4 +1,4 @@
-"""The tank benchmark: the scene of shared/bench/lammps/tank_rest.lmp.
+"""The tank benchmark: the scene of bench/lammps/tank_rest.lmp.
 
 N x N x N fluid (default 40^3 = 64000) at rest on a 3-layer wall, periodic in x and y, free
 surface on top, density summation + Tait + Morris, h = 3.42 dx (about 166 neighbours), dx = 5 mm,

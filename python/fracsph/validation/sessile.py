@@ -19,8 +19,8 @@ symmetry, and the cost falls fourfold (the 2 mL drop at 0.25 mm: 31 701 fluid pa
 of 126 837). symmetry="none" runs whole drops; both start from the same particles (the lattice
 is half a spacing off the axis).
 
-The reference is sessile_drop_heights.csv (a copy, shipped with the package, of the project's
-../shared/reference table: axisymmetric Young-Laplace, rho 930 kg/m^3, sigma 0.07 N/m), interpolated linearly in theta to the angle the calibration measured.
+The reference is sessile_drop_heights.csv (shipped with the package: the project's axisymmetric
+Young-Laplace reference heights at rho 930 kg/m^3, sigma 0.07 N/m), interpolated linearly in theta to the angle the calibration measured.
 error_rel = |H - H_ref| / H_ref; the bar is 5 % for every drop at the finer resolution. The plot is
 Fig. 2: height against volume with the puddle limit 2 lambda_c sin(theta / 2),
 lambda_c = sqrt(sigma / (rho g)).
