@@ -93,12 +93,15 @@ void Inlets::setup() {
       const P3 c = cross(in.edge1, in.edge2);
       area = std::sqrt(dot(c, c));
       if (!(area > 0.0)) area = std::sqrt(dot(in.edge1, in.edge1)) * dx;   // a line source, one spacing wide
-      // The corners (and the centre) must lie in the domain; fluid drawn there is checked again.
-      for (double u : {-0.5, 0.5})
-        for (double v : {-0.5, 0.5}) sites_[k].push_back(add(add(in.center, in.edge1, u), in.edge2, v));
     }
     speed_[k] = in.speed ? *in.speed : in.flow_rate / area;
-    for (const P3& p : sites_[k]) {
+    // A tube's sites, or an area source's corners (its draws lie between them), must lie in the
+    // domain and outside every wall.
+    std::vector<P3> checked = sites_[k];
+    if (in.kind == InletParams::Kind::area)
+      for (double u : {-0.5, 0.5})
+        for (double v : {-0.5, 0.5}) checked.push_back(add(add(in.center, in.edge1, u), in.edge2, v));
+    for (const P3& p : checked) {
       for (int c = 0; c < 3; ++c) {
         const bool on_plane = (d.symmetry_lower[c] && p[c] < d.lower[c] + 1e-2 * dx) ||
                               (d.symmetry_upper[c] && p[c] > d.upper[c] - 1e-2 * dx);
@@ -126,7 +129,6 @@ void Inlets::setup() {
         throw CaseError(name_of(k) + ".center", text(in.center), "emission sites outside every wall", o.str());
       }
     }
-    if (in.kind == InletParams::Kind::area) sites_[k].clear();   // positions are drawn, not fixed
   }
 }
 
@@ -255,10 +257,10 @@ bool Inlets::emit(double t_new) {
     if (taken.empty()) continue;
     const P3 v{speed_[k] * in.direction[0], speed_[k] * in.direction[1], speed_[k] * in.direction[2]};
     ParticleStore& f = s_.fluid;
+    f.clear_ghosts();   // owned particles are appended; the lists are rebuilt after the emission
     for (const P3& p : taken) {
       const std::uint64_t id = s_.next_id++;
       if (decomposition_.partition().locate(p) != s_.rank()) continue;
-      f.clear_ghosts();
       f.add(p, v, m, rho0, id, Kind::fluid);
       f.vex.back() = v[0], f.vey.back() = v[1], f.vez.back() = v[2];
       f.ax.back() = f.ay.back() = f.az.back() = 0.0;

@@ -17,8 +17,10 @@ double MassLedger::fluid_mass() const {
   return s_.comm->sum(m);
 }
 
-double MassLedger::balance_error() const {
-  return initial_mass_ + inlets_.injected_mass() - fluid_mass() - outflow_.totals().total_mass();
+double MassLedger::balance_error() const { return error_given(fluid_mass()); }
+
+double MassLedger::error_given(double in_scene) const {
+  return initial_mass_ + inlets_.injected_mass() - in_scene - outflow_.totals().total_mass();
 }
 
 void MassLedger::start() {
@@ -42,7 +44,7 @@ void MassLedger::sample() {
   const double resolution_ml = s_.run_case.output.scale_resolution_ml;
   const double out_ml = out / s_.physics().rho0 * 1e6;
   const double read_ml = resolution_ml > 0.0 ? std::floor(out_ml / resolution_ml + 1e-9) * resolution_ml : out_ml;
-  rows_.push_back({s_.time, out, read_ml, injected, in_scene, initial_mass_ + injected - in_scene - out});
+  rows_.push_back({s_.time, out, read_ml, injected, in_scene, error_given(in_scene)});
   write_csv();
 }
 
@@ -83,8 +85,7 @@ void MassLedger::restore(const std::vector<double>& v) {
 std::vector<std::pair<std::string, double>> MassLedger::frame_attributes() const {
   if (!tracked()) return {};
   const double scene = fluid_mass();
-  return {{"fluid_mass_kg", scene},
-          {"mass_balance_error_kg", initial_mass_ + inlets_.injected_mass() - scene - outflow_.totals().total_mass()}};
+  return {{"fluid_mass_kg", scene}, {"mass_balance_error_kg", error_given(scene)}};
 }
 
 }  // namespace fracsph

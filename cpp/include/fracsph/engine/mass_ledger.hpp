@@ -48,6 +48,8 @@ public:
 
 private:
   bool tracked() const;
+  /// The balance's error for a fluid mass in the scene already summed (one reduction, not two).
+  double error_given(double in_scene) const;
   void sample();
   void write_csv() const;
 
