@@ -278,7 +278,12 @@ PYBIND11_MODULE(_fracsph, m) {
                              "particles relative to the kernel mean of their neighbours', over sqrt(sigma_pair / (rho0 dx))")
       .def_property_readonly("collapsed_fraction", &Engine::collapsed_fraction,
                              "fraction of the fluid with a neighbour closer than neighbors.collapse_distance_over_dx "
-                             "at the last check, every 10 steps (pairing watch)")
+                             "at the last check, every neighbors.watch_every_steps steps (pairing watch)")
+      .def_property_readonly("mach", &Engine::mach,
+                             "max |v| / c0 over the fluid at the last check of the Mach watch (every "
+                             "neighbors.watch_every_steps steps)")
+      .def_property_readonly("max_mach", &Engine::max_mach,
+                             "the largest Mach number the watch has seen since this engine started")
       .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
       .def("set_fluid_velocity", [](Engine& e, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
         if (v.ndim() != 2 || v.shape(1) != 3) throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");

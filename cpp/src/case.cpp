@@ -362,6 +362,12 @@ Case parse_case(const Json& document) {
   c.neighbors.agitation_limit = n["agitation_limit"];
   c.neighbors.agitation_persist_steps = n["agitation_persist_steps"].get<std::int64_t>();
   c.neighbors.agitation_stop = n["agitation_action"].get<std::string>() == "stop";
+  c.neighbors.mach_warn = n["mach_warn"];
+  c.neighbors.mach_limit = n["mach_limit"];
+  c.neighbors.mach_persist_steps = n["mach_persist_steps"].get<std::int64_t>();
+  if (c.neighbors.mach_warn > 0.0 && c.neighbors.mach_limit > 0.0 && c.neighbors.mach_warn > c.neighbors.mach_limit)
+    fail("neighbors.mach_warn", n["mach_warn"], "<= neighbors.mach_limit = " + n["mach_limit"].dump(),
+         "the Mach warning must come before the Mach guard");
 
   const Json& o = full["output"];
   c.output.directory = o["directory"];

@@ -59,7 +59,7 @@ const std::vector<SectionSpec>& schema() {
            {"skin_over_h", KeyType::number, false, 0.2, 0, 1, true, false, "1", "Verlet skin / h"},
            {"sort_every", KeyType::integer, false, 1, 0, 1e9, false, false, "1", "re-sort by cell every N list rebuilds (0: never)"},
            {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1", "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
-           {"watch_every_steps", KeyType::integer, false, 10, 1, 1e9, false, false, "1", "the pairing and agitation watches look at the fluid every this many steps"},
+           {"watch_every_steps", KeyType::integer, false, 10, 1, 1e9, false, false, "1", "the pairing, agitation and Mach watches look at the fluid every this many steps"},
            {"collapse_distance_over_dx", KeyType::number, false, 0.25, 0, 1, false, true, "1", "pairing watch: a fluid particle whose nearest neighbour is closer than this many dx counts as collapsed (0: off)"},
            {"collapse_fraction", KeyType::number, false, 0.01, 0, 1, true, false, "1", "pairing watch: warn once when more than this fraction of the fluid has collapsed (checked every watch_every_steps steps)"},
            {"collapse_persist_steps", KeyType::integer, false, 200, 1, 1e9, false, false, "1", "pairing watch: act only when the fraction stayed above collapse_fraction for this many steps (checked every watch_every_steps steps; a lattice start's transient close passes last tens of steps)"},
@@ -67,6 +67,9 @@ const std::vector<SectionSpec>& schema() {
            {"agitation_limit", KeyType::number, false, 0.25, 0, inf, false, true, "1", "agitation watch (scenes with cohesion): act when the RMS velocity of particles relative to their neighbours' kernel mean exceeds this many particle-scale capillary speeds sqrt(sigma_pair/(rho0 dx)) (0: off)"},
            {"agitation_persist_steps", KeyType::integer, false, 1500, 1, 1e9, false, false, "1", "agitation watch: act only when it stayed above agitation_limit for this many steps (checked every watch_every_steps steps, on an exponential mean over ~20 checks; a drop thrown at a wall at 1 m/s stays above 0.25 for its first ~900 steps)"},
            {"agitation_action", KeyType::string, false, "warn", -inf, inf, true, true, "", "agitation watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=agitation guard, with a dump)", "warn,stop"},
+           {"mach_warn", KeyType::number, false, 0.3, 0, inf, false, true, "1", "Mach watch: warn once when the fastest fluid particle has moved faster than this fraction of c0 for mach_persist_steps steps (a weakly compressible fluid's density error grows as Ma^2: 0.3 is ~9 %; 0: off)"},
+           {"mach_limit", KeyType::number, false, 1.0, 0, inf, false, true, "1", "Mach guard: stop the run (a FRACSPH-ERROR kind=mach, with a dump) when the fastest fluid particle has moved faster than this fraction of c0 for mach_persist_steps steps (0: off)"},
+           {"mach_persist_steps", KeyType::integer, false, 50, 1, 1e9, false, false, "1", "Mach watch and guard: act only when the fastest fluid stayed over the limit for this many steps (checked every watch_every_steps steps; a single splash particle passes)"},
        }},
       {"output",
        {

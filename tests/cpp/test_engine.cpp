@@ -154,6 +154,43 @@ TEST_CASE("overlapping particles at t = 0 are refused", "[engine][case]") {
   REQUIRE_THROWS_AS(Engine(parse_case(test::basic_case(dx, 4 * dx, true)), p), CaseError);
 }
 
+TEST_CASE("the Mach watch measures max |v| / c0, warns, and its guard stops a run that outruns c0", "[engine][watch]") {
+  // A periodic block in uniform translation: the physics does not see the speed, the watch does.
+  const double dx = 1e-3;
+  const auto moving = [&](double speed) {
+    InitialParticles p = test::jittered_box(6, dx, 0.0, 0.0, 1);
+    for (std::size_t i = 0; i < p.size(); ++i) p.velocity[3 * i] = speed;
+    return p;
+  };
+  Json j = test::basic_case(dx, 6 * dx, true);   // c0 = 1 m/s
+  {
+    Engine slow(parse_case(j), moving(0.5));
+    REQUIRE(slow.mach() == 0.0);                   // no check yet
+    slow.run_steps(100);
+    REQUIRE(slow.mach() == Approx(0.5).epsilon(1e-9));
+    REQUIRE(slow.max_mach() == Approx(0.5).epsilon(1e-9));
+  }
+  Engine fast(parse_case(j), moving(1.5));
+  try {
+    fast.run_steps(1000);
+    FAIL("expected SimulationError");
+  } catch (const SimulationError& err) {
+    REQUIRE(err.report().kind == "mach");
+    REQUIRE(err.report().value == Approx(1.5).epsilon(1e-9));
+    // It acts once Ma has been over the limit for mach_persist_steps (50), checked every 10 steps.
+    REQUIRE(err.report().step == 60);
+    REQUIRE(std::string(err.what()).find("raise physics.c0") != std::string::npos);
+  }
+  j["neighbors"]["mach_limit"] = 0.0;              // the guard off: the run goes on
+  Engine unguarded(parse_case(j), moving(1.5));
+  unguarded.run_steps(200);
+  REQUIRE(unguarded.max_mach() == Approx(1.5).epsilon(1e-9));
+  Json bad = test::basic_case(dx, 6 * dx, true);
+  bad["neighbors"]["mach_warn"] = 0.8;
+  bad["neighbors"]["mach_limit"] = 0.5;
+  REQUIRE_THROWS_AS(parse_case(bad), CaseError);
+}
+
 TEST_CASE("the watches look at the fluid every neighbors.watch_every_steps steps", "[engine][watch]") {
   // The agitation watch's mean is 0 until its first check and > 0 after it (a jittered, stirred
   // cohesive block always has velocity relative to its neighbours).

@@ -354,6 +354,9 @@ TEST_CASE("inlets let in the same particles, with the same ids, on many ranks as
             {"rate_noise_time", 0.005}, {"position_jitter_over_dx", 0.2}},
        Json{{"kind", "area"}, {"center", {4 * dx, 4 * dx, 20 * dx}}, {"direction", {0.0, 0.0, -1.0}},
             {"edge1", {6 * dx, 0.0, 0.0}}, {"edge2", {0.0, 6 * dx, 0.0}}, {"flow_rate", 6e-8}, {"seed", 9}}});
+  // Particles emitted onto the cohesive block splash off it faster than c0 = 1.5 m/s (Mach 1.18
+  // at step 190, measured): a test of ids, not of the weakly compressible regime.
+  j["neighbors"]["mach_limit"] = 0.0;
   const InitialParticles init = test::scene_particles(dx, n, 0.0);
   Engine par(parse_case(j), init, comm);
   Engine ser(parse_case(j), init);

@@ -152,6 +152,10 @@ def test_output_round_trip(make_channel, tmp_path):
             assert name in f["particles"]
         order = np.argsort(f["particles/id"][:])
         assert np.array_equal(f["particles/density"][:][order], sim.fluid.density[np.argsort(sim.fluid.id)])
+        # The Mach number of the frame (max |v| / c0) and the largest the watch has seen.
+        speed = np.linalg.norm(sim.fluid.velocity, axis=1).max()
+        assert f.attrs["mach"] == pytest.approx(speed / case["physics"]["c0"], rel=1e-12)
+        assert f.attrs["max_mach"] >= f.attrs["mach"]
     with h5py.File(out / "walls.h5", "r") as f:
         assert len(f["particles/id"]) == sim.engine.n_walls
         assert np.all(f["particles/kind"][:] == 1)

@@ -296,7 +296,40 @@ def test_the_pairing_watch_only_warns_by_default(capfd):
     sim.engine.set_quiet(False)
     sim.run(steps=300)                            # no exception: the default action is a warning
     assert sim.engine.collapsed_fraction > 0.01
-    assert "warning" in capfd.readouterr().err
+    err = capfd.readouterr().err
+    # It says what it knows: where the paired fluid is, that the scene has a pair force, the EOS.
+    assert "warning" in err and "in the bulk" in err and "has a pair force (literal_core" in err
+    assert "c0 = 20 m/s" in err and "lower physics.c0 or s_ff" in err
+
+
+def _column(pressure_floor):
+    """A quasi-2-D water column (10 x 20 spacings, 4 deep and periodic) collapsing on a floor
+    against a wall, with no pair force: the tensile instability's scene."""
+    from fracsph import Domain, Physics, Simulation
+
+    dx = 1e-3
+    physics = Physics(dx=dx, rho0=1000.0, c0=3.0, mu=1e-3, h_over_dx=2.4, body_force=(0.0, 0.0, -9.81),
+                      pressure_floor=pressure_floor)
+    sim = Simulation(physics=physics, domain=Domain(lower=(-3 * dx, 0, -3 * dx), upper=(0.04, 4 * dx, 0.03),
+                                                    periodic=(False, True, False)))
+    sim.add_wall_plate(axis=2, at=0.0, facing=1, lower=(-3 * dx, 0, -3 * dx), upper=(0.04, 4 * dx, 0))
+    sim.add_wall_plate(axis=0, at=0.0, facing=1, lower=(-3 * dx, 0, 0), upper=(0, 4 * dx, 0.03))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(10 * dx, 4 * dx, 20 * dx))
+    sim.engine.set_quiet(False)
+    return sim
+
+
+def test_the_pairing_warning_of_a_scene_without_pair_force_names_the_pressure_floor(capfd):
+    # Measured: the watch warned at step 280 (9 % paired), 19 % by step 400; with the EOS
+    # clamped at 0 Pa, none.
+    sim = _column(None)
+    sim.run(steps=400)
+    err = capfd.readouterr().err
+    assert "has no pair force" in err and "no pressure floor" in err and "physics.pressure_floor = 0" in err
+    assert "pair force (" not in err
+    clamped = _column(0.0)
+    clamped.run(steps=400)
+    assert clamped.engine.collapsed_fraction < sim.engine.collapsed_fraction
 
 
 def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(tmp_path):

@@ -8,13 +8,16 @@
 namespace fracsph {
 
 OutputSchedule::OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets,
-                               const MassLedger& ledger, const Decomposition& decomposition, const Guards& guards)
-    : s_(s), outflow_(outflow), inlets_(inlets), ledger_(ledger), decomposition_(decomposition), guards_(guards) {}
+                               const MassLedger& ledger, const Decomposition& decomposition, const Guards& guards,
+                               const Watches& watches)
+    : s_(s), outflow_(outflow), inlets_(inlets), ledger_(ledger), decomposition_(decomposition), guards_(guards),
+      watches_(watches) {}
 
 std::vector<std::pair<std::string, double>> OutputSchedule::frame_attributes() const {
   auto a = outflow_.frame_attributes();
   for (auto& kv : inlets_.frame_attributes()) a.push_back(std::move(kv));
   for (auto& kv : ledger_.frame_attributes()) a.push_back(std::move(kv));
+  for (auto& kv : watches_.frame_attributes()) a.push_back(std::move(kv));
   return a;
 }
 
@@ -116,6 +119,7 @@ void OutputSchedule::progress(bool force) {
   if (!inlets_.empty())
     std::fprintf(stderr, "  injected %.4g kg (backlog %.3g particles)", inlets_.injected_mass(),
                  inlets_.backlog_mass() / inlets_.particle_mass());
+  if (watches_.mach() > 0.0) std::fprintf(stderr, "  Ma %.2f", watches_.mach());
   if (s_.comm->size() > 1)
     std::fprintf(stderr, "  ranks %d, imbalance %.3f", s_.comm->size(), decomposition_.imbalance());
   if (eta >= 0) std::fprintf(stderr, "  ETA %.0f s to %s", eta, eta_end.c_str());

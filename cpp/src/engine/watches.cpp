@@ -1,5 +1,6 @@
 #include "fracsph/engine/watches.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -11,6 +12,7 @@ void Watches::after_step() {
   if (s_.step % s_.run_case.neighbors.watch_every_steps != 0) return;
   check_collapse();
   check_agitation();
+  check_mach();
 }
 
 void Watches::check_collapse() {
@@ -37,23 +39,133 @@ void Watches::check_collapse() {
   collapsed_fraction_ =
       s_.n_fluid_total > 0 ? static_cast<double>(total) / static_cast<double>(s_.n_fluid_total) : 0.0;
   const auto& nb = s_.run_case.neighbors;
+  const bool over = collapsed_fraction_ > nb.collapse_fraction;
+  // The description is collective, so it is made on every rank when the watch is about to act.
+  const std::string where = collapse_watch_.will_act(s_.step, over, nb.collapse_persist_steps, nb.collapse_stop)
+                                ? where_collapsed(close)
+                                : std::string();
+  const std::string what = fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid (" + where + ")";
+  const std::string close_text = " a neighbour closer than " + fmt("%.3g", nb.collapse_distance_over_dx) + " dx";
   act_on_watch(
-      collapse_watch_, collapsed_fraction_ > nb.collapse_fraction, nb.collapse_persist_steps, nb.collapse_stop, first,
+      collapse_watch_, over, nb.collapse_persist_steps, nb.collapse_stop, first,
       [&](std::int64_t held) {
         return GuardReport{"collapse", s_.rank(), s_.step, s_.time, fluid.id[first], "collapsed_fraction",
                            collapsed_fraction_,
-                           fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid has a neighbour closer than " +
-                               fmt("%.3g", nb.collapse_distance_over_dx) + " dx (limit " +
-                               fmt("%.3g", 100.0 * nb.collapse_fraction) + " %) and has for " + std::to_string(held) +
-                               " steps: the particle arrangement collapsed (pairing: the pair force against a stiff "
-                               "EOS; lower c0 or the pair-force strength)"};
+                           what + " has" + close_text + " (limit " + fmt("%.3g", 100.0 * nb.collapse_fraction) +
+                               " %) and has for " + std::to_string(held) +
+                               " steps: the particle arrangement collapsed. " + pairing_cause()};
       },
       [&](std::int64_t held) {
-        return fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid has had a neighbour closer than " +
-               fmt("%.3g", nb.collapse_distance_over_dx) + " dx for " + std::to_string(held) +
-               " steps (pairing? a pair force against a stiff EOS collapses the arrangement: lower c0 or the "
-               "pair-force strength; fracsph validate stability)";
+        return what + " has had" + close_text + " for " + std::to_string(held) + " steps: pairing? " + pairing_cause();
       });
+}
+
+std::string Watches::where_collapsed(const std::vector<char>& close) const {
+  const ParticleStore& fluid = s_.fluid;
+  const WendlandC2& kernel = s_.kernel;
+  const std::size_t nf = fluid.n_owned();
+  // Kernel number density of fluid and walls about each owned particle, self included; a wall
+  // neighbour marks the particle as next to a wall.
+  std::vector<double> n(nf, kernel.w_at_zero());
+  std::vector<char> by_wall(nf, 0);
+  for_each_listed_pair(lists_.ff, fluid, fluid, kernel.h, [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
+    const double w = kernel.w(std::sqrt(r2));
+    n[i] += w;
+    if (j < nf) n[j] += w;
+  });
+  for_each_listed_pair(lists_.fw, fluid, s_.active, kernel.h, [&](std::size_t i, std::uint32_t, double, double, double, double r2) {
+    n[i] += kernel.w(std::sqrt(r2));
+    by_wall[i] = 1;
+  });
+  double counts[3] = {0.0, 0.0, 0.0};   // next to a wall, at a free surface, in the bulk
+  for (std::size_t i = 0; i < nf; ++i) {
+    if (!close[i]) continue;
+    counts[by_wall[i] ? 0 : n[i] < 0.75 * s_.lattice_n0 ? 1 : 2] += 1.0;
+  }
+  for (double& c : counts) c = s_.comm->sum(c);
+  const double total = std::max(1.0, counts[0] + counts[1] + counts[2]);
+  return fmt("%.0f", counts[0] + counts[1] + counts[2]) + " particles: " + fmt("%.0f", 100.0 * counts[0] / total) +
+         " % next to a wall, " + fmt("%.0f", 100.0 * counts[1] / total) + " % at a free surface, " +
+         fmt("%.0f", 100.0 * counts[2] / total) + " % in the bulk";
+}
+
+std::string Watches::pairing_cause() const {
+  const PhysicsParams& ph = s_.physics();
+  const std::string eos = "Tait EOS with c0 = " + fmt("%.3g", ph.c0) + " m/s, gamma = " + fmt("%.3g", ph.gamma) +
+                          (ph.pressure_floor ? ", pressure floor " + fmt("%.3g", *ph.pressure_floor) + " Pa"
+                                             : std::string(", no pressure floor"));
+  if (ph.has_pair_force())
+    return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) + " N, s_sf = " +
+           fmt("%.3g", ph.s_sf) + " N) and a " + eos +
+           ": a pair force against a stiff EOS pairs the arrangement; lower physics.c0 or s_ff, or lengthen the "
+           "kernel (physics.h_over_dx); fracsph validate stability and pair-force-map map the boundary.";
+  if (!ph.pressure_floor)
+    return "The scene has no pair force and a " + eos +
+           ": negative EOS pressure pulls particles together (the tensile instability, Swegle et al. 1995: "
+           "at a kernel-deficient free surface and wherever the flow expands); physics.pressure_floor = 0 clamps it (a water-column collapse paired "
+           "2 % with it, 17-21 % without).";
+  return "The scene has no pair force and a " + eos +
+         ": close passes of a weakly compressible fluid stirred hard; raise physics.c0 (now Ma = " + fmt("%.2f", mach_) +
+         ") or refine dx.";
+}
+
+double Watches::fastest(std::size_t& index) const {
+  const ParticleStore& fluid = s_.fluid;
+  double best = -1.0;
+  index = Guards::kNoParticle;
+  for (std::size_t i = 0; i < fluid.n_owned(); ++i) {
+    const double v2 = fluid.vx[i] * fluid.vx[i] + fluid.vy[i] * fluid.vy[i] + fluid.vz[i] * fluid.vz[i];
+    if (v2 > best) best = v2, index = i;
+  }
+  return std::max(best, 0.0);
+}
+
+void Watches::check_mach() {
+  // The weakly compressible model's density error is ~Ma^2 (Monaghan 1994), so a run whose
+  // fastest fluid outruns the c0 the case chose no longer solves what the case promises; the
+  // start-up estimate (Engine::warn_if_compressible) cannot see a drop that accelerates later.
+  const auto& nb = s_.run_case.neighbors;
+  const double c0 = s_.physics().c0;
+  if (!(c0 > 0.0) || (!(nb.mach_warn > 0.0) && !(nb.mach_limit > 0.0))) return;
+  std::size_t index = Guards::kNoParticle;
+  const double local = fastest(index);
+  const double global = s_.comm->max(local);
+  mach_ = std::sqrt(global) / c0;
+  max_mach_ = std::max(max_mach_, mach_);
+  // Only the rank(s) holding the fastest particle name it.
+  if (index != Guards::kNoParticle && local < global) index = Guards::kNoParticle;
+  const ParticleStore& fluid = s_.fluid;
+  const auto where = [&]() {
+    return fmt("(%.4g, ", fluid.x[index]) + fmt("%.4g, ", fluid.y[index]) + fmt("%.4g) m", fluid.z[index]);
+  };
+  const std::string knob = "raise physics.c0 (|d rho|/rho ~ Ma^2), or expect the run to leave the weakly compressible "
+                           "regime";
+  if (nb.mach_limit > 0.0)
+    act_on_watch(
+        mach_limit_watch_, mach_ > nb.mach_limit, nb.mach_persist_steps, true, index,
+        [&](std::int64_t held) {
+          return GuardReport{"mach", s_.rank(), s_.step, s_.time, fluid.id[index], "mach", mach_,
+                             "the fastest fluid particle moves at " + fmt("%.3g", std::sqrt(global)) + " m/s at " +
+                                 where() + ", Mach " + fmt("%.3g", mach_) + " against c0 = " + fmt("%.3g", c0) +
+                                 " m/s (neighbors.mach_limit " + fmt("%.3g", nb.mach_limit) + "), and has for " +
+                                 std::to_string(held) + " steps: " + knob};
+        },
+        nullptr);
+  if (nb.mach_warn > 0.0)
+    act_on_watch(mach_warn_watch_, mach_ > nb.mach_warn, nb.mach_persist_steps, false, index, nullptr,
+                 [&](std::int64_t held) {
+                   return "the fastest fluid has moved faster than Mach " + fmt("%.3g", nb.mach_warn) + " for " +
+                          std::to_string(held) + " steps (now " + fmt("%.3g", std::sqrt(global)) + " m/s, Mach " +
+                          fmt("%.3g", mach_) + " against c0 = " + fmt("%.3g", c0) +
+                          " m/s; neighbors.mach_warn): " + knob;
+                 });
+}
+
+std::vector<std::pair<std::string, double>> Watches::frame_attributes() const {
+  std::size_t index = 0;
+  const double c0 = s_.physics().c0;
+  const double now = c0 > 0.0 ? std::sqrt(s_.comm->max(fastest(index))) / c0 : 0.0;
+  return {{"mach", now}, {"max_mach", std::max(max_mach_, now)}};
 }
 
 void Watches::act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool stop, std::size_t index,
@@ -73,7 +185,7 @@ void Watches::act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool s
   }
   if (!w.warned) {
     w.warned = true;
-    if (s_.speaks())
+    if (s_.speaks() && warning)
       std::fprintf(stderr, "fracsph: warning at step %lld: %s\n", static_cast<long long>(s_.step), warning(held).c_str());
   }
 }

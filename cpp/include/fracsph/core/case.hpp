@@ -110,7 +110,7 @@ struct NeighborParams {
   /// Domain decomposition (MPI): at a list rebuild, the RCB cuts are recomputed when the work of
   /// the busiest rank exceeds this many times the mean (fluid plus walls within reach of fluid).
   double rebalance_threshold = 1.10;
-  /// The pairing and agitation watches look at the fluid every this many steps.
+  /// The pairing, agitation and Mach watches look at the fluid every this many steps.
   std::int64_t watch_every_steps = 10;
   /// The pairing watch (every watch_every_steps steps): when more than `collapse_fraction` of the fluid has its
   /// nearest neighbour closer than `collapse_distance_over_dx` dx, a warning is printed once (the
@@ -139,6 +139,14 @@ struct NeighborParams {
   double agitation_limit = 0.25;
   std::int64_t agitation_persist_steps = 1500;
   bool agitation_stop = false;
+  /// The Mach watch (every watch_every_steps steps): Ma = max |v| / c0 over the fluid. The
+  /// weakly compressible model holds |d rho| / rho ~ Ma^2 (Monaghan 1994): Ma = 0.3 is ~9 %,
+  /// three times the paper's 3 % (Kordilla et al. 2016, Sec. 2). When Ma stays above
+  /// `mach_warn` for `mach_persist_steps` steps a warning is printed once; above `mach_limit`
+  /// the run stops (a guard: kind "mach"). 0 turns either off.
+  double mach_warn = 0.3;
+  double mach_limit = 1.0;
+  std::int64_t mach_persist_steps = 50;
 };
 
 struct OutputParams {

@@ -10,7 +10,7 @@
 //   Inlets            tube and area sources of fluid               (engine/inlets)
 //   MassLedger        mass balance and the digital scale           (engine/mass_ledger)
 //   VelocityVerlet, TimeStepControl                                (engine/integrator)
-//   Watches (pairing, agitation), Guards (collective stops)        (engine/watches, guards)
+//   Watches (pairing, agitation, Mach), Guards (collective stops)  (engine/watches, guards)
 //   OutputSchedule    frames and the progress line                 (engine/output_schedule)
 // Engine::step (src/engine/engine.cpp) states the pass order once, as physics.md s5 does.
 // Walls are frozen: their wall-wall density is computed once, and only walls within reach of
@@ -232,6 +232,10 @@ public:
   /// neighbours', over the particle-scale capillary speed sqrt(sigma_pair / (rho0 dx)). 0 before
   /// the first check and without cohesion.
   double agitation() const { return watches_.agitation(); }
+  /// max |v| / c0 over the fluid at the latest watch check (every neighbors.watch_every_steps
+  /// steps), and the largest since this engine started.
+  double mach() const { return watches_.mach(); }
+  double max_mach() const { return watches_.max_mach(); }
   /// Every rank's owned fluid, sorted by id, on rank 0 (an empty store elsewhere). Collective.
   ParticleStore gather_fluid() const;
 
@@ -274,7 +278,7 @@ private:
   TimeStepControl dt_control_{s_};
   Watches watches_{s_, lists_, guards_};
   MassLedger ledger_{s_, outflow_faces_, inlets_};
-  OutputSchedule output_{s_, outflow_faces_, inlets_, ledger_, decomposition_, guards_};
+  OutputSchedule output_{s_, outflow_faces_, inlets_, ledger_, decomposition_, guards_, watches_};
 
   // Run control: the front end's stop request and what it said.
   std::function<bool()> stop_request_;

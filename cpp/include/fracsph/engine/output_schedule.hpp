@@ -12,6 +12,7 @@
 #include "fracsph/engine/inlets.hpp"
 #include "fracsph/engine/mass_ledger.hpp"
 #include "fracsph/engine/state.hpp"
+#include "fracsph/engine/watches.hpp"
 
 namespace fracsph {
 
@@ -20,7 +21,7 @@ class FrameWriter;
 class OutputSchedule {
 public:
   OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets, const MassLedger& ledger,
-                 const Decomposition& decomposition, const Guards& guards);
+                 const Decomposition& decomposition, const Guards& guards, const Watches& watches);
   ~OutputSchedule();
 
   /// Creates the frame writer on rank 0 when the case has an output folder (a folder that
@@ -35,7 +36,8 @@ public:
   /// The frames written so far, as JSON (for a checkpoint).
   std::string frames_json() const;
 
-  /// A frame's attributes beyond time, step and dt: outflow and inlet totals, the mass balance.
+  /// A frame's attributes beyond time, step and dt: outflow and inlet totals, the mass balance,
+  /// the Mach number.
   /// Collective.
   std::vector<std::pair<std::string, double>> frame_attributes() const;
   /// Writes the walls' file (once per run; rank 0).
@@ -62,6 +64,7 @@ private:
   const MassLedger& ledger_;
   const Decomposition& decomposition_;
   const Guards& guards_;
+  const Watches& watches_;
   bool has_output_ = false;                 ///< output.directory set (frames are gathered then)
   std::unique_ptr<FrameWriter> writer_;     ///< rank 0 only
   double next_output_time_ = 0;

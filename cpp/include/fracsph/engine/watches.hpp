@@ -4,9 +4,13 @@
 //   pairing    the fraction of the fluid with a neighbour closer than collapse_distance_over_dx
 //   agitation  u'/u_c, the RMS velocity of fluid relative to the kernel mean of its neighbours
 //              over the capillary speed of one spacing (scenes with cohesion)
+//   Mach       max |v| / c0 over the fluid: a warning above neighbors.mach_warn, a guard above
+//              neighbors.mach_limit
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "fracsph/engine/guards.hpp"
 #include "fracsph/engine/interaction_lists.hpp"
@@ -26,10 +30,18 @@ public:
   void check_collapse();
   /// The agitation watch now (scenes with cohesion). Collective.
   void check_agitation();
+  /// The Mach watch and guard now. Collective.
+  void check_mach();
 
   double collapsed_fraction() const { return collapsed_fraction_; }
   /// The exponential mean of u'/u_c; 0 before the first check.
   double agitation() const { return agitation_ > 0.0 ? agitation_ : 0.0; }
+  /// max |v| / c0 over the fluid at the latest check, and the largest since this engine started
+  /// (a restart starts afresh); 0 before the first check.
+  double mach() const { return mach_; }
+  double max_mach() const { return max_mach_; }
+  /// Frame attributes: mach (now, computed for the frame) and max_mach. Collective.
+  std::vector<std::pair<std::string, double>> frame_attributes() const;
 
 private:
   /// A watch that acts when its quantity stays over a limit: since which step it has been over
@@ -37,7 +49,22 @@ private:
   struct Watch {
     std::int64_t since_step = -1;
     bool warned = false;
+    /// Whether act_on_watch will stop or warn at `step` given this verdict (so that a collective
+    /// description of the state is made on every rank beforehand).
+    bool will_act(std::int64_t step, bool over_now, std::int64_t persist, bool stop) const {
+      if (!over_now) return false;
+      const std::int64_t since = since_step < 0 ? step : since_step;
+      return step - since >= persist && (stop || !warned);
+    }
   };
+  /// Where the collapsed fluid is: percentages next to a wall, at a free surface (its kernel
+  /// number density under 3/4 of a full lattice's) and in the bulk. Collective.
+  std::string where_collapsed(const std::vector<char>& close) const;
+  /// What the scene's model is (pair force or none, the EOS and its floor) and the knob that
+  /// answers pairing in it.
+  std::string pairing_cause() const;
+  /// The fastest owned fluid particle's squared speed and index (kNoParticle: no fluid).
+  double fastest(std::size_t& index) const;
   /// Records this check's verdict in `w`. Once it has been over for `persist` steps: with `stop`,
   /// stops the run with make_report(steps over), made on the ranks that name a fluid particle
   /// `index` (Guards::kNoParticle: none here); else prints warning(steps over) once. Collective.
@@ -53,6 +80,8 @@ private:
   double agitation_ = -1.0;               ///< exponential mean of u'/u_c over ~20 checks; < 0: no check yet
   double agitation_speed_scale_ = 0.0;    ///< u_c
   Watch agitation_watch_;
+  double mach_ = 0.0, max_mach_ = 0.0;
+  Watch mach_warn_watch_, mach_limit_watch_;
 };
 
 }  // namespace fracsph
