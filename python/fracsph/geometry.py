@@ -156,3 +156,32 @@ def tube_wall(mouth, direction, inner_diameter, length, dx, layers=3):
         depth.append(np.full(len(disc), (k + 0.5) * dx))
     center = back + 0.5 * dx * d
     return np.concatenate(pts), np.concatenate(normals), np.concatenate(depth), center
+
+
+def axis_lattice(n, spacing, quarter):
+    """Lattice coordinates across the drop's axis, half a spacing off it: +-(k + 1/2) spacing for
+    k = 0 .. n, or only the positive ones for a quarter drop (x, y > 0, mirror planes at 0). No
+    point lies on a plane (it would coincide with its own image), and the whole drop is the
+    quarter and its three mirror images, point for point, so a quarter drop and a whole one
+    start from the same particles."""
+    k = np.arange(0 if quarter else -n - 1, n + 1)
+    return (k + 0.5) * spacing
+
+
+def lattice_cap(volume, theta_deg, spacing, quarter=False):
+    """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
+    z = 0, axis along z; the lattice is centred on the axis, half a spacing off it (`quarter`:
+    only x, y > 0, see axis_lattice)."""
+    th = np.radians(theta_deg)
+    # V = (pi R^3 / 3)(2 + cos th)(1 - cos th)^2 for a cap of sphere radius R.
+    radius = (3 * volume / (np.pi * (2 + np.cos(th)) * (1 - np.cos(th)) ** 2)) ** (1 / 3)
+    centre_z = -radius * np.cos(th)
+    height = radius + centre_z
+    base = radius * np.sin(th) if theta_deg <= 90 else radius
+    n = int(np.ceil(base / spacing)) + 1
+    xs = axis_lattice(n, spacing, quarter)
+    zs = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
+    gx, gy, gz = np.meshgrid(xs, xs, zs, indexing="ij")
+    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    inside = (pts[:, 0] ** 2 + pts[:, 1] ** 2 + (pts[:, 2] - centre_z) ** 2 <= radius ** 2) & (pts[:, 2] > 0)
+    return pts[inside], height, base

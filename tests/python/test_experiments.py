@@ -14,9 +14,10 @@ def test_quick_fracture_intersection_writes_its_report_and_pictures(tmp_path):
     (run,) = rep["runs"]
     for key in ("flow_rate_ml_min", "dx", "seed", "ranks", "simulated_s", "wall_s", "particle_mass_kg",
                 "injected_mass_kg", "outflow_mass_kg", "fracture_mass_kg", "mass_balance_error_kg", "first_arrival_s",
-                "bypass_ratio", "mode", "trails", "outflow"):
+                "bypass_ratio", "mode", "trails", "outflow", "max_mach"):
         assert key in run, key
     assert run["seed"] == 3 and run["ranks"] == 1
+    assert 0 < run["max_mach"] < 1.0           # the Mach watch ran; the guard (1.0) did not stop it
     assert run["simulated_s"] == pytest.approx(0.3)
     assert run["injected_mass_kg"] > 0 and abs(run["mass_balance_error_kg"]) < run["particle_mass_kg"]
     assert run["mode"] in ("droplet", "mixed", "rivulet")

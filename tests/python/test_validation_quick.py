@@ -2,10 +2,12 @@
 import json
 import os
 
+import numpy as np
 import pytest
 
 import fracsph
 from fracsph import validation
+from fracsph import geometry
 
 
 def test_poiseuille_coarse(tmp_path):
@@ -132,7 +134,7 @@ def test_sessile_reference_and_initial_cap():
     with pytest.raises(fracsph.CaseError, match="outside the reference table"):
         sessile.reference_height(table, 0.1, 120.0)
     a = 2.5e-4
-    pts, height, base = sessile.cap_points(0.05e-6, 65.0, a)
+    pts, height, base = geometry.lattice_cap(0.05e-6, 65.0, a)
     assert len(pts) * a ** 3 == pytest.approx(0.05e-6, rel=0.05)   # the lattice fills the cap's volume
     assert pts[:, 2].min() > 0 and pts[:, 2].max() < height
     assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
@@ -213,7 +215,7 @@ def test_a_quarter_sessile_drop_starts_as_the_quarter_of_the_whole_drop():
 
     a = 2.5e-4
     for make in (lambda q: sessile.young_laplace_points(0.05e-6, 65.0, a, quarter=q),
-                 lambda q: sessile.cap_points(0.05e-6, 65.0, a, quarter=q)):
+                 lambda q: geometry.lattice_cap(0.05e-6, 65.0, a, quarter=q)):
         quarter, hq, bq = make(True)
         whole, hw, bw = make(False)
         assert (hq, bq) == (hw, bw)
@@ -243,7 +245,7 @@ def test_cap_angle_from_centroid_inverts_the_cap():
 
     a = 1e-4
     for th in (45.0, 65.0, 120.0):
-        pts, _, _ = sessile.cap_points(0.05e-6, th, a)
+        pts, _, _ = geometry.lattice_cap(0.05e-6, th, a)
         got = wetting.cap_angle_from_centroid(pts[:, 2].mean(), len(pts) * a ** 3)
         assert got == pytest.approx(th, abs=1.5)
 
@@ -716,3 +718,19 @@ def test_a_sessile_drop_tells_its_own_eta(tmp_path, monkeypatch, capsys):
     untold = sessile.run_drop(0.005, 5e-4, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME,
                               free_steps=200, work_dir=str(tmp_path / "untold"), symmetry="quarter")
     assert untold["steps"] == steps and untold["height_m"] == rep["runs"][0]["height_m"]
+
+
+def test_sliding_drop_quick_measures_a_drop_sliding_down_a_vertical_plate(tmp_path):
+    """0.05 mL on the vertical periodic plate at 0.5 mm for 0.15 s: the row's figures are there
+    and consistent (the drop moves down the slope, no faster than free sliding allows, and the
+    fastest particle is at least as fast as the mean)."""
+    rep = validation.run("sliding-drop", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["steps"] > 1000
+    h = r["history"]
+    assert np.all(np.diff(h["t"]) > 0) and len(h["t"]) == len(h["u"]) == len(h["length_mm"])
+    assert 0 < r["late_speed_m_s"] < 9.81 * 0.15 * 1.05          # at most free sliding
+    assert 0 < r["early_acceleration_over_g_sin_alpha"] < 1.05
+    assert r["max_mach"] >= max(h["u"]) / fracsph.calibrated("water-pmma", dx=5e-4)["c0"]
+    assert set(rep["figures"]) == {"vertical_runs", "vertical_in_lab_band", "terminal_runs", "speed_bond_correlation"}
+    assert json.load(open(tmp_path / "sliding-drop.json"))["case"] == "sliding-drop"

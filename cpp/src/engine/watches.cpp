@@ -126,7 +126,7 @@ void Watches::check_mach() {
   // start-up estimate (Engine::warn_if_compressible) cannot see a drop that accelerates later.
   const auto& nb = s_.run_case.neighbors;
   const double c0 = s_.physics().c0;
-  if (!(c0 > 0.0) || (!(nb.mach_warn > 0.0) && !(nb.mach_limit > 0.0))) return;
+  if (!(c0 > 0.0)) return;   // measured even with both actions off (mach(), max_mach(), frames)
   std::size_t index = Guards::kNoParticle;
   const double local = fastest(index);
   const double global = s_.comm->max(local);

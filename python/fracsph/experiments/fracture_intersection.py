@@ -70,7 +70,7 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
                backlog_kg=inlet["backlog_kg"], blocked_steps=inlet["blocked_steps"],
                outflow_mass_kg=sim.outflow["z-"]["mass_kg"], left_face_mass_kg=sim.outflow["x-"]["mass_kg"],
                fracture_outflow_mass_kg=sim.outflow["x+"]["mass_kg"], mass_balance_error_kg=sim.mass_balance_error,
-               active_walls=sim.engine.active_walls,
+               active_walls=sim.engine.active_walls, max_mach=sim.engine.max_mach,
                first_arrival_s=flowmodes.first_arrival(scale),
                outflow=[[float(t), float(m)] for t, m in zip(scale["time_s"], scale["outflow_kg"])])
     row["bypass_ratio"] = (row["outflow_mass_kg"] / row["injected_mass_kg"]) if row["injected_mass_kg"] > 0 else 0.0

@@ -4,7 +4,7 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, decomposition, drops, hydrostatic, laplace, pairforce_map, sessile, slab, wetting
+from . import channel, decomposition, drops, hydrostatic, laplace, pairforce_map, sessile, slab, sliding, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
@@ -17,6 +17,7 @@ CASES = {
     "stability": drops.stability,
     "contact-angle": wetting.contact_angle,
     "sessile": sessile.sessile,
+    "sliding-drop": sliding.sliding_drop,
     "decomposition": decomposition.decomposition,
 }
 #: Cases that take a list of rank counts (--ranks).

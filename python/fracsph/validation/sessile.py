@@ -37,7 +37,7 @@ import time
 import numpy as np
 
 from .. import Domain, Output, Physics, Simulation
-from .. import analysis
+from .. import analysis, geometry
 from ..materials import calibrated, entry as calibration_entry
 from ..errors import CaseError, SimulationError
 from . import report, wetting
@@ -92,35 +92,6 @@ def reference_height(table, volume_ml, theta_deg):
         return at(lo)
     w = (theta_deg - lo) / (hi - lo)
     return (1 - w) * at(lo) + w * at(hi)
-
-
-def _axis_lattice(n, spacing, quarter):
-    """Lattice coordinates across the drop's axis, half a spacing off it: +-(k + 1/2) spacing for
-    k = 0 .. n, or only the positive ones for a quarter drop (x, y > 0, mirror planes at 0). No
-    point lies on a plane (it would coincide with its own image), and the whole drop is the
-    quarter and its three mirror images, point for point, so a quarter drop and a whole one
-    start from the same particles."""
-    k = np.arange(0 if quarter else -n - 1, n + 1)
-    return (k + 0.5) * spacing
-
-
-def cap_points(volume, theta_deg, spacing, quarter=False):
-    """Lattice points filling the spherical cap of `volume` [m^3] and contact angle theta, base on
-    z = 0, axis along z; the lattice is centred on the axis, half a spacing off it (`quarter`:
-    only x, y > 0, see _axis_lattice)."""
-    th = np.radians(theta_deg)
-    # V = (pi R^3 / 3)(2 + cos th)(1 - cos th)^2 for a cap of sphere radius R.
-    radius = (3 * volume / (np.pi * (2 + np.cos(th)) * (1 - np.cos(th)) ** 2)) ** (1 / 3)
-    centre_z = -radius * np.cos(th)
-    height = radius + centre_z
-    base = radius * np.sin(th) if theta_deg <= 90 else radius
-    n = int(np.ceil(base / spacing)) + 1
-    xs = _axis_lattice(n, spacing, quarter)
-    zs = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
-    gx, gy, gz = np.meshgrid(xs, xs, zs, indexing="ij")
-    pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
-    inside = (pts[:, 0] ** 2 + pts[:, 1] ** 2 + (pts[:, 2] - centre_z) ** 2 <= radius ** 2) & (pts[:, 2] > 0)
-    return pts[inside], height, base
 
 
 def _bracketed_root(f, lo, hi, xtol, f_lo=None, f_hi=None):
@@ -245,10 +216,10 @@ def young_laplace_drop(volume, theta_deg, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G,
 def young_laplace_points(volume, theta_deg, spacing, rho=RHO_TABLE, sigma=SIGMA_TABLE, g=G, quarter=False):
     """Lattice points filling the Young-Laplace drop of `volume` [m^3] (base on z = 0, axis along
     z, lattice centred on the axis, half a spacing off it; `quarter`: only x, y > 0, see
-    _axis_lattice); returns (points, apex height, base radius)."""
+    geometry.axis_lattice); returns (points, apex height, base radius)."""
     height, base, (rs, zs) = young_laplace_drop(volume, theta_deg, rho, sigma, g)
     n = int(np.ceil(max(rs.max(), base) / spacing)) + 1
-    xs = _axis_lattice(n, spacing, quarter)
+    xs = geometry.axis_lattice(n, spacing, quarter)
     zl = (np.arange(0, int(np.ceil(height / spacing)) + 1) + 0.5) * spacing
     gx, gy, gz = np.meshgrid(xs, xs, zl, indexing="ij")
     pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
@@ -336,7 +307,7 @@ def run_drop(volume_ml, dx, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_
         if start_shape == "young-laplace":
             pts, h0, base0 = young_laplace_points(volume, start, a, g=G, quarter=quarter)
         else:
-            pts, h0, base0 = cap_points(volume, start, a, quarter=quarter)
+            pts, h0, base0 = geometry.lattice_cap(volume, start, a, quarter=quarter)
         h = float(kw.get("h_over_dx", 3.42)) * dx
         # A whole number of spacings: the plate's lattice, (k + 1/2) dx from the box's side, is
         # then symmetric about the axis, and the quarter drop's plate and its images are it.

@@ -1,0 +1,210 @@
+"""Sliding drops (the paper's droplet mode): does a drop on an inclined PMMA-like plate reach a
+terminal speed, and which?
+
+The scene: a plate of three wall layers under z = 0, periodic in x (down the slope) and y, so a
+drop can slide as far as it likes; gravity tilted by the inclination alpha from the horizontal,
+g = 9.81 (sin alpha, 0, -cos alpha) m/s^2. The drop starts at rest as the spherical cap of its
+volume at the calibration's contact angle (geometry.lattice_cap), with the stored calibration of
+its dx. Its speed is the mass-weighted mean velocity down the slope, sampled every SAMPLE_STEPS
+steps.
+
+Terminal speed: over the last third of the run, the least-squares slope of u(t) is under
+TERMINAL_ACCELERATION of g sin alpha; then U is the mean of u there. Otherwise the run reports
+the final speed and its acceleration as a fraction of g sin alpha (1: free sliding).
+
+The target. Water drops on PMMA do not run away: the dissipation in the contact line's viscous
+wedge (Cox-Voinov, with a logarithm of macroscopic over molecular lengths, ~ 14) and the contact
+angle hysteresis hold them to Ca = mu U / sigma ~ 1e-4 .. 1e-3 (Podgorski, Flesselles & Limat
+2001; Le Grand, Daerr & Limat 2005: Ca grows linearly with Bo sin alpha above a threshold,
+Bo = rho g V^(2/3) / sigma). The laboratory of the paper gives a bound in this project's own
+reference numbers: at 2 mL/min the first water reached the scale under 20 cm blocks after 8.0 s
+on average (Kordilla, Noffz & Tartakovsky 2016); after the 1.5 to 3 s a 0.05 to 0.1 mL drop
+takes to form at the tube and 0.5 s into the collector, the first drops slid 20 cm at
+LAB_SPEED_BAND = 2.5 to 5 cm/s on the dry vertical plate. The case passes when every vertical
+run of 0.05 mL or more reaches a terminal speed inside that band, and the terminal speeds of
+all runs that reach one grow linearly with Bo sin alpha (correlation >= 0.9).
+
+    fracsph validate sliding-drop --out DIR            # dx = 0.5 and 0.25 mm
+    fracsph validate sliding-drop --out DIR --quick    # one drop at 0.5 mm, 0.15 s (CI)
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import Domain, Neighbors, Physics, Simulation, geometry
+from ..materials import calibrated, entry as calibration_entry
+from ..errors import SimulationError
+from . import report
+
+CALIBRATION = "water-pmma"
+G = 9.81
+SIGMA = 0.072                 # N/m, water at 20 C (the Bond number's)
+RHO = 998.0                   # kg/m^3
+LAB_SPEED_BAND = (0.025, 0.05)        # m/s, from the paper's first arrival (module docstring)
+TERMINAL_ACCELERATION = 0.05          # of g sin alpha, over the last third of a run
+SAMPLE_STEPS = 100
+PLATE_LENGTH = 0.06           # m, the period down the slope
+PLATE_WIDTH = 0.016           # m, the period across
+HEADROOM = 0.012              # m above the plate
+#: (dx, volume mL, inclination deg, simulated time s) of the full study. At 0.25 mm the cost is
+#: ~16 times that of 0.5 mm, so it runs the vertical drops only.
+RUNS = ((5e-4, 0.02, 90.0, 0.6), (5e-4, 0.05, 90.0, 0.6), (5e-4, 0.1, 90.0, 0.6),
+        (5e-4, 0.05, 30.0, 0.6), (5e-4, 0.05, 60.0, 0.6),
+        (2.5e-4, 0.05, 90.0, 0.4), (2.5e-4, 0.1, 90.0, 0.4))
+QUICK_RUNS = ((5e-4, 0.05, 90.0, 0.15),)
+
+
+def bond_number(volume_ml):
+    """Bo = rho g V^(2/3) / sigma of water."""
+    return RHO * G * (volume_ml * 1e-6) ** (2.0 / 3.0) / SIGMA
+
+
+def build(dx, volume_ml, inclination_deg):
+    """The periodic inclined plate and the drop at rest; returns (Simulation, contact angle)."""
+    a = math.radians(inclination_deg)
+    kw = dict(calibrated(CALIBRATION, dx=dx))
+    theta = calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
+    kw["body_force"] = (G * math.sin(a), 0.0, -G * math.cos(a))
+    domain = Domain(lower=(0.0, -PLATE_WIDTH / 2, -3 * dx), upper=(PLATE_LENGTH, PLATE_WIDTH / 2, HEADROOM),
+                    periodic=(True, True, False))
+    # The drop slides for good: the Mach warning and guard off here; max_mach is a measured column.
+    sim = Simulation(physics=Physics(**kw), domain=domain, neighbors=Neighbors(mach_limit=0.0, mach_warn=0.0))
+    sim.add_wall_plate(axis=2, at=0.0, facing=1, layers=3)
+    pts, _, _ = geometry.lattice_cap(volume_ml * 1e-6, theta, dx)
+    pts[:, 0] += 0.25 * PLATE_LENGTH
+    sim.add_fluid_points(pts)
+    return sim, theta
+
+
+def terminal(times, speeds, g_along):
+    """(terminal speed or None, acceleration of the last third / g_along, mean speed there)."""
+    t, u = np.asarray(times), np.asarray(speeds)
+    last = t >= t[0] + (2.0 / 3.0) * (t[-1] - t[0])
+    if last.sum() < 3:
+        return None, float("nan"), float(u[-1])
+    slope = float(np.polyfit(t[last], u[last], 1)[0])
+    mean = float(u[last].mean())
+    ratio = slope / g_along
+    return (mean if abs(ratio) < TERMINAL_ACCELERATION else None), ratio, mean
+
+
+def run_one(dx, volume_ml, inclination_deg, t_end):
+    sim, theta = build(dx, volume_ml, inclination_deg)
+    g_along = G * math.sin(math.radians(inclination_deg))
+    samples = {"t": [], "u": [], "length_mm": []}
+
+    def sample(s):
+        v, p = s.fluid.velocity, s.fluid.position
+        samples["t"].append(s.time)
+        samples["u"].append(float(v[:, 0].mean()))
+        # Down-slope extent of the body, across the period: the largest gap between sorted
+        # positions is where it is not.
+        x = np.sort(np.mod(p[:, 0], PLATE_LENGTH))
+        gaps = np.diff(np.concatenate([x, [x[0] + PLATE_LENGTH]]))
+        samples["length_mm"].append(1e3 * float(PLATE_LENGTH - gaps.max()))
+
+    t0 = time.perf_counter()
+    status, message = "ran", ""
+    try:
+        sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS)
+    except SimulationError as err:
+        status, message = "stopped", str(err)
+    wall = time.perf_counter() - t0
+    e = sim.engine
+    u_term, accel, u_late = terminal(samples["t"], samples["u"], g_along) if len(samples["t"]) > 3 else (None, float("nan"), float("nan"))
+    # The early acceleration (first fifth of the run) against free sliding.
+    t, u = np.asarray(samples["t"]), np.asarray(samples["u"])
+    early = t <= t[0] + 0.2 * (t[-1] - t[0]) if len(t) else t
+    early_accel = float(np.polyfit(t[early], u[early], 1)[0] / g_along) if early.sum() >= 3 else float("nan")
+    speed = u_term if u_term is not None else u_late
+    bo = bond_number(volume_ml)
+    return {
+        "dx": dx, "volume_ml": volume_ml, "inclination_deg": inclination_deg, "t_end_s": t_end,
+        "status": status, "message": message, "calibration": CALIBRATION, "theta_deg": theta,
+        "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": wall,
+        "bond_sin_alpha": bo * math.sin(math.radians(inclination_deg)),
+        "terminal": u_term is not None, "terminal_speed_m_s": u_term, "late_speed_m_s": u_late,
+        "late_acceleration_over_g_sin_alpha": accel, "early_acceleration_over_g_sin_alpha": early_accel,
+        "capillary_number": 1e-3 * speed / SIGMA if math.isfinite(speed) else None,
+        "max_mach": e.max_mach, "final_length_mm": samples["length_mm"][-1] if samples["length_mm"] else None,
+        "spread_over_period": bool(samples["length_mm"] and max(samples["length_mm"]) > 0.5e3 * PLATE_LENGTH),
+        "history": {k: [float(x) for x in v] for k, v in samples.items()},
+        "core_build": report.core_build(),
+    }
+
+
+def verdict(runs):
+    """pass, and the figures it rests on (module docstring)."""
+    lo, hi = LAB_SPEED_BAND
+    vertical = [r for r in runs if r["inclination_deg"] == 90.0 and r["volume_ml"] >= 0.05]
+    in_band = [r for r in vertical if r["terminal"] and lo <= r["terminal_speed_m_s"] <= hi]
+    term = [r for r in runs if r["terminal"]]
+    corr = None
+    if len(term) >= 3:
+        corr = float(np.corrcoef([r["bond_sin_alpha"] for r in term], [r["terminal_speed_m_s"] for r in term])[0, 1])
+    passed = bool(vertical) and len(in_band) == len(vertical) and (corr is None or corr >= 0.9) and \
+        all(r["status"] == "ran" for r in runs)
+    return passed, {"vertical_runs": len(vertical), "vertical_in_lab_band": len(in_band),
+                    "terminal_runs": len(term), "speed_bond_correlation": corr}
+
+
+def sliding_drop(out_dir, quick=False, plot=True, runs=None):
+    todo = runs or (QUICK_RUNS if quick else RUNS)
+    saved = report.Resumable(out_dir, "sliding-drop", lambda r: (r["dx"], r["volume_ml"], r["inclination_deg"], r["t_end_s"]),
+                             enabled=not quick)
+    for dx, vol, inc, t_end in todo:
+        if saved.get((dx, vol, inc, t_end)) is not None:
+            continue
+        row = run_one(dx, vol, inc, t_end)
+        saved.add(row)
+        report.progress("sliding-drop", f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm", row, lambda r: (
+            f"{'terminal' if r['terminal'] else 'no terminal speed'}: {r['late_speed_m_s']:.3f} m/s late "
+            f"(acceleration {r['late_acceleration_over_g_sin_alpha']:.2f} g sin a), early "
+            f"{r['early_acceleration_over_g_sin_alpha']:.2f} g sin a, max Mach {r['max_mach']:.2f}, "
+            f"{r['steps']} steps, {r['wall_s']:.0f} s"))
+    rows = saved.runs
+    passed, figures = verdict(rows)
+    rep = {
+        "case": "sliding-drop",
+        "setup": {"calibration": CALIBRATION, "plate_period_m": [PLATE_LENGTH, PLATE_WIDTH], "sample_steps": SAMPLE_STEPS,
+                  "terminal_acceleration_bar": TERMINAL_ACCELERATION, "lab_speed_band_m_s": list(LAB_SPEED_BAND),
+                  "start": "spherical cap at the calibrated angle, at rest"},
+        "figures": figures,
+        "runs": rows,
+        "quick": quick,
+        "pass": passed,
+    }
+
+    def figure(path):
+        import matplotlib.pyplot as plt
+
+        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        for r in rows:
+            h = r["history"]
+            a.plot(h["t"], h["u"], label=f"{r['volume_ml']:g} mL, {r['inclination_deg']:g} deg, dx {r['dx'] * 1e3:g} mm")
+        a.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
+        a.set_xlabel("t [s]")
+        a.set_ylabel("mean speed down the slope [m/s]")
+        a.set_title("sliding drops from rest")
+        a.legend(fontsize=6)
+        for r in rows:
+            mk = "o" if r["dx"] == 5e-4 else "s"
+            face = "k" if r["terminal"] else "none"
+            b.loglog(r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1], mk, mfc=face, mec="k")
+            b.annotate(f"{r['volume_ml']:g}/{r['inclination_deg']:g}", (r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1]),
+                       fontsize=6)
+        b.axhline(1.0, color="tab:green")
+        b.set_xlabel("wall time [s]")
+        b.set_ylabel("late speed / lab's upper bound")
+        b.set_title("error against run time (o 0.5 mm, s 0.25 mm; filled: terminal)")
+        report.save_figure(fig, path)
+
+    report.write(out_dir, "sliding-drop", rep, figure if plot else None)
+    saved.finish()
+    print(report.table(rows, ["dx", "volume_ml", "inclination_deg", "terminal", "late_speed_m_s",
+                              "late_acceleration_over_g_sin_alpha", "max_mach", "steps", "wall_s"]))
+    print(f"pass = {passed}: {figures}")
+    return rep
