@@ -85,6 +85,8 @@ class Physics(Section):
     dx [m] lattice spacing (particle mass rho dx^3); h_over_dx kernel support / dx, in (1, 5],
     default 3.42 = 40^(1/3); rho0 [kg/m^3] EOS reference density; c0 [m/s] speed of sound;
     gamma Tait exponent (7); p0 [Pa] background pressure; mu [Pa s] dynamic viscosity (1e-3);
+    wall_viscosity [Pa s] the walls' viscosity in the fluid-wall viscous term (unset: mu; larger
+    is a friction on fluid within h of a wall, for contact-line dissipation dx cannot resolve);
     eta2_over_h2 Morris regulariser (0.01); body_force [m/s^2] (gx, gy, gz); rho_wall [kg/m^3]
     wall reference density (0: rho0); walls_in_density: walls enter the density sum and EOS;
     surface_tension_hint [N/m] sigma for the capillary time-step limit.

@@ -54,16 +54,24 @@ class FlowState:
         return sum(not c.rivulet for c in self.components)
 
 
-def components(positions, link):
+def components(positions, link, period=None):
     """Labels (N,) of the connected components of particles closer than `link` [m], and their
-    number."""
+    number. `period`: the domain's period [m] per axis (0 or None: not periodic), so that a body
+    across a periodic face is one."""
     pts = np.asarray(positions, float).reshape(-1, 3)
     if not (link > 0):
         raise CaseError(f"link = {link!r}: must be > 0 (m)", key="link", value=repr(link), allowed="(0, inf) m")
     n = len(pts)
     if n == 0:
         return np.zeros(0, int), 0
-    pairs = cKDTree(pts).query_pairs(link, output_type="ndarray")
+    box = None
+    if period is not None and any(period):
+        # cKDTree wraps every axis of its box: an open axis gets a box wider than the cloud plus
+        # the link, so nothing meets across it.
+        pts = pts - pts.min(axis=0)
+        box = np.array([float(p) if p else float(np.ptp(pts[:, a])) + 2.0 * link + 1.0 for a, p in enumerate(period)])
+        pts = np.mod(pts, box)
+    pairs = cKDTree(pts, boxsize=box).query_pairs(link, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     count, labels = connected_components(graph, directed=False)
     return labels, count

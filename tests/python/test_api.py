@@ -296,3 +296,35 @@ def test_an_outflow_face_on_a_periodic_axis_is_refused():
         fracsph.Simulation(physics=fracsph.Physics(dx=5e-4, rho0=1000.0, c0=1.0),
                            domain=fracsph.Domain(lower=(0, 0, 0), upper=(3e-3, 3e-3, 3e-3), periodic=(False, True, False),
                                                  outflow_upper=(False, True, False)))
+
+
+def _block_over_plate(wall_viscosity):
+    """A periodic fluid block sliding at 1 cm/s over a plate, no gravity, no pair force."""
+    from fracsph import Domain, Physics, Simulation
+
+    dx = 5e-4
+    physics = Physics(dx=dx, rho0=1000.0, c0=1.5, mu=1e-3, h_over_dx=2.4, wall_viscosity=wall_viscosity)
+    sim = Simulation(physics=physics, domain=Domain(lower=(0, 0, -3 * dx), upper=(8 * dx, 8 * dx, 10 * dx),
+                                                    periodic=(True, True, False)))
+    sim.add_wall_plate(axis=2, at=0.0, facing=1)
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(8 * dx, 8 * dx, 4 * dx), velocity=(0.01, 0, 0))
+    return sim
+
+
+def test_wall_viscosity_scales_the_wall_friction_and_defaults_to_mu():
+    """The fluid-wall viscous term carries mu + wall_viscosity in place of 2 mu. The fluid's own
+    pairs conserve momentum, and the pressure of a flat plate pushes along z only, so the block's
+    total x force at the start (its particles have one mass) is the walls' viscous force alone:
+    in proportion to mu + wall_viscosity. Unset, it is mu, bit for bit, over 20 steps."""
+    runs = {}
+    for wall_mu in (None, 1e-3, 5e-3, 0.0):
+        sim = _block_over_plate(wall_mu)
+        drag = -float(sim.engine.fluid("acceleration")[:, 0].sum())
+        sim.run(steps=20)
+        runs[wall_mu] = (drag, sim.fluid.position.copy())
+    assert runs[None][0] > 0                                   # the plate slows the block
+    assert np.array_equal(runs[None][1], runs[1e-3][1])        # unset is mu, bit for bit
+    assert runs[5e-3][0] / runs[None][0] == pytest.approx(3.0, rel=1e-6)     # (1 + 5) / (1 + 1)
+    assert runs[0.0][0] / runs[None][0] == pytest.approx(0.5, rel=1e-6)      # (1 + 0) / (1 + 1)
+    with pytest.raises(fracsph.CaseError, match="wall_viscosity"):
+        fracsph.Physics(dx=5e-4, rho0=1000.0, c0=1.5, wall_viscosity=-1.0)

@@ -68,3 +68,14 @@ def test_bad_parameters_are_refused():
         flowmodes.classify(np.zeros((1, 3)), dx=DX, inlet_height=0.0, rivulet_length=0.0)
     with pytest.raises(CaseError):
         flowmodes.components(np.zeros((2, 3)), 0.0)
+
+
+def test_components_join_a_body_across_a_periodic_face_only_when_told():
+    from fracsph import flowmodes
+
+    dx = 5e-4
+    pts = np.array([[0.5 * dx, 0, 0], [1.5 * dx, 0, 0], [0.02 - 0.5 * dx, 0, 0], [0.01, 0, 0.005]])
+    _, open_count = flowmodes.components(pts, 1.5 * dx)
+    labels, count = flowmodes.components(pts, 1.5 * dx, period=(0.02, 0, 0))
+    assert open_count == 3 and count == 2
+    assert labels[0] == labels[1] == labels[2] != labels[3]

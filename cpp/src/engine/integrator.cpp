@@ -62,7 +62,8 @@ std::array<double, 4> TimeStepControl::limits() const {
   }
   const double vmax = std::sqrt(s_.comm->max(v2)), amax = std::sqrt(s_.comm->max(a2));
   const double inf = std::numeric_limits<double>::infinity();
-  const double nu = ph.mu / ph.rho0;
+  // Near a wall the Morris term carries (mu + wall_viscosity) / 2 in place of mu.
+  const double nu = std::max(ph.mu, 0.5 * ph.fluid_wall_viscosity_sum()) / ph.rho0;
   return {tc.cfl * h_m / (ph.c0 + vmax), nu > 0 ? tc.viscous_factor * h_m * h_m / nu : inf,
           amax > 0 ? 0.25 * std::sqrt(h_m / amax) : inf,
           ph.surface_tension_hint > 0

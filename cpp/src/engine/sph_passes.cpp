@@ -40,7 +40,7 @@ void SphPasses::density() {
 namespace {
 
 struct ViscosityParams {
-  double mu, eta2, beta_max;
+  double mu_i, mu_j, eta2, beta_max;   // the pair's two viscosities: (mu_i + mu_j) in the Morris term
 };
 
 template <bool kP, bool kV, bool kNoSlip>
@@ -52,7 +52,7 @@ void force_pass(const NeighborList& list, std::size_t n_sources, const ParticleS
       {a.vex.data(), a.vey.data(), a.vez.data(), a.inv_rho.data(), a.p_over_rho2.data(), a.m.data()},
       {b.vex.data(), b.vey.data(), b.vez.data(), b.inv_rho.data(), b.p_over_rho2.data(), b.m.data(), b.nx.data(),
        b.ny.data(), b.nz.data(), b.depth.data()},
-      vp.mu, vp.mu, vp.eta2, vp.beta_max};
+      vp.mu_i, vp.mu_j, vp.eta2, vp.beta_max};
   pair_pass<3>(list, n_sources, {a.x.data(), a.y.data(), a.z.data()}, {b.x.data(), b.y.data(), b.z.data()}, kernel.h,
                eval, n_sources, j_owned, acc_i, acc_j);
 }
@@ -79,15 +79,16 @@ void SphPasses::forces() {
   const int threads = omp_get_max_threads();
   const std::size_t nf = fluid.n_owned();
   const auto& ph = s_.physics();
-  const bool viscous = ph.mu > 0.0;
   const double eta2 = ph.eta2_over_h2 * kernel.h2;
   acc_force_fluid_.reset(nf, threads);
   acc_force_wall_.reset(0, threads);
-  const ViscosityParams vp{ph.mu, eta2, ph.wall_beta_max};
-  force_dispatch<false>(true, viscous, lists_.ff, nf, fluid, fluid, kernel, vp, nf, acc_force_fluid_, acc_force_fluid_);
+  const ViscosityParams vp_ff{ph.mu, ph.mu, eta2, ph.wall_beta_max};
+  const ViscosityParams vp_fw{ph.mu, ph.fluid_wall_viscosity_sum() - ph.mu, eta2, ph.wall_beta_max};
+  force_dispatch<false>(true, ph.mu > 0.0, lists_.ff, nf, fluid, fluid, kernel, vp_ff, nf, acc_force_fluid_,
+                        acc_force_fluid_);
   if (lists_.fw.pairs() > 0)
-    force_dispatch<true>(ph.walls_in_density, viscous, lists_.fw, nf, fluid, active, kernel, vp, 0, acc_force_fluid_,
-                         acc_force_wall_);
+    force_dispatch<true>(ph.walls_in_density, ph.fluid_wall_viscosity_sum() > 0.0, lists_.fw, nf, fluid, active,
+                         kernel, vp_fw, 0, acc_force_fluid_, acc_force_wall_);
   s_.times.forces += seconds_since(t_forces);
   if (s_.cohesion) {
     ScopedTimer cohesion_timer(s_.times.cohesion);

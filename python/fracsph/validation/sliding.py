@@ -9,8 +9,9 @@ its dx. Its speed is the mass-weighted mean velocity down the slope, sampled eve
 steps.
 
 Terminal speed: over the last third of the run, the least-squares slope of u(t) is under
-TERMINAL_ACCELERATION of g sin alpha; then U is the mean of u there. Otherwise the run reports
-the final speed and its acceleration as a fraction of g sin alpha (1: free sliding).
+TERMINAL_ACCELERATION of g sin alpha, and the body never spread over half the period (shed
+drops and trails); then U is the mean of u there. Otherwise the run reports the late speed and
+its acceleration as a fraction of g sin alpha (1: free sliding), and the peak speed.
 
 The target. Water drops on PMMA do not run away: the dissipation in the contact line's viscous
 wedge (Cox-Voinov, with a logarithm of macroscopic over molecular lengths, ~ 14) and the contact
@@ -24,6 +25,10 @@ LAB_SPEED_BAND = 2.5 to 5 cm/s on the dry vertical plate. The case passes when e
 run of 0.05 mL or more reaches a terminal speed inside that band, and the terminal speeds of
 all runs that reach one grow linearly with Bo sin alpha (correlation >= 0.9).
 
+Beside the shipped model the full study runs one candidate remedy on the 0.05 mL vertical drop
+at 0.5 mm (WALL_VISCOSITY_FACTORS; `wall_viscosity_candidates` in the JSON); the verdict is the
+shipped model's.
+
     fracsph validate sliding-drop --out DIR            # dx = 0.5 and 0.25 mm
     fracsph validate sliding-drop --out DIR --quick    # one drop at 0.5 mm, 0.15 s (CI)
 """
@@ -34,7 +39,7 @@ import time
 
 import numpy as np
 
-from .. import Domain, Neighbors, Physics, Simulation, geometry
+from .. import Domain, Neighbors, Physics, Simulation, flowmodes, geometry
 from ..materials import calibrated, entry as calibration_entry
 from ..errors import SimulationError
 from . import report
@@ -49,12 +54,17 @@ SAMPLE_STEPS = 100
 PLATE_LENGTH = 0.06           # m, the period down the slope
 PLATE_WIDTH = 0.016           # m, the period across
 HEADROOM = 0.012              # m above the plate
-#: (dx, volume mL, inclination deg, simulated time s) of the full study. At 0.25 mm the cost is
-#: ~16 times that of 0.5 mm, so it runs the vertical drops only.
+LINK_OVER_DX = 1.5            # particles closer than this are one body (flowmodes.classify's link)
+#: (dx, volume mL, inclination deg, simulated time s) of the full study with the shipped model.
+#: At 0.25 mm the cost is ~16 times that of 0.5 mm, so it runs the vertical drops only.
 RUNS = ((5e-4, 0.02, 90.0, 0.6), (5e-4, 0.05, 90.0, 0.6), (5e-4, 0.1, 90.0, 0.6),
         (5e-4, 0.05, 30.0, 0.6), (5e-4, 0.05, 60.0, 0.6),
         (2.5e-4, 0.05, 90.0, 0.4), (2.5e-4, 0.1, 90.0, 0.4))
 QUICK_RUNS = ((5e-4, 0.05, 90.0, 0.15),)
+#: A candidate beside the shipped model, on the 0.05 mL vertical drop at 0.5 mm: a wall
+#: viscosity of k mu in the fluid-wall viscous term (physics.wall_viscosity), a friction on the
+#: fluid within h of the plate standing for the contact line's unresolved viscous wedge.
+WALL_VISCOSITY_FACTORS = (10.0, 30.0, 100.0, 300.0)
 
 
 def bond_number(volume_ml):
@@ -62,10 +72,11 @@ def bond_number(volume_ml):
     return RHO * G * (volume_ml * 1e-6) ** (2.0 / 3.0) / SIGMA
 
 
-def build(dx, volume_ml, inclination_deg):
-    """The periodic inclined plate and the drop at rest; returns (Simulation, contact angle)."""
+def build(dx, volume_ml, inclination_deg, physics_overrides=None):
+    """The periodic inclined plate and the drop at rest; returns (Simulation, contact angle).
+    `physics_overrides`: Physics keywords that replace the calibration's (a candidate model)."""
     a = math.radians(inclination_deg)
-    kw = dict(calibrated(CALIBRATION, dx=dx))
+    kw = {**calibrated(CALIBRATION, dx=dx), **(physics_overrides or {})}
     theta = calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
     kw["body_force"] = (G * math.sin(a), 0.0, -G * math.cos(a))
     domain = Domain(lower=(0.0, -PLATE_WIDTH / 2, -3 * dx), upper=(PLATE_LENGTH, PLATE_WIDTH / 2, HEADROOM),
@@ -91,10 +102,10 @@ def terminal(times, speeds, g_along):
     return (mean if abs(ratio) < TERMINAL_ACCELERATION else None), ratio, mean
 
 
-def run_one(dx, volume_ml, inclination_deg, t_end):
-    sim, theta = build(dx, volume_ml, inclination_deg)
+def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
+    sim, theta = build(dx, volume_ml, inclination_deg, physics_overrides)
     g_along = G * math.sin(math.radians(inclination_deg))
-    samples = {"t": [], "u": [], "length_mm": []}
+    samples = {"t": [], "u": [], "length_mm": [], "largest_body_fraction": []}
 
     def sample(s):
         v, p = s.fluid.velocity, s.fluid.position
@@ -105,6 +116,9 @@ def run_one(dx, volume_ml, inclination_deg, t_end):
         x = np.sort(np.mod(p[:, 0], PLATE_LENGTH))
         gaps = np.diff(np.concatenate([x, [x[0] + PLATE_LENGTH]]))
         samples["length_mm"].append(1e3 * float(PLATE_LENGTH - gaps.max()))
+        # The largest connected body's share of the fluid: the rest is shed drops and trails.
+        labels, _ = flowmodes.components(p, LINK_OVER_DX * dx, period=(PLATE_LENGTH, PLATE_WIDTH, 0))
+        samples["largest_body_fraction"].append(float(np.bincount(labels).max() / len(labels)))
 
     t0 = time.perf_counter()
     status, message = "ran", ""
@@ -119,6 +133,11 @@ def run_one(dx, volume_ml, inclination_deg, t_end):
     t, u = np.asarray(samples["t"]), np.asarray(samples["u"])
     early = t <= t[0] + 0.2 * (t[-1] - t[0]) if len(t) else t
     early_accel = float(np.polyfit(t[early], u[early], 1)[0] / g_along) if early.sum() >= 3 else float("nan")
+    # A body that has spread over half the period (a trail of shed drops and film, or a film
+    # meeting its own image) no longer measures a drop's speed.
+    spread = bool(samples["length_mm"] and max(samples["length_mm"]) > 0.5e3 * PLATE_LENGTH)
+    if spread:
+        u_term = None
     speed = u_term if u_term is not None else u_late
     bo = bond_number(volume_ml)
     return {
@@ -130,15 +149,18 @@ def run_one(dx, volume_ml, inclination_deg, t_end):
         "late_acceleration_over_g_sin_alpha": accel, "early_acceleration_over_g_sin_alpha": early_accel,
         "capillary_number": 1e-3 * speed / SIGMA if math.isfinite(speed) else None,
         "max_mach": e.max_mach, "final_length_mm": samples["length_mm"][-1] if samples["length_mm"] else None,
-        "spread_over_period": bool(samples["length_mm"] and max(samples["length_mm"]) > 0.5e3 * PLATE_LENGTH),
+        "final_largest_body_fraction": samples["largest_body_fraction"][-1] if samples["u"] else None,
+        "spread_over_period": spread, "physics_overrides": dict(physics_overrides or {}),
+        "peak_speed_m_s": float(max(samples["u"])) if samples["u"] else None,
         "history": {k: [float(x) for x in v] for k, v in samples.items()},
         "core_build": report.core_build(),
     }
 
 
 def verdict(runs):
-    """pass, and the figures it rests on (module docstring)."""
+    """pass, and the figures it rests on (module docstring): the shipped model's runs only."""
     lo, hi = LAB_SPEED_BAND
+    runs = [r for r in runs if not r["physics_overrides"]]
     vertical = [r for r in runs if r["inclination_deg"] == 90.0 and r["volume_ml"] >= 0.05]
     in_band = [r for r in vertical if r["terminal"] and lo <= r["terminal_speed_m_s"] <= hi]
     term = [r for r in runs if r["terminal"]]
@@ -151,19 +173,30 @@ def verdict(runs):
                     "terminal_runs": len(term), "speed_bond_correlation": corr}
 
 
+def _key(dx, vol, inc, t_end, overrides):
+    return (dx, vol, inc, t_end, tuple(sorted(overrides.items())))
+
+
 def sliding_drop(out_dir, quick=False, plot=True, runs=None):
-    todo = runs or (QUICK_RUNS if quick else RUNS)
-    saved = report.Resumable(out_dir, "sliding-drop", lambda r: (r["dx"], r["volume_ml"], r["inclination_deg"], r["t_end_s"]),
+    if runs is None:
+        runs = [(*r, {}) for r in (QUICK_RUNS if quick else RUNS)]
+        if not quick:
+            mu = calibrated(CALIBRATION, dx=5e-4)["mu"]
+            runs += [(5e-4, 0.05, 90.0, 0.6, {"wall_viscosity": k * mu}) for k in WALL_VISCOSITY_FACTORS]
+    saved = report.Resumable(out_dir, "sliding-drop", lambda r: _key(r["dx"], r["volume_ml"], r["inclination_deg"],
+                                                                       r["t_end_s"], r["physics_overrides"]),
                              enabled=not quick)
-    for dx, vol, inc, t_end in todo:
-        if saved.get((dx, vol, inc, t_end)) is not None:
+    for dx, vol, inc, t_end, overrides in runs:
+        if saved.get(_key(dx, vol, inc, t_end, overrides)) is not None:
             continue
-        row = run_one(dx, vol, inc, t_end)
+        row = run_one(dx, vol, inc, t_end, overrides)
         saved.add(row)
-        report.progress("sliding-drop", f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm", row, lambda r: (
+        label = f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm" + (f", {overrides}" if overrides else "")
+        report.progress("sliding-drop", label, row, lambda r: (
             f"{'terminal' if r['terminal'] else 'no terminal speed'}: {r['late_speed_m_s']:.3f} m/s late "
             f"(acceleration {r['late_acceleration_over_g_sin_alpha']:.2f} g sin a), early "
-            f"{r['early_acceleration_over_g_sin_alpha']:.2f} g sin a, max Mach {r['max_mach']:.2f}, "
+            f"{r['early_acceleration_over_g_sin_alpha']:.2f} g sin a, max Mach {r['max_mach']:.2f}, largest body "
+            f"{r['final_largest_body_fraction']:.2f} of the fluid, {r['final_length_mm']:.1f} mm long, "
             f"{r['steps']} steps, {r['wall_s']:.0f} s"))
     rows = saved.runs
     passed, figures = verdict(rows)
@@ -173,6 +206,12 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
                   "terminal_acceleration_bar": TERMINAL_ACCELERATION, "lab_speed_band_m_s": list(LAB_SPEED_BAND),
                   "start": "spherical cap at the calibrated angle, at rest"},
         "figures": figures,
+        "wall_viscosity_candidates": [
+            {"wall_viscosity_pa_s": r["physics_overrides"]["wall_viscosity"], "terminal": r["terminal"],
+             "late_speed_m_s": r["late_speed_m_s"], "peak_speed_m_s": r["peak_speed_m_s"],
+             "final_length_mm": r["final_length_mm"], "final_largest_body_fraction": r["final_largest_body_fraction"],
+             "max_mach": r["max_mach"]}
+            for r in rows if r["physics_overrides"].get("wall_viscosity") is not None],
         "runs": rows,
         "quick": quick,
         "pass": passed,
@@ -184,13 +223,18 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
         fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
         for r in rows:
             h = r["history"]
-            a.plot(h["t"], h["u"], label=f"{r['volume_ml']:g} mL, {r['inclination_deg']:g} deg, dx {r['dx'] * 1e3:g} mm")
+            extra = f", wall mu x{r['physics_overrides']['wall_viscosity'] / 1e-3:g}" if r["physics_overrides"] else ""
+            a.semilogy(h["t"], np.maximum(h["u"], 1e-3), "--" if extra else "-",
+                       label=f"{r['volume_ml']:g} mL, {r['inclination_deg']:g} deg, dx {r['dx'] * 1e3:g} mm{extra}")
         a.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
         a.set_xlabel("t [s]")
         a.set_ylabel("mean speed down the slope [m/s]")
+        a.set_ylim(3e-3, 3)
         a.set_title("sliding drops from rest")
         a.legend(fontsize=6)
         for r in rows:
+            if r["physics_overrides"]:
+                continue
             mk = "o" if r["dx"] == 5e-4 else "s"
             face = "k" if r["terminal"] else "none"
             b.loglog(r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1], mk, mfc=face, mec="k")
@@ -199,12 +243,14 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
         b.axhline(1.0, color="tab:green")
         b.set_xlabel("wall time [s]")
         b.set_ylabel("late speed / lab's upper bound")
-        b.set_title("error against run time (o 0.5 mm, s 0.25 mm; filled: terminal)")
+        b.set_title("shipped model: late speed against run time\n(o 0.5 mm, s 0.25 mm; filled: terminal)", fontsize=9)
         report.save_figure(fig, path)
 
     report.write(out_dir, "sliding-drop", rep, figure if plot else None)
     saved.finish()
-    print(report.table(rows, ["dx", "volume_ml", "inclination_deg", "terminal", "late_speed_m_s",
-                              "late_acceleration_over_g_sin_alpha", "max_mach", "steps", "wall_s"]))
+    print(report.table([{**r, "wall_mu": (r["physics_overrides"] or {}).get("wall_viscosity")} for r in rows],
+                       ["dx", "volume_ml", "inclination_deg", "wall_mu", "terminal", "late_speed_m_s",
+                        "late_acceleration_over_g_sin_alpha", "final_largest_body_fraction", "max_mach", "steps",
+                        "wall_s"]))
     print(f"pass = {passed}: {figures}")
     return rep

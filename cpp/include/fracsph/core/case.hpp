@@ -32,6 +32,15 @@ struct PhysicsParams {
   /// cohesion is on (the pair force is balanced by negative pressure in the bulk).
   std::optional<double> pressure_floor;
   double mu = 1.0e-3;               ///< dynamic viscosity [Pa s]
+  /// The walls' viscosity in the fluid-wall Morris term [Pa s]: the pair carries mu + wall_viscosity
+  /// instead of 2 mu. Unset: mu (follows Engine::set_viscosity). Larger is a friction on the fluid
+  /// within h of a wall: the dissipation of a moving contact line's viscous wedge (Cox-Voinov, a
+  /// logarithm of macroscopic over molecular lengths) that a particle spacing of 0.1-0.5 mm cannot
+  /// resolve, and without which drops slide down a vertical plate nearly in free fall
+  /// (fracsph validate sliding-drop).
+  std::optional<double> wall_viscosity;
+  /// mu + the walls' viscosity: the fluid-wall pair's (mu_i + mu_j).
+  double fluid_wall_viscosity_sum() const { return mu + (wall_viscosity ? *wall_viscosity : mu); }
   /// Morris regulariser eta^2 / h^2. Morris et al. (1997) take eta = 0.1 h_M with h_M their
   /// smoothing length; for this kernel h_M = h/2 (as in the time-step limits), so 0.01/4.
   double eta2_over_h2 = 0.0025;
