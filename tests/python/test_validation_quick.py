@@ -734,3 +734,19 @@ def test_sliding_drop_quick_measures_a_drop_sliding_down_a_vertical_plate(tmp_pa
     assert r["max_mach"] >= max(h["u"]) / fracsph.calibrated("water-pmma", dx=5e-4)["c0"]
     assert set(rep["figures"]) == {"vertical_runs", "vertical_in_lab_band", "terminal_runs", "speed_bond_correlation"}
     assert json.load(open(tmp_path / "sliding-drop.json"))["case"] == "sliding-drop"
+
+
+def test_dam_break_quick_tracks_the_surge_front_against_both_references(tmp_path):
+    """a/dx = 10 (1600 particles): the front starts at the column's face, runs out along the
+    floor, and is compared with Martin & Moyce and with Koshizuka & Oka at their points with
+    T in 1.5 .. 3 (measured in the quick run: 8-16 % ahead of both)."""
+    rep = validation.run("dam-break", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["a_over_dx"] == 10
+    T, Z = np.array(r["history"]["T"]), np.array(r["history"]["Z"])
+    assert Z[0] == pytest.approx(1.05) and T[-1] == pytest.approx(3.2, rel=1e-6)
+    assert np.all(np.diff(Z) > -0.05) and 2.5 < Z[-1] < 5.0
+    assert set(r["errors"]) == {"martin_moyce", "koshizuka_oka"}
+    assert len(r["errors"]["martin_moyce"]["T"]) == 2 and len(r["errors"]["koshizuka_oka"]["T"]) == 4
+    assert r["error_linf"] == max(abs(e) for v in r["errors"].values() for e in v["error_rel"])
+    assert 0 <= r["max_paired_fraction"] <= 1 and 0.05 < r["max_mach"] < 0.5
