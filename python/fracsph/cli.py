@@ -84,7 +84,8 @@ def _experiment(args):
         raise CaseError(f"unknown experiment '{args.name}'; known: {', '.join(sorted(EXPERIMENTS))}",
                         key="experiment", value=args.name, allowed=", ".join(sorted(EXPERIMENTS)))
     rep = EXPERIMENTS[args.name](args.out, quick=args.quick, flow_rate_ml_min=args.flow_rate, dx=args.dx,
-                                 height=args.height, t_end=args.t_end, seed=args.seed, plot=not args.no_plot)
+                                 height=args.height, t_end=args.t_end, seed=args.seed, plot=not args.no_plot,
+                                 wall_viscosity=args.wall_viscosity)
     return 0 if rep["pass"] else 4
 
 
@@ -166,6 +167,8 @@ def main(argv=None):
     x.add_argument("--height", type=float, help="upper block height [m] (default 0.05)")
     x.add_argument("--t-end", type=float, help="simulated seconds of flow (default 10)")
     x.add_argument("--seed", type=int, default=0)
+    x.add_argument("--wall-viscosity", type=float, default=None, metavar="PA_S",
+                   help="physics.wall_viscosity in place of the calibration's (a candidate sliding friction)")
     x.add_argument("--no-plot", action="store_true")
     x.set_defaults(func=_experiment)
     b = sub.add_parser("bench", help="run a benchmark and print (and write) its figures")

@@ -107,18 +107,19 @@ def _spacer(center_xy, diameter, z0, z1, dx, layers):
     return pts, normals, r - rho
 
 
-def _physics(dx, calibration, c0):
+def _physics(dx, calibration, c0, physics_overrides=None):
     kw = dict(calibrated(calibration, dx=dx))
     kw["body_force"] = (0.0, 0.0, -GRAVITY)
     if c0 is not None:
         kw["c0"] = float(c0)
+    kw.update(physics_overrides or {})
     return Physics(**kw)
 
 
 def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, lower_height=0.02, aperture=2.5e-3,
                           width=0.02, fracture_depth=0.01, fracture_back="outflow", spacers=(), spacer_diameter=5e-3,
                           inner_diameter=1.5e-3, calibration="water-pmma", c0=None, seed=0, rate_noise=0.0,
-                          rate_noise_time=0.1, position_jitter=0.0, output=None, wall_layers=3):
+                          rate_noise_time=0.1, position_jitter=0.0, output=None, wall_layers=3, physics_overrides=None):
     """Two blocks stacked with a horizontal fracture of `aperture` [m] (the lab's 2.5 mm spacers):
     the upper block `upper_height` tall above the fracture, the lower `lower_height` below it,
     their front face at x = 0; a tube inlet at the upper block's top edge, against the face,
@@ -126,7 +127,8 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     and ends there in an outflow face (`fracture_back="outflow"`: what enters deeper is gone, as
     into the lab's 20 cm of fracture) or a wall ("closed": it fills). `spacers`: (x, y) centres
     [m] of cylinders of `spacer_diameter` across the fracture. Lengths must be whole numbers of
-    dx. Returns (Simulation, SceneInfo)."""
+    dx. `physics_overrides`: Physics keywords that replace the calibration's (e.g. a candidate
+    wall_viscosity). Returns (Simulation, SceneInfo)."""
     if fracture_back not in ("outflow", "closed"):
         raise CaseError(f"fracture_back = {fracture_back!r}: must be 'outflow' or 'closed'", key="fracture_back",
                         value=repr(fracture_back), allowed="outflow, closed")
@@ -149,7 +151,7 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     z_hi = z_top + tube_length + (wall_layers + 4) * dx
     domain = Domain(lower=(x_lo, 0.0, 0.0), upper=(x_hi, n_w * dx, z_hi), periodic=(False, True, False),
                     outflow_lower=(True, False, True), outflow_upper=(fracture_back == "outflow", False, False))
-    sim = Simulation(physics=_physics(dx, calibration, c0), domain=domain, output=output)
+    sim = Simulation(physics=_physics(dx, calibration, c0, physics_overrides), domain=domain, output=output)
     W = n_w * dx
     info = SceneInfo()
     patches = [(0, 0.0, -1, (0.0, 0.0, z_r), (0.0, W, z_top)),                      # upper block's front

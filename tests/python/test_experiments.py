@@ -26,6 +26,21 @@ def test_quick_fracture_intersection_writes_its_report_and_pictures(tmp_path):
     assert (tmp_path / "fracture-intersection-end.png").exists()
 
 
+def test_a_candidate_wall_viscosity_reaches_the_engine_and_is_named_in_the_row(tmp_path):
+    import glob
+
+    import h5py
+
+    rc = cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path), "--quick", "--no-plot",
+                   "--wall-viscosity", "0.1"])
+    assert rc == 0
+    (run,) = json.load(open(tmp_path / "fracture-intersection.json"))["runs"]
+    assert run["physics_overrides"] == {"wall_viscosity": 0.1}
+    (frames,) = glob.glob(str(tmp_path / "run-*-wallmu0.1" / "frames"))
+    with h5py.File(sorted(glob.glob(frames + "/frame_*.h5"))[-1], "r") as f:
+        assert json.loads(f.attrs["case"])["physics"]["wall_viscosity"] == 0.1
+
+
 def test_unknown_experiment_is_refused(tmp_path, capsys):
     assert cli.main(["experiment", "fifteen-tubes", "--out", str(tmp_path)]) == 2
     assert "fracture-intersection" in capsys.readouterr().err

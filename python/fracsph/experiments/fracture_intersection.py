@@ -33,8 +33,11 @@ def _frames(out):
     return sorted(glob.glob(os.path.join(out, "frames", "frame_*.h5")))
 
 
-def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_end=None, seed=0, plot=True):
-    """Runs the scene, analyses it and writes OUT/fracture-intersection.json and its PNGs."""
+def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_end=None, seed=0, plot=True,
+        wall_viscosity=None):
+    """Runs the scene, analyses it and writes OUT/fracture-intersection.json and its PNGs.
+    `wall_viscosity` [Pa s]: physics.wall_viscosity in place of the calibration's (a candidate
+    friction for the sliding drops; the run's folder and row name it)."""
     p = dict(QUICK if quick else FULL)
     for key, value in (("flow_rate_ml_min", flow_rate_ml_min), ("dx", dx), ("upper_height", height),
                        ("t_end", t_end)):
@@ -42,20 +45,23 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
             p[key] = float(value)
     comm = parallel.world()
     root = parallel.rank(comm) == 0
-    run_dir = os.path.join(out_dir, f"run-q{p['flow_rate_ml_min']:g}-dx{p['dx']:g}-seed{seed}")
+    overrides = {} if wall_viscosity is None else {"wall_viscosity": float(wall_viscosity)}
+    run_dir = os.path.join(out_dir, f"run-q{p['flow_rate_ml_min']:g}-dx{p['dx']:g}-seed{seed}"
+                           + (f"-wallmu{wall_viscosity:g}" if overrides else ""))
     # Frames every 0.1 s (at most 20 over a short run): a droplet slides down a 5 cm face in
     # about a second, so coarser frames would miss the first one on the face.
     frames_every = min(0.1, p["t_end"] / 20.0)
     sim, info = scenes.fracture_intersection(
         dx=p["dx"], flow_rate_ml_min=p["flow_rate_ml_min"], upper_height=p["upper_height"],
         lower_height=p["lower_height"], width=p["width"], fracture_depth=p["fracture_depth"], seed=seed,
+        physics_overrides=overrides,
         output=Output(directory=run_dir, every_time=frames_every, scale_every=min(0.05, frames_every),
                       quiet=not root, progress_interval_s=10.0))
     t0 = time.time()
     row = {"flow_rate_ml_min": p["flow_rate_ml_min"], "dx": p["dx"], "seed": seed, "ranks": 1 if comm is None else comm.Get_size(),
            "upper_height_m": p["upper_height"], "lower_height_m": p["lower_height"], "width_m": p["width"],
            "aperture_m": 2.5e-3, "fracture_depth_m": p["fracture_depth"], "fracture_back": info.fracture_back,
-           "wall_particles": info.total_wall_particles, "status": "ok"}
+           "wall_particles": info.total_wall_particles, "physics_overrides": overrides, "status": "ok"}
     try:
         sim.run(t_end=p["t_end"])
     except SimulationError as err:

@@ -241,6 +241,7 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
             b.annotate(f"{r['volume_ml']:g}/{r['inclination_deg']:g}", (r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1]),
                        fontsize=6)
         b.axhline(1.0, color="tab:green")
+        b.xaxis.set_minor_formatter(plt.NullFormatter())
         b.set_xlabel("wall time [s]")
         b.set_ylabel("late speed / lab's upper bound")
         b.set_title("shipped model: late speed against run time\n(o 0.5 mm, s 0.25 mm; filled: terminal)", fontsize=9)
