@@ -744,7 +744,7 @@ def test_dam_break_quick_tracks_the_surge_front_against_both_references(tmp_path
     r = rep["runs"][0]
     assert r["status"] == "ran" and r["a_over_dx"] == 10
     T, Z = np.array(r["history"]["T"]), np.array(r["history"]["Z"])
-    assert Z[0] == pytest.approx(1.05) and T[-1] == pytest.approx(3.2, rel=1e-6)
+    assert Z[0] == pytest.approx(1.0) and T[-1] == pytest.approx(3.2, rel=1e-6)   # the face at x = a
     assert np.all(np.diff(Z) > -0.05) and 2.5 < Z[-1] < 5.0
     assert set(r["errors"]) == {"martin_moyce", "koshizuka_oka"}
     assert len(r["errors"]["martin_moyce"]["T"]) == 2 and len(r["errors"]["koshizuka_oka"]["T"]) == 4
