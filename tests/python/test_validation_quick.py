@@ -750,3 +750,18 @@ def test_dam_break_quick_tracks_the_surge_front_against_both_references(tmp_path
     assert len(r["errors"]["martin_moyce"]["T"]) == 2 and len(r["errors"]["koshizuka_oka"]["T"]) == 4
     assert r["error_linf"] == max(abs(e) for v in r["errors"].values() for e in v["error_rel"])
     assert 0 <= r["max_paired_fraction"] <= 1 and 0.05 < r["max_mach"] < 0.5
+
+
+def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_path):
+    """A 0.1 mL drop at 1 m/s onto the plate at 0.5 mm, with the shipped c0 = 1.5 m/s: the impact
+    throws particles faster than c0 (measured: over Mach 1 from step 30, Mach 1.5 at step 80), so the default
+    watches stop it as guard `mach`; with the guard off the drop spreads and recoils, and its
+    maximum spread is compared with Laan et al. 2014 (measured: 3.10 D_0 against 3.17)."""
+    rep = validation.run("impact", tmp_path, quick=True, plot=False)
+    guarded, free = sorted(rep["runs"], key=lambda r: not r["guarded"])
+    assert guarded["guarded"] and guarded["status"] == "stopped" and "kind=mach" in guarded["message"]
+    assert not rep["pass"]                                   # a stop is a failure report, not a pass
+    assert free["status"] == "ran" and not free["reached_edge"]
+    assert free["laan"] == pytest.approx(3.166, abs=0.01) and free["clanet"] == pytest.approx(2.690, abs=0.01)
+    assert 1.5 < free["spread_max"] < 8 and free["spread_final"] <= free["spread_max"]
+    assert free["error_rel"] == pytest.approx(free["spread_max"] / free["laan"] - 1)

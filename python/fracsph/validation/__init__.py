@@ -4,13 +4,14 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, dambreak, decomposition, drops, hydrostatic, laplace, pairforce_map, sessile, slab, sliding, wetting
+from . import channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
     "couette": channel.couette,
     "dam-break": dambreak.dam_break,
     "hydrostatic": hydrostatic.hydrostatic,
+    "impact": impact.impact,
     "slab": slab.slab,
     "laplace": laplace.laplace,
     "pair-force-map": pairforce_map.pairforce_map,
