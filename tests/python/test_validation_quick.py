@@ -1,5 +1,6 @@
 """The coarsest resolution of each validation case, through the same code as the full study."""
 import json
+import math
 import os
 
 import numpy as np
@@ -765,3 +766,33 @@ def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_p
     assert free["laan"] == pytest.approx(3.166, abs=0.01) and free["clanet"] == pytest.approx(2.690, abs=0.01)
     assert 1.5 < free["spread_max"] < 8 and free["spread_final"] <= free["spread_max"]
     assert free["error_rel"] == pytest.approx(free["spread_max"] / free["laan"] - 1)
+
+
+def test_liquid_structure_diagnostics_tell_a_lattice_from_a_gas():
+    """Q6 is 0.354 on the simple cubic lattice (Steinhardt et al. 1983) and ~1/sqrt(bonds) for
+    uniform random points; the lattice memory is 1 and ~0.065 (the volume share of spheres of a
+    quarter spacing); g(r) of random points is 1."""
+    from fracsph.validation import structure
+
+    box = np.array([12.0] * 3)
+    lattice = geometry.lattice_block((0, 0, 0), tuple(box), 1.0)
+    q, bonds = structure.q6(lattice, box, 1.3)
+    assert q == pytest.approx(math.sqrt(2) / 4, abs=1e-12) and bonds == 3 * len(lattice)
+    assert structure.lattice_memory(lattice + 0.1, lattice, 1.0) == 1.0
+    gas = np.random.default_rng(0).uniform(0, 12, (len(lattice), 3))
+    assert structure.q6(gas, box, 1.3)[0] < 0.03
+    assert structure.lattice_memory(gas, lattice, 1.0) == pytest.approx(4 / 3 * math.pi / 64, abs=0.02)
+    r, g = structure.rdf(gas, box, 1.0)
+    assert np.all(g >= 0) and np.mean(g[10:]) == pytest.approx(1.0, abs=0.05)
+
+
+def test_liquid_structure_quick_the_calibrated_water_melts_its_start_lattice(tmp_path):
+    """A periodic cube of the calibrated water at 0.5 mm, 1000 steps from a jittered lattice:
+    the order of the start is gone (measured: Q6 0.34 -> 0.031, lattice memory 1 -> 0.05) and
+    g(r) peaks near one spacing."""
+    rep = validation.run("liquid-structure", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["steps"] == 1000 and r["fluid_particles"] == 12 ** 3
+    assert r["history"]["q6"][0] > 0.3 and r["history"]["lattice_memory"][0] == 1.0
+    assert r["q6"] < 0.1 and r["lattice_memory"] < 0.2 and rep["pass"]
+    assert 0.9 < r["rdf_peak_r_over_dx"] < 1.3 and r["rdf_peak"] > 1

@@ -4,7 +4,7 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, wetting
+from . import channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, structure, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
@@ -20,6 +20,7 @@ CASES = {
     "contact-angle": wetting.contact_angle,
     "sessile": sessile.sessile,
     "sliding-drop": sliding.sliding_drop,
+    "liquid-structure": structure.liquid_structure,
     "decomposition": decomposition.decomposition,
 }
 #: Cases that take a list of rank counts (--ranks).
