@@ -796,3 +796,22 @@ def test_liquid_structure_quick_the_calibrated_water_melts_its_start_lattice(tmp
     assert r["history"]["q6"][0] > 0.3 and r["history"]["lattice_memory"][0] == 1.0
     assert r["q6"] < 0.1 and r["lattice_memory"] < 0.2 and rep["pass"]
     assert 0.9 < r["rdf_peak_r_over_dx"] < 1.3 and r["rdf_peak"] > 1
+
+
+def test_resumable_run_missing_runs_only_what_the_partial_file_lacks(tmp_path, capsys):
+    from fracsph.validation import report
+
+    calls = []
+
+    def run(k):
+        calls.append(k)
+        return {"k": k, "status": "ran"}
+
+    first = report.Resumable(str(tmp_path), "demo", lambda r: r["k"])
+    first.run_missing([(1,), (2,)], lambda item: item[0], run, lambda k: f"k = {k}", lambda r: "done")
+    again = report.Resumable(str(tmp_path), "demo", lambda r: r["k"])     # a later session, same DIR
+    rows = again.run_missing([(1,), (2,), (3,)], lambda item: item[0], run, lambda k: f"k = {k}", lambda r: "done")
+    assert calls == [1, 2, 3] and [r["k"] for r in rows] == [1, 2, 3]
+    assert "fracsph validate demo: k = 3: done" in capsys.readouterr().out
+    again.finish()
+    assert not (tmp_path / "demo.partial.json").exists()

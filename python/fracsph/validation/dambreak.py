@@ -120,15 +120,10 @@ def run_one(a_over_dx, t_end=T_END):
 def dam_break(out_dir, quick=False, plot=True, resolutions=None):
     resolutions = resolutions or (QUICK_RESOLUTIONS if quick else RESOLUTIONS)
     saved = report.Resumable(out_dir, "dam-break", lambda r: r["a_over_dx"], enabled=not quick)
-    for n in resolutions:
-        if saved.get(n) is not None:
-            continue
-        row = run_one(n)
-        saved.add(row)
-        report.progress("dam-break", f"a/dx = {n}", row, lambda r: (
-            f"front within {100 * r['error_linf']:.1f} % of the references for T in {TIME_WINDOW}, "
-            f"paired at most {100 * r['max_paired_fraction']:.2f} %, max Mach {r['max_mach']:.2f}, "
-            f"{r['steps']} steps, {r['wall_s']:.0f} s"))
+    saved.run_missing([(n,) for n in resolutions], lambda item: item[0], run_one, lambda n: f"a/dx = {n}", lambda r: (
+        f"front within {100 * r['error_linf']:.1f} % of the references for T in {TIME_WINDOW}, "
+        f"paired at most {100 * r['max_paired_fraction']:.2f} %, max Mach {r['max_mach']:.2f}, "
+        f"{r['steps']} steps, {r['wall_s']:.0f} s"))
     runs = sorted(saved.runs, key=lambda r: r["a_over_dx"])
     finest = runs[-1]
     passed = bool(finest["status"] == "ran" and finest["error_linf"] <= FRONT_BAR
@@ -169,9 +164,6 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None):
         bx.set_title("error against run time")
         report.save_figure(fig, path)
 
-    report.write(out_dir, "dam-break", rep, figure if plot else None)
-    saved.finish()
-    print(report.table(runs, ["a_over_dx", "fluid_particles", "steps", "wall_s", "error_linf", "max_paired_fraction",
-                              "max_mach"]))
-    print(f"pass = {passed}")
-    return rep
+    return report.conclude(out_dir, "dam-break", rep, figure if plot else None, saved,
+                           ["a_over_dx", "fluid_particles", "steps", "wall_s", "error_linf", "max_paired_fraction",
+                            "max_mach"])

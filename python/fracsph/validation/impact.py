@@ -134,17 +134,12 @@ def impact(out_dir, quick=False, plot=True):
     todo = [(5e-4, 1.0, g) for g in (True, False)] if quick else \
         [(dx, u, g) for dx in RESOLUTIONS for u in SPEEDS for g in (True, False)]
     saved = report.Resumable(out_dir, "impact", lambda r: (r["dx"], r["speed_m_s"], r["guarded"]), enabled=not quick)
-    for dx, u, guarded in todo:
-        if saved.get((dx, u, guarded)) is not None:
-            continue
-        row = run_one(dx, u, guarded)
-        saved.add(row)
-        label = f"{u:g} m/s at dx = {dx * 1e3:g} mm" + ("" if guarded else ", Mach guard off")
-        report.progress("impact", label, row, lambda r: (
-            f"D_max/D_0 = {r['spread_max']:.2f} (Laan {r['laan']:.2f}, Clanet {r['clanet']:.2f}; "
-            f"{100 * r['error_rel']:+.1f} %), recoiled {r['recoiled']}, max Mach {r['max_mach']:.2f}, "
-            f"{r['steps']} steps, {r['wall_s']:.0f} s"))
-    runs = saved.runs
+    runs = saved.run_missing(
+        todo, tuple, run_one,
+        lambda dx, u, guarded: f"{u:g} m/s at dx = {dx * 1e3:g} mm" + ("" if guarded else ", Mach guard off"),
+        lambda r: (f"D_max/D_0 = {r['spread_max']:.2f} (Laan {r['laan']:.2f}, Clanet {r['clanet']:.2f}; "
+                   f"{100 * r['error_rel']:+.1f} %), recoiled {r['recoiled']}, max Mach {r['max_mach']:.2f}, "
+                   f"{r['steps']} steps, {r['wall_s']:.0f} s"))
     finest = min(r["dx"] for r in runs)
     at_finest = [r for r in runs if r["dx"] == finest and r["guarded"]]
     passed = bool(all(r["status"] == "ran" and abs(r["error_rel"]) <= SPREAD_BAR for r in at_finest)
@@ -182,9 +177,6 @@ def impact(out_dir, quick=False, plot=True):
         b.set_title("error against run time (open: a guard stopped it)")
         report.save_figure(fig, path)
 
-    report.write(out_dir, "impact", rep, figure if plot else None)
-    saved.finish()
-    print(report.table(runs, ["dx", "speed_m_s", "guarded", "status", "spread_max", "laan", "clanet", "error_rel", "recoiled",
-                              "max_mach", "steps", "wall_s"]))
-    print(f"pass = {passed}")
-    return rep
+    return report.conclude(out_dir, "impact", rep, figure if plot else None, saved,
+                           ["dx", "speed_m_s", "guarded", "status", "spread_max", "laan", "clanet", "error_rel",
+                            "recoiled", "max_mach", "steps", "wall_s"])

@@ -106,11 +106,34 @@ class Resumable:
         if self.enabled:
             write(self.out_dir, f"{self.case}.partial", {"case": self.case, "partial": True, "runs": self.runs})
 
+    def run_missing(self, items, item_key, run, label, describe):
+        """Runs run(*item) for each item (a tuple of arguments) whose item_key(item) has no
+        finished row, keeps each row as it finishes and prints its progress line (label(*item),
+        describe(row)); returns every row, reused and new, in order."""
+        for item in items:
+            if self.get(item_key(item)) is not None:
+                continue
+            row = run(*item)
+            self.add(row)
+            progress(self.case, label(*item), row, describe)
+        return self.runs
+
     def finish(self):
         from .. import parallel
 
         if self.enabled and parallel.rank(parallel.world()) == 0 and os.path.exists(self.path):
             os.remove(self.path)
+
+
+def conclude(out_dir, name, rep, figure, saved, columns, runs=None):
+    """The end of a validation case: writes DIR/<name>.json (and the PNG when `figure` is given),
+    removes the partial file of `saved` (a Resumable), prints the runs' table over `columns` and
+    the verdict, and returns the report."""
+    write(out_dir, name, rep, figure)
+    saved.finish()
+    print(table(rep["runs"] if runs is None else runs, columns))
+    print(f"pass = {rep['pass']}")
+    return rep
 
 
 def save_figure(fig, path):

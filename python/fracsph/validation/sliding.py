@@ -186,13 +186,11 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
     saved = report.Resumable(out_dir, "sliding-drop", lambda r: _key(r["dx"], r["volume_ml"], r["inclination_deg"],
                                                                        r["t_end_s"], r["physics_overrides"]),
                              enabled=not quick)
-    for dx, vol, inc, t_end, overrides in runs:
-        if saved.get(_key(dx, vol, inc, t_end, overrides)) is not None:
-            continue
-        row = run_one(dx, vol, inc, t_end, overrides)
-        saved.add(row)
-        label = f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm" + (f", {overrides}" if overrides else "")
-        report.progress("sliding-drop", label, row, lambda r: (
+    saved.run_missing(
+        runs, lambda item: _key(*item), run_one,
+        lambda dx, vol, inc, t_end, overrides: f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm"
+        + (f", {overrides}" if overrides else ""),
+        lambda r: (
             f"{'terminal' if r['terminal'] else 'no terminal speed'}: {r['late_speed_m_s']:.3f} m/s late "
             f"(acceleration {r['late_acceleration_over_g_sin_alpha']:.2f} g sin a), early "
             f"{r['early_acceleration_over_g_sin_alpha']:.2f} g sin a, max Mach {r['max_mach']:.2f}, largest body "
@@ -247,11 +245,9 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
         b.set_title("shipped model: late speed against run time\n(o 0.5 mm, s 0.25 mm; filled: terminal)", fontsize=9)
         report.save_figure(fig, path)
 
-    report.write(out_dir, "sliding-drop", rep, figure if plot else None)
-    saved.finish()
-    print(report.table([{**r, "wall_mu": (r["physics_overrides"] or {}).get("wall_viscosity")} for r in rows],
-                       ["dx", "volume_ml", "inclination_deg", "wall_mu", "terminal", "late_speed_m_s",
-                        "late_acceleration_over_g_sin_alpha", "final_largest_body_fraction", "max_mach", "steps",
-                        "wall_s"]))
-    print(f"pass = {passed}: {figures}")
-    return rep
+    print(f"figures: {figures}")
+    return report.conclude(out_dir, "sliding-drop", rep, figure if plot else None, saved,
+                           ["dx", "volume_ml", "inclination_deg", "wall_mu", "terminal", "late_speed_m_s",
+                            "late_acceleration_over_g_sin_alpha", "final_largest_body_fraction", "max_mach", "steps",
+                            "wall_s"],
+                           runs=[{**r, "wall_mu": (r["physics_overrides"] or {}).get("wall_viscosity")} for r in rows])

@@ -139,16 +139,10 @@ def liquid_structure(out_dir, quick=False, plot=True):
     # The long run at 0.5 mm says whether the order that returns after the melt keeps growing.
     todo = [(5e-4, QUICK_STEPS)] if quick else [(dx, STEPS) for dx in RESOLUTIONS] + [(5e-4, LONG_STEPS)]
     saved = report.Resumable(out_dir, "liquid-structure", lambda r: (r["dx"], r["steps"]), enabled=not quick)
-    for dx, steps in todo:
-        if saved.get((dx, steps)) is not None:
-            continue
-        row = run_one(dx, steps)
-        saved.add(row)
-        report.progress("liquid-structure", f"dx = {dx * 1e3:g} mm, {steps} steps", row, lambda r: (
-            f"Q6 {r['q6']:.3f} (lattice 0.354, isotropic ~{r['q6_isotropic_scale']:.3f}), lattice memory "
-            f"{r['lattice_memory']:.2f}, g(r) peak {r['rdf_peak']:.2f} at {r['rdf_peak_r_over_dx']:.2f} dx, "
-            f"{r['wall_s']:.0f} s"))
-    runs = saved.runs
+    runs = saved.run_missing(todo, tuple, run_one, lambda dx, steps: f"dx = {dx * 1e3:g} mm, {steps} steps", lambda r: (
+        f"Q6 {r['q6']:.3f} (lattice 0.354, isotropic ~{r['q6_isotropic_scale']:.3f}), lattice memory "
+        f"{r['lattice_memory']:.2f}, g(r) peak {r['rdf_peak']:.2f} at {r['rdf_peak_r_over_dx']:.2f} dx, "
+        f"{r['wall_s']:.0f} s"))
     passed = bool(all(r["status"] == "ran" and r["q6"] < Q6_BAR and r["lattice_memory"] < MEMORY_BAR for r in runs))
     rep = {"case": "liquid-structure",
            "setup": {"calibration": CALIBRATION, "cells": CELLS, "jitter_dx": JITTER_DX, "bond_over_dx": BOND_OVER_DX,
@@ -180,9 +174,6 @@ def liquid_structure(out_dir, quick=False, plot=True):
         b.legend(fontsize=7)
         report.save_figure(fig, path)
 
-    report.write(out_dir, "liquid-structure", rep, figure if plot else None)
-    saved.finish()
-    print(report.table(runs, ["dx", "steps", "fluid_particles", "q6", "lattice_memory", "rdf_peak", "rdf_peak_r_over_dx",
-                              "wall_s"]))
-    print(f"pass = {passed}")
-    return rep
+    return report.conclude(out_dir, "liquid-structure", rep, figure if plot else None, saved,
+                           ["dx", "steps", "fluid_particles", "q6", "lattice_memory", "rdf_peak", "rdf_peak_r_over_dx",
+                            "wall_s"])
