@@ -815,3 +815,19 @@ def test_resumable_run_missing_runs_only_what_the_partial_file_lacks(tmp_path, c
     assert "fracsph validate demo: k = 3: done" in capsys.readouterr().out
     again.finish()
     assert not (tmp_path / "demo.partial.json").exists()
+
+
+def test_capillary_wave_quick_fits_a_damped_cosine_to_the_surface_amplitude(tmp_path):
+    """A standing wave of 20 spacings on a 10-spacing film at 0.5 mm for two periods of theory:
+    the amplitude starts at the imposed 1 dx and falls, and the fit and the theory are in the
+    row (measured in the quick run: strongly overdamped, decay 24 x 2 nu k^2)."""
+    from fracsph.validation import capillary
+
+    rep = validation.run("capillary-wave", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["wavelength_dx"] == 20
+    a = r["history"]["amplitude_dx"]
+    assert a[0] == pytest.approx(1.0, abs=0.15) and abs(a[-1]) < a[0]
+    omega, gamma = capillary.theory(r["sigma_n_m"], 930.0, 1e-3, r["k_per_m"], 10 * 5e-4)
+    assert r["omega_theory"] == pytest.approx(omega) and r["gamma_viscous"] == pytest.approx(gamma)
+    assert r["fit_rms_dx"] < 0.5 and r["gamma_ratio"] > 0

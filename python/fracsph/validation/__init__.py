@@ -4,11 +4,12 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
-from . import channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, structure, wetting
+from . import capillary, channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, structure, wetting
 
 CASES = {
     "poiseuille": channel.poiseuille,
     "couette": channel.couette,
+    "capillary-wave": capillary.capillary_wave,
     "dam-break": dambreak.dam_break,
     "hydrostatic": hydrostatic.hydrostatic,
     "impact": impact.impact,

@@ -136,6 +136,15 @@ def conclude(out_dir, name, rep, figure, saved, columns, runs=None):
     return rep
 
 
+def label(ax, xlabel, ylabel, title, legend=True):
+    """An axis's labels and title, and its legend in the reports' small type."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if legend:
+        ax.legend(fontsize=7)
+
+
 def save_figure(fig, path):
     """Lays out, writes (PNG, 120 dpi) and closes a matplotlib figure."""
     import matplotlib.pyplot as plt

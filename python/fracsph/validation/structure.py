@@ -158,20 +158,14 @@ def liquid_structure(out_dir, quick=False, plot=True):
             a.plot(r["rdf"]["r_over_dx"][1:], r["rdf"]["g"][1:], label=f"dx {r['dx'] * 1e3:g} mm, step {r['steps']}")
         for x in (1.0, math.sqrt(2.0), math.sqrt(3.0), 2.0):
             a.axvline(x, color="0.8", lw=0.8)
-        a.set_xlabel("r / dx (grey: the lattice's shells)")
-        a.set_ylabel("g(r)")
-        a.set_title("radial distribution at the end")
-        a.legend(fontsize=7)
+        report.label(a, "r / dx (grey: the lattice's shells)", "g(r)", "radial distribution at the end")
         for r in runs:
             h = r["history"]
             b.plot(h["step"], h["q6"], "-", label=f"Q6, dx {r['dx'] * 1e3:g} mm, {r['steps']} steps")
             b.plot(h["step"], h["lattice_memory"], "--", label=f"lattice memory, dx {r['dx'] * 1e3:g} mm, {r['steps']} steps")
         b.axhline(0.354, color="k", lw=0.8, ls=":")
         b.axhline(Q6_BAR, color="tab:red", lw=0.8)
-        b.set_xlabel("step")
-        b.set_ylabel("order (dotted: simple cubic Q6)")
-        b.set_title("does the water forget its lattice?")
-        b.legend(fontsize=7)
+        report.label(b, "step", "order (dotted: simple cubic Q6)", "does the water forget its lattice?")
         report.save_figure(fig, path)
 
     return report.conclude(out_dir, "liquid-structure", rep, figure if plot else None, saved,
