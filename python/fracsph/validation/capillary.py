@@ -9,7 +9,8 @@ with sigma the calibration's measured film tension and nu = mu / rho0. The ampli
 cos(k x) Fourier coefficient of the surface height, the highest particle of each dx column of
 the film (periodic in x and, DEPTH_DX spacings deep, in y), sampled every SAMPLE_STEPS steps; a
 damped cosine (plus a constant) is fitted to it. Bars at the finest resolution: omega within
-OMEGA_BAR of theory and gamma within GAMMA_BAR of 2 nu k^2.
+OMEGA_BAR of theory and gamma within GAMMA_BAR of 2 nu k^2, with the shipped calibration; the
+other stored calibration (h = 3.42 dx) runs beside it at 0.5 mm.
 
     fracsph validate capillary-wave --out DIR            # lambda = 40 spacings at 0.5 and 0.25 mm
     fracsph validate capillary-wave --out DIR --quick    # lambda = 20 spacings at 0.5 mm, 2 periods
@@ -33,8 +34,11 @@ SAMPLE_STEPS = 20
 OMEGA_BAR = 0.05
 GAMMA_BAR = 0.20
 #: (dx, wavelength / dx, film depth / dx, amplitude / dx, periods of theory to run)
-RUNS = ((5e-4, 40, 20, 2.0, 4.0), (2.5e-4, 40, 20, 2.0, 4.0))
-QUICK_RUNS = ((5e-4, 20, 10, 1.0, 2.0),)
+RUNS = ((5e-4, 40, 20, 2.0, 4.0, CALIBRATION), (2.5e-4, 40, 20, 2.0, 4.0, CALIBRATION))
+QUICK_RUNS = ((5e-4, 20, 10, 1.0, 2.0, CALIBRATION),)
+#: Beside the shipped model (not in the verdict): the other stored calibration, with the longer
+#: kernel h = 3.42 dx, on the same wave at 0.5 mm.
+CANDIDATES = ((5e-4, 40, 20, 2.0, 4.0, "water-pmma-h3.42"),)
 
 
 def theory(sigma, rho, mu, k, depth):
@@ -46,9 +50,9 @@ def damped(t, a0, gamma, omega, phase, offset):
     return a0 * np.exp(-gamma * t) * np.cos(omega * t + phase) + offset
 
 
-def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods):
-    kw = {**calibrated(CALIBRATION, dx=dx), "body_force": (0.0, 0.0, 0.0)}
-    sigma = calibration_entry(CALIBRATION, dx=dx)["sigma_measured"]
+def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods, calibration=CALIBRATION):
+    kw = {**calibrated(calibration, dx=dx), "body_force": (0.0, 0.0, 0.0)}
+    sigma = calibration_entry(calibration, dx=dx)["sigma_measured"]
     L, D, A = wavelength_dx * dx, depth_dx * dx, amplitude_dx * dx
     k = 2.0 * math.pi / L
     omega_th, gamma_th = theory(sigma, kw["rho0"], kw["mu"], k, D)
@@ -90,7 +94,8 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods):
         message = message or f"fit failed: {err}"
     e = sim.engine
     return {
-        "dx": dx, "wavelength_dx": wavelength_dx, "depth_dx": depth_dx, "amplitude_dx": amplitude_dx,
+        "dx": dx, "calibration": calibration, "h_over_dx": kw.get("h_over_dx"), "wavelength_dx": wavelength_dx,
+        "depth_dx": depth_dx, "amplitude_dx": amplitude_dx,
         "status": status, "message": message, "sigma_n_m": sigma, "k_per_m": k,
         "omega_theory": omega_th, "gamma_viscous": gamma_th, "omega_fit": fit["omega"], "gamma_fit": fit["gamma"],
         "fit_rms_dx": fit["rms_dx"], "omega_ratio": fit["omega"] / omega_th, "gamma_ratio": fit["gamma"] / gamma_th,
@@ -100,14 +105,15 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods):
 
 
 def capillary_wave(out_dir, quick=False, plot=True):
-    saved = report.Resumable(out_dir, "capillary-wave", lambda r: (r["dx"], r["wavelength_dx"]), enabled=not quick)
+    saved = report.Resumable(out_dir, "capillary-wave", lambda r: (r["dx"], r["wavelength_dx"], r["calibration"]),
+                             enabled=not quick)
     runs = saved.run_missing(
-        QUICK_RUNS if quick else RUNS, lambda item: (item[0], item[1]), run_one,
-        lambda dx, lam, d, a, periods: f"lambda = {lam} dx, d = {d} dx at dx = {dx * 1e3:g} mm",
+        QUICK_RUNS if quick else RUNS + CANDIDATES, lambda item: (item[0], item[1], item[5]), run_one,
+        lambda dx, lam, d, a, periods, cal: f"lambda = {lam} dx, d = {d} dx at dx = {dx * 1e3:g} mm, {cal}",
         lambda r: (f"omega {r['omega_fit']:.1f} rad/s = {r['omega_ratio']:.3f} of theory, decay {r['gamma_fit']:.2f}/s = "
                    f"{r['gamma_ratio']:.1f} x 2 nu k^2, fit rms {r['fit_rms_dx']:.2f} dx, {r['steps']} steps, "
                    f"{r['wall_s']:.0f} s"))
-    finest = min(runs, key=lambda r: r["dx"])
+    finest = min((r for r in runs if r["calibration"] == CALIBRATION), key=lambda r: r["dx"])
     passed = bool(finest["status"] == "ran" and abs(finest["omega_ratio"] - 1.0) <= OMEGA_BAR
                   and abs(finest["gamma_ratio"] - 1.0) <= GAMMA_BAR)
     rep = {"case": "capillary-wave",
@@ -125,18 +131,19 @@ def capillary_wave(out_dir, quick=False, plot=True):
             h = r["history"]
             t = np.array(h["t"])
             line, = a.plot(t * r["omega_theory"] / (2 * math.pi), h["amplitude_dx"],
-                           label=f"dx {r['dx'] * 1e3:g} mm, lambda {r['wavelength_dx']} dx")
+                           label=f"dx {r['dx'] * 1e3:g} mm, lambda {r['wavelength_dx']} dx, {r['calibration']}")
             a.plot(t * r["omega_theory"] / (2 * math.pi),
                    r["amplitude_dx"] * np.exp(-r["gamma_viscous"] * t) * np.cos(r["omega_theory"] * t), ":",
                    color=line.get_color(), lw=0.9)
         report.label(a, "t / T (theory's period)", "amplitude / dx (dotted: linear theory)", "a standing capillary wave on a film")
         for r in runs:
-            b.loglog(r["wall_s"], abs(r["omega_ratio"] - 1.0), "o", label=f"omega, dx {r['dx'] * 1e3:g} mm")
-            b.loglog(r["wall_s"], abs(r["gamma_ratio"] - 1.0), "s", label=f"decay, dx {r['dx'] * 1e3:g} mm")
+            tag = f"dx {r['dx'] * 1e3:g} mm, h {r['h_over_dx']:g} dx"
+            b.loglog(r["wall_s"], abs(r["omega_ratio"] - 1.0), "o", label=f"omega, {tag}")
+            b.loglog(r["wall_s"], abs(r["gamma_ratio"] - 1.0), "s", label=f"decay, {tag}")
         b.axhline(OMEGA_BAR, color="tab:red", lw=0.8)
         report.label(b, "wall time [s]", "|fit / theory - 1|", "error against run time")
         report.save_figure(fig, path)
 
     return report.conclude(out_dir, "capillary-wave", rep, figure if plot else None, saved,
-                           ["dx", "wavelength_dx", "fluid_particles", "omega_ratio", "gamma_ratio", "fit_rms_dx", "steps",
+                           ["dx", "calibration", "wavelength_dx", "fluid_particles", "omega_ratio", "gamma_ratio", "fit_rms_dx", "steps",
                             "wall_s"])
