@@ -761,6 +761,7 @@ def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_p
     rep = validation.run("impact", tmp_path, quick=True, plot=False)
     guarded, free = sorted(rep["runs"], key=lambda r: not r["guarded"])
     assert guarded["guarded"] and guarded["status"] == "stopped" and "kind=mach" in guarded["message"]
+    assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))       # the dump is in the case's folder
     assert not rep["pass"]                                   # a stop is a failure report, not a pass
     assert free["status"] == "ran" and not free["reached_edge"]
     assert free["laan"] == pytest.approx(3.166, abs=0.01) and free["clanet"] == pytest.approx(2.690, abs=0.01)

@@ -27,7 +27,7 @@ import time
 import numpy as np
 from scipy.ndimage import median_filter
 
-from .. import Domain, Neighbors, Physics, Simulation, flowmodes
+from .. import Domain, Neighbors, Output, Physics, Simulation, flowmodes
 from ..errors import SimulationError
 from ..materials import calibrated
 from . import report
@@ -64,14 +64,16 @@ def clanet(speed, d0=None):
     return 0.9 * (RHO * speed ** 2 * d0 / SIGMA) ** 0.25
 
 
-def build(dx, speed, guarded=True):
+def build(dx, speed, guarded=True, dump_directory=""):
+    """The plate and the falling drop; guard dumps go to `dump_directory` (the case's folder)."""
     d0 = drop_diameter()
     half = 0.5 * math.ceil(3.0 * laan(speed) * d0 / dx) * dx        # the plate: 3 D_max(Laan) across
     kw = {**calibrated(CALIBRATION, dx=dx), "body_force": (0.0, 0.0, -G)}
     sim = Simulation(physics=Physics(**kw),
                      domain=Domain(lower=(-half, -half, -3 * dx), upper=(half, half, 2.0 * d0 + 4 * dx),
                                    periodic=(True, True, False), outflow_upper=(False, False, True)),
-                     neighbors=None if guarded else Neighbors(mach_limit=0.0))
+                     neighbors=None if guarded else Neighbors(mach_limit=0.0),
+                     output=Output(quiet=True, dump_directory=str(dump_directory)))
     sim.add_wall_plate(axis=2, at=0.0, facing=1)
     sim.add_fluid_sphere(center=(0.0, 0.0, 0.5 * d0 + 1.5 * dx), radius=0.5 * d0, velocity=(0.0, 0.0, -speed))
     return sim, d0
@@ -90,8 +92,8 @@ def footprint(sim, dx):
     return 0.5 * (np.ptp(low[:, 0]) + np.ptp(low[:, 1])) + dx
 
 
-def run_one(dx, speed, guarded=True):
-    sim, d0 = build(dx, speed, guarded)
+def run_one(dx, speed, guarded=True, dump_directory=""):
+    sim, d0 = build(dx, speed, guarded, dump_directory)
     t_end = DURATION_D0_OVER_U * d0 / speed
     history = {"t": [], "D_over_D0": []}
 
@@ -135,7 +137,7 @@ def impact(out_dir, quick=False, plot=True):
         [(dx, u, g) for dx in RESOLUTIONS for u in SPEEDS for g in (True, False)]
     saved = report.Resumable(out_dir, "impact", lambda r: (r["dx"], r["speed_m_s"], r["guarded"]), enabled=not quick)
     runs = saved.run_missing(
-        todo, tuple, run_one,
+        todo, tuple, lambda dx, u, guarded: run_one(dx, u, guarded, dump_directory=out_dir),
         lambda dx, u, guarded: f"{u:g} m/s at dx = {dx * 1e3:g} mm" + ("" if guarded else ", Mach guard off"),
         lambda r: (f"D_max/D_0 = {r['spread_max']:.2f} (Laan {r['laan']:.2f}, Clanet {r['clanet']:.2f}; "
                    f"{100 * r['error_rel']:+.1f} %), recoiled {r['recoiled']}, max Mach {r['max_mach']:.2f}, "
