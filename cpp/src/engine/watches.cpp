@@ -41,7 +41,8 @@ void Watches::check_collapse() {
   const auto& nb = s_.run_case.neighbors;
   const bool over = collapsed_fraction_ > nb.collapse_fraction;
   // The description is collective, so it is made on every rank when the watch is about to act.
-  const std::string where = collapse_watch_.will_act(s_.step, over, nb.collapse_persist_steps, nb.collapse_stop)
+  collapse_watch_.record(s_.step, over);
+  const std::string where = collapse_watch_.due(s_.step, nb.collapse_persist_steps, nb.collapse_stop)
                                 ? where_collapsed(close)
                                 : std::string();
   const std::string what = fmt("%.2f", 100.0 * collapsed_fraction_) + " % of the fluid (" + where + ")";
@@ -173,9 +174,8 @@ void Watches::act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool s
                            const std::function<std::string(std::int64_t)>& warning) {
   // over_now is a global verdict (every rank computed it from reduced sums), so every rank
   // takes the same branch and stop_if_any's collective is reached by all.
-  if (!over_now) w.since_step = -1;
-  else if (w.since_step < 0) w.since_step = s_.step;
-  if (!over_now || s_.step - w.since_step < persist) return;
+  w.record(s_.step, over_now);
+  if (!w.due(s_.step, persist, stop)) return;
   const std::int64_t held = s_.step - w.since_step;
   if (stop) {
     // The lowest rank that names a particle reports it.

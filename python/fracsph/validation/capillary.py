@@ -124,9 +124,7 @@ def capillary_wave(out_dir, quick=False, plot=True):
            "runs": runs, "quick": quick, "pass": passed}
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, (a, b) = report.two_panels()
         for r in runs:
             h = r["history"]
             t = np.array(h["t"])

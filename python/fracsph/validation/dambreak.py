@@ -140,9 +140,7 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None):
     }
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, (ax, bx) = report.two_panels()
         for source, (T, Z) in reference().items():
             ax.plot(T, Z, "ks" if source == "martin_moyce" else "k^", mfc="none",
                     label={"martin_moyce": "Martin & Moyce 1952", "koshizuka_oka": "Koshizuka & Oka 1996"}[source])

@@ -154,9 +154,7 @@ def impact(out_dir, quick=False, plot=True):
            "runs": runs, "quick": quick, "pass": passed}
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, (a, b) = report.two_panels()
         for r in runs:
             h = r["history"]
             a.plot(np.array(h["t"]) * r["speed_m_s"] / r["d0_m"], h["D_over_D0"], "-" if r["guarded"] else "--",

@@ -136,6 +136,13 @@ def conclude(out_dir, name, rep, figure, saved, columns, runs=None):
     return rep
 
 
+def two_panels():
+    """A report's figure and its two panels side by side (11 x 4.2 in)."""
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(1, 2, figsize=(11, 4.2))
+
+
 def label(ax, xlabel, ylabel, title, legend=True):
     """An axis's labels and title, and its legend in the reports' small type."""
     ax.set_xlabel(xlabel)

@@ -218,7 +218,7 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
     def figure(path):
         import matplotlib.pyplot as plt
 
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, (a, b) = report.two_panels()
         for r in rows:
             h = r["history"]
             extra = f", wall mu x{r['physics_overrides']['wall_viscosity'] / 1e-3:g}" if r["physics_overrides"] else ""

@@ -151,9 +151,7 @@ def liquid_structure(out_dir, quick=False, plot=True):
            "runs": runs, "quick": quick, "pass": passed}
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, (a, b) = report.two_panels()
         for r in runs:
             a.plot(r["rdf"]["r_over_dx"][1:], r["rdf"]["g"][1:], label=f"dx {r['dx'] * 1e3:g} mm, step {r['steps']}")
         for x in (1.0, math.sqrt(2.0), math.sqrt(3.0), 2.0):

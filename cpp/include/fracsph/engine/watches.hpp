@@ -49,12 +49,16 @@ private:
   struct Watch {
     std::int64_t since_step = -1;
     bool warned = false;
-    /// Whether act_on_watch will stop or warn at `step` given this verdict (so that a collective
-    /// description of the state is made on every rank beforehand).
-    bool will_act(std::int64_t step, bool over_now, std::int64_t persist, bool stop) const {
-      if (!over_now) return false;
-      const std::int64_t since = since_step < 0 ? step : since_step;
-      return step - since >= persist && (stop || !warned);
+    /// Records this check's verdict: since when the quantity has been over (idempotent within a
+    /// step, so a caller may record before act_on_watch does).
+    void record(std::int64_t step, bool over_now) {
+      if (!over_now) since_step = -1;
+      else if (since_step < 0) since_step = step;
+    }
+    /// Whether, as recorded, the watch acts at `step`: over for `persist` steps, and a stop or a
+    /// warning not yet given (a caller makes a collective description of the state beforehand).
+    bool due(std::int64_t step, std::int64_t persist, bool stop) const {
+      return since_step >= 0 && step - since_step >= persist && (stop || !warned);
     }
   };
   /// Where the collapsed fluid is: percentages next to a wall, at a free surface (its kernel
