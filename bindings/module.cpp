@@ -409,6 +409,7 @@ PYBIND11_MODULE(_fracsph, m) {
         auto l = e.dt_limits();
         py::dict d;
         d["acoustic"] = l[0]; d["viscous"] = l[1]; d["force"] = l[2]; d["capillary"] = l[3];
+        d["contact-line"] = l[4];
         return d;
       })
       .def("set_quiet", &Engine::set_quiet)

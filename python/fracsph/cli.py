@@ -85,8 +85,27 @@ def _experiment(args):
                         key="experiment", value=args.name, allowed=", ".join(sorted(EXPERIMENTS)))
     rep = EXPERIMENTS[args.name](args.out, quick=args.quick, flow_rate_ml_min=args.flow_rate, dx=args.dx,
                                  height=args.height, t_end=args.t_end, seed=args.seed, plot=not args.no_plot,
-                                 wall_viscosity=args.wall_viscosity)
+                                 physics_overrides=_physics_overrides(args.physics))
     return 0 if rep["pass"] else 4
+
+
+def _physics_overrides(items):
+    """{key: number} from --physics KEY=VALUE options; each key must be a numeric physics key."""
+    out = {}
+    numeric = sorted(k for k, spec in json.loads(_fracsph.case_schema())["physics"].items()
+                     if spec["type"] == "a number")
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or key not in numeric:
+            raise CaseError(f"--physics {item}: KEY=VALUE with KEY a numeric physics key ({', '.join(numeric)})",
+                            key="physics", value=item, allowed=", ".join(numeric))
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise CaseError(f"--physics {item}: physics.{key} = {value!r} is not a number", key=f"physics.{key}", value=value,
+                            allowed="a number") from None
+    return out
+
 
 
 def _bench(args):
@@ -167,8 +186,9 @@ def main(argv=None):
     x.add_argument("--height", type=float, help="upper block height [m] (default 0.05)")
     x.add_argument("--t-end", type=float, help="simulated seconds of flow (default 10)")
     x.add_argument("--seed", type=int, default=0)
-    x.add_argument("--wall-viscosity", type=float, default=None, metavar="PA_S",
-                   help="physics.wall_viscosity in place of the calibration's (a candidate sliding friction)")
+    x.add_argument("--physics", action="append", metavar="KEY=VALUE",
+                   help="a physics key in place of the calibration's (a candidate model, e.g. "
+                        "contact_line_friction=1.0); repeatable; the run's folder and row name it")
     x.add_argument("--no-plot", action="store_true")
     x.set_defaults(func=_experiment)
     b = sub.add_parser("bench", help="run a benchmark and print (and write) its figures")

@@ -87,6 +87,8 @@ class Physics(Section):
     gamma Tait exponent (7); p0 [Pa] background pressure; mu [Pa s] dynamic viscosity (1e-3);
     wall_viscosity [Pa s] the walls' viscosity in the fluid-wall viscous term (unset: mu; larger
     is a friction on fluid within h of a wall, for contact-line dissipation dx cannot resolve);
+    contact_line_friction [Pa s] zeta, a force -zeta U_n per unit length on a contact line moving
+    at U_n over a wall, acting at the line alone (0: off; docs/physics.md s4b);
     eta2_over_h2 Morris regulariser (0.01); body_force [m/s^2] (gx, gy, gz); rho_wall [kg/m^3]
     wall reference density (0: rho0); walls_in_density: walls enter the density sum and EOS;
     surface_tension_hint [N/m] sigma for the capillary time-step limit.

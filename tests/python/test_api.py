@@ -328,3 +328,41 @@ def test_wall_viscosity_scales_the_wall_friction_and_defaults_to_mu():
     assert runs[0.0][0] / runs[None][0] == pytest.approx(0.5, rel=1e-6)      # (1 + 0) / (1 + 1)
     with pytest.raises(fracsph.CaseError, match="wall_viscosity"):
         fracsph.Physics(dx=5e-4, rho0=1000.0, c0=1.5, wall_viscosity=-1.0)
+
+
+def _strip_over_plate(contact_line_friction, periodic_x):
+    """A fluid strip 8 spacings long on a plate periodic in y, moving at 1 cm/s along x, no
+    gravity, no pair force, no viscosity: two contact lines across y (or none, periodic in x)."""
+    from fracsph import Domain, Physics, Simulation
+
+    dx = 5e-4
+    physics = Physics(dx=dx, rho0=1000.0, c0=1.5, mu=0.0, h_over_dx=2.4,
+                      contact_line_friction=contact_line_friction)
+    lower, upper = (-6 * dx if not periodic_x else 0.0, 0, -3 * dx), (14 * dx if not periodic_x else 8 * dx, 8 * dx, 10 * dx)
+    sim = Simulation(physics=physics, domain=Domain(lower=lower, upper=upper, periodic=(periodic_x, True, False)))
+    sim.add_wall_plate(axis=2, at=0.0, facing=1)
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(8 * dx, 8 * dx, 4 * dx), velocity=(0.01, 0, 0))
+    return sim
+
+
+def test_contact_line_friction_brakes_the_lines_not_the_film():
+    """Through the public API: the friction's force on a strip is -zeta U per unit length of its
+    two contact lines (to 15 %: a 4-layer strip is short of the lattice edge of the C++ test),
+    it is nothing on a film with no line, it adds the "contact-line" time-step limit, and a
+    negative zeta is refused with its key."""
+    width = 8 * 5e-4
+    force, limit = {}, {}
+    for zeta in (0.0, 0.5):
+        for periodic_x in (False, True):
+            sim = _strip_over_plate(zeta, periodic_x)
+            m = sim.engine.fluid("mass")
+            force[zeta, periodic_x] = float((m * sim.engine.fluid("acceleration")[:, 0]).sum())
+            limit[zeta, periodic_x] = sim.engine.dt_limits()["contact-line"]
+    assert limit[0.0, False] == limit[0.0, True] == float("inf")
+    assert limit[0.5, False] < sim.engine.dt_limits()["acoustic"] * 10    # a limit of the order of the others
+    assert limit[0.5, True] > 1e6 * limit[0.5, False]                     # a film: round-off only
+    friction = force[0.5, False] - force[0.0, False]
+    assert friction == pytest.approx(-0.5 * 0.01 * 2 * width, rel=0.15)
+    assert abs(force[0.5, True] - force[0.0, True]) < 1e-9 * abs(friction)
+    with pytest.raises(fracsph.CaseError, match="contact_line_friction"):
+        fracsph.Physics(dx=5e-4, rho0=1000.0, c0=1.5, contact_line_friction=-1.0)

@@ -26,19 +26,29 @@ def test_quick_fracture_intersection_writes_its_report_and_pictures(tmp_path):
     assert (tmp_path / "fracture-intersection-end.png").exists()
 
 
-def test_a_candidate_wall_viscosity_reaches_the_engine_and_is_named_in_the_row(tmp_path):
+def test_a_candidate_model_reaches_the_engine_and_is_named_in_the_row(tmp_path):
     import glob
 
     import h5py
 
     rc = cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path), "--quick", "--no-plot",
-                   "--wall-viscosity", "0.1"])
+                   "--physics", "wall_viscosity=0.1", "--physics", "contact_line_friction=0.5"])
     assert rc == 0
     (run,) = json.load(open(tmp_path / "fracture-intersection.json"))["runs"]
-    assert run["physics_overrides"] == {"wall_viscosity": 0.1}
-    (frames,) = glob.glob(str(tmp_path / "run-*-wallmu0.1" / "frames"))
+    assert run["physics_overrides"] == {"wall_viscosity": 0.1, "contact_line_friction": 0.5}
+    (frames,) = glob.glob(str(tmp_path / "run-*-contact_line_friction0.5-wall_viscosity0.1" / "frames"))
     with h5py.File(sorted(glob.glob(frames + "/frame_*.h5"))[-1], "r") as f:
-        assert json.loads(f.attrs["case"])["physics"]["wall_viscosity"] == 0.1
+        case = json.loads(f.attrs["case"])["physics"]
+        assert case["wall_viscosity"] == 0.1 and case["contact_line_friction"] == 0.5
+
+
+@pytest.mark.parametrize("bad, named", [("wall_viscosity", "physics"), ("colour=1", "physics"),
+                                        ("contact_line_friction=lots", "physics.contact_line_friction"),
+                                        ("contact_line_friction=-1", "physics.contact_line_friction")])
+def test_a_bad_candidate_model_is_refused_before_anything_runs(tmp_path, capsys, bad, named):
+    assert cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path), "--quick", "--physics", bad]) == 2
+    assert named in capsys.readouterr().err
+    assert not list(tmp_path.glob("run-*/frames/*.h5"))
 
 
 def test_unknown_experiment_is_refused(tmp_path, capsys):

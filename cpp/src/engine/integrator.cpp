@@ -49,7 +49,7 @@ void VelocityVerlet::kick(double dt) {
   }
 }
 
-std::array<double, 4> TimeStepControl::limits() const {
+std::array<double, 5> TimeStepControl::limits() const {
   // physics.md section 5, with h_M = h/2 (the smoothing length of this compact-support kernel).
   const auto& ph = s_.physics();
   const auto& tc = s_.run_case.time;
@@ -68,11 +68,20 @@ std::array<double, 4> TimeStepControl::limits() const {
           amax > 0 ? 0.25 * std::sqrt(h_m / amax) : inf,
           ph.surface_tension_hint > 0
               ? std::sqrt(ph.rho0 * ph.dx * ph.dx * ph.dx / (2.0 * 3.14159265358979323846 * ph.surface_tension_hint))
-              : inf};
+              : inf,
+          contact_line_limit()};
+}
+
+double TimeStepControl::contact_line_limit() const {
+  // The friction is a decay at rate k zeta |t| / rho (physics/contact_line_friction.hpp): an
+  // explicit step is accurate to a few % while dt times the rate stays under 1/4.
+  if (!(s_.physics().contact_line_friction > 0.0)) return std::numeric_limits<double>::infinity();
+  const double rate = s_.comm->max(s_.contact_line_rate);
+  return rate > 0.0 ? 0.25 / rate : std::numeric_limits<double>::infinity();
 }
 
 double TimeStepControl::choose() {
-  static const char* names[4] = {"acoustic", "viscous", "force", "capillary"};
+  static const char* names[5] = {"acoustic", "viscous", "force", "capillary", "contact-line"};
   const auto& tc = s_.run_case.time;
   if (tc.dt) {
     s_.dt = *tc.dt;

@@ -1,6 +1,7 @@
 #include "fracsph/engine/sph_passes.hpp"
 
 #include "fracsph/physics/bounce_back_holmes.hpp"
+#include "fracsph/physics/contact_line_friction.hpp"
 #include "fracsph/physics/density_summation.hpp"
 
 namespace fracsph {
@@ -105,14 +106,60 @@ void SphPasses::forces() {
                      acc_force_fluid_, acc_force_wall_);
       });
   }
-  ScopedTimer timer(s_.times.forces);
-  for (std::size_t i = 0; i < nf; ++i) {
-    fluid.ax[i] = ph.body_force[0];
-    fluid.ay[i] = ph.body_force[1];
-    fluid.az[i] = ph.body_force[2];
+  {
+    ScopedTimer timer(s_.times.forces);
+    for (std::size_t i = 0; i < nf; ++i) {
+      fluid.ax[i] = ph.body_force[0];
+      fluid.ay[i] = ph.body_force[1];
+      fluid.az[i] = ph.body_force[2];
+    }
+    double* out[3] = {fluid.ax.data(), fluid.ay.data(), fluid.az.data()};
+    acc_force_fluid_.reduce_into(out, nf);
   }
-  double* out[3] = {fluid.ax.data(), fluid.ay.data(), fluid.az.data()};
-  acc_force_fluid_.reduce_into(out, nf);
+  s_.contact_line_rate = ph.contact_line_friction > 0.0 ? contact_line_friction() : 0.0;
+}
+
+double SphPasses::contact_line_friction() {
+  ScopedTimer timer(s_.times.walls);
+  ParticleStore& fluid = s_.fluid;
+  const ParticleStore& active = s_.active;
+  const std::size_t nf = fluid.n_owned();
+  if (lists_.fw.pairs() == 0 || nf == 0) return 0.0;
+  const int threads = omp_get_max_threads();
+  const PairPositions fp{fluid.x.data(), fluid.y.data(), fluid.z.data()};
+  // grad c_f (the ghosts' rho is current: the density pass forwarded it).
+  std::vector<double> gfx(nf, 0.0), gfy(nf, 0.0), gfz(nf, 0.0);
+  acc_colour_.reset(nf, threads);
+  pair_pass<3>(lists_.ff, nf, fp, fp, s_.kernel.h, FluidColourGradient{s_.kernel, fluid.m.data(), fluid.inv_rho.data()},
+               nf, nf, acc_colour_, acc_colour_);
+  double* gf_out[3] = {gfx.data(), gfy.data(), gfz.data()};
+  acc_colour_.reduce_into(gf_out, nf);
+  // grad c_w and the kernel-weighted wall velocity.
+  std::vector<std::vector<double>> wall(7, std::vector<double>(nf, 0.0));
+  acc_wall_line_.reset(nf, threads);
+  acc_wall_line_unused_.reset(0, threads);
+  const WallColourAndVelocity eval{s_.kernel, active.m.data(), active.vx.data(), active.vy.data(), active.vz.data(),
+                                   1.0 / s_.physics().wall_rho0()};
+  pair_pass<7>(lists_.fw, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, s_.kernel.h, eval, nf, 0,
+               acc_wall_line_, acc_wall_line_unused_);
+  double* w_out[7];
+  for (int c = 0; c < 7; ++c) w_out[c] = wall[c].data();
+  acc_wall_line_.reduce_into(w_out, nf);
+  const double zeta = s_.physics().contact_line_friction;
+  double max_rate = 0.0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double sw = wall[3][i];
+    if (!(sw > 0.0)) continue;   // no wall within h
+    const double gf[3] = {gfx[i], gfy[i], gfz[i]}, gw[3] = {wall[0][i], wall[1][i], wall[2][i]};
+    // The estimated velocity at the new time, as the viscous term uses (modified Verlet).
+    const double v[3] = {fluid.vex[i] - wall[4][i] / sw, fluid.vey[i] - wall[5][i] / sw, fluid.vez[i] - wall[6][i] / sw};
+    const ContactLineFrictionResult f = fracsph::contact_line_friction(zeta, gf, gw, v, fluid.rho[i]);
+    fluid.ax[i] += f.ax;
+    fluid.ay[i] += f.ay;
+    fluid.az[i] += f.az;
+    max_rate = std::max(max_rate, f.rate);
+  }
+  return max_rate;
 }
 
 void SphPasses::wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,

@@ -34,10 +34,10 @@ def _frames(out):
 
 
 def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_end=None, seed=0, plot=True,
-        wall_viscosity=None):
+        physics_overrides=None):
     """Runs the scene, analyses it and writes OUT/fracture-intersection.json and its PNGs.
-    `wall_viscosity` [Pa s]: physics.wall_viscosity in place of the calibration's (a candidate
-    friction for the sliding drops; the run's folder and row name it)."""
+    `physics_overrides`: {physics key: value} in place of the calibration's (a candidate model,
+    e.g. {"contact_line_friction": 1.0}; the run's folder and row name it)."""
     p = dict(QUICK if quick else FULL)
     for key, value in (("flow_rate_ml_min", flow_rate_ml_min), ("dx", dx), ("upper_height", height),
                        ("t_end", t_end)):
@@ -45,9 +45,9 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
             p[key] = float(value)
     comm = parallel.world()
     root = parallel.rank(comm) == 0
-    overrides = {} if wall_viscosity is None else {"wall_viscosity": float(wall_viscosity)}
+    overrides = {k: float(v) for k, v in sorted((physics_overrides or {}).items())}
     run_dir = os.path.join(out_dir, f"run-q{p['flow_rate_ml_min']:g}-dx{p['dx']:g}-seed{seed}"
-                           + (f"-wallmu{wall_viscosity:g}" if overrides else ""))
+                           + "".join(f"-{k}{v:g}" for k, v in overrides.items()))
     # Frames every 0.1 s (at most 20 over a short run): a droplet slides down a 5 cm face in
     # about a second, so coarser frames would miss the first one on the face.
     frames_every = min(0.1, p["t_end"] / 20.0)

@@ -25,9 +25,14 @@ LAB_SPEED_BAND = 2.5 to 5 cm/s on the dry vertical plate. The case passes when e
 run of 0.05 mL or more reaches a terminal speed inside that band, and the terminal speeds of
 all runs that reach one grow linearly with Bo sin alpha (correlation >= 0.9).
 
-Beside the shipped model the full study runs one candidate remedy on the 0.05 mL vertical drop
-at 0.5 mm (WALL_VISCOSITY_FACTORS; `wall_viscosity_candidates` in the JSON); the verdict is the
-shipped model's.
+Beside the shipped model the full study runs two candidate remedies; the verdict is the shipped
+model's, and each candidate gets the same verdict beside it (`candidates` in the JSON):
+- a wall viscosity of 10-300 mu in the fluid-wall viscous term (WALL_VISCOSITY_FACTORS), on the
+  0.05 mL vertical drop at 0.5 mm: a friction on all fluid within h of the plate;
+- a contact-line friction zeta (physics.contact_line_friction, docs/physics.md s4b), a force
+  -zeta U_n per unit length at the contact line alone: zeta = 0.3, 1 and 3 Pa s on the 0.05 mL
+  vertical drop at 0.5 mm (CONTACT_LINE_FRICTIONS), and CONTACT_LINE_FRICTION_STUDY on every
+  run of the shipped study (RUNS), at both resolutions.
 
     fracsph validate sliding-drop --out DIR            # dx = 0.5 and 0.25 mm
     fracsph validate sliding-drop --out DIR --quick    # one drop at 0.5 mm, 0.15 s (CI)
@@ -65,6 +70,10 @@ QUICK_RUNS = ((5e-4, 0.05, 90.0, 0.15),)
 #: viscosity of k mu in the fluid-wall viscous term (physics.wall_viscosity), a friction on the
 #: fluid within h of the plate standing for the contact line's unresolved viscous wedge.
 WALL_VISCOSITY_FACTORS = (10.0, 30.0, 100.0, 300.0)
+#: The contact-line friction scan [Pa s] on the 0.05 mL vertical drop at 0.5 mm, and the value
+#: run over the whole study.
+CONTACT_LINE_FRICTIONS = (0.3, 1.0, 3.0)
+CONTACT_LINE_FRICTION_STUDY = 1.0
 
 
 def bond_number(volume_ml):
@@ -157,10 +166,14 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
     }
 
 
+def candidate_name(overrides):
+    """'shipped', or the overrides as KEY=VALUE (a candidate model's name in the report)."""
+    return ", ".join(f"{k}={v:g}" for k, v in sorted(overrides.items())) or "shipped"
+
+
 def verdict(runs):
-    """pass, and the figures it rests on (module docstring): the shipped model's runs only."""
+    """pass, and the figures it rests on (module docstring), over the runs of one model."""
     lo, hi = LAB_SPEED_BAND
-    runs = [r for r in runs if not r["physics_overrides"]]
     vertical = [r for r in runs if r["inclination_deg"] == 90.0 and r["volume_ml"] >= 0.05]
     in_band = [r for r in vertical if r["terminal"] and lo <= r["terminal_speed_m_s"] <= hi]
     term = [r for r in runs if r["terminal"]]
@@ -177,12 +190,20 @@ def _key(dx, vol, inc, t_end, overrides):
     return (dx, vol, inc, t_end, tuple(sorted(overrides.items())))
 
 
+def study_runs():
+    """The full study: the shipped model's RUNS, then the candidates (module docstring)."""
+    mu = calibrated(CALIBRATION, dx=5e-4)["mu"]
+    runs = [(*r, {}) for r in RUNS]
+    runs += [(5e-4, 0.05, 90.0, 0.6, {"wall_viscosity": k * mu}) for k in WALL_VISCOSITY_FACTORS]
+    runs += [(5e-4, 0.05, 90.0, 0.6, {"contact_line_friction": z}) for z in CONTACT_LINE_FRICTIONS
+             if z != CONTACT_LINE_FRICTION_STUDY]
+    runs += [(*r, {"contact_line_friction": CONTACT_LINE_FRICTION_STUDY}) for r in RUNS]
+    return runs
+
+
 def sliding_drop(out_dir, quick=False, plot=True, runs=None):
     if runs is None:
-        runs = [(*r, {}) for r in (QUICK_RUNS if quick else RUNS)]
-        if not quick:
-            mu = calibrated(CALIBRATION, dx=5e-4)["mu"]
-            runs += [(5e-4, 0.05, 90.0, 0.6, {"wall_viscosity": k * mu}) for k in WALL_VISCOSITY_FACTORS]
+        runs = [(*r, {}) for r in QUICK_RUNS] if quick else study_runs()
     saved = report.Resumable(out_dir, "sliding-drop", lambda r: _key(r["dx"], r["volume_ml"], r["inclination_deg"],
                                                                        r["t_end_s"], r["physics_overrides"]),
                              enabled=not quick)
@@ -197,19 +218,27 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
             f"{r['final_largest_body_fraction']:.2f} of the fluid, {r['final_length_mm']:.1f} mm long, "
             f"{r['steps']} steps, {r['wall_s']:.0f} s"))
     rows = saved.runs
-    passed, figures = verdict(rows)
+    shipped = [r for r in rows if not r["physics_overrides"]]
+    passed, figures = verdict(shipped)
+    models = {}
+    for r in rows:
+        if r["physics_overrides"]:
+            models.setdefault(candidate_name(r["physics_overrides"]), []).append(r)
+    candidates = {}
+    for name, model_rows in models.items():
+        ok, fig = verdict(model_rows)
+        candidates[name] = {"pass": ok, **fig, "runs": [
+            {k: r[k] for k in ("dx", "volume_ml", "inclination_deg", "bond_sin_alpha", "terminal",
+                               "terminal_speed_m_s", "late_speed_m_s", "peak_speed_m_s", "final_length_mm",
+                               "final_largest_body_fraction", "max_mach", "steps", "wall_s")}
+            for r in model_rows]}
     rep = {
         "case": "sliding-drop",
         "setup": {"calibration": CALIBRATION, "plate_period_m": [PLATE_LENGTH, PLATE_WIDTH], "sample_steps": SAMPLE_STEPS,
                   "terminal_acceleration_bar": TERMINAL_ACCELERATION, "lab_speed_band_m_s": list(LAB_SPEED_BAND),
                   "start": "spherical cap at the calibrated angle, at rest"},
         "figures": figures,
-        "wall_viscosity_candidates": [
-            {"wall_viscosity_pa_s": r["physics_overrides"]["wall_viscosity"], "terminal": r["terminal"],
-             "late_speed_m_s": r["late_speed_m_s"], "peak_speed_m_s": r["peak_speed_m_s"],
-             "final_length_mm": r["final_length_mm"], "final_largest_body_fraction": r["final_largest_body_fraction"],
-             "max_mach": r["max_mach"]}
-            for r in rows if r["physics_overrides"].get("wall_viscosity") is not None],
+        "candidates": candidates,
         "runs": rows,
         "quick": quick,
         "pass": passed,
@@ -218,36 +247,53 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
     def figure(path):
         import matplotlib.pyplot as plt
 
-        fig, (a, b) = report.two_panels()
+        fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.4))
+        # (a) Every model on the 0.05 mL vertical drop at 0.5 mm.
         for r in rows:
-            h = r["history"]
-            extra = f", wall mu x{r['physics_overrides']['wall_viscosity'] / 1e-3:g}" if r["physics_overrides"] else ""
-            a.semilogy(h["t"], np.maximum(h["u"], 1e-3), "--" if extra else "-",
-                       label=f"{r['volume_ml']:g} mL, {r['inclination_deg']:g} deg, dx {r['dx'] * 1e3:g} mm{extra}")
-        a.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
-        a.set_xlabel("t [s]")
-        a.set_ylabel("mean speed down the slope [m/s]")
-        a.set_ylim(3e-3, 3)
-        a.set_title("sliding drops from rest")
-        a.legend(fontsize=6)
-        for r in rows:
-            if r["physics_overrides"]:
+            if (r["dx"], r["volume_ml"], r["inclination_deg"]) != (5e-4, 0.05, 90.0):
                 continue
-            mk = "o" if r["dx"] == 5e-4 else "s"
-            face = "k" if r["terminal"] else "none"
-            b.loglog(r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1], mk, mfc=face, mec="k")
-            b.annotate(f"{r['volume_ml']:g}/{r['inclination_deg']:g}", (r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1]),
-                       fontsize=6)
-        b.axhline(1.0, color="tab:green")
-        b.xaxis.set_minor_formatter(plt.NullFormatter())
-        b.set_xlabel("wall time [s]")
-        b.set_ylabel("late speed / lab's upper bound")
-        b.set_title("shipped model: late speed against run time\n(o 0.5 mm, s 0.25 mm; filled: terminal)", fontsize=9)
+            h = r["history"]
+            a.semilogy(h["t"], np.maximum(h["u"], 1e-3), "-" if not r["physics_overrides"] else "--",
+                       label=candidate_name(r["physics_overrides"]))
+        a.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
+        a.set_ylim(3e-3, 3)
+        report.label(a, "t [s]", "mean speed down the slope [m/s]", "0.05 mL, vertical, dx = 0.5 mm: each model")
+        # (b) Speed against Bo sin(alpha), the shipped model and the study's friction.
+        study = {"contact_line_friction": CONTACT_LINE_FRICTION_STUDY}
+        for model, colour in (({}, "k"), (study, "tab:red")):
+            for r in rows:
+                if r["physics_overrides"] != model:
+                    continue
+                mk = "o" if r["dx"] == 5e-4 else "s"
+                b.semilogy(r["bond_sin_alpha"], r["late_speed_m_s"], mk, mec=colour,
+                           mfc=colour if r["terminal"] else "none")
+            b.plot([], [], "o", color=colour, label=candidate_name(model))
+        b.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
+        report.label(b, "Bo sin(alpha)", "late speed [m/s]",
+                     "speed against Bo sin(alpha)\n(o 0.5 mm, s 0.25 mm; filled: terminal)")
+        # (c) Error against run time: late speed over the lab's upper bound.
+        for model, colour in (({}, "k"), (study, "tab:red")):
+            for r in rows:
+                if r["physics_overrides"] != model:
+                    continue
+                mk = "o" if r["dx"] == 5e-4 else "s"
+                c.loglog(r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1], mk, mec=colour,
+                         mfc=colour if r["terminal"] else "none")
+                c.annotate(f"{r['volume_ml']:g}/{r['inclination_deg']:g}",
+                           (r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1]), fontsize=6)
+        c.axhspan(LAB_SPEED_BAND[0] / LAB_SPEED_BAND[1], 1.0, color="tab:green", alpha=0.3)
+        c.xaxis.set_minor_formatter(plt.NullFormatter())
+        report.label(c, "wall time [s]", "late speed / lab's upper bound",
+                     "against run time (mL / deg)", legend=False)
         report.save_figure(fig, path)
 
     print(f"figures: {figures}")
+    for name, cand in candidates.items():
+        print(f"candidate {name}: pass = {cand['pass']}, "
+              f"{cand['vertical_in_lab_band']}/{cand['vertical_runs']} vertical drops in the lab's band, "
+              f"speed-Bo correlation {cand['speed_bond_correlation']}")
     return report.conclude(out_dir, "sliding-drop", rep, figure if plot else None, saved,
-                           ["dx", "volume_ml", "inclination_deg", "wall_mu", "terminal", "late_speed_m_s",
+                           ["dx", "volume_ml", "inclination_deg", "model", "terminal", "late_speed_m_s",
                             "late_acceleration_over_g_sin_alpha", "final_largest_body_fraction", "max_mach", "steps",
                             "wall_s"],
-                           runs=[{**r, "wall_mu": (r["physics_overrides"] or {}).get("wall_viscosity")} for r in rows])
+                           runs=[{**r, "model": candidate_name(r["physics_overrides"])} for r in rows])

@@ -200,8 +200,8 @@ public:
     double worst() const { return std::max(kinetic, std::max(hydrostatic, capillary)); }
   };
   Compressibility compressibility() const;
-  /// Current time-step limits (acoustic, viscous, force, capillary) in seconds.
-  std::array<double, 4> dt_limits() const;
+  /// Current time-step limits (acoustic, viscous, force, capillary, contact-line) in seconds.
+  std::array<double, 5> dt_limits() const;
   void set_quiet(bool q) { s_.quiet = q; }
   /// The id the next inserted particle gets (ids are never reused).
   std::uint64_t next_id() const { return s_.next_id; }

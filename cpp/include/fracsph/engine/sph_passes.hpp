@@ -5,6 +5,9 @@
 //              the sum), then the Tait EOS (walls: no tension)
 //   forces     pressure + Morris viscosity (fluid-fluid, fluid-wall with no-slip), then the pair
 //              force (cohesion s_ff, adhesion s_sf) over its own lists, + body force
+//              and, where physics.contact_line_friction > 0, the contact-line friction
+//              (physics/contact_line_friction.hpp): grad c_f over fluid-fluid, grad c_w and
+//              the wall's velocity over fluid-wall, then a per-particle force at the line
 //   proximity  n^s_i and grad c_i from the wall neighbours (bounce-back, solid fraction)
 // The analyses (virial, per-particle stress) use the same evaluators: one formula per force.
 #include <utility>
@@ -27,6 +30,9 @@ public:
   void density();
   /// Accelerations of the owned fluid: pressure, viscosity, pair force, body force.
   void forces();
+  /// Adds the contact-line friction to the owned fluid's accelerations; returns its largest rate
+  /// k zeta |t| / rho on this rank [1/s] (0 without walls or friction).
+  double contact_line_friction();
   /// n^s (kernel sum over wall neighbours) and grad c of every owned fluid particle.
   void wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
                       std::vector<double>& gz);
@@ -46,6 +52,8 @@ private:
   PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_;
   PairAccumulator<3> acc_force_fluid_, acc_force_wall_;
   PairAccumulator<4> acc_proximity_, acc_proximity_unused_;
+  PairAccumulator<3> acc_colour_;
+  PairAccumulator<7> acc_wall_line_, acc_wall_line_unused_;
 };
 
 }  // namespace fracsph

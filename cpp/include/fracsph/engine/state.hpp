@@ -76,6 +76,7 @@ struct SimState {
   double time = 0, dt = 0;
   std::int64_t step = 0, rebuilds = 0;
   std::string dt_limit = "none";          ///< which limit chose the last dt
+  double contact_line_rate = 0;           ///< this rank's largest contact-line friction rate [1/s] (last force pass)
   std::uint64_t next_id = 0;              ///< ids are never reused
   std::int64_t n_fluid_total = 0;         ///< fluid on all ranks (reduced at each list rebuild)
   /// Where the current run call ends (progress ETA; the last step lands on run_t_end). -1: none.
