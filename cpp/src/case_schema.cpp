@@ -19,6 +19,7 @@ const std::vector<SectionSpec>& schema() {
            {"mu", KeyType::number, false, 1.0e-3, 0, inf, false, true, "Pa s", "dynamic viscosity"},
            {"wall_viscosity", KeyType::number, false, nullptr, 0, inf, false, true, "Pa s", "the walls' viscosity in the fluid-wall Morris term, (mu + wall_viscosity) in place of 2 mu: a friction on fluid within h of a wall, for the contact-line dissipation dx cannot resolve (unset: mu)"},
            {"contact_line_friction", KeyType::number, false, 0.0, 0, inf, false, true, "Pa s", "contact-line friction zeta: a force -zeta U_n per unit length on a contact line moving at U_n over a wall, for the dissipation of the viscous wedge and the wall's roughness dx cannot resolve (docs/physics.md s4b; 0: off)"},
+           {"artificial_stress", KeyType::number, false, 0.0, 0, 1, false, false, "1", "Monaghan's (2000) artificial stress eps: pairs in tension (P < 0) get a short-range repulsion eps |P|/rho^2 (W(r)/W(dx))^4 in the pressure term, against the tensile (pairing) instability of a stiff EOS (docs/physics.md s2; Monaghan uses 0.2; 0: off)"},
            {"eta2_over_h2", KeyType::number, false, 0.0025, 0, 1, true, false, "1", "Morris regulariser eta^2/h^2 (eta = 0.1 h/2)"},
            {"wall_beta_max", KeyType::number, false, 3.0, 1, 100, false, false, "1", "cap on the no-slip velocity extrapolation factor (Morris 1997)"},
            {"body_force", KeyType::vec3, false, Json::array({0.0, 0.0, 0.0}), -inf, inf, true, true, "m/s^2", "body acceleration (gravity or driving force)"},

@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 
+#include "fracsph/core/engine.hpp"
 #include "fracsph/physics/density_summation.hpp"
 #include "fracsph/physics/pressure_viscosity.hpp"
 
@@ -91,4 +92,58 @@ TEST_CASE("density summation adds m_j W to i and m_i W to j", "[pair][density]")
   d(0, 1, 0.5, 0, 0, 0.5, oi, oj);
   REQUIRE(oi[0] == Approx(3.0 * kernel.w(0.5)));
   REQUIRE(oj[0] == Approx(1.0 * kernel.w(0.5)));
+}
+
+namespace {
+
+// Two fluid particles alone in a box, `r` apart along x (summation density far below rho0: both
+// in tension), or a compressed pair (rho0 set below their density: both compressed).
+fracsph::Engine lone_pair(double r, double rho0, double eps) {
+  using namespace fracsph;
+  const double dx = 1e-3;
+  Json j;
+  j["physics"] = {{"dx", dx}, {"h_over_dx", 2.4}, {"rho0", rho0}, {"c0", 5.0}, {"mu", 0.0},
+                  {"artificial_stress", eps}};
+  j["domain"] = {{"lower", {-0.01, -0.01, -0.01}}, {"upper", {0.01, 0.01, 0.01}}};
+  j["output"] = {{"quiet", true}};
+  InitialParticles p;
+  for (int k = 0; k < 2; ++k) {
+    p.position.insert(p.position.end(), {k * r, 0.0, 0.0});
+    p.velocity.insert(p.velocity.end(), {0.0, 0.0, 0.0});
+    p.mass.push_back(1000.0 * dx * dx * dx);
+    p.density.push_back(1000.0);
+    p.id.push_back(static_cast<std::uint64_t>(k));
+    p.kind.push_back(0);
+  }
+  return Engine(parse_case(j), p);
+}
+
+}  // namespace
+
+TEST_CASE("artificial stress: pairs in tension get eps (|P_i| + |P_j|)/rho^2 (W/W(dx))^4 more repulsion",
+          "[pair]") {
+  using namespace fracsph;
+  const double dx = 1e-3, r = 0.6 * dx;
+  Engine off = lone_pair(r, 1000.0, 0.0), on = lone_pair(r, 1000.0, 0.2);
+  const ParticleStore &a = off.fluid(), &b = on.fluid();
+  REQUIRE(a.p[0] < 0.0);   // a lone pair is far below rho0: in tension
+  const WendlandC2 k(2.4 * dx);
+  const double fw = k.w(r) / k.w(dx);
+  const double extra = 0.2 * 2.0 * (-a.p[0]) / (a.rho[0] * a.rho[0]) * std::pow(fw, 4);
+  // Particle 0 sits at x = 0, particle 1 at x = r: r_01 = -r, and the repulsion pushes 0 to -x.
+  const double expected = a.m[1] * (-extra * k.grad_over_r(r)) * (-r);
+  REQUIRE(b.ax[0] - a.ax[0] == Approx(expected).epsilon(1e-9));
+  REQUIRE(b.ax[0] - a.ax[0] < 0.0);
+  REQUIRE(b.ax[1] - a.ax[1] == Approx(-expected).epsilon(1e-9));   // momentum conserved
+  // The virial carries the term (one formula per force): sum r_ij F_ij along x.
+  REQUIRE(on.virial().pressure[0] - off.virial().pressure[0] == Approx(a.m[0] * (-r) * expected).epsilon(1e-9));
+}
+
+TEST_CASE("artificial stress leaves compressed pairs bit for bit alone", "[pair]") {
+  using namespace fracsph;
+  const double dx = 1e-3;
+  Engine off = lone_pair(0.6 * dx, 100.0, 0.0), on = lone_pair(0.6 * dx, 100.0, 0.2);
+  REQUIRE(off.fluid().p[0] > 0.0);
+  REQUIRE(on.fluid().ax[0] == off.fluid().ax[0]);
+  REQUIRE(on.fluid().ax[1] == off.fluid().ax[1]);
 }

@@ -24,7 +24,7 @@ Engine::Virial Engine::virial() const {
       out[2] += w * rz * oi[2];
     });
   };
-  tally(lists_.ff, s_.kernel.h, sph_.pressure_evaluator(), v.pressure);
+  sph_.with_pressure_evaluator([&](const auto& ev) { tally(lists_.ff, s_.kernel.h, ev, v.pressure); });
   if (s_.cohesion && s_.physics().s_ff > 0.0)
     sph_.with_cohesion_evaluator([&](const auto& ev) { tally(lists_.ff_pf, s_.pf_profile.range(), ev, v.pair); });
   for (int c = 0; c < 3; ++c) {
@@ -62,7 +62,9 @@ std::vector<double> Engine::pair_virial_per_particle() const {
 }
 
 std::vector<double> Engine::pressure_virial_per_particle() const {
-  return per_particle_virial(lists_.ff, s_.kernel.h, sph_.pressure_evaluator());
+  std::vector<double> w;
+  sph_.with_pressure_evaluator([&](const auto& ev) { w = per_particle_virial(lists_.ff, s_.kernel.h, ev); });
+  return w;
 }
 
 std::array<double, 2> Engine::pair_force_estimates() const {

@@ -40,35 +40,36 @@ void SphPasses::density() {
 
 namespace {
 
-struct ViscosityParams {
+struct PairTermParams {
   double mu_i, mu_j, eta2, beta_max;   // the pair's two viscosities: (mu_i + mu_j) in the Morris term
+  double stress_epsilon = 0.0, inv_w_spacing = 0.0;   // the artificial stress (fluid-fluid only)
 };
 
-template <bool kP, bool kV, bool kNoSlip>
+template <bool kP, bool kV, bool kNoSlip, bool kAS>
 void force_pass(const NeighborList& list, std::size_t n_sources, const ParticleStore& a, const ParticleStore& b,
-                const WendlandC2& kernel, ViscosityParams vp, std::size_t j_owned, PairAccumulator<3>& acc_i,
+                const WendlandC2& kernel, PairTermParams tp, std::size_t j_owned, PairAccumulator<3>& acc_i,
                 PairAccumulator<3>& acc_j) {
-  PressureViscosity<kP, kV, kNoSlip> eval{
+  PressureViscosity<kP, kV, kNoSlip, kAS> eval{
       kernel,
       {a.vex.data(), a.vey.data(), a.vez.data(), a.inv_rho.data(), a.p_over_rho2.data(), a.m.data()},
       {b.vex.data(), b.vey.data(), b.vez.data(), b.inv_rho.data(), b.p_over_rho2.data(), b.m.data(), b.nx.data(),
        b.ny.data(), b.nz.data(), b.depth.data()},
-      vp.mu_i, vp.mu_j, vp.eta2, vp.beta_max};
+      tp.mu_i, tp.mu_j, tp.eta2, tp.beta_max, tp.stress_epsilon, tp.inv_w_spacing};
   pair_pass<3>(list, n_sources, {a.x.data(), a.y.data(), a.z.data()}, {b.x.data(), b.y.data(), b.z.data()}, kernel.h,
                eval, n_sources, j_owned, acc_i, acc_j);
 }
 
-template <bool kNoSlip>
+template <bool kNoSlip, bool kAS = false>
 void force_dispatch(bool pressure, bool viscosity, const NeighborList& list, std::size_t n_sources,
-                    const ParticleStore& a, const ParticleStore& b, const WendlandC2& kernel, ViscosityParams vp,
+                    const ParticleStore& a, const ParticleStore& b, const WendlandC2& kernel, PairTermParams tp,
                     std::size_t j_owned, PairAccumulator<3>& acc_i, PairAccumulator<3>& acc_j) {
   // A term a scene does not use is not compiled into its loop.
   if (pressure && viscosity)
-    force_pass<true, true, kNoSlip>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+    force_pass<true, true, kNoSlip, kAS>(list, n_sources, a, b, kernel, tp, j_owned, acc_i, acc_j);
   else if (pressure)
-    force_pass<true, false, false>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+    force_pass<true, false, false, kAS>(list, n_sources, a, b, kernel, tp, j_owned, acc_i, acc_j);
   else if (viscosity)
-    force_pass<false, true, kNoSlip>(list, n_sources, a, b, kernel, vp, j_owned, acc_i, acc_j);
+    force_pass<false, true, kNoSlip, false>(list, n_sources, a, b, kernel, tp, j_owned, acc_i, acc_j);
 }
 
 }  // namespace
@@ -83,13 +84,18 @@ void SphPasses::forces() {
   const double eta2 = ph.eta2_over_h2 * kernel.h2;
   acc_force_fluid_.reset(nf, threads);
   acc_force_wall_.reset(0, threads);
-  const ViscosityParams vp_ff{ph.mu, ph.mu, eta2, ph.wall_beta_max};
-  const ViscosityParams vp_fw{ph.mu, ph.fluid_wall_viscosity_sum() - ph.mu, eta2, ph.wall_beta_max};
-  force_dispatch<false>(true, ph.mu > 0.0, lists_.ff, nf, fluid, fluid, kernel, vp_ff, nf, acc_force_fluid_,
-                        acc_force_fluid_);
+  const PairTermParams tp_ff{ph.mu, ph.mu, eta2, ph.wall_beta_max, ph.artificial_stress,
+                             1.0 / kernel.w(ph.dx)};
+  const PairTermParams tp_fw{ph.mu, ph.fluid_wall_viscosity_sum() - ph.mu, eta2, ph.wall_beta_max};
+  if (ph.artificial_stress > 0.0)
+    force_dispatch<false, true>(true, ph.mu > 0.0, lists_.ff, nf, fluid, fluid, kernel, tp_ff, nf, acc_force_fluid_,
+                                acc_force_fluid_);
+  else
+    force_dispatch<false>(true, ph.mu > 0.0, lists_.ff, nf, fluid, fluid, kernel, tp_ff, nf, acc_force_fluid_,
+                          acc_force_fluid_);
   if (lists_.fw.pairs() > 0)
     force_dispatch<true>(ph.walls_in_density, ph.fluid_wall_viscosity_sum() > 0.0, lists_.fw, nf, fluid, active,
-                         kernel, vp_fw, 0, acc_force_fluid_, acc_force_wall_);
+                         kernel, tp_fw, 0, acc_force_fluid_, acc_force_wall_);
   s_.times.forces += seconds_since(t_forces);
   if (s_.cohesion) {
     ScopedTimer cohesion_timer(s_.times.cohesion);
@@ -182,11 +188,5 @@ void SphPasses::wall_proximity(std::vector<double>& ns, std::vector<double>& gx,
   acc_proximity_.reduce_into(out, nf);
 }
 
-PressureViscosity<true, false> SphPasses::pressure_evaluator() const {
-  const ParticleStore& f = s_.fluid;
-  return {s_.kernel,
-          {f.vex.data(), f.vey.data(), f.vez.data(), f.inv_rho.data(), f.p_over_rho2.data(), f.m.data()},
-          {f.vex.data(), f.vey.data(), f.vez.data(), f.inv_rho.data(), f.p_over_rho2.data(), f.m.data()}};
-}
 
 }  // namespace fracsph

@@ -94,7 +94,9 @@ std::string Watches::pairing_cause() const {
   const PhysicsParams& ph = s_.physics();
   const std::string eos = "Tait EOS with c0 = " + fmt("%.3g", ph.c0) + " m/s, gamma = " + fmt("%.3g", ph.gamma) +
                           (ph.pressure_floor ? ", pressure floor " + fmt("%.3g", *ph.pressure_floor) + " Pa"
-                                             : std::string(", no pressure floor"));
+                                             : std::string(", no pressure floor")) +
+                          (ph.artificial_stress > 0.0 ? ", artificial stress " + fmt("%.3g", ph.artificial_stress)
+                                                      : std::string());
   if (ph.has_pair_force())
     return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) + " N, s_sf = " +
            fmt("%.3g", ph.s_sf) + " N) and a " + eos +
@@ -104,7 +106,8 @@ std::string Watches::pairing_cause() const {
     return "The scene has no pair force and a " + eos +
            ": negative EOS pressure pulls particles together (the tensile instability, Swegle et al. 1995: "
            "at a kernel-deficient free surface and wherever the flow expands); physics.pressure_floor = 0 clamps it (a water-column collapse paired "
-           "2 % with it, 17-21 % without).";
+           "2 % with it, 17-21 % without), or physics.artificial_stress = 0.2-0.5 repels pairs in tension and keeps "
+           "the tension (the same collapse at a / dx = 20: 12 and 10 % paired, 20 % without).";
   return "The scene has no pair force and a " + eos +
          ": close passes of a weakly compressible fluid stirred hard; raise physics.c0 (now Ma = " + fmt("%.2f", mach_) +
          ") or refine dx.";

@@ -16,6 +16,10 @@ it is not the surge). Bars, at the finest resolution: the front within FRONT_BAR
 reference point with T in TIME_WINDOW, and the pairing watch's fraction under
 PAIRING_BAR throughout.
 
+Beside this model (the verdict's), the full study runs CANDIDATES, each judged by the same bars
+(`candidates` in the JSON): the EOS without the clamp, and with Monaghan's artificial stress
+(physics.artificial_stress, docs/physics.md s2), which repels pairs in tension and keeps it.
+
     fracsph validate dam-break --out DIR            # a/dx = 20 and 40
     fracsph validate dam-break --out DIR --quick    # a/dx = 10 (CI)
 """
@@ -42,6 +46,10 @@ TIME_WINDOW = (1.5, 3.0)
 FRONT_BAR = 0.10
 PAIRING_BAR = 0.01
 RESOLUTIONS = (20, 40)                # a / dx
+#: The verdict's model, and the candidates run beside it: physics keys over the column's own.
+MODEL = ("pressure floor 0", {"pressure_floor": 0.0})
+CANDIDATES = (("no floor", {}), ("no floor, artificial stress 0.2", {"artificial_stress": 0.2}),
+              ("no floor, artificial stress 0.5", {"artificial_stress": 0.5}))
 QUICK_RESOLUTIONS = (10,)
 LINK_OVER_DX = 1.5
 
@@ -58,12 +66,13 @@ def reference(path=None):
     return {k: (np.array([t for t, _ in v]), np.array([z for _, z in v])) for k, v in rows.items()}
 
 
-def build(a_over_dx):
+def build(a_over_dx, overrides=MODEL[1]):
+    """The column at a / dx with physics `overrides` (MODEL's, or a candidate's)."""
     a = COLUMN_WIDTH
     dx = a / a_over_dx
     c0 = 10.0 * math.sqrt(2.0 * G * a)
     physics = Physics(dx=dx, rho0=1000.0, c0=c0, mu=1e-3, h_over_dx=3.42, body_force=(0.0, 0.0, -G),
-                      pressure_floor=0.0)
+                      **overrides)
     depth = DEPTH_DX * dx
     layers = 3
     domain = Domain(lower=(-layers * dx, 0.0, -layers * dx), upper=(TANK_LENGTH * a, depth, 3.0 * a),
@@ -85,8 +94,9 @@ def front(sim, dx):
     return float(p[body, 0].max()) + 0.5 * dx
 
 
-def run_one(a_over_dx, t_end=T_END):
-    sim, dx = build(a_over_dx)
+def run_one(a_over_dx, model=MODEL, t_end=T_END):
+    """One column at a / dx with `model` = (name, physics overrides)."""
+    sim, dx = build(a_over_dx, model[1])
     a = COLUMN_WIDTH
     t_scale = math.sqrt(a / (2.0 * G))
     history = {"T": [0.0], "Z": [front(sim, dx) / a], "paired": [0.0]}
@@ -110,31 +120,57 @@ def run_one(a_over_dx, t_end=T_END):
                           "error_rel": ((z_sim - Z[inside]) / Z[inside]).tolist()}
     worst = max((abs(x) for v in errors.values() for x in v["error_rel"]), default=float("nan"))
     return {
-        "a_over_dx": a_over_dx, "dx": dx, "a_m": a, "c0_m_s": sim.physics.get("c0"), "status": status, "message": message,
+        "a_over_dx": a_over_dx, "model": model[0], "physics_overrides": dict(model[1]), "dx": dx, "a_m": a, "c0_m_s": sim.physics.get("c0"), "status": status, "message": message,
         "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": wall,
         "error_linf": worst, "errors": errors, "max_paired_fraction": max(history["paired"]),
         "max_mach": e.max_mach, "history": history, "core_build": report.core_build(),
     }
 
 
+def _model_name(row):
+    return row.get("model", MODEL[0])   # rows of reports written before the candidates were the model's
+
+
+def verdict(runs):
+    """pass at the finest resolution of one model's runs (the module's bars)."""
+    finest = max(runs, key=lambda r: r["a_over_dx"])
+    return bool(finest["status"] == "ran" and finest["error_linf"] <= FRONT_BAR
+                and finest["max_paired_fraction"] <= PAIRING_BAR)
+
+
 def dam_break(out_dir, quick=False, plot=True, resolutions=None):
     resolutions = resolutions or (QUICK_RESOLUTIONS if quick else RESOLUTIONS)
-    saved = report.Resumable(out_dir, "dam-break", lambda r: r["a_over_dx"], enabled=not quick)
-    saved.run_missing([(n,) for n in resolutions], lambda item: item[0], run_one, lambda n: f"a/dx = {n}", lambda r: (
+    models = (MODEL,) if quick else (MODEL,) + CANDIDATES
+    saved = report.Resumable(out_dir, "dam-break", lambda r: (r["a_over_dx"], _model_name(r)), enabled=not quick)
+    saved.run_missing([(n, m) for m in models for n in resolutions], lambda item: (item[0], item[1][0]), run_one,
+                      lambda n, m: f"a/dx = {n}, {m[0]}", lambda r: (
         f"front within {100 * r['error_linf']:.1f} % of the references for T in {TIME_WINDOW}, "
         f"paired at most {100 * r['max_paired_fraction']:.2f} %, max Mach {r['max_mach']:.2f}, "
         f"{r['steps']} steps, {r['wall_s']:.0f} s"))
-    runs = sorted(saved.runs, key=lambda r: r["a_over_dx"])
-    finest = runs[-1]
-    passed = bool(finest["status"] == "ran" and finest["error_linf"] <= FRONT_BAR
-                  and finest["max_paired_fraction"] <= PAIRING_BAR)
+    runs = sorted(saved.runs, key=lambda r: ([m[0] for m in models].index(_model_name(r)), r["a_over_dx"]))
+    by_model = {m[0]: [r for r in runs if _model_name(r) == m[0]] for m in models}
+    model_runs = by_model[MODEL[0]]
+    passed = verdict(model_runs)
+    candidates = {}
+    for name, rows in by_model.items():
+        if name == MODEL[0] or not rows:
+            continue
+        finest = max(rows, key=lambda r: r["a_over_dx"])
+        candidates[name] = {"pass": verdict(rows), "error_linf_finest": finest["error_linf"],
+                            "max_paired_fraction_finest": finest["max_paired_fraction"],
+                            "by_a_over_dx": {str(r["a_over_dx"]): {"error_linf": r["error_linf"],
+                                                                   "max_paired_fraction": r["max_paired_fraction"],
+                                                                   "status": r["status"], "wall_s": r["wall_s"]}
+                                             for r in rows}}
     rep = {
         "case": "dam-break",
         "setup": {"a_m": COLUMN_WIDTH, "column": "a wide, 2 a tall", "depth_dx": DEPTH_DX, "h_over_dx": 3.42,
-                  "c0": "10 sqrt(2 g a)", "pressure_floor_pa": 0.0, "mu_pa_s": 1e-3, "time_window_T": list(TIME_WINDOW)},
+                  "c0": "10 sqrt(2 g a)", "model": MODEL[0], "physics_overrides": MODEL[1], "mu_pa_s": 1e-3,
+                  "time_window_T": list(TIME_WINDOW)},
         "bars": {"front_rel": FRONT_BAR, "paired_fraction": PAIRING_BAR, "note": "at the finest resolution"},
+        "candidates": candidates,
         "runs": runs,
-        "observed_order": report.observed_order(runs),
+        "observed_order": report.observed_order(model_runs),
         "quick": quick,
         "pass": passed,
     }
@@ -144,24 +180,30 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None):
         for source, (T, Z) in reference().items():
             ax.plot(T, Z, "ks" if source == "martin_moyce" else "k^", mfc="none",
                     label={"martin_moyce": "Martin & Moyce 1952", "koshizuka_oka": "Koshizuka & Oka 1996"}[source])
-        for r in runs:
-            ax.plot(r["history"]["T"], r["history"]["Z"], "-", label=f"fracsph a/dx = {r['a_over_dx']}")
+        for name, rows in by_model.items():
+            if rows:
+                finest = max(rows, key=lambda r: r["a_over_dx"])
+                ax.plot(finest["history"]["T"], finest["history"]["Z"], "-",
+                        label=f"{name}, a/dx = {finest['a_over_dx']}")
         ax.axvspan(*TIME_WINDOW, color="0.9")
         ax.set_xlim(0, T_END)
         ax.set_ylim(0.8, 5)
-        ax.set_xlabel("T = t sqrt(2 g / a)")
-        ax.set_ylabel("Z = front / a")
-        ax.set_title("water-column collapse, no surface tension")
-        ax.legend(fontsize=7)
-        bx.loglog([r["wall_s"] for r in runs], [r["error_linf"] for r in runs], "o-")
-        for r in runs:
-            bx.annotate(f"a/dx {r['a_over_dx']}", (r["wall_s"], r["error_linf"]), fontsize=7)
+        report.label(ax, "T = t sqrt(2 g / a)", "Z = front / a", "water-column collapse, no surface tension")
+        for name, rows in by_model.items():
+            if rows:
+                bx.loglog([r["wall_s"] for r in rows], [r["error_linf"] for r in rows], "o-", label=name)
+                for r in rows:
+                    bx.annotate(f"{r['a_over_dx']}, {100 * r['max_paired_fraction']:.0f} % paired",
+                                (r["wall_s"], r["error_linf"]), fontsize=6)
         bx.axhline(FRONT_BAR, color="tab:red", lw=0.8)
-        bx.set_xlabel("wall time [s]")
-        bx.set_ylabel(f"max |Z - Z_ref| / Z_ref, T in {TIME_WINDOW}")
-        bx.set_title("error against run time")
+        report.label(bx, "wall time [s]", f"max |Z - Z_ref| / Z_ref, T in {TIME_WINDOW}",
+                     "error against run time (a/dx, paired share)")
         report.save_figure(fig, path)
 
+    for name, cand in candidates.items():
+        print(f"candidate {name}: pass = {cand['pass']}, front within {100 * cand['error_linf_finest']:.1f} %, "
+              f"paired at most {100 * cand['max_paired_fraction_finest']:.1f} % at the finest resolution")
     return report.conclude(out_dir, "dam-break", rep, figure if plot else None, saved,
-                           ["a_over_dx", "fluid_particles", "steps", "wall_s", "error_linf", "max_paired_fraction",
-                            "max_mach"])
+                           ["a_over_dx", "model", "fluid_particles", "steps", "wall_s", "error_linf",
+                            "max_paired_fraction", "max_mach"],
+                           runs=[{**r, "model": _model_name(r)} for r in runs])

@@ -247,8 +247,9 @@ def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
     return Physics(**kw)
 
 
-def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory=""):
-    """One row of the stability table. The pairing watch stops a run whose arrangement collapses
+def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory="", overrides=None):
+    """One row of the stability table; `overrides`: physics keys of a candidate model over the
+    table's (the c0 rows only). The pairing watch stops a run whose arrangement collapses
     (neighbors.collapse_action = "stop") and the agitation watch one whose arrangement boils
     (agitation_action = "stop"), so either is reported as such, at the step it happens, instead
     of a drop that ran to the end in pieces."""
@@ -256,10 +257,13 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
                              neighbors=Neighbors(collapse_action="stop", agitation_action="stop"))
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
-    row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps}
+    row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps,
+           "physics_overrides": dict(overrides or {})}
+    if overrides and not name.startswith("c0="):
+        raise ValueError(f"stability case {name!r}: candidate physics apply to the c0 rows only")
     try:
         if name.startswith("c0="):
-            physics = stability_physics(dx, strength, c0=float(name[3:]))
+            physics = stability_physics(dx, strength, c0=float(name[3:]), **(overrides or {}))
             sim, eq = drop(physics, radius)
         elif name.startswith("dt="):
             factor = float(name[3:].rstrip("x"))
@@ -303,16 +307,27 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
 
 STABILITY_CASES = ("c0=1.5", "c0=4", "c0=20", "c0=100", "dt=1x", "dt=1.5x", "dt=2x", "sigma x 10",
                    "0.1 mL drop thrown at a wall at 1 m/s", "drop overlapping a wall")
+#: Candidate remedies for the pairing of a stiff EOS, run on the stiff c0 rows beside the table
+#: (issue 22 s1; their rows carry `model`, the verdict is the table's): the EOS clamped at 0
+#: (no tension), and Monaghan's artificial stress (docs/physics.md s2).
+STABILITY_CANDIDATES = (("pressure floor 0", {"pressure_floor": 0.0}),
+                        ("artificial stress 0.2", {"artificial_stress": 0.2}))
+STABILITY_CANDIDATE_CASES = ("c0=4", "c0=20")
 
 
 def stability(out_dir, quick=False, plot=True, strength="calibrated"):
     cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
+    items = [(name, None, None) for name in cases]
+    if not quick:
+        items += [(name, model, overrides) for model, overrides in STABILITY_CANDIDATES
+                  for name in STABILITY_CANDIDATE_CASES]
     runs = []
-    for name in cases:
-        r = stability_case(name, steps, strength, dump_directory=out_dir)
+    for name, model, overrides in items:
+        r = stability_case(name, steps, strength, dump_directory=out_dir, overrides=overrides)
+        r["model"] = model or "table"
         runs.append(r)
-        report.progress("stability", name, r, lambda r: (
+        report.progress("stability", name + (f", {model}" if model else ""), r, lambda r: (
             f"{r['status']}, {r['steps']} steps, {r['wall_s']:.1f} s, density error {r['density_error_rel']:.4f}, "
             f"kinetic energy first/max/last {r['kinetic_energy_j']['first']:.2e}/{r['kinetic_energy_j']['max']:.2e}/"
             f"{r['kinetic_energy_j']['last']:.2e} J, peak speed {r['peak_speed_m_s']:.3f} m/s, p01 {r['nn_p01_dx']:.2f} dx"))
@@ -322,7 +337,7 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated"):
         return r["status"] == "stable" or (r["status"] == "stopped" and
                                           ("FRACSPH-ERROR" in r["message"] or "particles." in r["message"]
                                            or "overlap" in r["message"]))
-    passed = all(clear(r) for r in runs)
+    passed = all(clear(r) for r in runs if r["model"] == "table")
     rep = {"case": "stability", "runs": runs, "quick": quick, "pass": bool(passed),
            "setup": {"radius_m": DROP_RADIUS, "radius_cells": STAB_CELLS, "steps": steps,
                      "parameters": "water-pmma calibration at dx = 0.5 mm" if strength == "calibrated" else
@@ -332,7 +347,7 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated"):
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(9, 4))
-        names = [r["case"] for r in runs]
+        names = [r["case"] + ("" if r["model"] == "table" else f" | {r['model']}") for r in runs]
         vals = [r.get("nn_p01_dx", 0.0) for r in runs]
         colours = {"stable": "tab:green", "unstable": "tab:orange", "stopped": "tab:red"}
         ax.bar(range(len(runs)), vals, color=[colours[r["status"]] for r in runs])

@@ -43,6 +43,9 @@ struct PhysicsParams {
   /// Contact-line friction zeta [Pa s]: a force -zeta U_n per unit length of contact line moving
   /// at U_n over a wall (physics/contact_line_friction.hpp). 0: off.
   double contact_line_friction = 0.0;
+  /// Monaghan's (2000) artificial stress eps against the tensile instability of fluid under
+  /// tension (physics/pressure_viscosity.hpp). 0: off.
+  double artificial_stress = 0.0;
   double fluid_wall_viscosity_sum() const { return mu + (wall_viscosity ? *wall_viscosity : mu); }
   /// Morris regulariser eta^2 / h^2. Morris et al. (1997) take eta = 0.1 h_M with h_M their
   /// smoothing length; for this kernel h_M = h/2 (as in the time-step limits), so 0.01/4.

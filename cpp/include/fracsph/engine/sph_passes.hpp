@@ -37,8 +37,19 @@ public:
   void wall_proximity(std::vector<double>& ns, std::vector<double>& gx, std::vector<double>& gy,
                       std::vector<double>& gz);
 
-  /// The force pass's fluid-fluid pressure evaluator (for the virial).
-  PressureViscosity<true, false> pressure_evaluator() const;
+  /// Calls fn(evaluator) with the force pass's fluid-fluid pressure evaluator, the artificial
+  /// stress included where it is on (for the virial: one formula per force).
+  template <class Fn>
+  void with_pressure_evaluator(Fn&& fn) const {
+    const ParticleStore& f = s_.fluid;
+    const PairSide side{f.vex.data(), f.vey.data(), f.vez.data(), f.inv_rho.data(), f.p_over_rho2.data(), f.m.data()};
+    const double eps = s_.physics().artificial_stress;
+    if (eps > 0.0)
+      fn(PressureViscosity<true, false, false, true>{s_.kernel, side, side, 0.0, 0.0, 0.0, 3.0, eps,
+                                                     1.0 / s_.kernel.w(s_.physics().dx)});
+    else
+      fn(PressureViscosity<true, false>{s_.kernel, side, side});
+  }
   /// Calls fn(evaluator) with the force pass's fluid-fluid pair-force evaluator.
   template <class Fn>
   void with_cohesion_evaluator(Fn&& fn) const {

@@ -16,7 +16,16 @@
 // into the wall so that it vanishes at the surface rather than somewhere inside the wall layers:
 //   v_ij = beta (v_i - v_j),   beta = min(beta_max, 1 + d_j / d_i)   (physics.wall_beta_max).
 // Without it the no-slip plane sits about a particle spacing inside the wall (first order in dx).
+// Artificial stress (kArtificialStress, fluid-fluid pairs; Monaghan 2000, J. Comput. Phys. 159;
+// Gray, Monaghan & Swift 2001, Comput. Methods Appl. Mech. Eng. 190): fluid under tension
+// (P < 0) is prone to the tensile instability (Swegle et al. 1995): the pressure term attracts
+// close pairs and particles clump in pairs. A short-range repulsion on pairs in tension stops it:
+//   P_i/rho_i^2 + P_j/rho_j^2  ->  ... + (R_i + R_j) f_ij^4,   f_ij = W(r_ij) / W(dx),
+//   R_i = eps max(-P_i, 0) / rho_i^2                       (physics.artificial_stress = eps)
+// f^4 is ~1 at the mean spacing and falls fast beyond it, so the term acts on pairs closer than
+// the lattice spacing and leaves the mean field (the EOS balance) nearly as it was.
 // Template flags compile out the terms a scene does not use.
+#include <algorithm>
 #include <cstdint>
 
 #include "fracsph/kernels/wendland_c2.hpp"
@@ -36,19 +45,28 @@ struct PairSide {
   const double* depth = nullptr;  // distance behind the wall surface (walls only)
 };
 
-template <bool kPressure, bool kViscosity, bool kNoSlip = false>
+template <bool kPressure, bool kViscosity, bool kNoSlip = false, bool kArtificialStress = false>
 struct PressureViscosity {
   WendlandC2 kernel;
   PairSide si, sj;
   double mu_i = 0.0, mu_j = 0.0;
   double eta2 = 0.0;
   double beta_max = 3.0;
+  double stress_epsilon = 0.0;   // eps of the artificial stress
+  double inv_w_spacing = 0.0;    // 1 / W(dx)
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
                   double* out_i, double* out_j) const {
     const double f = kernel.grad_over_r(r);   // (1/r) dW/dr
     double x = 0.0, y = 0.0;
-    if constexpr (kPressure) x = -(si.p_over_rho2[i] + sj.p_over_rho2[j]) * f;
+    if constexpr (kPressure) {
+      double p_sum = si.p_over_rho2[i] + sj.p_over_rho2[j];
+      if constexpr (kArtificialStress) {
+        const double fw = kernel.w(r) * inv_w_spacing, fw2 = fw * fw;
+        p_sum += stress_epsilon * (std::max(-si.p_over_rho2[i], 0.0) + std::max(-sj.p_over_rho2[j], 0.0)) * fw2 * fw2;
+      }
+      x = -p_sum * f;
+    }
     if constexpr (kViscosity) {
       const double r2 = r * r;
       // (inv_rho_i * inv_rho_j) first: the factor is then bitwise symmetric in i and j.
