@@ -36,6 +36,7 @@ std::string state_json(const RestartState& s) {
   Json j = {{"step", s.step}, {"rebuilds", s.rebuilds}, {"bounce_backs", s.bounce_backs},
             {"next_output_step", s.next_output_step}, {"time", s.time}, {"dt", s.dt},
             {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
+            {"contact_line_rate", s.contact_line_rate},
             {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
             {"partition", s.partition}, {"outflow_particles", s.outflow_particles},
             {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}, {"ledger", s.ledger}};
@@ -53,6 +54,8 @@ RestartState parse_state(const std::string& text) {
   s.dt = j.at("dt").get<double>();
   s.next_output_time = j.at("next_output_time").get<double>();
   s.dt_limit = j.at("dt_limit").get<std::string>();
+  // Absent in checkpoints written before the contact-line friction existed (and so without it).
+  s.contact_line_rate = j.value("contact_line_rate", 0.0);
   s.next_id = j.at("next_id").get<std::uint64_t>();
   s.frames_json = j.at("frames").dump();
   // The decomposition the fluid rows were written in (rank order); absent: one rank.

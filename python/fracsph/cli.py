@@ -96,6 +96,9 @@ def _physics_overrides(items):
                      if spec["type"] == "a number")
     for item in items or ():
         key, sep, value = item.partition("=")
+        if key == "dx":
+            raise CaseError(f"--physics {item}: the spacing shapes the scene; use --dx", key="physics.dx",
+                            value=value, allowed="--dx")
         if not sep or key not in numeric:
             raise CaseError(f"--physics {item}: KEY=VALUE with KEY a numeric physics key ({', '.join(numeric)})",
                             key="physics", value=item, allowed=", ".join(numeric))

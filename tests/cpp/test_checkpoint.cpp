@@ -27,12 +27,19 @@ TEST_CASE("a restart continues bitwise as if the run had never stopped", "[check
   const double dx = 5e-4;
   const int n = 6;
   const std::string out = temp_dir("restart");
-  Engine a(parse_case(test::scene_case(out, dx, n)), test::scene_particles(dx, n));
+  // Also with a contact-line friction strong enough to set the time step (on a block whose back
+  // is a contact line): its limit comes from the last force pass, which a restart restores
+  // instead of recomputing.
+  const double zeta = GENERATE(0.0, 20.0);
+  Json c = zeta > 0.0 ? test::sliding_off_case(out, dx, n) : test::scene_case(out, dx, n);
+  c["physics"]["contact_line_friction"] = zeta;
+  Engine a(parse_case(c), test::scene_particles(dx, n));
   a.run_steps(60);
+  if (zeta > 0.0) REQUIRE(a.dt_limit() == "contact-line");
   const std::string path = a.write_checkpoint();
   a.run_steps(60);
 
-  Engine b(parse_case(test::scene_case(out, dx, n)), read_checkpoint_file(path));
+  Engine b(parse_case(c), read_checkpoint_file(path));
   REQUIRE(b.step_count() == 60);
   b.run_steps(60);
   REQUIRE(b.step_count() == a.step_count());

@@ -42,7 +42,7 @@ def test_a_candidate_model_reaches_the_engine_and_is_named_in_the_row(tmp_path):
         assert case["wall_viscosity"] == 0.1 and case["contact_line_friction"] == 0.5
 
 
-@pytest.mark.parametrize("bad, named", [("wall_viscosity", "physics"), ("colour=1", "physics"),
+@pytest.mark.parametrize("bad, named", [("wall_viscosity", "physics"), ("colour=1", "physics"), ("dx=1e-3", "--dx"),
                                         ("contact_line_friction=lots", "physics.contact_line_friction"),
                                         ("contact_line_friction=-1", "physics.contact_line_friction")])
 def test_a_bad_candidate_model_is_refused_before_anything_runs(tmp_path, capsys, bad, named):

@@ -108,6 +108,7 @@ std::string Engine::write_checkpoint() {
   // takes each rank's rows back in the order it had them. Walls: every rank holds them all.
   std::vector<std::int64_t> counts;
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, false, &counts);
+  const double contact_line_rate = s_.comm->max(s_.contact_line_rate);   // collective
   std::string path;
   if (s_.comm->rank() == 0) {
     Checkpoint cp;
@@ -156,6 +157,7 @@ std::string Engine::write_checkpoint() {
     st.time = s_.time;
     st.dt = s_.dt;
     st.dt_limit = s_.dt_limit;
+    st.contact_line_rate = contact_line_rate;
     st.next_id = s_.next_id;
     st.next_output_time = output_.next_output_time();
     st.next_output_step = output_.next_output_step();

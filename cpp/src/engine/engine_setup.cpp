@@ -83,6 +83,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   s_.time = st.time;
   s_.dt = st.dt;
   s_.dt_limit = st.dt_limit;
+  s_.contact_line_rate = st.contact_line_rate;   // every rank: the limit takes the maximum
   s_.next_id = st.next_id;
   bounce_back_.restore_count(st.bounce_backs);
   outflow_faces_.restore(st.outflow_particles, st.outflow_mass);

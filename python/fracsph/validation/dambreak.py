@@ -147,7 +147,9 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None):
         f"front within {100 * r['error_linf']:.1f} % of the references for T in {TIME_WINDOW}, "
         f"paired at most {100 * r['max_paired_fraction']:.2f} %, max Mach {r['max_mach']:.2f}, "
         f"{r['steps']} steps, {r['wall_s']:.0f} s"))
-    runs = sorted(saved.runs, key=lambda r: ([m[0] for m in models].index(_model_name(r)), r["a_over_dx"]))
+    runs = sorted(({**r, "model": _model_name(r), "physics_overrides": r.get("physics_overrides", MODEL[1])}
+                   for r in saved.runs),
+                  key=lambda r: ([m[0] for m in models].index(r["model"]), r["a_over_dx"]))
     by_model = {m[0]: [r for r in runs if _model_name(r) == m[0]] for m in models}
     model_runs = by_model[MODEL[0]]
     passed = verdict(model_runs)

@@ -30,6 +30,7 @@ neighbours (a ~200-step mean) has exceeded 0.25 capillary speeds of one spacing 
 from __future__ import annotations
 
 import functools
+import os
 import time
 
 import numpy as np
@@ -324,7 +325,9 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated"):
                   for name in STABILITY_CANDIDATE_CASES]
     runs = []
     for name, model, overrides in items:
-        r = stability_case(name, steps, strength, dump_directory=out_dir, overrides=overrides)
+        # A candidate's guard dumps go to a folder of their own (dump names carry no model).
+        dumps = out_dir if model is None else os.path.join(out_dir, "dumps-" + model.replace(" ", "-"))
+        r = stability_case(name, steps, strength, dump_directory=dumps, overrides=overrides)
         r["model"] = model or "table"
         runs.append(r)
         report.progress("stability", name + (f", {model}" if model else ""), r, lambda r: (

@@ -180,7 +180,8 @@ def verdict(runs):
     corr = None
     if len(term) >= 3:
         corr = float(np.corrcoef([r["bond_sin_alpha"] for r in term], [r["terminal_speed_m_s"] for r in term])[0, 1])
-    passed = bool(vertical) and len(in_band) == len(vertical) and (corr is None or corr >= 0.9) and \
+    # The scaling needs three terminal runs to be judged: a model with fewer cannot pass.
+    passed = bool(vertical) and len(in_band) == len(vertical) and corr is not None and corr >= 0.9 and \
         all(r["status"] == "ran" for r in runs)
     return passed, {"vertical_runs": len(vertical), "vertical_in_lab_band": len(in_band),
                     "terminal_runs": len(term), "speed_bond_correlation": corr}

@@ -51,6 +51,9 @@ struct RestartState {
   std::int64_t step = 0, rebuilds = 0, bounce_backs = 0, next_output_step = 0;
   double time = 0, dt = 0, next_output_time = 0;
   std::string dt_limit = "none";
+  /// The largest contact-line friction rate over all ranks at the last force pass [1/s]: the
+  /// next step's "contact-line" limit (a restart restores the forces, it does not recompute them).
+  double contact_line_rate = 0;
   std::uint64_t next_id = 0;
   std::string frames_json = "[]";   ///< frames written so far (the XDMF index continues)
   /// The decomposition: the fluid rows are each rank's particles in rank order (rank_counts),

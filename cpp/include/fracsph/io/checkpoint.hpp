@@ -4,7 +4,7 @@
 //   OUT/checkpoints/checkpoint_SSSSSSSSSSSS.h5   (S = step, zero padded, so names sort by step)
 //     /particles/{position, velocity, mass, density, id, kind, normal, depth}   fluid, then walls
 //     /state/{velocity_extrapolated, acceleration, pressure}                     fluid rows
-//     attributes: case (JSON), state (JSON: step, time, dt, dt_limit, next_id, list rebuilds,
+//     attributes: case (JSON), state (JSON: step, time, dt, dt_limit, contact_line_rate, next_id, list rebuilds,
 //                 bounce-backs, output schedule, the frames written so far), version, checksum
 //
 // Written atomically (tmp + rename); the newest `keep` are kept. On reading, the checksum (FNV-1a

@@ -19,7 +19,8 @@
 // grad c_f carries the wall's own jump, -grad c_w, which drops out of the cross product, so the
 // fluid's colour is enough. The force on fluid particle i is
 //   F_i = -k zeta V_i |grad c_f x grad c_w|_i u_i,   V_i = m_i / rho_i,
-// with u_i the velocity (relative to the resting wall) in the wall's plane and normal to the line
+// with u_i the velocity (v_est of the modified Verlet, relative to the kernel mean of the walls'
+// velocity) in the wall's plane and normal to the line
 // t = grad c_f x grad c_w: u = v - (v.n) n - (v.t^) t^, n = grad c_w / |grad c_w|. A line moving
 // along itself (a drop's flanks) feels nothing, as in the molecular-kinetic picture.
 // Only fluid particles sample the delta, and they see the fluid side of each interface only (half
