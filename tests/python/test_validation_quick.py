@@ -753,6 +753,31 @@ def test_dam_break_quick_tracks_the_surge_front_against_both_references(tmp_path
     assert 0 <= r["max_paired_fraction"] <= 1 and 0.05 < r["max_mach"] < 0.5
 
 
+def test_dam_break_candidates_reach_the_engine_and_are_named_in_their_rows():
+    """The full study's candidates (no floor, artificial stress) at a/dx = 10: each row names its
+    model and physics, and the artificial stress changes the run (the verdict's floor-0 model
+    and each candidate are different physics)."""
+    from fracsph.validation import dambreak
+
+    rows = {name: dambreak.run_one(10, (name, over), t_end=1.0) for name, over in dambreak.CANDIDATES[:2]}
+    for name, over in dambreak.CANDIDATES[:2]:
+        assert rows[name]["model"] == name and rows[name]["physics_overrides"] == over
+        assert rows[name]["status"] == "ran"
+    plain, stressed = (rows[n]["history"]["Z"] for n, _ in dambreak.CANDIDATES[:2])
+    assert plain != stressed
+
+
+def test_stability_candidates_apply_to_the_c0_rows_only(tmp_path):
+    """A candidate's physics reaches the stiff rows' drop (a pressure floor of 0 removes the
+    tension that pairs it at c0 = 4), and is refused on rows that are not a c0 row."""
+    from fracsph.validation import drops
+
+    row = drops.stability_case("c0=4", steps=200, dump_directory=str(tmp_path), overrides={"pressure_floor": 0.0})
+    assert row["physics_overrides"] == {"pressure_floor": 0.0} and row["steps"] > 0
+    with pytest.raises(ValueError, match="c0 rows only"):
+        drops.stability_case("dt=1x", steps=10, overrides={"pressure_floor": 0.0})
+
+
 def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_path):
     """A 0.1 mL drop at 1 m/s onto the plate at 0.5 mm, with the shipped c0 = 1.5 m/s: the impact
     throws particles faster than c0 (measured: over Mach 1 from step 30, Mach 1.5 at step 80), so the default
