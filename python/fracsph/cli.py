@@ -18,6 +18,7 @@ import json
 import sys
 
 from . import _fracsph, parallel
+from .config import schema
 from .errors import CaseError, SimulationError
 
 
@@ -92,8 +93,7 @@ def _experiment(args):
 def _physics_overrides(items):
     """{key: number} from --physics KEY=VALUE options; each key must be a numeric physics key."""
     out = {}
-    numeric = sorted(k for k, spec in json.loads(_fracsph.case_schema())["physics"].items()
-                     if spec["type"] == "a number")
+    numeric = sorted(k for k, spec in schema()["physics"].items() if spec["type"] == "a number")
     for item in items or ():
         key, sep, value = item.partition("=")
         if key == "dx":

@@ -141,6 +141,7 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   s_.quiet = s_.run_case.output.quiet;
   s_.lattice_n0 = lattice_number_density(s_.kernel, ph.dx);
   s_.phi_inside = half_space_number_density(s_.kernel, ph.dx, -0.5 * ph.dx) / s_.lattice_n0;
+  s_.inv_w_spacing = 1.0 / s_.kernel.w(ph.dx);
 
   const int ranks = s_.comm->size(), me = s_.comm->rank();
   std::size_t n_fluid_all = 0;

@@ -84,8 +84,7 @@ void SphPasses::forces() {
   const double eta2 = ph.eta2_over_h2 * kernel.h2;
   acc_force_fluid_.reset(nf, threads);
   acc_force_wall_.reset(0, threads);
-  const PairTermParams tp_ff{ph.mu, ph.mu, eta2, ph.wall_beta_max, ph.artificial_stress,
-                             1.0 / kernel.w(ph.dx)};
+  const PairTermParams tp_ff{ph.mu, ph.mu, eta2, ph.wall_beta_max, ph.artificial_stress, s_.inv_w_spacing};
   const PairTermParams tp_fw{ph.mu, ph.fluid_wall_viscosity_sum() - ph.mu, eta2, ph.wall_beta_max};
   if (ph.artificial_stress > 0.0)
     force_dispatch<false, true>(true, ph.mu > 0.0, lists_.ff, nf, fluid, fluid, kernel, tp_ff, nf, acc_force_fluid_,
@@ -134,31 +133,32 @@ double SphPasses::contact_line_friction() {
   const int threads = omp_get_max_threads();
   const PairPositions fp{fluid.x.data(), fluid.y.data(), fluid.z.data()};
   // grad c_f (the ghosts' rho is current: the density pass forwarded it).
-  std::vector<double> gfx(nf, 0.0), gfy(nf, 0.0), gfz(nf, 0.0);
+  for (auto& g : colour_) g.assign(nf, 0.0);
   acc_colour_.reset(nf, threads);
   pair_pass<3>(lists_.ff, nf, fp, fp, s_.kernel.h, FluidColourGradient{s_.kernel, fluid.m.data(), fluid.inv_rho.data()},
                nf, nf, acc_colour_, acc_colour_);
-  double* gf_out[3] = {gfx.data(), gfy.data(), gfz.data()};
+  double* gf_out[3] = {colour_[0].data(), colour_[1].data(), colour_[2].data()};
   acc_colour_.reduce_into(gf_out, nf);
-  // grad c_w and the kernel-weighted wall velocity.
-  std::vector<std::vector<double>> wall(7, std::vector<double>(nf, 0.0));
+  // n^s, grad c_w and the kernel-weighted wall velocity.
+  for (auto& w : wall_line_) w.assign(nf, 0.0);
   acc_wall_line_.reset(nf, threads);
   acc_wall_line_unused_.reset(0, threads);
-  const WallColourAndVelocity eval{s_.kernel, active.m.data(), active.vx.data(), active.vy.data(), active.vz.data(),
-                                   1.0 / s_.physics().wall_rho0()};
+  const WallColourAndVelocity eval{{s_.kernel, active.m.data(), 1.0 / s_.physics().wall_rho0()},
+                                   active.vx.data(), active.vy.data(), active.vz.data()};
   pair_pass<7>(lists_.fw, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, s_.kernel.h, eval, nf, 0,
                acc_wall_line_, acc_wall_line_unused_);
   double* w_out[7];
-  for (int c = 0; c < 7; ++c) w_out[c] = wall[c].data();
+  for (int c = 0; c < 7; ++c) w_out[c] = wall_line_[c].data();
   acc_wall_line_.reduce_into(w_out, nf);
   const double zeta = s_.physics().contact_line_friction;
   double max_rate = 0.0;
+  const auto& wl = wall_line_;
   for (std::size_t i = 0; i < nf; ++i) {
-    const double sw = wall[3][i];
+    const double sw = wl[0][i];
     if (!(sw > 0.0)) continue;   // no wall within h
-    const double gf[3] = {gfx[i], gfy[i], gfz[i]}, gw[3] = {wall[0][i], wall[1][i], wall[2][i]};
+    const double gf[3] = {colour_[0][i], colour_[1][i], colour_[2][i]}, gw[3] = {wl[1][i], wl[2][i], wl[3][i]};
     // The estimated velocity at the new time, as the viscous term uses (modified Verlet).
-    const double v[3] = {fluid.vex[i] - wall[4][i] / sw, fluid.vey[i] - wall[5][i] / sw, fluid.vez[i] - wall[6][i] / sw};
+    const double v[3] = {fluid.vex[i] - wl[4][i] / sw, fluid.vey[i] - wl[5][i] / sw, fluid.vez[i] - wl[6][i] / sw};
     const ContactLineFrictionResult f = fracsph::contact_line_friction(zeta, gf, gw, v, fluid.rho[i]);
     fluid.ax[i] += f.ax;
     fluid.ay[i] += f.ay;

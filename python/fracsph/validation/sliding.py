@@ -259,29 +259,23 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
         a.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
         a.set_ylim(3e-3, 3)
         report.label(a, "t [s]", "mean speed down the slope [m/s]", "0.05 mL, vertical, dx = 0.5 mm: each model")
-        # (b) Speed against Bo sin(alpha), the shipped model and the study's friction.
+        # (b) Speed against Bo sin(alpha) and (c) error against run time (late speed over the
+        # lab's upper bound), the shipped model and the study's friction.
         study = {"contact_line_friction": CONTACT_LINE_FRICTION_STUDY}
         for model, colour in (({}, "k"), (study, "tab:red")):
             for r in rows:
                 if r["physics_overrides"] != model:
                     continue
-                mk = "o" if r["dx"] == 5e-4 else "s"
-                b.semilogy(r["bond_sin_alpha"], r["late_speed_m_s"], mk, mec=colour,
-                           mfc=colour if r["terminal"] else "none")
+                style = dict(marker="o" if r["dx"] == 5e-4 else "s", ls="none", mec=colour,
+                             mfc=colour if r["terminal"] else "none")
+                b.semilogy(r["bond_sin_alpha"], r["late_speed_m_s"], **style)
+                c.loglog(r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1], **style)
+                c.annotate(f"{r['volume_ml']:g}/{r['inclination_deg']:g}",
+                           (r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1]), fontsize=6)
             b.plot([], [], "o", color=colour, label=candidate_name(model))
         b.axhspan(*LAB_SPEED_BAND, color="tab:green", alpha=0.3, label="lab (first arrival)")
         report.label(b, "Bo sin(alpha)", "late speed [m/s]",
                      "speed against Bo sin(alpha)\n(o 0.5 mm, s 0.25 mm; filled: terminal)")
-        # (c) Error against run time: late speed over the lab's upper bound.
-        for model, colour in (({}, "k"), (study, "tab:red")):
-            for r in rows:
-                if r["physics_overrides"] != model:
-                    continue
-                mk = "o" if r["dx"] == 5e-4 else "s"
-                c.loglog(r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1], mk, mec=colour,
-                         mfc=colour if r["terminal"] else "none")
-                c.annotate(f"{r['volume_ml']:g}/{r['inclination_deg']:g}",
-                           (r["wall_s"], r["late_speed_m_s"] / LAB_SPEED_BAND[1]), fontsize=6)
         c.axhspan(LAB_SPEED_BAND[0] / LAB_SPEED_BAND[1], 1.0, color="tab:green", alpha=0.3)
         c.xaxis.set_minor_formatter(plt.NullFormatter())
         report.label(c, "wall time [s]", "late speed / lab's upper bound",

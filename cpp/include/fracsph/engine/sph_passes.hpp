@@ -45,8 +45,7 @@ public:
     const PairSide side{f.vex.data(), f.vey.data(), f.vez.data(), f.inv_rho.data(), f.p_over_rho2.data(), f.m.data()};
     const double eps = s_.physics().artificial_stress;
     if (eps > 0.0)
-      fn(PressureViscosity<true, false, false, true>{s_.kernel, side, side, 0.0, 0.0, 0.0, 3.0, eps,
-                                                     1.0 / s_.kernel.w(s_.physics().dx)});
+      fn(PressureViscosity<true, false, false, true>{s_.kernel, side, side, 0.0, 0.0, 0.0, 3.0, eps, s_.inv_w_spacing});
     else
       fn(PressureViscosity<true, false>{s_.kernel, side, side});
   }
@@ -65,6 +64,8 @@ private:
   PairAccumulator<4> acc_proximity_, acc_proximity_unused_;
   PairAccumulator<3> acc_colour_;
   PairAccumulator<7> acc_wall_line_, acc_wall_line_unused_;
+  std::vector<double> colour_[3];      ///< grad c_f of the owned fluid (contact-line friction)
+  std::vector<double> wall_line_[7];   ///< n^s, grad c_w, sum W v_wall of the owned fluid
 };
 
 }  // namespace fracsph

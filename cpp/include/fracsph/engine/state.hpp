@@ -66,6 +66,7 @@ struct SimState {
   double ghost_cutoff = 0;                ///< the longest list cutoff (2h + skin with walls on many ranks)
   double lattice_n0 = 0;                  ///< kernel number density of a full cubic lattice of dx
   double phi_inside = 1;                  ///< solid fraction 0.5 dx behind a flat wall surface ("inside")
+  double inv_w_spacing = 0;               ///< 1 / W(dx), the artificial stress's scale
 
   // The particles.
   ParticleStore fluid;     ///< owned fluid, then its ghosts (periodic and mirror images, other ranks')

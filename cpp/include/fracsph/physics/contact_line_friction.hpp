@@ -36,6 +36,7 @@
 #include <cstdint>
 
 #include "fracsph/kernels/wendland_c2.hpp"
+#include "fracsph/physics/bounce_back_holmes.hpp"
 
 namespace fracsph {
 
@@ -61,27 +62,22 @@ struct FluidColourGradient {
   }
 };
 
-/// Over the fluid-wall list, for fluid i: grad c_w (V_j grad_i W_ij, 3), sum W_ij (1) and
-/// sum W_ij v_j (3), the kernel-weighted wall velocity the line's speed is measured against (D = 7).
+/// Over the fluid-wall list, for fluid i: the bounce-back's [n^s = sum W_ij, grad c_w]
+/// (WallProximity) and sum W_ij v_j, the kernel-weighted wall velocity the line's speed is
+/// measured against (D = 7).
 struct WallColourAndVelocity {
-  WendlandC2 kernel;
-  const double* wall_mass;
+  WallProximity proximity;
   const double* wall_vx;
   const double* wall_vy;
   const double* wall_vz;
-  double inv_wall_rho0 = 0.0;
 
-  void operator()(std::uint32_t, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
+  void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
                   double* out_j) const {
-    const double vg = wall_mass[j] * inv_wall_rho0 * kernel.grad_over_r(r), w = kernel.w(r);
-    out_i[0] = vg * rx;
-    out_i[1] = vg * ry;
-    out_i[2] = vg * rz;
-    out_i[3] = w;
-    out_i[4] = w * wall_vx[j];
-    out_i[5] = w * wall_vy[j];
-    out_i[6] = w * wall_vz[j];
-    for (int c = 0; c < 7; ++c) out_j[c] = 0.0;
+    proximity(i, j, rx, ry, rz, r, out_i, out_j);   // out_i[0] = W_ij
+    out_i[4] = out_i[0] * wall_vx[j];
+    out_i[5] = out_i[0] * wall_vy[j];
+    out_i[6] = out_i[0] * wall_vz[j];
+    out_j[4] = out_j[5] = out_j[6] = 0.0;
   }
 };
 
