@@ -15,11 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
-from . import _fracsph, parallel
+from . import _fracsph, calibration, materials, parallel, validation
+from .bench import BENCHMARKS
 from .config import schema
 from .errors import CaseError, SimulationError
+from .experiments import EXPERIMENTS
 
 
 def _run(args):
@@ -64,8 +67,6 @@ def _run(args):
 
 
 def _validate(args):
-    from . import validation
-
     ranks = None
     if args.ranks:
         try:
@@ -79,8 +80,6 @@ def _validate(args):
 
 
 def _experiment(args):
-    from .experiments import EXPERIMENTS
-
     if args.name not in EXPERIMENTS:
         raise CaseError(f"unknown experiment '{args.name}'; known: {', '.join(sorted(EXPERIMENTS))}",
                         key="experiment", value=args.name, allowed=", ".join(sorted(EXPERIMENTS)))
@@ -112,8 +111,6 @@ def _physics_overrides(items):
 
 
 def _bench(args):
-    from .bench import BENCHMARKS
-
     if args.name not in BENCHMARKS:
         raise CaseError(f"unknown benchmark '{args.name}'; known: {', '.join(sorted(BENCHMARKS))}",
                         key="bench", value=args.name, allowed=", ".join(sorted(BENCHMARKS)))
@@ -122,8 +119,6 @@ def _bench(args):
 
 
 def _calibrate(args):
-    from . import calibration, materials
-
     res = calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
                                 profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
                                 film_steps=args.film_steps, drop_ring_time=args.drop_ring_time,
@@ -140,8 +135,6 @@ def _calibrate(args):
         with open(tmp, "w") as f:
             json.dump(res, f, indent=2)
             f.write("\n")
-        import os
-
         os.replace(tmp, args.json)
     if args.store:
         path = materials.store(args.store, res)
