@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <limits>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <omp.h>
 
+#include "fracsph/app/run_case.hpp"
 #include "fracsph/core/case.hpp"
 #include "fracsph/core/engine.hpp"
 #include "fracsph/core/errors.hpp"
@@ -28,18 +30,19 @@ namespace {
 /// step, so the run can go on. The request the engine had (SIGTERM, wall time) still applies.
 template <class Run>
 void run_interruptible(fracsph::Engine& e, Run&& run) {
-  const std::function<bool()> previous = e.stop_request();
+  const fracsph::Engine::StopRequest previous = e.stop_request();
   bool interrupted = false;
   auto last_check = std::chrono::steady_clock::now();
-  e.set_stop_request([&]() {
-    if (previous && previous()) return true;
+  e.set_stop_request([&]() -> std::string {
+    if (previous)
+      if (std::string why = previous(); !why.empty()) return why;
     const auto now = std::chrono::steady_clock::now();
-    if (now - last_check < std::chrono::milliseconds(200)) return false;
+    if (now - last_check < std::chrono::milliseconds(200)) return "";
     last_check = now;
     py::gil_scoped_acquire gil;
-    if (PyErr_CheckSignals() == 0) return false;
+    if (PyErr_CheckSignals() == 0) return "";
     interrupted = true;   // the KeyboardInterrupt stays set, for error_already_set below
-    return true;
+    return "KeyboardInterrupt";
   });
   try {
     py::gil_scoped_release release;
@@ -192,6 +195,23 @@ PYBIND11_MODULE(_fracsph, m) {
     return py::make_tuple(c.source.dump(), initial_to_dict(init));
   });
   m.def("read_particles", [](const std::string& path) { return initial_to_dict(read_particles(path)); });
+  m.def("run_case_file", [](const std::string& case_path, const std::string& out_dir, std::int64_t steps, double t_end,
+                            const std::string& restart, double walltime_s, bool quiet, bool verbose,
+                            const std::string& program, py::object comm) {
+        RunRequest r;
+        r.case_path = case_path, r.out_dir = out_dir, r.steps = steps, r.t_end = t_end, r.restart = restart;
+        r.walltime_s = walltime_s, r.quiet = quiet, r.verbose = verbose, r.program = program;
+        auto c = communicator_of(comm);
+        // SIGINT and SIGTERM are the run procedure's while it runs (a checkpoint, then exit 0, as
+        // under fracsph-run); Python's handlers are back when it returns.
+        py::gil_scoped_release release;
+        return run_case_file(r, c);
+      }, py::arg("case_path"), py::arg("out_dir") = "", py::arg("steps") = -1, py::arg("t_end") = -1.0,
+      py::arg("restart") = "", py::arg("walltime_s") = std::numeric_limits<double>::infinity(),
+      py::arg("quiet") = false, py::arg("verbose") = false, py::arg("program") = "fracsph run",
+      py::arg("comm") = py::none(),
+      "The run procedure of both front ends (app/run_case.hpp): load, override, start or restart, run, "
+      "checkpoint on an early stop; returns 0, raises CaseError / SimulationError");
   m.def("set_threads", [](int n) { omp_set_num_threads(n); });
   m.def("get_threads", []() { return omp_get_max_threads(); });
   m.attr("built_with_mpi") = built_with_mpi();
@@ -248,8 +268,6 @@ PYBIND11_MODULE(_fracsph, m) {
            "the case's time control; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
       .def("write_checkpoint", &Engine::write_checkpoint, py::call_guard<py::gil_scoped_release>(),
            "Writes a restart checkpoint into OUT/checkpoints; returns its path")
-      .def("stop_on_sigterm_or_walltime", &Engine::stop_on_sigterm_or_walltime, py::arg("walltime_s"))
-      .def_static("validate_walltime", &Engine::validate_walltime, py::arg("walltime_s"))
       .def_property_readonly("stopped_early", &Engine::stopped_early)
       .def_property_readonly("stop_reason", &Engine::stop_reason)
       .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())

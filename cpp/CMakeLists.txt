@@ -25,6 +25,7 @@ add_library(fracsph_core STATIC
   src/halo.cpp
   src/communicator.cpp
   src/rcb.cpp
+  src/run_case.cpp
 )
 target_include_directories(fracsph_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(fracsph_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -11,10 +11,9 @@
 #include <omp.h>
 #include <CLI/CLI.hpp>
 
+#include "fracsph/app/run_case.hpp"
 #include "fracsph/core/engine.hpp"
 #include "fracsph/core/errors.hpp"
-#include "fracsph/io/case_file.hpp"
-#include "fracsph/io/checkpoint.hpp"
 #include "fracsph/io/frame_writer.hpp"
 #include "fracsph/parallel/communicator.hpp"
 
@@ -71,43 +70,17 @@ int main(int argc, char** argv) {
 
   try {
     if (threads > 0) omp_set_num_threads(threads);
-    fracsph::Engine::validate_walltime(walltime);
-    auto [c, init] = fracsph::load_case(case_path);
-    fracsph::Json doc = c.source;
-    if (!out_dir.empty()) doc["output"]["directory"] = out_dir;
-    if (quiet) doc["output"]["quiet"] = true;
-    if (verbose) doc["output"]["quiet"] = false;
-    if (steps >= 0) { doc["time"].erase("t_end"); doc["time"]["steps"] = steps; }
-    if (t_end >= 0) { doc["time"].erase("steps"); doc["time"]["t_end"] = t_end; }
-    fracsph::Case run_case = fracsph::parse_case(doc);
-    std::unique_ptr<fracsph::Engine> engine_ptr;
-    if (!restart.empty()) {
-      std::vector<std::string> notes;
-      engine_ptr = fracsph::restart_engine(run_case, restart, notes, comm);
-      if (root)
-        for (const auto& n : notes) std::fprintf(stderr, "fracsph-run: %s\n", n.c_str());
-    } else {
-      engine_ptr = std::make_unique<fracsph::Engine>(run_case, init, comm);
-    }
-    fracsph::Engine& engine = *engine_ptr;
-    engine.stop_on_sigterm_or_walltime(walltime);
-    engine.run();
-    if (engine.stopped_early()) {
-      const char* why = engine.stop_reason().c_str();
-      if (run_case.output.directory.empty()) {
-        if (root) std::fprintf(stderr, "fracsph-run: %s at step %lld; no output.directory, so no checkpoint\n", why,
-                     static_cast<long long>(engine.step_count()));
-      } else {
-        const std::string path = engine.write_checkpoint();
-        if (root) std::fprintf(stderr, "fracsph-run: %s at step %lld: checkpoint %s; continue with --restart latest\n", why,
-                     static_cast<long long>(engine.step_count()), path.c_str());
-      }
-      return 0;
-    }
-    if (!quiet && root)
-      std::fprintf(stderr, "fracsph-run: done, %lld steps, t = %.6e s\n",
-                   static_cast<long long>(engine.step_count()), engine.time());
-    return 0;
+    fracsph::RunRequest request;
+    request.case_path = case_path;
+    request.out_dir = out_dir;
+    request.steps = steps;
+    request.t_end = t_end;
+    request.restart = restart;
+    request.walltime_s = walltime;
+    request.quiet = quiet;
+    request.verbose = verbose;
+    request.program = "fracsph-run";
+    return fracsph::run_case_file(request, comm);
   } catch (const fracsph::CaseError& e) {
     // Raised on every rank alike (the engine's checks are collective): rank 0 reports it.
     if (root) std::fprintf(stderr, "fracsph-run: bad input: %s\n", e.what());

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <stdexcept>
 
 #include "fracsph/core/errors.hpp"
 #include "fracsph/io/frame_writer.hpp"
@@ -73,10 +74,8 @@ RestartState parse_state(const std::string& text) {
 
 std::string checksum(const Checkpoint& cp, const std::string& state) {
   Fnv f;
-  const auto& p = cp.particles;
-  f.vec(p.position), f.vec(p.velocity), f.vec(p.mass), f.vec(p.density), f.vec(p.id), f.vec(p.kind);
-  f.vec(p.normal), f.vec(p.depth);
-  f.vec(cp.velocity_extrapolated), f.vec(cp.acceleration), f.vec(cp.pressure);
+  for (const auto& field : cp.fields) f.text(field.name), f.vec(field.values);
+  f.vec(cp.id), f.vec(cp.kind), f.vec(cp.position_at_build);
   f.text(state), f.text(cp.case_json);
   char b[32];
   std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(f.h));
@@ -85,24 +84,87 @@ std::string checksum(const Checkpoint& cp, const std::string& state) {
 
 }  // namespace
 
+const CheckpointField& Checkpoint::field(const std::string& name) const {
+  for (const auto& f : fields)
+    if (f.name == name) return f;
+  throw std::logic_error("Checkpoint::field: no field '" + name + "'");
+}
+
+InitialParticles Checkpoint::particles_at_build() const {
+  InitialParticles p;
+  p.position = field("position").values;
+  std::copy(position_at_build.begin(), position_at_build.end(), p.position.begin());
+  p.velocity = field("velocity").values;
+  p.mass = field("mass").values;
+  p.density = field("density").values;
+  p.normal = field("normal").values;
+  p.depth = field("depth").values;
+  p.id = id;
+  p.kind = kind;
+  return p;
+}
+
+void Checkpoint::put_rows(const ParticleStore& st, std::size_t first) {
+  const std::size_t n = st.n_owned();
+  if (fields.empty())
+    for (const auto& f : ParticleStore::real_fields())
+      if (f.flags & ParticleStore::kCheckpoint) fields.push_back({f.name, f.components, {}});
+  std::size_t k = 0;
+  for (const auto& f : ParticleStore::real_fields()) {
+    if (!(f.flags & ParticleStore::kCheckpoint)) continue;
+    auto& out = fields[k++].values;
+    out.resize(std::max(out.size(), (first + n) * f.components));
+    for (int c = 0; c < f.components; ++c) {
+      const auto& a = st.*f.comp[c];
+      for (std::size_t i = 0; i < n; ++i) out[(first + i) * f.components + c] = a[i];
+    }
+  }
+  id.resize(std::max(id.size(), first + n));
+  kind.resize(std::max(kind.size(), first + n));
+  std::copy(st.id.begin(), st.id.begin() + static_cast<std::ptrdiff_t>(n), id.begin() + static_cast<std::ptrdiff_t>(first));
+  std::copy(st.kind.begin(), st.kind.begin() + static_cast<std::ptrdiff_t>(n), kind.begin() + static_cast<std::ptrdiff_t>(first));
+}
+
+void Checkpoint::restore_rows(ParticleStore& st, const std::vector<std::size_t>& row_of) const {
+  for (const auto& f : ParticleStore::real_fields()) {
+    if (!(f.flags & ParticleStore::kCheckpoint)) continue;
+    const auto& in = field(f.name).values;
+    for (int c = 0; c < f.components; ++c) {
+      auto& a = st.*f.comp[c];
+      for (std::size_t i = 0; i < st.n_owned(); ++i) a[i] = in[row_of[i] * f.components + c];
+    }
+  }
+}
+
+std::vector<std::size_t> Checkpoint::rows_of(const ParticleStore& st, std::size_t first, std::size_t count) const {
+  // By id, not by position in the store: robust even if a rebuild's cell sort were not the
+  // identity on sorted input.
+  std::vector<std::pair<std::uint64_t, std::size_t>> by_id(count);
+  for (std::size_t k = 0; k < count; ++k) by_id[k] = {id[first + k], first + k};
+  std::sort(by_id.begin(), by_id.end());
+  std::vector<std::size_t> rows(st.n_owned());
+  for (std::size_t i = 0; i < st.n_owned(); ++i) {
+    const auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(st.id[i], std::size_t(0)));
+    if (it == by_id.end() || it->first != st.id[i])
+      throw std::logic_error("Checkpoint::rows_of: particle id " + std::to_string(st.id[i]) + " not in the checkpoint");
+    rows[i] = it->second;
+  }
+  return rows;
+}
+
 void write_checkpoint_file(const std::string& path, const Checkpoint& cp) {
   const std::string state = state_json(cp.state);
-  const std::size_t n = cp.particles.size(), nf = cp.n_fluid;
+  const std::size_t n = cp.size(), nf = cp.n_fluid;
   h5::write_atomically(path, [&](h5::File& f) {
     f.group("/particles");
-    f.write("/particles/position", cp.particles.position, n, 3);
-    f.write("/particles/velocity", cp.particles.velocity, n, 3);
-    f.write("/particles/mass", cp.particles.mass, n, 1);
-    f.write("/particles/density", cp.particles.density, n, 1);
-    f.write("/particles/id", cp.particles.id);
-    f.write("/particles/kind", cp.particles.kind);
-    f.write("/particles/normal", cp.particles.normal, n, 3);
-    f.write("/particles/depth", cp.particles.depth, n, 1);
+    for (const auto& field : cp.fields)
+      f.write("/particles/" + field.name, field.values, n, static_cast<std::size_t>(field.components));
+    f.write("/particles/id", cp.id);
+    f.write("/particles/kind", cp.kind);
     f.group("/state");
-    f.write("/state/velocity_extrapolated", cp.velocity_extrapolated, nf, 3);
-    f.write("/state/acceleration", cp.acceleration, nf, 3);
-    f.write("/state/pressure", cp.pressure, nf, 1);
+    f.write("/state/position_at_build", cp.position_at_build, nf, 3);
     f.attribute("/", "n_fluid", static_cast<std::int64_t>(nf));
+    f.attribute("/", "checkpoint_format", kCheckpointFormat);
     f.attribute("/", "state", state);
     f.attribute("/", "case", cp.case_json);
     f.attribute("/", "version", std::string(version_string()));
@@ -120,23 +182,28 @@ Checkpoint read_checkpoint_file(const std::string& path) {
   std::string state, stored;
   try {
     h5::File f = h5::File::open_read(path);
+    if (!f.has("/state/position_at_build"))
+      throw refuse("written in an older layout than checkpoint format " + std::to_string(kCheckpointFormat) +
+                   " (a fracsph before checkpoints kept fields by name): it cannot be continued; run the case "
+                   "from its start");
     std::size_t rows = 0, cols = 0;
-    auto& p = cp.particles;
-    p.position = f.read_double("/particles/position", rows, cols);
-    p.velocity = f.read_double("/particles/velocity", rows, cols);
-    p.mass = f.read_double("/particles/mass", rows, cols);
-    p.density = f.read_double("/particles/density", rows, cols);
-    p.id = f.read_u64("/particles/id");
-    p.kind = f.read_u8("/particles/kind");
-    p.normal = f.read_double("/particles/normal", rows, cols);
-    p.depth = f.read_double("/particles/depth", rows, cols);
-    cp.velocity_extrapolated = f.read_double("/state/velocity_extrapolated", rows, cols);
-    cp.acceleration = f.read_double("/state/acceleration", rows, cols);
-    cp.pressure = f.read_double("/state/pressure", rows, cols);
+    for (const auto& field : ParticleStore::real_fields()) {
+      if (!(field.flags & ParticleStore::kCheckpoint)) continue;
+      const std::string name = std::string("/particles/") + field.name;
+      if (!f.has(name)) throw refuse(name + " is missing (another checkpoint format)");
+      cp.fields.push_back({field.name, field.components, f.read_double(name, rows, cols)});
+      if (cols != static_cast<std::size_t>(field.components))
+        throw refuse(name + " has " + std::to_string(cols) + " columns, expected " + std::to_string(field.components));
+    }
+    cp.id = f.read_u64("/particles/id");
+    cp.kind = f.read_u8("/particles/kind");
+    cp.position_at_build = f.read_double("/state/position_at_build", rows, cols);
     cp.n_fluid = rows;
     state = f.read_string_attribute("/", "state");
     cp.case_json = f.read_string_attribute("/", "case");
     stored = f.read_string_attribute("/", "checksum");
+  } catch (const CaseError&) {
+    throw;
   } catch (const std::exception& e) {
     throw refuse(std::string("unreadable (") + e.what() + "); truncated or not a checkpoint");
   }
@@ -147,7 +214,10 @@ Checkpoint read_checkpoint_file(const std::string& path) {
   } catch (const std::exception& e) {
     throw refuse(std::string("bad state record (") + e.what() + ")");
   }
-  if (cp.n_fluid > cp.particles.size()) throw refuse("more fluid rows than particles");
+  if (cp.n_fluid > cp.size()) throw refuse("more fluid rows than particles");
+  for (const auto& field : cp.fields)
+    if (field.values.size() != cp.size() * static_cast<std::size_t>(field.components))
+      throw refuse("/particles/" + field.name + " has another row count than /particles/id");
   return cp;
 }
 

@@ -177,11 +177,10 @@ void write_guard_dump(const std::string& path, const ParticleStore& fluid, const
                       const std::string& case_json) {
   h5::write_atomically(path, [&](h5::File& f) {
     // Every real field (acceleration and the half-step velocity too): the state the guard saw.
-    const unsigned all = ParticleStore::kOutput | ParticleStore::kForward | ParticleStore::kCheckpoint;
-    f.group("/particles");
-    write_store(f, fluid, "/particles", &fluid_rows, all);
+        f.group("/particles");
+    write_store(f, fluid, "/particles", &fluid_rows, ParticleStore::kAllFields);
     f.group("/walls");
-    write_store(f, walls, "/walls", &wall_rows, all);
+    write_store(f, walls, "/walls", &wall_rows, ParticleStore::kAllFields);
     common_attributes(f, case_json);
     f.attribute("/", "guard_kind", report.kind);
     f.attribute("/", "guard_line", report.line());

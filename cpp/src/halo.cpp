@@ -87,45 +87,21 @@ std::size_t Halo::sent_copies() const {
   return n;
 }
 
-template <int K, class Pack, class Unpack>
-void Halo::forward(ParticleStore& s, const Communicator& comm, Pack pack, Unpack unpack) const {
+void Halo::forward(ParticleStore& s, const Communicator& comm, unsigned flag) const {
+  s.forward(flag);   // local ghosts (images), through their maps
   const std::size_t P = send_index_.size();
   if (P <= 1) return;
+  const std::size_t K = ParticleStore::forwarded_size(flag);
   std::vector<std::vector<double>> send(P), recv(P);
   for (std::size_t r = 0; r < P; ++r) {
     send[r].resize(send_index_[r].size() * K);
-    for (std::size_t e = 0; e < send_index_[r].size(); ++e) pack(send_index_[r][e], send_map_[r][e], &send[r][K * e]);
+    for (std::size_t e = 0; e < send_index_[r].size(); ++e)
+      s.pack_forwarded(send_index_[r][e], send_map_[r][e], flag, &send[r][K * e]);
     recv[r].resize(recv_count_[r] * K);
   }
   comm.exchange(send, recv, true);
   for (std::size_t r = 0; r < P; ++r)
-    for (std::size_t k = 0; k < recv_count_[r]; ++k) unpack(recv_begin_[r] + k, &recv[r][K * k]);
-}
-
-void Halo::forward_kinematics(ParticleStore& s, const Communicator& comm) const {
-  s.forward_kinematics();
-  forward<9>(s, comm,
-             [&s](std::size_t i, const ImageMap& im, double* o) {
-               o[0] = im.position(0, s.x[i]), o[1] = im.position(1, s.y[i]), o[2] = im.position(2, s.z[i]);
-               o[3] = im.sign[0] * s.vx[i], o[4] = im.sign[1] * s.vy[i], o[5] = im.sign[2] * s.vz[i];
-               o[6] = im.sign[0] * s.vex[i], o[7] = im.sign[1] * s.vey[i], o[8] = im.sign[2] * s.vez[i];
-             },
-             [&s](std::size_t g, const double* v) {
-               s.x[g] = v[0], s.y[g] = v[1], s.z[g] = v[2];
-               s.vx[g] = v[3], s.vy[g] = v[4], s.vz[g] = v[5];
-               s.vex[g] = v[6], s.vey[g] = v[7], s.vez[g] = v[8];
-             });
-}
-
-void Halo::forward_density_pressure(ParticleStore& s, const Communicator& comm) const {
-  s.forward_density_pressure();
-  forward<4>(s, comm,
-             [&s](std::size_t i, const ImageMap&, double* o) {
-               o[0] = s.rho[i], o[1] = s.p[i], o[2] = s.inv_rho[i], o[3] = s.p_over_rho2[i];
-             },
-             [&s](std::size_t g, const double* v) {
-               s.rho[g] = v[0], s.p[g] = v[1], s.inv_rho[g] = v[2], s.p_over_rho2[g] = v[3];
-             });
+    for (std::size_t k = 0; k < recv_count_[r]; ++k) s.unpack_forwarded(recv_begin_[r] + k, flag, &recv[r][K * k]);
 }
 
 void build_image_ghosts(ParticleStore& s, const DomainParams& domain, double cutoff) {

@@ -11,17 +11,17 @@ const std::vector<PS::RealField>& PS::real_fields() {
   // name, components, arrays, flags. Acceleration is recomputed from positions and velocities
   // but is part of the integrator state (v(t+dt/2) needs a(t)), so it is checkpointed.
   static const std::vector<RealField> fields = {
-      {"position", 3, {&PS::x, &PS::y, &PS::z}, kForward | kOutput | kCheckpoint},
-      {"velocity", 3, {&PS::vx, &PS::vy, &PS::vz}, kForward | kOutput | kCheckpoint},
-      {"velocity_extrapolated", 3, {&PS::vex, &PS::vey, &PS::vez}, kForward | kCheckpoint},
+      {"position", 3, {&PS::x, &PS::y, &PS::z}, kForwardKinematics | kOutput | kCheckpoint},
+      {"velocity", 3, {&PS::vx, &PS::vy, &PS::vz}, kForwardKinematics | kOutput | kCheckpoint},
+      {"velocity_extrapolated", 3, {&PS::vex, &PS::vey, &PS::vez}, kForwardKinematics | kCheckpoint},
       {"acceleration", 3, {&PS::ax, &PS::ay, &PS::az}, kCheckpoint},
-      {"density", 1, {&PS::rho, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
-      {"pressure", 1, {&PS::p, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
-      {"inv_rho", 1, {&PS::inv_rho, nullptr, nullptr}, kForward},
-      {"p_over_rho2", 1, {&PS::p_over_rho2, nullptr, nullptr}, kForward},
-      {"mass", 1, {&PS::m, nullptr, nullptr}, kForward | kOutput | kCheckpoint},
-      {"normal", 3, {&PS::nx, &PS::ny, &PS::nz}, kForward | kCheckpoint},
-      {"depth", 1, {&PS::depth, nullptr, nullptr}, kForward | kCheckpoint},
+      {"density", 1, {&PS::rho, nullptr, nullptr}, kForwardDensity | kOutput | kCheckpoint},
+      {"pressure", 1, {&PS::p, nullptr, nullptr}, kForwardDensity | kOutput | kCheckpoint},
+      {"inv_rho", 1, {&PS::inv_rho, nullptr, nullptr}, kForwardDensity},
+      {"p_over_rho2", 1, {&PS::p_over_rho2, nullptr, nullptr}, kForwardDensity},
+      {"mass", 1, {&PS::m, nullptr, nullptr}, kOutput | kCheckpoint},
+      {"normal", 3, {&PS::nx, &PS::ny, &PS::nz}, kCheckpoint},
+      {"depth", 1, {&PS::depth, nullptr, nullptr}, kCheckpoint},
   };
   return fields;
 }
@@ -166,28 +166,37 @@ void PS::update_force_factors() {
   }
 }
 
-void PS::forward_density_pressure() {
-  for (std::size_t g = 0; g < n_ghost(); ++g) {
-    const std::size_t i = n_owned_ + g, s = ghost_source[g];
-    if (s == kRemoteGhost) continue;
-    rho[i] = rho[s];
-    p[i] = p[s];
-    inv_rho[i] = inv_rho[s];
-    p_over_rho2[i] = p_over_rho2[s];
+void PS::forward(unsigned flag) {
+  // Field by field, so each inner loop is one array; the arithmetic is the map's (RealField::mapped).
+  for (const auto& f : real_fields()) {
+    if (!(f.flags & flag)) continue;
+    for (int c = 0; c < f.components; ++c) {
+      auto& a = this->*f.comp[c];
+      for (std::size_t g = 0; g < n_ghost(); ++g) {
+        const std::size_t s = ghost_source[g];
+        if (s != kRemoteGhost) a[n_owned_ + g] = f.mapped(ghost_map[g], c, a[s]);
+      }
+    }
   }
 }
 
-void PS::forward_kinematics() {
-  for (std::size_t g = 0; g < n_ghost(); ++g) {
-    const std::size_t i = n_owned_ + g, s = ghost_source[g];
-    if (s == kRemoteGhost) continue;
-    const ImageMap& im = ghost_map[g];
-    x[i] = im.position(0, x[s]);
-    y[i] = im.position(1, y[s]);
-    z[i] = im.position(2, z[s]);
-    vex[i] = im.sign[0] * vex[s]; vey[i] = im.sign[1] * vey[s]; vez[i] = im.sign[2] * vez[s];
-    vx[i] = im.sign[0] * vx[s]; vy[i] = im.sign[1] * vy[s]; vz[i] = im.sign[2] * vz[s];
-  }
+std::size_t PS::forwarded_size(unsigned flag) {
+  std::size_t k = 0;
+  for (const auto& f : real_fields())
+    if (f.flags & flag) k += static_cast<std::size_t>(f.components);
+  return k;
+}
+
+void PS::pack_forwarded(std::size_t i, const ImageMap& image, unsigned flag, double* out) const {
+  for (const auto& f : real_fields())
+    if (f.flags & flag)
+      for (int c = 0; c < f.components; ++c) *out++ = f.mapped(image, c, (this->*f.comp[c])[i]);
+}
+
+void PS::unpack_forwarded(std::size_t i, unsigned flag, const double* in) {
+  for (const auto& f : real_fields())
+    if (f.flags & flag)
+      for (int c = 0; c < f.components; ++c) (this->*f.comp[c])[i] = *in++;
 }
 
 std::size_t PS::bytes() const {

@@ -26,44 +26,12 @@ from .experiments import EXPERIMENTS
 
 
 def _run(args):
-    case_json, particles = _fracsph.load_case(args.case)
-    doc = json.loads(case_json)
-    if args.out:
-        doc["output"]["directory"] = args.out
-    if args.quiet:
-        doc["output"]["quiet"] = True
-    if args.verbose:
-        doc["output"]["quiet"] = False
-    if args.steps is not None:
-        doc["time"].pop("t_end", None)
-        doc["time"]["steps"] = args.steps
-    if args.t_end is not None:
-        doc["time"].pop("steps", None)
-        doc["time"]["t_end"] = args.t_end
+    # The same C++ run procedure as fracsph-run (cpp/include/fracsph/app/run_case.hpp).
     walltime = float("inf") if args.walltime is None else args.walltime
-    _fracsph.Engine.validate_walltime(walltime)      # before anything is written
-    comm = parallel.world()                          # COMM_WORLD under mpirun, else one rank
-    root = parallel.rank(comm) == 0
-    if args.restart:
-        engine, notes = _fracsph.restart_engine(json.dumps(doc), args.restart, comm=comm)
-        for n in notes if root else []:
-            print(f"fracsph run: {n}", file=sys.stderr)
-    else:
-        engine = _fracsph.Engine(json.dumps(doc), **particles, comm=comm)
-    engine.stop_on_sigterm_or_walltime(walltime)
-    engine.run()
-    if engine.stopped_early:
-        if doc["output"].get("directory"):
-            path = engine.write_checkpoint()
-            root and print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}: checkpoint {path}; continue "
-                  f"with --restart latest", file=sys.stderr)
-        else:
-            root and print(f"fracsph run: {engine.stop_reason} at step {engine.step_count}; no output directory, so no "
-                  f"checkpoint", file=sys.stderr)
-        return 0
-    if not args.quiet and root:
-        print(f"fracsph run: done, {engine.step_count} steps, t = {engine.time:.6e} s", file=sys.stderr)
-    return 0
+    return _fracsph.run_case_file(args.case, out_dir=args.out or "", steps=-1 if args.steps is None else args.steps,
+                                  t_end=-1.0 if args.t_end is None else args.t_end, restart=args.restart or "",
+                                  walltime_s=walltime, quiet=args.quiet, verbose=args.verbose, program="fracsph run",
+                                  comm=parallel.world())
 
 
 def _validate(args):

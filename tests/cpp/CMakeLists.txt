@@ -15,6 +15,7 @@ add_executable(fracsph_tests
   test_walls.cpp
   test_pair_force.cpp
   test_checkpoint.cpp
+  test_run_case.cpp
   test_rcb.cpp
   test_inlets.cpp
   test_contact_line_friction.cpp

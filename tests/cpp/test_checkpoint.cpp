@@ -40,7 +40,9 @@ TEST_CASE("a restart continues bitwise as if the run had never stopped", "[check
   Engine a(parse_case(c), test::scene_particles(dx, n));
   a.run_steps(60);
   if (zeta > 0.0) REQUIRE(a.dt_limit() == "contact-line");
+  const std::int64_t rebuilds_before = a.list_rebuilds();
   const std::string path = a.write_checkpoint();
+  REQUIRE(a.list_rebuilds() == rebuilds_before);   // writing one rebuilds nothing
   a.run_steps(60);
 
   Engine b(parse_case(c), read_checkpoint_file(path));
@@ -50,16 +52,27 @@ TEST_CASE("a restart continues bitwise as if the run had never stopped", "[check
   REQUIRE(b.time() == a.time());
   REQUIRE(b.dt() == a.dt());
   REQUIRE(b.list_rebuilds() == a.list_rebuilds());
-  const auto& fa = a.fluid();
-  const auto& fb = b.fluid();
-  REQUIRE(fa.n_owned() == fb.n_owned());
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < fa.n_owned(); ++i)
-    differ += fa.id[i] != fb.id[i] || fa.x[i] != fb.x[i] || fa.y[i] != fb.y[i] || fa.z[i] != fb.z[i] ||
-              fa.vx[i] != fb.vx[i] || fa.vy[i] != fb.vy[i] || fa.vz[i] != fb.vz[i] || fa.rho[i] != fb.rho[i] ||
-              fa.p[i] != fb.p[i];
-  REQUIRE(differ == 0);
+  auto differing_particles = [](const Engine& one, const Engine& other) {
+    const auto& fa = one.fluid();
+    const auto& fb = other.fluid();
+    REQUIRE(fa.n_owned() == fb.n_owned());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < fa.n_owned(); ++i)
+      differ += fa.id[i] != fb.id[i] || fa.x[i] != fb.x[i] || fa.y[i] != fb.y[i] || fa.z[i] != fb.z[i] ||
+                fa.vx[i] != fb.vx[i] || fa.vy[i] != fb.vy[i] || fa.vz[i] != fb.vz[i] || fa.rho[i] != fb.rho[i] ||
+                fa.p[i] != fb.p[i];
+    return differ;
+  };
+  REQUIRE(differing_particles(a, b) == 0);
   REQUIRE(b.pair_force_pairs() == a.pair_force_pairs());
+
+  // The run that wrote the checkpoint is the run that never wrote one (a checkpoint that rebuilt
+  // the lists re-sorted the pair sums, and the two parted in the last bits).
+  Engine never(parse_case(c), test::scene_particles(dx, n));
+  never.run_steps(120);
+  REQUIRE(never.time() == a.time());
+  REQUIRE(never.list_rebuilds() == a.list_rebuilds());
+  REQUIRE(differing_particles(a, never) == 0);
 }
 
 TEST_CASE("checkpoints are kept two at a time, and a damaged one is refused and the previous one used",
@@ -190,8 +203,10 @@ TEST_CASE("a checkpoint with fluid right at a mirror plane restarts (a run can p
   a.run_steps(10);
   Checkpoint cp = read_checkpoint_file(a.write_checkpoint());
   std::size_t fluid = 0;
-  while (cp.particles.kind[fluid] != 0) ++fluid;
-  cp.particles.position[3 * fluid] = 1e-6 * dx;
+  while (cp.kind[fluid] != 0) ++fluid;
+  // Where it is and where the lists were built: the restart rebuilds there.
+  auto& position = const_cast<CheckpointField&>(cp.field("position")).values;
+  position[3 * fluid] = cp.position_at_build[3 * fluid] = 1e-6 * dx;
   const std::string path = out + "/at-the-plane.h5";
   write_checkpoint_file(path, cp);
   std::vector<std::string> notes;
@@ -199,5 +214,5 @@ TEST_CASE("a checkpoint with fluid right at a mirror plane restarts (a run can p
   b->run_steps(5);
   REQUIRE(b->step_count() == 15);
   // A fresh start from the same particles is refused, naming the plane.
-  REQUIRE_THROWS_WITH(Engine(parse_case(j), cp.particles), Catch::Contains("mirror plane"));
+  REQUIRE_THROWS_WITH(Engine(parse_case(j), cp.particles_at_build()), Catch::Contains("mirror plane"));
 }

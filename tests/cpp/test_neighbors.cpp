@@ -147,7 +147,7 @@ TEST_CASE("mirror planes: images reflect position and every vector field; corner
   // Forward refreshes an image through its map.
   s.x[0] = 0.5;
   s.vx[0] = -2.0;
-  s.forward_kinematics();
+  s.forward(ParticleStore::kForwardKinematics);
   for (std::size_t g = s.n_owned(); g < s.size(); ++g)
     if (s.id[g] == 7 && s.x[g] < 0) {
       REQUIRE(s.x[g] == -0.5);
@@ -209,7 +209,7 @@ TEST_CASE("particle store: add, remove, permute keep every field together", "[st
   REQUIRE(s.n_ghost() == 1);
   REQUIRE(s.x[3] == 14.0);
   s.x[0] = 5.0;
-  s.forward_kinematics();
+  s.forward(ParticleStore::kForwardKinematics);
   REQUIRE(s.x[3] == 15.0);
   REQUIRE(s.id[3] == 104);
   s.clear_ghosts();

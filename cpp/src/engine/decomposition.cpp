@@ -88,12 +88,12 @@ void Decomposition::rebalance() {
 
 void Decomposition::forward_kinematics() {
   ScopedTimer timer(s_.times.communication);
-  halo_.forward_kinematics(s_.fluid, *s_.comm);
+  halo_.forward(s_.fluid, *s_.comm, ParticleStore::kForwardKinematics);
 }
 
 void Decomposition::forward_density_pressure() {
   ScopedTimer timer(s_.times.communication);
-  halo_.forward_density_pressure(s_.fluid, *s_.comm);
+  halo_.forward(s_.fluid, *s_.comm, ParticleStore::kForwardDensity);
 }
 
 }  // namespace fracsph

@@ -1,7 +1,5 @@
 // Run control (the step loops, stop requests, signals and wall-time limits) and checkpoints.
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 
@@ -11,47 +9,19 @@
 
 namespace fracsph {
 
-namespace {
-// The signal that asked the run to stop (SIGTERM from a batch system, SIGINT from Ctrl-C), or 0.
-// The handler restores the default action, so a second Ctrl-C ends the process at once.
-std::atomic<int> g_stop_signal{0};
-extern "C" void fracsph_on_stop_signal(int sig) {
-  g_stop_signal = sig;
-  std::signal(sig, SIG_DFL);
-}
-}  // namespace
-
 void Engine::validate_walltime(double walltime_s) {
   // The one check of the limit, for both front ends; +infinity is "no limit".
   if (!(walltime_s > 0.0))
     throw CaseError("--walltime", fmt("%g", walltime_s), "> 0 s", "--walltime must be > 0 s");
 }
 
-void Engine::stop_on_sigterm_or_walltime(double walltime_s) {
-  validate_walltime(walltime_s);
-  std::signal(SIGTERM, fracsph_on_stop_signal);
-  std::signal(SIGINT, fracsph_on_stop_signal);
-  const auto t0 = Clock::now();
-  stop_request_ = [this, t0, walltime_s] {
-    if (const int sig = g_stop_signal) {
-      stop_reason_ = sig == SIGINT ? "SIGINT (Ctrl-C)" : "SIGTERM";
-      return true;
-    }
-    if (std::isfinite(walltime_s) && seconds_since(t0) >= walltime_s) {
-      stop_reason_ = "wall-time limit " + fmt("%.6g", walltime_s) + " s reached";
-      return true;
-    }
-    return false;
-  };
-}
-
 bool Engine::stop_requested() {
   if (!stop_request_) return false;   // set on every rank alike by the front end, or on none
-  const bool mine = stop_request_();
-  const int who = s_.comm->first_rank_with(mine);
+  std::string reason = stop_request_();
+  const int who = s_.comm->first_rank_with(!reason.empty());
   if (who < 0) return false;
   // Every rank stops at this step and names the same reason (the lowest requesting rank's).
-  std::string reason = s_.comm->rank() == who ? stop_reason_ : std::string();
+  if (s_.comm->rank() != who) reason.clear();
   s_.comm->broadcast(reason, who);
   stop_reason_ = reason;
   return true;
@@ -103,48 +73,26 @@ std::string Engine::write_checkpoint() {
     throw CaseError("output.directory", "\"\"", "an output folder",
                     "write_checkpoint needs output.directory: checkpoints go to OUT/checkpoints");
   ScopedTimer timer(s_.times.output);
-  rebuild_neighbors();   // the restart rebuilds from this order: do it here too, so both agree
+  // No list rebuild here: it would reorder the pair sums and so change this run's trajectory.
+  // The restart rebuilds at each particle's position at the last rebuild instead (checkpoint.hpp).
   // Fluid rows: every rank's particles in rank order (not sorted), so a restart on as many ranks
   // takes each rank's rows back in the order it had them. Walls: every rank holds them all.
   std::vector<std::int64_t> counts;
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, false, &counts);
+  std::vector<double> at_build(3 * s_.fluid.n_owned());
+  for (std::size_t i = 0; i < s_.fluid.n_owned(); ++i)
+    at_build[3 * i] = lists_.x_at_build[i], at_build[3 * i + 1] = lists_.y_at_build[i],
+    at_build[3 * i + 2] = lists_.z_at_build[i];
+  std::vector<std::int64_t> at_build_counts;
+  at_build = s_.comm->gather(at_build, 0, at_build_counts);   // collective, rank order as `all`
   const double contact_line_rate = s_.comm->max(s_.contact_line_rate);   // collective
   std::string path;
   if (s_.comm->rank() == 0) {
     Checkpoint cp;
-    const std::size_t nf = all.n_owned(), nw = s_.walls.n_owned();
-    cp.n_fluid = nf;
-    auto& P = cp.particles;
-    const std::size_t n = nf + nw;
-    P.position.resize(3 * n);
-    P.velocity.resize(3 * n);
-    P.normal.resize(3 * n);
-    P.mass.resize(n);
-    P.density.resize(n);
-    P.depth.resize(n);
-    P.id.resize(n);
-    P.kind.resize(n);
-    auto put = [&](const ParticleStore& st, std::size_t i, std::size_t row) {
-      P.position[3 * row] = st.x[i], P.position[3 * row + 1] = st.y[i], P.position[3 * row + 2] = st.z[i];
-      P.velocity[3 * row] = st.vx[i], P.velocity[3 * row + 1] = st.vy[i], P.velocity[3 * row + 2] = st.vz[i];
-      P.normal[3 * row] = st.nx[i], P.normal[3 * row + 1] = st.ny[i], P.normal[3 * row + 2] = st.nz[i];
-      P.mass[row] = st.m[i];
-      P.density[row] = st.rho[i];
-      P.depth[row] = st.depth[i];
-      P.id[row] = st.id[i];
-      P.kind[row] = st.kind[i];
-    };
-    for (std::size_t i = 0; i < nf; ++i) put(all, i, i);
-    for (std::size_t i = 0; i < nw; ++i) put(s_.walls, i, nf + i);
-    cp.velocity_extrapolated.resize(3 * nf);
-    cp.acceleration.resize(3 * nf);
-    cp.pressure.resize(nf);
-    for (std::size_t i = 0; i < nf; ++i) {
-      cp.velocity_extrapolated[3 * i] = all.vex[i], cp.velocity_extrapolated[3 * i + 1] = all.vey[i],
-      cp.velocity_extrapolated[3 * i + 2] = all.vez[i];
-      cp.acceleration[3 * i] = all.ax[i], cp.acceleration[3 * i + 1] = all.ay[i], cp.acceleration[3 * i + 2] = all.az[i];
-      cp.pressure[i] = all.p[i];
-    }
+    cp.n_fluid = all.n_owned();
+    cp.put_rows(all, 0);
+    cp.put_rows(s_.walls, cp.n_fluid);
+    cp.position_at_build = std::move(at_build);
     RestartState& st = cp.state;
     st.step = s_.step;
     st.rebuilds = s_.rebuilds;

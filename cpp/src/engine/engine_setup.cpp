@@ -42,46 +42,25 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
 }
 
 Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm) {
-  // The checkpoint was written right after a list rebuild, in cell order; adding the particles in
-  // that order and rebuilding again reproduces the same order, ghosts and lists bitwise. Fields
-  // the next step reads before recomputing them (v_est, a) and the output fields are restored,
-  // not recomputed: a recomputation would sum in another order than the run that wrote them.
+  // The lists are rebuilt with the fluid where it was at the writing run's last rebuild (its
+  // rows are each rank's particles in that rebuild's order): the same order, ghosts and lists,
+  // bitwise. Then every field of the table marked kCheckpoint is restored, the positions among
+  // them, not recomputed: a recomputation would sum in another order than the run that wrote them.
   s_.run_case = std::move(c);
   s_.comm = std::move(comm);
   const RestartState& st = cp.state;
   s_.rebuilds = st.rebuilds - 1;   // setup() rebuilds once more, landing on the checkpoint's count
-  setup(cp.particles, &st);
+  setup(cp.particles_at_build(), &st);
   if (s_.n_fluid_total != static_cast<std::int64_t>(cp.n_fluid))
     throw CaseError("restart", std::to_string(s_.n_fluid_total), std::to_string(cp.n_fluid),
                     "checkpoint holds " + std::to_string(cp.n_fluid) + " fluid particles, restored " +
                         std::to_string(s_.n_fluid_total));
-  ParticleStore& f = s_.fluid;
-  // Map by id: robust even if the cell sort were not the identity on sorted input.
-  std::vector<std::size_t> row_of(f.n_owned());
-  {
-    std::vector<std::pair<std::uint64_t, std::size_t>> by_id(cp.n_fluid);
-    for (std::size_t k = 0; k < cp.n_fluid; ++k) by_id[k] = {cp.particles.id[k], k};
-    std::sort(by_id.begin(), by_id.end());
-    for (std::size_t i = 0; i < f.n_owned(); ++i) {
-      auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(f.id[i], std::size_t(0)));
-      row_of[i] = it->second;
-    }
-  }
-  for (std::size_t i = 0; i < f.n_owned(); ++i) {
-    const std::size_t k = row_of[i];
-    f.vex[i] = cp.velocity_extrapolated[3 * k];
-    f.vey[i] = cp.velocity_extrapolated[3 * k + 1];
-    f.vez[i] = cp.velocity_extrapolated[3 * k + 2];
-    f.ax[i] = cp.acceleration[3 * k];
-    f.ay[i] = cp.acceleration[3 * k + 1];
-    f.az[i] = cp.acceleration[3 * k + 2];
-    f.rho[i] = cp.particles.density[k];
-    f.p[i] = cp.pressure[k];
-  }
+  cp.restore_rows(s_.fluid, cp.rows_of(s_.fluid, 0, cp.n_fluid));
+  cp.restore_rows(s_.walls, cp.rows_of(s_.walls, cp.n_fluid, cp.size() - cp.n_fluid));
+  // The ghosts' copies, and the force factors (1/rho, P/rho^2) of the owned fluid as the last
+  // density pass left them: the particle shift reads V_j = m_j / rho_j before this step's density pass.
+  s_.fluid.update_force_factors();
   forward_kinematics();
-  // The force factors (1/rho, P/rho^2) of the owned fluid and its ghosts, as the last density
-  // pass left them: the particle shift reads V_j = m_j / rho_j before this step's density pass.
-  f.update_force_factors();
   decomposition_.forward_density_pressure();
   s_.step = st.step;
   s_.time = st.time;

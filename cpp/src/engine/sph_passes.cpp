@@ -36,7 +36,7 @@ void SphPasses::density() {
   for (std::size_t k = 0; k < na; ++k) active.p[k] = s_.eos_wall.pressure(active.rho[k]);
   fluid.update_force_factors();
   active.update_force_factors();
-  active.forward_density_pressure();
+  active.forward(ParticleStore::kForwardDensity);
 }
 
 namespace {

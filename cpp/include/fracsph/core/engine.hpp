@@ -108,19 +108,19 @@ public:
   void run();
   /// Writes an output frame now (no-op without an output directory).
   void write_frame();
-  /// Writes a restart checkpoint into OUT/checkpoints now and returns its path. Lists are rebuilt
-  /// (particles re-sorted) first, in this run and, identically, in a run restarted from it.
+  /// Writes a restart checkpoint into OUT/checkpoints now and returns its path. It changes
+  /// nothing in the run: no list is rebuilt (io/checkpoint.hpp says how the restart does it).
   std::string write_checkpoint();
-  /// A function asked after every step of run()/run_steps()/run_until(); when it returns true
-  /// the loop stops after that step (SIGTERM, a wall-time limit). stopped_early() then says so.
-  void set_stop_request(std::function<bool()> f) { stop_request_ = std::move(f); }
-  const std::function<bool()>& stop_request() const { return stop_request_; }
+  /// A stop request: asked after every step of run()/run_steps()/run_until(); a non-empty answer
+  /// (why: "SIGTERM", a wall-time limit) stops the loop after that step, on every rank at once
+  /// (the lowest asking rank's reason). stopped_early() and stop_reason() then say so. The front
+  /// ends' request is app/run_case.hpp's.
+  using StopRequest = std::function<std::string()>;
+  void set_stop_request(StopRequest f) { stop_request_ = std::move(f); }
+  const StopRequest& stop_request() const { return stop_request_; }
   bool stopped_early() const { return stopped_early_; }
-  /// The stop request fracsph-run and `fracsph run` use: SIGTERM or SIGINT (from then on), or `walltime_s`
-  /// wall-clock seconds from now (+infinity: no limit; not > 0 is a CaseError). stop_reason()
-  /// then names what stopped the run.
-  void stop_on_sigterm_or_walltime(double walltime_s);
-  /// The check stop_on_sigterm_or_walltime makes, for front ends to call before any work.
+  /// A wall-time limit must be > 0 s (+infinity: none): CaseError otherwise. Front ends call it
+  /// before any work.
   static void validate_walltime(double walltime_s);
   const std::string& stop_reason() const { return stop_reason_; }
   /// Writes the last frame (unless the latest is at this step) and the final index.
@@ -284,7 +284,7 @@ private:
   OutputSchedule output_{s_, outflow_faces_, inlets_, ledger_, decomposition_, guards_, watches_};
 
   // Run control: the front end's stop request and what it said.
-  std::function<bool()> stop_request_;
+  StopRequest stop_request_;
   bool stopped_early_ = false;
   std::string stop_reason_;
 };

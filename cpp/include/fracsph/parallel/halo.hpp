@@ -29,18 +29,16 @@ public:
   /// Replaces the ghosts of `s` by the images and copies described above. Collective.
   void build(ParticleStore& s, const DomainParams& domain, const RcbPartition& partition, double cutoff,
              const Communicator& comm);
-  /// Owner -> ghost refresh of positions and velocities (after the drift). Collective.
-  void forward_kinematics(ParticleStore& s, const Communicator& comm) const;
-  /// Owner -> ghost refresh of density, pressure and their force factors. Collective.
-  void forward_density_pressure(ParticleStore& s, const Communicator& comm) const;
+  /// Owner -> ghost refresh of every field with `flag` (ParticleStore::kForwardKinematics after
+  /// the drift, kForwardDensity after the density pass): local ghosts through their maps, remote
+  /// ones by message. Collective.
+  void forward(ParticleStore& s, const Communicator& comm, unsigned flag) const;
   /// Ghosts received from other ranks at the last build.
   std::size_t remote_ghosts() const { return remote_; }
   /// Particles sent to other ranks per forward (copies, summed over destinations).
   std::size_t sent_copies() const;
 
 private:
-  template <int K, class Pack, class Unpack>
-  void forward(ParticleStore& s, const Communicator& comm, Pack pack, Unpack unpack) const;
   std::vector<std::vector<std::uint32_t>> send_index_;   // per destination rank: owned indices
   std::vector<std::vector<ImageMap>> send_map_;          // per destination rank: one per entry
   std::vector<std::size_t> recv_begin_, recv_count_;     // per source rank: ghost rows

@@ -6,9 +6,10 @@
 // (MPI). A local ghost remembers its source (a local index) and the ImageMap that takes the
 // source to it, so "forward" (owner -> ghost) is a copy through the map; a remote ghost's source
 // is kRemoteGhost and the Halo (parallel/halo.hpp) forwards it by message.
-// The field table says, per field, whether it is forwarded to ghosts each step, written to
-// output frames and written to checkpoints: resize, permute and remove go through it, so a new
-// field cannot be forgotten by one of them.
+// The field table says, per field, when it is refreshed on the ghosts (after the drift, after the
+// density pass, or only when the ghosts are made), whether it is written to output frames and
+// whether to checkpoints. Resize, permute, remove, the ghost refresh (local and by message), the
+// frames and the checkpoints all go through it, so a new field cannot be forgotten by one of them.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -42,13 +43,25 @@ struct ImageMap {
 
 class ParticleStore {
 public:
-  enum Flag : unsigned { kForward = 1u, kOutput = 2u, kCheckpoint = 4u };
+  enum Flag : unsigned {
+    kForwardKinematics = 1u,   ///< refreshed on the ghosts after every drift (Engine::step)
+    kForwardDensity = 2u,      ///< refreshed on the ghosts after every density pass
+    kOutput = 4u,              ///< written to output frames
+    kCheckpoint = 8u,          ///< written to restart checkpoints and restored from them
+    kAllFields = 15u,
+  };
 
   struct RealField {
     const char* name;
     int components;
     std::vector<double> ParticleStore::*comp[3];
     unsigned flags;
+    /// The value of component c in the image `im` of a particle whose value is v: a position is
+    /// mapped (sign and shift), every other vector reflected (sign), a scalar copied.
+    double mapped(const ImageMap& im, int c, double v) const {
+      if (components == 1) return v;
+      return comp[0] == &ParticleStore::x ? im.position(c, v) : im.sign[c] * v;
+    }
   };
 
   // Owned state.
@@ -97,10 +110,15 @@ public:
   void add_ghost(std::uint32_t source, const ImageMap& image);
   /// Sets inv_rho and p_over_rho2 of the owned particles from rho and p.
   void update_force_factors();
-  /// Owner -> ghost copy of density, pressure and their force factors (after the density pass).
-  void forward_density_pressure();
-  /// Owner -> ghost copy of positions and extrapolated velocities (after the drift).
-  void forward_kinematics();
+  /// Owner -> local ghost copy, through each ghost's map, of every field with `flag`
+  /// (kForwardKinematics or kForwardDensity). Remote ghosts are the Halo's (by message).
+  void forward(unsigned flag);
+  /// Doubles per particle that a refresh of the fields with `flag` carries.
+  static std::size_t forwarded_size(unsigned flag);
+  /// Writes particle i's fields with `flag`, mapped by `image`, to out[0, forwarded_size(flag)).
+  void pack_forwarded(std::size_t i, const ImageMap& image, unsigned flag, double* out) const;
+  /// Sets particle i's fields with `flag` from in[0, forwarded_size(flag)) (as pack wrote them).
+  void unpack_forwarded(std::size_t i, unsigned flag, const double* in);
 
   /// Bytes held by the store (capacity, not size), for the memory report.
   std::size_t bytes() const;
