@@ -8,18 +8,25 @@ kirkwood_buff(sim, area)    surface tension of a film normal to z from the viria
                             forces (SPH pressure force and pair force), and its normal stress
 equilibrium_density(phys)   density at which a cohesive bulk has zero pressure, by bisection on
                             the lattice spacing: start fluid there or it contracts at t = 0
-nearest_neighbour_stats(p)  minimum and 1st percentile of nearest-neighbour distances
+nearest_neighbour_distances(p)  each point's distance to its nearest other one (k-d tree)
+nearest_neighbour_stats(p)  their minimum and 1st percentile
 read_frame(path)            one output frame as a dict of numpy arrays plus its attributes
 outflow_series(out_dir)     the fluid that has left through the outflow faces by each frame of a
                             run's output folder: the digital scale against time
 """
 from __future__ import annotations
 
+import glob
 import json
+import os
 
 import numpy as np
+from scipy.spatial import cKDTree
 
+from ._fracsph import get_threads
+from .config import Domain, Output
 from .errors import CaseError
+from .simulation import Simulation
 
 
 def _virial(sim):
@@ -64,8 +71,6 @@ def kirkwood_buff(sim, area):
 
 
 def _bulk(physics, spacing, cells):
-    from . import Domain, Output, Simulation
-
     length = cells * spacing
     sim = Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(length,) * 3, periodic=(True,) * 3),
                      output=Output(quiet=True))
@@ -90,8 +95,6 @@ def equilibrium_density(physics, *, cells=10, tol=1e-4, pressure_pa=0.0):
     kept for the rest of the process, keyed by every physics key given, the arguments and the
     thread count (a thread count is a summation order, so a kept answer is the one a new
     bisection would give, to the bit)."""
-    from . import get_threads
-
     key = (json.dumps(physics.to_dict(), sort_keys=True), int(cells), float(tol), float(pressure_pa), get_threads())
     if key not in _EQUILIBRIA:
         _EQUILIBRIA[key] = _bisect_equilibrium(physics, cells, tol, pressure_pa)
@@ -122,19 +125,49 @@ def _bisect_equilibrium(physics, cells, tol, pressure_pa):
     return {"density": mass / a ** 3, "spacing": a, "pressure_at_nominal_pa": p_nominal}
 
 
+def nearest_neighbour_distances(positions, periodic_lengths=None):
+    """Each point's distance [m] to its nearest other point, (N,) float64 (inf for a lone point).
+    `periodic_lengths` (3,): the box length of each periodic axis, the nearest image counting
+    (inf or 0: not periodic).
+
+    A k-d tree (scipy's cKDTree, periodic through its boxsize) finds each point's nearest
+    distance and then every point within it (plus 1e-9 relative, for ties): on a lattice several
+    neighbours are equally near up to round-off. Their distances are then computed from the
+    positions as given, d = x_i - x_j wrapped by L rint(d / L) per periodic axis,
+    sqrt(min(dx^2 + dy^2 + dz^2)): the brute-force pair loop's arithmetic, so the numbers are that
+    loop's, bit for bit, whatever the tree's own round-off (the O(N^2) loop took 17 minutes on
+    126 804 points)."""
+    pos = np.asarray(positions, float).reshape(-1, 3)
+    n = len(pos)
+    if n < 2:
+        return np.full(n, np.inf)
+    L = np.zeros(3) if periodic_lengths is None else np.asarray(periodic_lengths, float)
+    periodic = np.isfinite(L) & (L > 0)
+    search, boxsize = pos, None
+    if periodic.any():
+        # The tree wants every periodic coordinate in [0, L); positions may stray past a periodic
+        # face between list rebuilds, and np.mod can round up to L itself.
+        search = pos.copy()
+        wrapped = np.mod(search[:, periodic], L[periodic])
+        search[:, periodic] = np.where(wrapped >= L[periodic], 0.0, wrapped)
+        boxsize = np.where(periodic, L, 0.0)
+    tree = cKDTree(search, boxsize=boxsize)
+    nearest, _ = tree.query(search, k=2)
+    candidates = tree.query_ball_point(search, nearest[:, 1] * (1 + 1e-9), return_sorted=False)
+    counts = np.fromiter((len(c) for c in candidates), dtype=np.intp, count=n)
+    i = np.repeat(np.arange(n), counts)
+    j = np.concatenate(candidates).astype(np.intp)
+    d = pos[i] - pos[j]
+    d[:, periodic] -= L[periodic] * np.rint(d[:, periodic] / L[periodic])
+    r2 = np.sum(d * d, axis=1)
+    r2[i == j] = np.inf
+    # Each point's candidates are contiguous and hold at least the point itself.
+    return np.sqrt(np.minimum.reduceat(r2, np.cumsum(counts) - counts))
+
+
 def nearest_neighbour_stats(positions, periodic_lengths=None):
-    """Minimum and 1st percentile of nearest-neighbour distances [m] (brute force in chunks)."""
-    pos = np.asarray(positions, float)
-    best = np.full(len(pos), np.inf)
-    L = None if periodic_lengths is None else np.asarray(periodic_lengths, float)
-    for i in range(0, len(pos), 512):
-        d = pos[i:i + 512, None, :] - pos[None, :, :]
-        if L is not None:
-            mask = np.isfinite(L) & (L > 0)
-            d[..., mask] -= L[mask] * np.rint(d[..., mask] / L[mask])
-        r2 = np.sum(d * d, axis=2)
-        r2[np.arange(r2.shape[0]), np.arange(i, i + r2.shape[0])] = np.inf
-        best[i:i + 512] = np.sqrt(r2.min(axis=1))
+    """Minimum and 1st percentile of nearest-neighbour distances [m] (nearest_neighbour_distances)."""
+    best = nearest_neighbour_distances(positions, periodic_lengths)
     return {"min": float(best.min()), "p01": float(np.percentile(best, 1))}
 
 
@@ -157,9 +190,6 @@ def outflow_series(out_dir):
     its time [s] and the fluid that had left through the outflow faces by then. Returns
     {"time": (F,), "step": (F,), "particles": (F,), "mass_kg": (F,), "faces": {"z-": (F,) mass_kg,
     ...}} with one entry in "faces" per outflow face of the case. Reads attributes only."""
-    import glob
-    import os
-
     import h5py
 
     paths = sorted(glob.glob(os.path.join(str(out_dir), "frames", "frame_*.h5")))

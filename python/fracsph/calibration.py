@@ -3,21 +3,22 @@
 physics.md s3: the printed s_ff, s_sf give neither the paper's sigma nor its angle under any
 reading, so both are measured and fitted:
 
-1. s_ff to sigma: the Kirkwood-Buff tension of a film (validation.slab.measure_film). The pair
+1. s_ff to sigma: the Kirkwood-Buff tension of a film (measurements.films.measure_film). The pair
    tension scales as s_ff n^2 h^5 (Fowler), so the first guess is s_ff proportional to dx, to
    the target and to (3.42 / (h/dx))^5, from one reference measurement (literal_core: 0.198 N/m
    at the printed low-res s_ff = 3e-5 N, dx = 0.5 mm, h = 3.42 dx); then proportional updates s <- s * target / sigma(s), and a secant
    once two points exist, until sigma is within the tolerance (3 %).
 2. s_sf to theta, with that s_ff, on one of two drops (`theta_drop`):
    - "zero-gravity" (the default): the spherical-cap angle of a sessile drop of 6 spacings radius
-     without gravity (Bond number 0, so the cap is exact; validation.wetting.run_ratio);
+     without gravity (Bond number 0, so the cap is exact; measurements.contact_angles.run_ratio);
    - "sessile": the angle a goniometer-sized drop of `theta_volume_ml` (0.05 mL) stands at under
-     gravity, from its apex height through the Young-Laplace equation (validation.sessile
-     .run_drop, started as the Young-Laplace drop at the target angle). Why: the angle of this
-     model depends on a drop's size in spacings, so a zero-gravity drop of 6 spacings reads a
-     few degrees off the Fig. 2 drops (h = 2.4 dx, 0.25 mm: they stood at 67-71 deg with the
-     6-spacing drop at 66.8), and the shipped h = 3.42 dx puddle limit is 7.5 deg off.
-   Both settle by ringing at water's viscosity and then damping (validation.wetting.settle).
+     gravity, from its apex height through the Young-Laplace equation
+     (measurements.sessile_drops.run_drop, started as the Young-Laplace drop at the target
+     angle). Why: the angle of this model depends on a drop's size in spacings, so a
+     zero-gravity drop of 6 spacings reads a few degrees off the Fig. 2 drops (h = 2.4 dx,
+     0.25 mm: they stood at 67-71 deg with the 6-spacing drop at 66.8), and the shipped
+     h = 3.42 dx puddle limit is 7.5 deg off.
+   Both settle by ringing at water's viscosity and then damping (protocols.settle).
    theta falls with q = s_sf/s_ff; cos(theta) is close to linear in q (measured slope about 1 at
    the low-res set), so a secant in (q, cos theta) from q = 0.3, until theta is within 2 degrees.
 
@@ -28,8 +29,10 @@ The result can be stored under a name and recalled in a script:
 
 The registry (fracsph.materials) keeps stored calibrations: the user's ($FRACSPH_CALIBRATIONS,
 else ~/.local/share/fracsph/calibrations.json) over the package's (fracsph/calibrations.json),
-entry by entry. This module is the fitting procedure; it sits above the validation cases whose
-measurements it uses, and they take their calibrated physics from fracsph.materials.
+entry by entry. This module is the fitting procedure: it runs the scenes and measurements of
+fracsph.measurements (films, free drops, contact angles, sessile drops) and reads them against
+fracsph.references; the validation cases sit above it and take their calibrated physics from
+fracsph.materials.
 """
 from __future__ import annotations
 
@@ -38,7 +41,12 @@ import math
 import time
 
 from .errors import CaseError, SimulationError
-from .validation import drops, sessile, slab, wetting
+from .measurements.contact_angles import run_ratio
+from .measurements.films import measure_film
+from .measurements.free_drops import low_res_physics
+from .measurements.sessile_drops import run_drop
+from .protocols import DAMP_TIME, RING_TIME
+from .references import young_laplace_angle
 
 # literal_core at the printed low-res set (s_ff = 3e-5 N, dx = 0.5 mm, c0 = 1.5 m/s): Kirkwood-Buff
 # sigma 0.198 N/m over 3000 steps (fracsph validate slab). Only the first guess uses it.
@@ -50,8 +58,7 @@ DROP_CELLS = 6
 
 
 def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
-    return drops.low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff,
-                                 s_sf=s_sf)
+    return low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff, s_sf=s_sf)
 
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
@@ -64,8 +71,8 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     `s_ff_guess` [N] and `ratio_guess` (s_sf/s_ff) replace the first guesses (the Fowler scaling
     and 0.3), e.g. with a neighbouring resolution's calibration or an interrupted run's last
     evaluations: at 0.25 mm a sessile theta drop costs about 10 min per evaluation."""
-    drop_ring_time = wetting.RING_TIME if drop_ring_time is None else drop_ring_time
-    drop_damp_time = wetting.DAMP_TIME if drop_damp_time is None else drop_damp_time
+    drop_ring_time = RING_TIME if drop_ring_time is None else drop_ring_time
+    drop_damp_time = DAMP_TIME if drop_damp_time is None else drop_damp_time
     if not (0.0 < theta < 180.0):
         raise CaseError(f"calibrate: theta = {theta!r} deg; allowed (0, 180)", key="theta", value=repr(theta),
                         allowed="(0, 180) deg")
@@ -96,7 +103,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="liter
     for it in range(max_iterations):
         phys = _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s, 0.0)
         try:
-            film = slab.measure_film(phys, steps=film_steps)
+            film = measure_film(phys, steps=film_steps)
         except (CaseError, SimulationError) as err:
             raise CaseError(f"calibrate: the film at s_ff = {s:.4e} N did not hold ({err}); try a larger c0",
                             key="c0", value=repr(c0), allowed="a stiffer EOS") from err
@@ -166,16 +173,16 @@ def _theta_drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
     """One evaluation of the angle at s_sf = q s_ff: a row with status, theta_deg, theta_std_deg,
     nn_p01_dx and wall_s."""
     if kind == "zero-gravity":
-        return wetting.run_ratio(q, dx=dx, ring_time=ring, damp_time=damp, free_steps=free, radius=DROP_CELLS * dx,
+        return run_ratio(q, dx=dx, ring_time=ring, damp_time=damp, free_steps=free, radius=DROP_CELLS * dx,
                                  gravity=0.0, s_ff=s_ff, c0=physics["c0"], rho0=physics["rho0"],
                                  rho_wall=physics["rho_wall"], h_over_dx=physics["h_over_dx"],
                                  profile=physics["pair_force"])
-    row = sessile.run_drop(volume_ml, dx, ring_time=ring, damp_time=damp, free_steps=free,
+    row = run_drop(volume_ml, dx, ring_time=ring, damp_time=damp, free_steps=free,
                            physics_kw=dict(physics, dx=dx, s_ff=s_ff, s_sf=q * s_ff), theta_reference=theta)
     if row["status"] == "ran":
         v, hm, hs = volume_ml * 1e-6, row["height_m"], row["height_std_m"]
         row["theta_deg"] = row["theta_apparent_deg"]       # the Young-Laplace angle of its apex height
         # The apex height's spread over the second half of the free steps, as an angle.
-        spread = [sessile.young_laplace_angle(v, hm + d) for d in (-hs, hs)] if hs > 0 else [None]
+        spread = [young_laplace_angle(v, hm + d) for d in (-hs, hs)] if hs > 0 else [None]
         row["theta_std_deg"] = 0.5 * (spread[1] - spread[0]) if None not in spread else 0.0
     return row

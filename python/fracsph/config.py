@@ -8,8 +8,10 @@ All quantities are SI.
 from __future__ import annotations
 
 import difflib
+import inspect
 import json
 import math
+import textwrap
 
 import numpy as np
 
@@ -46,10 +48,55 @@ def _plain(key, value):
                     value=repr(value), allowed="numbers, booleans, strings or lists of them")
 
 
+#: The line that starts the generated key list of a Section class's docstring.
+KEYS_HEADING = "Keys of the case section '{section}', from its schema (fracsph.schema(); SI units in brackets):"
+
+
+def _python_value(value):
+    """A schema default as a script writes it: tuples for lists, Python's literals otherwise."""
+    if isinstance(value, list):
+        return "(" + ", ".join(_python_value(v) for v in value) + ")"
+    return repr(value)
+
+
+def _key_entry(key, spec):
+    """One key of a section as its class docstring lists it: a line with the key, its type, unit,
+    default and allowed range, then the schema's doc text, wrapped and indented."""
+    unit = spec.get("unit", "")
+    parts = [spec["type"] + (f" [{unit}]" if unit not in ("", "1") else "")]
+    if spec.get("required"):
+        parts.append("required")
+    elif spec["default"] is None:
+        parts.append("default unset")
+    else:
+        parts.append(f"default {_python_value(spec['default'])}")
+    allowed = spec.get("range", "")
+    if allowed and allowed != "(-inf, inf)":      # the schema's "no bound" (also of strings and booleans)
+        parts.append("one of " + ", ".join(allowed.split(",")) if spec["type"] == "a string" else f"in {allowed}")
+    doc = textwrap.fill(spec.get("doc", ""), width=96, initial_indent="    ", subsequent_indent="    ")
+    return f"{key} : {', '.join(parts)}\n{doc}"
+
+
+def _section_doc(intro, section):
+    """A Section class's docstring: its short hand-written intro, then every key of its section
+    from the schema (the list cannot fall behind the C++ schema, which fracsph-run reads too)."""
+    keys = _SCHEMA[section]
+    head = KEYS_HEADING.format(section=section)
+    entries = "\n".join(_key_entry(k, keys[k]) for k in sorted(keys))
+    return f"{inspect.cleandoc(intro or '')}\n\n{head}\n\n{entries}\n"
+
+
 class Section:
-    """Base class: validated keyword arguments of one case section."""
+    """Base class: validated keyword arguments of one case section. A subclass names its
+    `section`; its docstring is its own short intro followed by every key of that section, with
+    type, unit, default, allowed range and meaning, generated from the schema at class creation."""
 
     section = ""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.section:
+            cls.__doc__ = _section_doc(cls.__doc__, cls.section)
 
     def __init__(self, **kwargs):
         known = _SCHEMA[self.section]
@@ -67,9 +114,11 @@ class Section:
         self._values = values
 
     def to_dict(self) -> dict:
+        """The keys given (not the defaults), as JSON values."""
         return dict(self._values)
 
     def get(self, key):
+        """The value of `key`: the one given, else the schema's default (None: unset)."""
         if key in self._values:
             return self._values[key]
         return _SCHEMA[self.section][key]["default"]
@@ -80,51 +129,37 @@ class Section:
 
 
 class Physics(Section):
-    """Physical parameters (SI).
-
-    dx [m] lattice spacing (particle mass rho dx^3); h_over_dx kernel support / dx, in (1, 5],
-    default 3.42 = 40^(1/3); rho0 [kg/m^3] EOS reference density; c0 [m/s] speed of sound;
-    gamma Tait exponent (7); p0 [Pa] background pressure; mu [Pa s] dynamic viscosity (1e-3);
-    wall_viscosity [Pa s] the walls' viscosity in the fluid-wall viscous term (unset: mu; larger
-    is a friction on fluid within h of a wall, for contact-line dissipation dx cannot resolve);
-    contact_line_friction [Pa s] zeta, a force -zeta U_n per unit length on a contact line moving
-    at U_n over a wall, acting at the line alone (0: off; docs/physics.md s4b);
-    artificial_stress Monaghan's (2000) eps, a short-range repulsion of fluid pairs in tension
-    against pairing under a stiff EOS (0: off; docs/physics.md s2); particle_shifting A, each
-    step a move of -A h |u| dt sum V_j [1 + 0.2 (W/W(dx))^4] grad W away from crowding, along the
-    surface only at a free surface, at most 0.02 dx (0: off; docs/physics.md s5b);
-    eta2_over_h2 Morris regulariser (0.01); body_force [m/s^2] (gx, gy, gz); rho_wall [kg/m^3]
-    wall reference density (0: rho0); walls_in_density: walls enter the density sum and EOS;
-    surface_tension_hint [N/m] sigma for the capillary time-step limit.
-    """
+    """The physics of a scene: the particle spacing and kernel, the fluid's equation of state and
+    viscosity, the walls' treatment, the cohesion and adhesion pair force (docs/physics.md) and the
+    optional remedies against pairing. All quantities are SI."""
 
     section = "physics"
 
 
 class Domain(Section):
-    """Simulation box: lower, upper [m] corners; periodic: three booleans; outflow_lower,
-    outflow_upper: three booleans each, the faces through which fluid leaves the simulation and
-    is counted (``Simulation.outflow``); symmetry_lower, symmetry_upper: three booleans each, the
-    faces that are mirror planes (the fluid and walls beyond are mirror images; fluid crossing
-    one is reflected back). Other faces of non-periodic axes are closed: fluid that crosses one
-    stops the run."""
+    """The box the scene lives in, and what each of its faces does: a face is closed (fluid that
+    crosses it stops the run) unless its axis wraps around or it is marked as an outflow face or a
+    mirror plane."""
 
     section = "domain"
 
 
 class Time(Section):
-    """Time control: cfl (0.25), dt [s] fixed step, dt_max, dt_min [s] floor, t_end [s] or steps."""
+    """How the time step is chosen (adaptive, the least of its limits, unless fixed here; physics.md
+    s5) and when a run ends."""
 
     section = "time"
 
 
 class Neighbors(Section):
-    """Neighbour lists and decomposition: skin_over_h (0.2), sort_every (1), rebalance_threshold (1.10, MPI)."""
+    """Neighbour lists, the decomposition over MPI ranks, and the run-time watches (pairing,
+    agitation, Mach) that warn about or stop a run going wrong."""
 
     section = "neighbors"
 
 
 class Output(Section):
-    """Output: directory, every_time [s] or every_steps, progress_interval_s [s], quiet."""
+    """What a run writes and says: frames for ParaView, restart checkpoints, guard dumps, the
+    digital scale and the progress line."""
 
     section = "output"

@@ -14,6 +14,9 @@ count.
 from __future__ import annotations
 
 import os
+import shutil
+
+from .errors import CaseError
 
 _LAUNCHER_SIZE_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS")
 
@@ -51,15 +54,11 @@ def launch(ranks, command, threads=1):
     threads each: under mpirun when ranks > 1 (oversubscribed, unbound, allowed as root, so it
     also runs on a small machine), as it is otherwise. For benchmarks and validation cases that
     run each rank count in its own job."""
-    import shutil
-
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     if ranks <= 1:
         return list(command), env
     mpirun = shutil.which("mpirun")
     if mpirun is None:
-        from .errors import CaseError
-
         raise CaseError(f"{ranks} ranks need mpirun (apt-get install openmpi-bin)", key="ranks",
                         value=str(ranks), allowed="1 without mpirun")
     env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",

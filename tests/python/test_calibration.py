@@ -33,7 +33,7 @@ def test_calibration_on_a_sessile_drop_reads_its_young_laplace_angle(tmp_path, m
     gravity, and it is the angle the sessile case's own measure gives for that drop (same run,
     two inversions: the solver's and the reference table's). The first guesses given are the
     first values evaluated."""
-    from fracsph.validation import sessile
+    from fracsph import references
 
     res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_ring_time=0.03,
                                 drop_damp_time=0.02, drop_free=100, max_iterations=1, theta_drop="sessile",
@@ -44,9 +44,9 @@ def test_calibration_on_a_sessile_drop_reads_its_young_laplace_angle(tmp_path, m
     assert ev["drop"] == "sessile" and res["theta_drop"] == "sessile 0.1 mL"
     assert 30 < ev["theta_deg"] < 150
     # The solver's inversion of a height against the table's, for a height in the table's range.
-    h = sessile.reference_height(sessile.reference_table(), 0.1, 65.0)     # a row of the table
-    assert sessile.young_laplace_angle(0.1e-6, h) == pytest.approx(65.0, abs=0.05)
-    assert sessile.young_laplace_angle(0.1e-6, 1.0) is None           # no drop of 0.1 mL is 1 m high
+    h = references.reference_height(references.reference_table(), 0.1, 65.0)     # a row of the table
+    assert references.young_laplace_angle(0.1e-6, h) == pytest.approx(65.0, abs=0.05)
+    assert references.young_laplace_angle(0.1e-6, 1.0) is None           # no drop of 0.1 mL is 1 m high
     with pytest.raises(CaseError) as e:
         calibration.calibrate(theta_drop="pendant")
     assert e.value.key == "theta_drop"

@@ -272,9 +272,9 @@ def test_a_sessile_drop_under_mpirun_measures_what_one_rank_measures(tmp_path):
     script.write_text(textwrap.dedent("""
         import json, sys
         from fracsph import parallel
-        from fracsph.validation import sessile
-        row = sessile.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200, mu_ring=0.05,
-                               symmetry="quarter")
+        from fracsph.measurements import sessile_drops
+        row = sessile_drops.run_drop(0.05, 5e-4, ring_time=0.05, damp_time=0.03, free_steps=200, mu_ring=0.05,
+                                     symmetry="quarter")
         if parallel.rank(parallel.world()) == 0:
             json.dump(row, open(sys.argv[1], "w"), default=float)
     """))

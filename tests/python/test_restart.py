@@ -166,16 +166,16 @@ SCHEDULE = dict(ring_time=4e-3, damp_time=6e-3, stages=3)
 
 
 def test_python_resume_continues_a_viscosity_schedule_bitwise(tmp_path):
-    """Simulation.resume + wetting.settle(start_time=0): a drop whose settling schedule is cut
+    """Simulation.resume + protocols.settle(start_time=0): a drop whose settling schedule is cut
     in its damping stages continues from its checkpoint, at that stage's viscosity, to the state
     the uninterrupted run reaches, bitwise; without a checkpoint resume() says None, and a
     checkpoint of other physics is refused."""
-    from fracsph.validation import wetting
+    from fracsph import protocols
 
     whole, r, dx = _drop_on_wall(tmp_path / "whole")
     assert whole.resume() is None                   # nothing to continue yet
     _compose(whole, r, dx)
-    wetting.settle(whole, start_time=0.0, **SCHEDULE)
+    protocols.settle(whole, start_time=0.0, **SCHEDULE)
     end = whole.engine.step_count
     ref = whole.gathered("position", "velocity")
     cps = sorted((tmp_path / "whole" / "checkpoints").glob("checkpoint_*.h5"))
@@ -188,10 +188,10 @@ def test_python_resume_continues_a_viscosity_schedule_bitwise(tmp_path):
     notes = part.resume()
     assert any(cut.name in n for n in notes), notes
     mu_at_cut = float(part.physics.get("mu"))
-    assert wetting.MU_RING < mu_at_cut < wetting.MU_STATICS, mu_at_cut
-    wetting.settle(part, start_time=0.0, **SCHEDULE)
+    assert protocols.MU_RING < mu_at_cut < protocols.MU_STATICS, mu_at_cut
+    protocols.settle(part, start_time=0.0, **SCHEDULE)
     assert part.engine.step_count == end
-    assert float(part.physics.get("mu")) == wetting.MU_STATICS
+    assert float(part.physics.get("mu")) == protocols.MU_STATICS
     now = part.gathered("position", "velocity")
     assert np.array_equal(now["position"], ref["position"]) and np.array_equal(now["velocity"], ref["velocity"])
 

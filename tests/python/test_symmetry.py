@@ -5,7 +5,7 @@ import pytest
 
 import fracsph
 from fracsph import CaseError, Domain, Output, Simulation
-from fracsph.validation import drops
+from fracsph.measurements import free_drops
 
 DX = 5e-4
 RADIUS = 2.5e-3
@@ -23,7 +23,7 @@ def _drop_on_plate(quarter, steps):
     """A cohesive drop on a 3-layer plate under gravity (the low-res pair-force set: cohesion,
     adhesion, bounce-back); with `quarter`, only x, y > 0 with mirror planes at x = 0 and y = 0.
     Returns (positions, velocities) of the quarter's particles, by id, after `steps`."""
-    physics = drops.low_res_physics(DX, body_force=(0.0, 0.0, -9.81))
+    physics = free_drops.low_res_physics(DX, body_force=(0.0, 0.0, -9.81))
     q = _quarter_points(DX)
     half = 16 * DX
     lower = (0.0 if quarter else -half, 0.0 if quarter else -half, -4 * DX)

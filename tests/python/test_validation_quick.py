@@ -74,9 +74,9 @@ def test_unknown_validation_case_suggests():
 def test_slab_tension_of_the_literal_reading():
     """physics.md's prototype: +0.36 N/m (pair +0.55, pressure -0.20) for the literal reading at
     the printed low-res s_ff. fracsph measured 0.352 (+0.556, -0.203) over 1000 steps."""
-    from fracsph.validation import slab
+    from fracsph.measurements import films
 
-    r = slab.run_one("low-res", "literal", 1.0, steps=600)
+    r = films.run_one("low-res", "literal", 1.0, steps=600)
     assert 0.25 < r["sigma_measured"] < 0.45
     assert r["sigma_pair_part"] > 0 > r["sigma_pressure_part"]
     assert 1100 < r["equilibrium_density"] < 1300          # physics.md: about 1190
@@ -103,37 +103,37 @@ def test_stability_table_stops_an_overlapping_drop_with_its_reason(tmp_path):
 def test_contact_angle_of_one_ratio():
     """s_sf/s_ff = 0.3 (the paper's) at the printed low-res s_ff: a short run must be a cap between
     full wetting and non-wetting, on the wall and not inside it."""
-    from fracsph.validation import wetting
+    from fracsph.measurements import contact_angles
 
-    r = wetting.run_ratio(0.3, ring_time=0.05, damp_time=0.03, free_steps=100)
+    r = contact_angles.run_ratio(0.3, ring_time=0.05, damp_time=0.03, free_steps=100)
     assert r["status"] == "ran"
     assert 50.0 < r["theta_deg"] < 130.0
     assert r["nn_p01_dx"] >= 0.5
 
 
 def test_cap_angle_formula():
-    from fracsph.validation import wetting
+    from fracsph import references
     import numpy as np
 
     # A hemisphere of radius 1: height 1, volume 2 pi / 3 -> 90 deg; a cap of angle 60 deg.
-    assert wetting.cap_angle_deg(1.0, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-9)
+    assert references.cap_angle_deg(1.0, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-9)
     R, th = 1.0, np.radians(60.0)
     H = R * (1 - np.cos(th))
     V = np.pi * H * H * (3 * R - H) / 3
-    assert wetting.cap_angle_deg(H, V) == pytest.approx(60.0, abs=1e-9)
+    assert references.cap_angle_deg(H, V) == pytest.approx(60.0, abs=1e-9)
 
 
 def test_sessile_reference_and_initial_cap():
     import numpy as np
 
-    from fracsph.validation import sessile
+    from fracsph import references
 
-    table = sessile.reference_table()
-    assert sessile.reference_height(table, 0.1, 65.0) == pytest.approx(2.3424e-3)
-    mid = sessile.reference_height(table, 0.1, 55.0)
+    table = references.reference_table()
+    assert references.reference_height(table, 0.1, 65.0) == pytest.approx(2.3424e-3)
+    mid = references.reference_height(table, 0.1, 55.0)
     assert mid == pytest.approx(0.5 * (1.7724e-3 + 2.3424e-3))
     with pytest.raises(fracsph.CaseError, match="outside the reference table"):
-        sessile.reference_height(table, 0.1, 120.0)
+        references.reference_height(table, 0.1, 120.0)
     a = 2.5e-4
     pts, height, base = geometry.lattice_cap(0.05e-6, 65.0, a)
     assert len(pts) * a ** 3 == pytest.approx(0.05e-6, rel=0.05)   # the lattice fills the cap's volume
@@ -142,20 +142,20 @@ def test_sessile_reference_and_initial_cap():
 
 
 def test_the_young_laplace_root_finder_brackets_steep_and_flat_roots_and_refuses_a_bracket_without_one():
-    """sessile._bracketed_root (Illinois regula falsi): a root of x^2 - 2, of a steep exponential
+    """references._bracketed_root (Illinois regula falsi): a root of x^2 - 2, of a steep exponential
     (where plain regula falsi creeps from one end), an end that is the root, and no sign change."""
     import math
 
-    from fracsph.validation import sessile
+    from fracsph import references
 
-    x, _ = sessile._bracketed_root(lambda x: x * x - 2.0, 0.0, 2.0, 1e-12)
+    x, _ = references._bracketed_root(lambda x: x * x - 2.0, 0.0, 2.0, 1e-12)
     assert x == pytest.approx(math.sqrt(2.0), abs=1e-12)
     calls = []
-    x, _ = sessile._bracketed_root(lambda x: (calls.append(x), math.exp(10 * x) - 1e4)[1], -1.0, 1.0, 1e-12)
+    x, _ = references._bracketed_root(lambda x: (calls.append(x), math.exp(10 * x) - 1e4)[1], -1.0, 1.0, 1e-12)
     assert x == pytest.approx(math.log(1e4) / 10, abs=1e-12) and len(calls) < 40
-    assert sessile._bracketed_root(lambda x: x, 0.0, 2.0, 1e-9) == (0.0, 0.0)
+    assert references._bracketed_root(lambda x: x, 0.0, 2.0, 1e-9) == (0.0, 0.0)
     with pytest.raises(ValueError, match="no sign change"):
-        sessile._bracketed_root(lambda x: x + 5.0, 0.0, 2.0, 1e-9)
+        references._bracketed_root(lambda x: x + 5.0, 0.0, 2.0, 1e-9)
 
 
 def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_its_angle():
@@ -170,16 +170,16 @@ def test_young_laplace_drop_has_its_volume_down_to_a_flat_puddle_and_inverts_to_
 
     import numpy as np
 
-    from fracsph.validation import sessile
+    from fracsph import references
 
-    lc = math.sqrt(sessile.SIGMA_TABLE / (sessile.RHO_TABLE * sessile.G))
+    lc = math.sqrt(references.SIGMA_TABLE / (references.RHO_TABLE * references.G))
     for volume, theta in ((2e-6, 1.0), (2e-6, 65.0), (5e-9, 150.0)):
-        height, base, (rs, zs) = sessile.young_laplace_drop(volume, theta)
+        height, base, (rs, zs) = references.young_laplace_drop(volume, theta)
         held = math.pi * np.sum((0.5 * (rs[1:] + rs[:-1])) ** 2 * np.diff(zs))
         assert held == pytest.approx(volume, rel=1e-6)
         assert rs[-1] == base and zs[-1] == height
         if theta > 10.0:      # a puddle's inversion shoots 2e4-step meridians: seconds
-            assert sessile.young_laplace_angle(volume, height) == pytest.approx(theta, abs=2e-4)
+            assert references.young_laplace_angle(volume, height) == pytest.approx(theta, abs=2e-4)
         else:
             assert 1.005 < height / (2 * lc * math.sin(math.radians(theta / 2))) < 1.05 and base > 0.1
 
@@ -190,21 +190,22 @@ def test_young_laplace_drop_reproduces_the_reference_table():
     liquids; the lattice fills it."""
     import numpy as np
 
-    from fracsph.validation import sessile
+    from fracsph import references
+    from fracsph.measurements import sessile_drops
 
-    rows = [r for r in sessile.reference_table() if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
+    rows = [r for r in references.reference_table() if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
     assert len(rows) == 27
     for r in rows:
-        height, base, _ = sessile.young_laplace_drop(r["volume_mL"] * 1e-6, r["theta_deg"], r["rho_kg_m3"], r["sigma_N_m"])
+        height, base, _ = references.young_laplace_drop(r["volume_mL"] * 1e-6, r["theta_deg"], r["rho_kg_m3"], r["sigma_N_m"])
         assert height * 1e3 == pytest.approx(r["height_mm"], rel=1e-3)
         assert base * 1e3 == pytest.approx(r["base_radius_mm"], rel=1e-3)
     a = 2.5e-4
-    pts, height, base = sessile.young_laplace_points(0.2e-6, 65.0, a)
+    pts, height, base = references.young_laplace_points(0.2e-6, 65.0, a)
     assert len(pts) * a ** 3 == pytest.approx(0.2e-6, rel=0.03)
     assert pts[:, 2].min() > 0 and pts[:, 2].max() < height
     assert np.hypot(pts[:, 0], pts[:, 1]).max() < base
     with pytest.raises(fracsph.CaseError, match="start_shape"):
-        sessile.run_drop(0.01, 5e-4, start_shape="sphere")
+        sessile_drops.run_drop(0.01, 5e-4, start_shape="sphere")
 
 
 def test_a_quarter_sessile_drop_starts_as_the_quarter_of_the_whole_drop():
@@ -212,10 +213,11 @@ def test_a_quarter_sessile_drop_starts_as_the_quarter_of_the_whole_drop():
     three images are the rest of the whole drop's lattice, point for point."""
     import numpy as np
 
-    from fracsph.validation import sessile
+    from fracsph import references
+    from fracsph.measurements import sessile_drops
 
     a = 2.5e-4
-    for make in (lambda q: sessile.young_laplace_points(0.05e-6, 65.0, a, quarter=q),
+    for make in (lambda q: references.young_laplace_points(0.05e-6, 65.0, a, quarter=q),
                  lambda q: geometry.lattice_cap(0.05e-6, 65.0, a, quarter=q)):
         quarter, hq, bq = make(True)
         whole, hw, bw = make(False)
@@ -225,29 +227,27 @@ def test_a_quarter_sessile_drop_starts_as_the_quarter_of_the_whole_drop():
         key = lambda p: set(map(tuple, np.rint(p / (0.5 * a)).astype(int)))
         assert len(images) == len(whole) and key(images) == key(whole)
     with pytest.raises(fracsph.CaseError, match="symmetry"):
-        sessile.run_drop(0.01, 5e-4, symmetry="half")
+        sessile_drops.run_drop(0.01, 5e-4, symmetry="half")
 
 
 def test_cap_angle_from_centroid_inverts_the_cap():
     import numpy as np
 
-    from fracsph.validation import wetting
+    from fracsph import references
 
     for th in (20.0, 65.0, 90.0, 140.0):
         c = np.cos(np.radians(th))
         R = 1.3e-3
         V = np.pi * R ** 3 / 3 * (2 + c) * (1 - c) ** 2
         zc = R * (3 * (1 + c) ** 2 / (4 * (2 + c)) - c)
-        assert wetting.cap_angle_from_centroid(zc, V) == pytest.approx(th, abs=1e-6)
+        assert references.cap_angle_from_centroid(zc, V) == pytest.approx(th, abs=1e-6)
     # hemisphere: centroid at 3R/8
-    assert wetting.cap_angle_from_centroid(3 / 8, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-6)
+    assert references.cap_angle_from_centroid(3 / 8, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-6)
     # independent of the formula: a cap filled with lattice points, its centroid measured
-    from fracsph.validation import sessile
-
     a = 1e-4
     for th in (45.0, 65.0, 120.0):
         pts, _, _ = geometry.lattice_cap(0.05e-6, th, a)
-        got = wetting.cap_angle_from_centroid(pts[:, 2].mean(), len(pts) * a ** 3)
+        got = references.cap_angle_from_centroid(pts[:, 2].mean(), len(pts) * a ** 3)
         assert got == pytest.approx(th, abs=1.5)
 
 
@@ -264,9 +264,9 @@ def test_sessile_quick_drop_sits_near_its_young_laplace_height(tmp_path):
     est = r["density_variation_estimate"]       # 2 sigma / (rho0 R c0^2) of the settled drop, about 1 %
     assert 0.002 < est["capillary"] < 0.03 and est["worst"] >= est["hydrostatic"] > 0
     assert json.load(open(tmp_path / "sessile.json"))["runs"][0]["volume_ml"] == 0.05
-    from fracsph.validation import report
+    from fracsph import provenance
 
-    assert r["core_build"] == report.core_build() and rep["core_builds"] == [report.core_build()]
+    assert r["core_build"] == provenance.core_build() and rep["core_builds"] == [provenance.core_build()]
 
 
 
@@ -275,10 +275,10 @@ def _pairing_drop(neighbors, dump_directory=""):
     (water-pmma-h3.42), not the default one: with its shorter kernel the same stiff drop boils
     instead (the agitation watch's test below)."""
     from fracsph import Physics
-    from fracsph.validation import drops
+    from fracsph.measurements import free_drops
 
     physics = Physics(**{**fracsph.calibrated("water-pmma-h3.42", dx=5e-4), "c0": 20.0})
-    return drops.free_drop(physics, 2.5e-3, dump_directory=dump_directory, neighbors=neighbors)[0]
+    return free_drops.free_drop(physics, 2.5e-3, dump_directory=dump_directory, neighbors=neighbors)[0]
 
 
 def test_a_stiff_eos_drop_is_stopped_by_the_pairing_watch_with_a_dump(tmp_path):
@@ -341,12 +341,13 @@ def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(
     neighbours at ~0.3 of the capillary speed of one spacing for good (measured), and never pair
     for long. The agitation watch stops it; the same drop at c0 = 1.5 m/s stays near 0.05."""
     from fracsph import Neighbors, Physics
-    from fracsph.validation import drops
+    from fracsph.measurements import free_drops
 
     def drop(c0, action):
         physics = Physics(dx=5e-4, h_over_dx=2.4, rho0=930.0, rho_wall=1000.0, c0=c0, mu=1e-3,
                           pair_force="literal_core", s_ff=4.959e-5)
-        sim = drops.free_drop(physics, 2.5e-3, dump_directory=str(tmp_path), neighbors=Neighbors(agitation_action=action))[0]
+        sim = free_drops.free_drop(physics, 2.5e-3, dump_directory=str(tmp_path),
+                                   neighbors=Neighbors(agitation_action=action))[0]
         sim.relax(steps=500, every=10)             # the stability table's start (unrelaxed, it splashes apart)
         return sim
 
@@ -460,14 +461,15 @@ def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatc
     unknown set names the allowed ones; the pass is the calibrated set's agreement, with the paper
     sets' reported beside it. (The drops and films are stand-ins: this is the bookkeeping.)"""
     from fracsph.materials import calibrated
-    from fracsph.validation import laplace, slab
+    from fracsph.measurements import films, laplace_drops
+    from fracsph.validation import laplace
 
-    p, physics = slab.physics_for("water-pmma 0.5 mm", mu=0.05)
+    p, physics = films.physics_for("water-pmma 0.5 mm", mu=0.05)
     stored = calibrated("water-pmma", dx=5e-4)
     assert p["dx"] == 5e-4 and physics.get("s_ff") == stored["s_ff"] and not physics.get("s_sf")
     assert physics.get("mu") == 0.05
     with pytest.raises(fracsph.CaseError, match="water-pmma 0.5 mm"):
-        slab.physics_for("mid-res")
+        films.physics_for("mid-res")
 
     film = {"low-res": 0.196, "high-res": 0.2375, "water-pmma 0.5 mm": 0.070}
     flat = {"low-res": 0.208, "high-res": 0.2345, "water-pmma 0.5 mm": 0.0715}
@@ -482,8 +484,8 @@ def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatc
     def fake_film(set_name, profile, s_factor, steps, **kw):
         return {"sigma_measured": film[set_name], "sigma_pair_estimate": 0.1}
 
-    monkeypatch.setattr(laplace, "run_one", fake_drop)
-    monkeypatch.setattr(slab, "run_one", fake_film)
+    monkeypatch.setattr(laplace_drops, "run_one", fake_drop)
+    monkeypatch.setattr(films, "run_one", fake_film)
     rep = laplace.laplace(tmp_path, plot=False)
     assert rep["judged_sets"] == ["water-pmma 0.5 mm"]
     assert rep["paper_sets_within_bar"] == {"low-res": False, "high-res": True}
@@ -504,7 +506,7 @@ def test_laplace_judges_the_calibrated_set_and_reports_the_paper_sets(monkeypatc
             raise Stopped
         return fake_drop(set_name, rc, *a, **kw)
 
-    monkeypatch.setattr(laplace, "run_one", counted_drop)
+    monkeypatch.setattr(laplace_drops, "run_one", counted_drop)
     with pytest.raises(Stopped):
         laplace.laplace(tmp_path, plot=False)
     stop_at[0] = None
@@ -522,6 +524,7 @@ def test_sessile_size_dependence_fit_recovers_a_line_tension():
     Young-Laplace base radius at each angle) give back theta_inf and tau; a drop lower than
     three spacings is left out of the fit."""
     import numpy as np
+    from fracsph import references
     from fracsph.validation import sessile
 
     dx, theta_inf, tau = 2.5e-4, 65.0, -1.4e-5
@@ -529,9 +532,9 @@ def test_sessile_size_dependence_fit_recovers_a_line_tension():
     for v in (0.005, 0.01, 0.05, 0.2, 0.5):
         th = theta_inf
         for _ in range(6):      # theta depends on the base radius, which depends on theta
-            base = sessile.young_laplace_drop(v * 1e-6, th)[1]
-            th = float(np.degrees(np.arccos(np.cos(np.radians(theta_inf)) - tau / (sessile.SIGMA_TABLE * base))))
-        height = sessile.young_laplace_drop(v * 1e-6, th)[0]
+            base = references.young_laplace_drop(v * 1e-6, th)[1]
+            th = float(np.degrees(np.arccos(np.cos(np.radians(theta_inf)) - tau / (references.SIGMA_TABLE * base))))
+        height = references.young_laplace_drop(v * 1e-6, th)[0]
         rows.append({"dx": dx, "volume_ml": v, "status": "ran", "theta_apparent_deg": th, "height_m": height})
     rows.append({"dx": dx, "volume_ml": 0.001, "status": "ran", "theta_apparent_deg": 20.0, "height_m": 2 * dx})
     rows.append({"dx": 5e-4, "volume_ml": 0.1, "status": "ran", "theta_apparent_deg": 40.0, "height_m": 2e-3})
@@ -560,16 +563,17 @@ def test_sessile_report_fails_while_a_drop_is_missing_at_the_finest_spacing(tmp_
 
 
 def test_reports_and_sessile_rows_name_the_core_build_that_made_them(tmp_path):
-    """report.write records the SHA-256 (16 hex digits) of the loaded _fracsph module; a sessile
-    report lists the builds of its rows, so a merge of jobs from different builds shows it."""
+    """report.write records provenance.core_build(), the SHA-256 (16 hex digits) of the loaded
+    _fracsph module; a sessile report lists the builds of its rows, so a merge of jobs from
+    different builds shows it."""
     import hashlib
 
-    from fracsph import _fracsph
-    from fracsph.validation import report, sessile
+    from fracsph import _fracsph, provenance
+    from fracsph.validation import sessile
 
     with open(_fracsph.__file__, "rb") as f:
         mine = hashlib.sha256(f.read()).hexdigest()[:16]
-    assert report.core_build() == mine
+    assert provenance.core_build() == mine
     rows = [{"dx": 5e-4, "volume_ml": v, "status": "ran", "error_rel": 0.01, "height_m": 2e-3,
              "theta_apparent_deg": 65.0, "core_build": b} for v, b in ((0.1, mine), (0.2, "0123456789abcdef"))]
     rep = sessile.write_report(str(tmp_path), rows, plot=False)
@@ -636,10 +640,11 @@ def test_hydrostatic_calibrated_arrangements_continue_after_a_stop(tmp_path, mon
 def _short_sessile_schedule(monkeypatch):
     """The sessile sweep's schedule cut to the quick run's (0.05 s ring, 0.03 s damp, 200 free
     steps): run_drop gets it from sessile(), also in its worker processes."""
-    from fracsph.validation import sessile, wetting
+    from fracsph import protocols
+    from fracsph.validation import sessile
 
-    monkeypatch.setattr(wetting, "RING_TIME", sessile.QUICK_RING)
-    monkeypatch.setattr(wetting, "DAMP_TIME", sessile.QUICK_DAMP)
+    monkeypatch.setattr(protocols, "RING_TIME", sessile.QUICK_RING)
+    monkeypatch.setattr(protocols, "DAMP_TIME", sessile.QUICK_DAMP)
     monkeypatch.setattr(sessile, "FREE_STEPS", 200)
 
 
@@ -702,10 +707,12 @@ def test_a_sessile_drop_tells_its_own_eta(tmp_path, monkeypatch, capsys):
     change the round-off: each checkpoint rebuilds the lists)."""
     import re
 
-    from fracsph.validation import sessile, wetting
+    from fracsph import protocols
+    from fracsph.measurements import sessile_drops
+    from fracsph.validation import sessile
 
     _short_sessile_schedule(monkeypatch)
-    monkeypatch.setattr(sessile, "PROGRESS_INTERVAL_S", 1e-6)     # every call (> 0: the engine checks it)
+    monkeypatch.setattr(sessile_drops, "PROGRESS_INTERVAL_S", 1e-6)     # every call (> 0: the engine checks it)
     rep = sessile.sessile(str(tmp_path), volumes=(0.005,), resolutions=(5e-4,), plot=False)
     lines = [(float(t), int(step), int(left)) for step, t, left in re.findall(
         r"step (\d+), t = (\S+) s, about (\d+) steps left in this drop, ETA \d+ s", capsys.readouterr().out)]
@@ -713,11 +720,11 @@ def test_a_sessile_drop_tells_its_own_eta(tmp_path, monkeypatch, capsys):
     assert len(lines) >= 21                 # 1 ring and 10 damp stages, 10 measurement chunks
     assert all(left == 0 for t, step, left in lines if step == steps) and lines[-1][1] == steps
     for t, step, left in lines:
-        assert step + left == pytest.approx(steps, rel=0.05 if t >= wetting.RING_TIME else 0.3)
-    settle = wetting.settle
-    monkeypatch.setattr(wetting, "settle", lambda *a, **k: settle(*a, **{**k, "progress": None}))
-    untold = sessile.run_drop(0.005, 5e-4, ring_time=wetting.RING_TIME, damp_time=wetting.DAMP_TIME,
-                              free_steps=200, work_dir=str(tmp_path / "untold"), symmetry="quarter")
+        assert step + left == pytest.approx(steps, rel=0.05 if t >= protocols.RING_TIME else 0.3)
+    settle = sessile_drops.settle
+    monkeypatch.setattr(sessile_drops, "settle", lambda *a, **k: settle(*a, **{**k, "progress": None}))
+    untold = sessile_drops.run_drop(0.005, 5e-4, ring_time=protocols.RING_TIME, damp_time=protocols.DAMP_TIME,
+                                    free_steps=200, work_dir=str(tmp_path / "untold"), symmetry="quarter")
     assert untold["steps"] == steps and untold["height_m"] == rep["runs"][0]["height_m"]
 
 

@@ -21,6 +21,8 @@ import time
 
 import numpy as np
 
+from .. import Domain, Output, Physics, Simulation, Time, parallel, set_threads
+from ..errors import CaseError
 from .results import write_json
 
 
@@ -31,8 +33,6 @@ def build(cells=40, h_over_dx=3.42, variant="plain"):
     """The tank; variant "cohesion" adds the literal pair force (range 2h, s_ff = 3e-5 N, fluid at
     rest in no equilibrium: a cost measurement only), "idle_walls" adds a wall block with ten times
     the tank's wall particles far from any fluid (it must cost nothing per step)."""
-    from .. import Domain, Output, Physics, Simulation, Time
-
     dx = 0.005
     height = cells * dx
     c0 = 10.0 * np.sqrt(9.81 * height)
@@ -56,8 +56,6 @@ def build(cells=40, h_over_dx=3.42, variant="plain"):
 
 def _worker(threads, steps, cells, variant="plain"):
     """One measurement in this process (on COMM_WORLD under mpirun); the figures on rank 0."""
-    from .. import parallel, set_threads
-
     set_threads(threads)
     sim = build(cells, variant=variant)
     e = sim.engine
@@ -98,8 +96,6 @@ def tank(args):
     variants = [v for v in str(getattr(args, "variants", "plain")).split(",") if v]
     for v in variants:
         if v not in VARIANTS:
-            from ..errors import CaseError
-
             raise CaseError(f"unknown tank variant '{v}'; known: {', '.join(VARIANTS)}", key="variants",
                             value=v, allowed=", ".join(VARIANTS))
     runs = []
@@ -108,8 +104,6 @@ def tank(args):
         code = ("import json,sys; from fracsph import parallel; from fracsph.bench.tank import _worker; "
                 f"r = _worker({t}, {steps}, {args.cells}, '{variant}'); "
                 "parallel.rank(parallel.world()) == 0 and print('RESULT'+json.dumps(r))")
-        from .. import parallel
-
         cmd, env = parallel.launch(k or 1, [sys.executable, "-c", code], threads=t)
         out = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if out.returncode != 0:

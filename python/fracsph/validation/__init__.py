@@ -4,6 +4,9 @@ with an analytic reference and reports error against run time (JSON + PNG).
     fracsph validate poiseuille --out DIR          # full study
     fracsph validate poiseuille --out DIR --quick  # coarsest resolution only (what CI runs)
 """
+import difflib
+
+from ..errors import CaseError
 from . import capillary, channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, structure, wetting
 
 CASES = {
@@ -37,11 +40,7 @@ def run(name, out_dir, quick=False, plot=True, ranks=None, workers=None, symmetr
     `ranks` (a list of rank counts) only for the cases in TAKES_RANKS; `workers` (processes
     running its runs side by side) only for those in TAKES_WORKERS; `symmetry` ("quarter" or
     "none") only for those in TAKES_SYMMETRY."""
-    from ..errors import CaseError
-
     if name not in CASES:
-        import difflib
-
         close = difflib.get_close_matches(name, list(CASES), n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise CaseError(f"unknown validation case '{name}'{hint} Known: {', '.join(sorted(CASES))}",

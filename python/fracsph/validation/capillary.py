@@ -26,6 +26,7 @@ from scipy.optimize import curve_fit
 from .. import Domain, Physics, Simulation, geometry
 from ..errors import SimulationError
 from ..materials import calibrated, entry as calibration_entry
+from ..provenance import core_build
 from . import report
 
 CALIBRATION = "water-pmma"
@@ -100,7 +101,7 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods, calibration=CALI
         "omega_theory": omega_th, "gamma_viscous": gamma_th, "omega_fit": fit["omega"], "gamma_fit": fit["gamma"],
         "fit_rms_dx": fit["rms_dx"], "omega_ratio": fit["omega"] / omega_th, "gamma_ratio": fit["gamma"] / gamma_th,
         "fluid_particles": e.n_fluid, "steps": e.step_count, "wall_s": wall, "history": history,
-        "core_build": report.core_build(),
+        "core_build": core_build(),
     }
 
 

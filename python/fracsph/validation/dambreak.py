@@ -36,6 +36,7 @@ import numpy as np
 
 from .. import Domain, Physics, Simulation, flowmodes
 from ..errors import SimulationError
+from ..provenance import core_build
 from . import report
 
 G = 9.81
@@ -127,7 +128,7 @@ def run_one(a_over_dx, model=MODEL, t_end=T_END):
         "a_over_dx": a_over_dx, "model": model[0], "physics_overrides": dict(model[1]), "dx": dx, "a_m": a, "c0_m_s": sim.physics.get("c0"), "status": status, "message": message,
         "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": wall,
         "error_linf": worst, "errors": errors, "max_paired_fraction": max(history["paired"]),
-        "max_mach": e.max_mach, "history": history, "core_build": report.core_build(),
+        "max_mach": e.max_mach, "history": history, "core_build": core_build(),
     }
 
 

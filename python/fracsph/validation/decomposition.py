@@ -24,6 +24,8 @@ import time
 
 import numpy as np
 
+from .. import Domain, Output, Physics, Simulation, _fracsph, calibrated, parallel
+from ..errors import CaseError
 from . import report
 
 STEPS = 100
@@ -33,8 +35,6 @@ RADIUS = 2.5e-3
 
 def build(out_dir):
     """The sliding-drop scene, written as OUT/decomposition-case.json (+ .h5); returns its path."""
-    from .. import Domain, Output, Physics, Simulation, calibrated
-
     physics = calibrated("water-pmma", dx=DX)
     physics["body_force"] = (0.0, 0.0, -9.81)
     sim = Simulation(
@@ -55,8 +55,6 @@ def build(out_dir):
 
 def _worker(case, npz, steps):
     """Runs under mpirun: the case on COMM_WORLD through the Python API; rank 0 writes npz + stats."""
-    from .. import _fracsph, parallel
-
     comm = parallel.world()
     case_json, particles = _fracsph.load_case(case)
     engine = _fracsph.Engine(case_json, **particles, comm=comm)
@@ -80,8 +78,6 @@ def _worker(case, npz, steps):
 
 
 def _run_on(ranks, case, npz, steps):
-    from .. import parallel
-
     cmd, env = parallel.launch(ranks, [sys.executable, "-m", "fracsph.validation.decomposition", "--worker",
                                        case, npz, str(steps)])
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -92,17 +88,11 @@ def _run_on(ranks, case, npz, steps):
 
 
 def decomposition(out_dir, quick=False, plot=True, ranks=None):
-    from .. import _fracsph
-
     if not _fracsph.built_with_mpi:
-        from ..errors import CaseError
-
         raise CaseError("this fracsph was built without MPI (FRACSPH_WITH_MPI=OFF)", key="validate",
                         value="decomposition", allowed="a build with MPI")
     counts = sorted(set(ranks or ([1, 2] if quick else [1, 2, 3, 4])) | {1})
     if counts[0] < 1:
-        from ..errors import CaseError
-
         raise CaseError(f"--ranks {ranks}: rank counts must be >= 1", key="ranks", value=str(ranks), allowed=">= 1")
     case = build(out_dir)
     results, runs = {}, []

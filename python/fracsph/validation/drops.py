@@ -1,13 +1,9 @@
 """Free cohesive drops: the static-drop quality study and the stability table (issue 3).
 
-Both start from `free_drop`: a sphere of fluid on a lattice at the cohesive equilibrium density of
-its physics (fracsph.analysis.equilibrium_density), centred in a closed box with a margin of
-several kernel supports, no gravity unless a case adds it.
-
-Parameters follow the paper's low-res set (rho0 930 kg/m^3, c0 1.5 m/s, s_ff 3e-5 N at dx = 0.5
-mm) with s_ff scaled in proportion to dx: the pair-force tension scales as s_ff n^2 h^5 ~ s_ff/dx
-(physics.md s3, Fowler estimate), so s_ff ~ dx keeps sigma fixed across resolutions (the paper's
-two sets follow the same rule: 3e-5 at 0.5 mm, 6.5e-6 at 0.1 mm).
+Both start from `free_drop` (fracsph.measurements.free_drops): a sphere of fluid on a lattice at
+the cohesive equilibrium density of its physics, centred in a closed box, no gravity unless a case
+adds it. The static drops use the paper's low-res set with s_ff scaled in proportion to dx
+(`low_res_physics`, there).
 
 static-drop: peak spurious speed, density error and nearest-neighbour distances of a drop at rest
 over 1e4 steps after 1000 steps of relaxation (velocities removed every 10 steps, so the lattice
@@ -35,10 +31,11 @@ import time
 
 import numpy as np
 
-from .. import Domain, Neighbors, Output, Physics, Simulation, Time
+from .. import Neighbors, Physics, Time
 from .. import analysis
 from ..errors import CaseError, SimulationError
 from ..materials import calibrated
+from ..measurements.free_drops import free_drop, low_res_physics
 from . import report
 
 PROFILES = ("literal_core", "literal", "repulsive_core", "attractive_only", "cosine")
@@ -47,52 +44,11 @@ PROFILES = ("literal_core", "literal", "repulsive_core", "attractive_only", "cos
 # fracsph calibrate at dx = 0.5 mm; literal: 0.25, from its Kirkwood-Buff sigma 0.057 N/m at 0.2).
 STATIC_ROWS = (("literal_core", 1.0), ("literal_core", 0.271), ("literal", 1.0), ("literal", 0.25),
                ("repulsive_core", 1.0), ("attractive_only", 1.0), ("cosine", 1.0))
-LOW_RES = dict(dx=5e-4, rho0=930.0, rho_wall=1000.0, c0=1.5, s_ff=3.0e-5, s_sf=8.0e-6)
 DROP_RADIUS = 2.5e-3
 RADIUS_CELLS = (5, 7, 10)
 STEPS = 10000
 RELAX_STEPS = 1000
 NN_BAR_DX = 0.5
-
-
-def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **overrides):
-    """The paper's low-res set at spacing dx (s_ff, s_sf scaled by dx / 0.5 mm and by s_factor)."""
-    scale = dx / LOW_RES["dx"] * s_factor
-    kw = dict(dx=dx, rho0=LOW_RES["rho0"], rho_wall=LOW_RES["rho_wall"], c0=LOW_RES["c0"], mu=1e-3, pair_force=profile,
-              s_ff=LOW_RES["s_ff"] * scale, s_sf=LOW_RES["s_sf"] * scale)
-    kw.update(overrides)
-    return Physics(**kw)
-
-
-def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
-              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory="", neighbors=None,
-              outflow=False):
-    """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
-    `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall);
-    `dump_directory`: where guard dumps go (a validation's output folder); `neighbors`: a
-    fracsph.Neighbors section (lists, pairing watch); `outflow`: every face of the box is an
-    outflow face (fluid that reaches it leaves and is counted, Simulation.outflow) instead of
-    closed (fluid that reaches it stops the run)."""
-    eq = analysis.equilibrium_density(physics)
-    a = eq["spacing"]
-    h = float(physics.get("h_over_dx") or 3.42) * float(physics.get("dx"))
-    half = radius + margin_h * h
-    lower = [-half, -half, -half]
-    upper = [half, half, half]
-    if wall_below is not None:
-        lower[2] = -(radius + wall_below) - 4 * float(physics.get("dx"))
-    faces = dict(outflow_lower=(True,) * 3, outflow_upper=(True,) * 3) if outflow else {}
-    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper), **faces),
-              output=Output(quiet=True, dump_directory=str(dump_directory)))
-    if time_section is not None:
-        kw["time"] = time_section
-    if neighbors is not None:
-        kw["neighbors"] = neighbors
-    sim = Simulation(**kw)
-    sim.add_fluid_sphere(center=tuple(center_offset), radius=radius, spacing=a, velocity=velocity)
-    if wall_below is not None:
-        sim.add_wall_plate(axis="z", at=-(radius + wall_below), facing=+1)
-    return sim, eq
 
 
 def _kinetic(sim):

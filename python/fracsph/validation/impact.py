@@ -30,6 +30,7 @@ from scipy.ndimage import median_filter
 from .. import Domain, Neighbors, Output, Physics, Simulation, flowmodes
 from ..errors import SimulationError
 from ..materials import calibrated
+from ..provenance import core_build
 from . import report
 
 CALIBRATION = "water-pmma"
@@ -126,7 +127,7 @@ def run_one(dx, speed, guarded=True, dump_directory=""):
         "recoiled": bool(history["t"] and history["D_over_D0"][-1] < 0.95 * spread),
         "reached_edge": bool(spread * d0 > 0.9 * (sim.domain.get("upper")[0] - sim.domain.get("lower")[0])),
         "laan": ref, "clanet": clanet(speed, d0), "error_rel": spread / ref - 1.0,
-        "max_mach": e.max_mach, "c0_m_s": sim.physics.get("c0"), "history": history, "core_build": report.core_build(),
+        "max_mach": e.max_mach, "c0_m_s": sim.physics.get("c0"), "history": history, "core_build": core_build(),
     }
 
 

@@ -17,30 +17,28 @@ sigma(R) against 1/R (a Tolman-type fit), and that is what the slab's Kirkwood-B
 agree with (within 5 %). The older reading, half the slope of P_in against 1/R with a free
 intercept, is reported beside it (sigma_linear_fit_n_m).
 
-Each drop settles as the sessile drops do (validation.wetting.settle): RING_CAPILLARY_TIMES
+Each drop settles as the sessile drops do (fracsph.protocols.settle): RING_CAPILLARY_TIMES
 capillary times t_c = sqrt(rho0 R^3 / sigma) at water's viscosity, DAMP_CAPILLARY_TIMES while mu
 rises to 0.05 Pa s (MU_STATICS), then STEPS steps there, the second half averaged, sampled every
-SAMPLE_EVERY steps. The drop breathes (its acoustic mode, a period of ~50 steps at R = 8
+laplace_drops.SAMPLE_EVERY steps. The drop breathes (its acoustic mode, a period of ~50 steps at R = 8
 spacings of 0.5 mm), and a sample every 50 steps caught it at nearly one phase: the quarter means
 of one R = 8 drop (h = 2.4 dx calibration, water's viscosity throughout) swung from 0.063 to
 0.102 N/m, and the shipped calibration's drops, started at 0.05 Pa s, read P_in R / 2 = 0.0672 /
 0.0775 / 0.0746 / 0.0685 N/m at R = 8 / 12 / 16 / 20, not monotone in R. The film is the
-calibration's own (slab.measure_film at water's viscosity, FILM_MU), the sigma users are given.
+calibration's own (films.measure_film at water's viscosity, FILM_MU), the sigma users are given.
 
 The sets are the paper's two and the shipped water-pmma calibration at 0.5 mm
-(slab.CALIBRATED_SETS). The bar is judged on the calibration, the model users run (issue 3 puts
+(films.CALIBRATED_SETS). The bar is judged on the calibration, the model users run (issue 3 puts
 the 5 % agreement in its calibration section); the paper sets' agreement is reported beside it
 (paper_sets_within_bar).
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from .. import Domain, Output, Simulation
-from .. import analysis
-from . import report, slab
+from ..measurements import films, laplace_drops
+from ..protocols import MU_STATICS
+from . import report
 
 RADII = (8, 12, 16, 20)
 BAR = 0.05
@@ -48,77 +46,15 @@ BAR = 0.05
 # the film (the calibration's 1500 read within 0.6 % of 9000, measured).
 STEPS = 2400
 FILM_STEPS = 3000
-SAMPLE_EVERY = 10
 
 
-def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, ring_time=0.0, damp_time=0.0,
-            sigma_start=0.0, **overrides):
-    """One drop of `radius_cells` spacings: started at the bulk density whose pressure is the
-    Laplace pressure 2 sigma_start / R (sigma_start [N/m], 0: the free liquid's density), settled
-    by wetting.settle(ring_time, damp_time) [s] when either is > 0, then `steps` steps of which the
-    second half is averaged."""
-    from . import wetting
-
-    p, physics = slab.physics_for(set_name, profile, s_factor, **overrides)
-    free = eq = analysis.equilibrium_density(physics)
-    if sigma_start > 0:
-        # Started at the free liquid's density the drop is compressed by its own Laplace pressure
-        # (3 % at R = 12 spacings) and breathes with that amplitude, which 0.05 Pa s damps over
-        # thousands of steps (the core pressure of an R = 12 drop still drifted 6 % over the
-        # averaged 1200 steps, measured); started at the compressed density it has little to do.
-        eq = analysis.equilibrium_density(physics, pressure_pa=2 * sigma_start / (radius_cells * free["spacing"]))
-    a = eq["spacing"]
-    radius = radius_cells * a
-    box = 2 * radius + 8 * float(physics.get("h_over_dx") or 3.42) * p["dx"]    # 4 kernel supports each side
-    sim = Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(box,) * 3, periodic=(False,) * 3),
-                     output=Output(quiet=True))
-    sim.add_fluid_sphere(center=(box / 2,) * 3, radius=radius, spacing=a)
-    t0 = time.perf_counter()
-    if ring_time > 0 or damp_time > 0:
-        wetting.settle(sim, ring_time, damp_time, mu_final=float(physics.get("mu")))
-    settle_steps = sim.engine.step_count
-    # Sampled every 10 steps: the drop breathes (its acoustic mode, ~50 steps at R = 8 spacings of
-    # 0.5 mm) and is damped slowly even at 0.05 Pa s, so a sample every 50 steps aliased it into a
-    # slow swing (quarter means of one run 0.063 to 0.102 N/m, measured).
-    chunk, samples = SAMPLE_EVERY, []
-    for k in range(steps // chunk):
-        sim.run(steps=chunk)
-        if k >= (steps // chunk) // 2:
-            pos = sim.fluid.position
-            c = pos.mean(axis=0)
-            rr = np.sqrt(((pos - c) ** 2).sum(axis=1))
-            r_drop = np.percentile(rr, 99)
-            core = rr < 0.5 * r_drop
-            rho = sim.fluid.density
-            p_mech = analysis.local_stress(sim).mean(axis=1)
-            # Equimolar radius: the sphere holding the drop's mass at its interior density.
-            r_equimolar = (3 * float(sim.fluid.mass.sum()) / (4 * np.pi * float(rho[core].mean()))) ** (1 / 3)
-            samples.append((float(p_mech[core].mean()), r_equimolar, float(rho[core].mean())))
-    wall = time.perf_counter() - t0
-    e = sim.engine
-    p_in = float(np.mean([s[0] for s in samples]))
-    r_eff = float(np.mean([s[1] for s in samples]))
-    rho_core = float(np.mean([s[2] for s in samples]))
-    nn = analysis.nearest_neighbour_stats(sim.fluid.position)
-    return {"set": set_name, "profile": physics.get("pair_force") or profile, "s_factor": s_factor, "radius_cells": radius_cells,
-            "radius_m": r_eff, "dx": p["dx"], "particles": e.n_fluid, "steps": e.step_count, "wall_s": wall,
-            "settle_steps": settle_steps, "ring_time_s": ring_time, "damp_time_s": damp_time,
-            "mu": float(physics.get("mu")), "s_ff": float(physics.get("s_ff")),
-            "h_over_dx": float(physics.get("h_over_dx") or 3.42), "steps_asked": steps,
-            "pressure_inside_pa": p_in, "sigma_of_radius_n_m": 0.5 * p_in * r_eff,
-            "core_compression": rho_core / free["density"] - 1.0, "start_density": eq["density"],
-            # The core pressure every `chunk` steps over the averaged second half: whether it settled.
-            "pressure_inside_series_pa": [s[0] for s in samples], "series_every_steps": chunk,
-            "nn_min_dx": nn["min"] / p["dx"], "nn_p01_dx": nn["p01"] / p["dx"]}
-
-
-# The paper's two sets, and the calibrated model users run (slab.CALIBRATED_SETS): the 5 %
+# The paper's two sets, and the calibrated model users run (films.CALIBRATED_SETS): the 5 %
 # agreement of the two sigmas is the calibration's bar (issue 3, s5), so it is judged on the
 # calibrated set; the paper sets' differences are reported beside it (paper_sets_within_bar).
 SETS = ("low-res", "high-res", "water-pmma 0.5 mm")
 
 
-# The drops settle as the sessile drops do (wetting.settle): they ring at water's viscosity, which
+# The drops settle as the sessile drops do (protocols.settle): they ring at water's viscosity, which
 # melts the start lattice and lets the sphere find its shape, then mu rises to MU_STATICS, which
 # damps the ringing, and the pressure is averaged there. The times are in capillary times of the
 # drop, t_c = sqrt(rho0 R^3 / sigma_film), so every radius and resolution rings through the same
@@ -129,7 +65,7 @@ SETS = ("low-res", "high-res", "water-pmma 0.5 mm")
 # of the STEPS there is averaged.
 RING_CAPILLARY_TIMES = 2.0
 DAMP_CAPILLARY_TIMES = 1.0
-# The film is the calibration's (calibration.calibrate: slab.measure_film at water's viscosity),
+# The film is the calibration's (calibration.calibrate: films.measure_film at water's viscosity),
 # the sigma users are given; at 0.05 Pa s from the start it creeps for > 9000 steps (the
 # calibrated set read 0.0740 N/m there against 0.0697 / 0.0701 / 0.0703 after 1500 / 3000 / 9000
 # steps at 1e-3 Pa s, measured).
@@ -148,14 +84,14 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
     (the flat-limit Laplace sigma, the film's, their difference) and its drop rows. `kept`
     (report.Resumable) gives back the runs already done with the same parameters."""
     kept = kept or report.Resumable(".", "laplace", _resume_key, enabled=False)
-    p, physics = slab.physics_for(set_name, profile, s_factor, **overrides)
+    p, physics = films.physics_for(set_name, profile, s_factor, **overrides)
     common = {"set": set_name, "profile": profile, "s_factor": s_factor, "s_ff": float(physics.get("s_ff")),
               "h_over_dx": float(physics.get("h_over_dx") or 3.42)}
     film_overrides = dict(overrides, mu=FILM_MU)
     film_key = dict(common, kind="film", steps_asked=film_steps, mu=FILM_MU)
     kb = kept.get(_resume_key(film_key))
     if kb is None:
-        kb = slab.run_one(set_name, profile, s_factor, steps=film_steps, **film_overrides)
+        kb = films.run_one(set_name, profile, s_factor, steps=film_steps, **film_overrides)
         kb.update(film_key)
         kept.add(kb)
     rho0 = float(physics.get("rho0"))
@@ -166,8 +102,8 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
         r = kept.get(_resume_key(key))
         if r is None:
             t_c = (rho0 * (rc * p["dx"]) ** 3 / kb["sigma_measured"]) ** 0.5
-            r = run_one(set_name, rc, profile, s_factor, steps=steps, ring_time=ring * t_c, damp_time=damp * t_c,
-                        sigma_start=kb["sigma_measured"], **overrides)
+            r = laplace_drops.run_one(set_name, rc, profile, s_factor, steps=steps, ring_time=ring * t_c,
+                                      damp_time=damp * t_c, sigma_start=kb["sigma_measured"], **overrides)
             r.update(key)
             kept.add(r)
         runs.append(r)
@@ -198,8 +134,6 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
 def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", s_factor=1.0, **overrides):
     """Every set of `sets`: its film and its drops of RADII spacings. The finished runs are kept in
     DIR/laplace.partial.json (report.Resumable): the full case takes hours."""
-    from .wetting import MU_STATICS
-
     overrides.setdefault("mu", MU_STATICS)
     radii = RADII[:2] if quick else RADII
     sets = sets[:1] if quick else sets
@@ -212,8 +146,8 @@ def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", 
         summary, rows = measure_set(name, radii, steps, film_steps, profile, s_factor, kept, ring, damp, **overrides)
         summaries.append(summary)
         runs.extend(rows)
-    judged = [s for s in summaries if s["set"] in slab.CALIBRATED_SETS] or summaries
-    paper = [s for s in summaries if s["set"] not in slab.CALIBRATED_SETS]
+    judged = [s for s in summaries if s["set"] in films.CALIBRATED_SETS] or summaries
+    paper = [s for s in summaries if s["set"] not in films.CALIBRATED_SETS]
     rep = {"case": "laplace", "profile": profile, "s_factor": s_factor, "overrides": overrides,
            "sets": summaries, "bars": {"laplace_vs_slab_rel": BAR}, "runs": runs, "quick": quick,
            "settle": {"ring_capillary_times": ring, "damp_capillary_times": damp, "steps_averaged": steps // 2,

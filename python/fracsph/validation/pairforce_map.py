@@ -2,11 +2,11 @@
 
 For each combination of the repulsive-core weight A (F/s = A w(r/h) - B w(r/2h), B = 1/8, so
 A = 1/8 is the literal reading with no core), c0 and the pressure floor, at the printed low-res
-set: a free drop of radius 8 spacings (laplace.run_one, 400 steps: a 1st percentile of
-nearest-neighbour distances >= 0.5 dx is a stable arrangement) and a Kirkwood-Buff film
-(slab.run_one, 600 steps: sigma and its normal stress). physics.md section 3 asks to pick the
-default by arrangement and sigma together; this is the table to pick from (sigma then scales with
-s_ff for the calibration).
+set: a free drop of radius 8 spacings (fracsph.measurements.laplace_drops.run_one, 400 steps: a
+1st percentile of nearest-neighbour distances >= 0.5 dx is a stable arrangement) and a
+Kirkwood-Buff film (fracsph.measurements.films.run_one, 600 steps: sigma and its normal stress).
+physics.md section 3 asks to pick the default by arrangement and sigma together; this is the table
+to pick from (sigma then scales with s_ff for the calibration).
 """
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ import itertools
 import time
 
 from ..errors import CaseError, SimulationError
-from . import laplace, report, slab
+from ..measurements import films, laplace_drops
+from . import report
 
 
 def pairforce_map(out_dir, quick=False, plot=True):
@@ -29,8 +30,8 @@ def pairforce_map(out_dir, quick=False, plot=True):
             overrides["pressure_floor"] = floor
         label = f"A = {a:g}, c0 = {c0:g}, floor = {floor}"
         try:
-            drop = laplace.run_one("low-res", 8, "literal", 1.0, steps=400, **overrides)
-            film = slab.run_one("low-res", "literal", 1.0, steps=600, **overrides)
+            drop = laplace_drops.run_one("low-res", 8, "literal", 1.0, steps=400, **overrides)
+            film = films.run_one("low-res", "literal", 1.0, steps=600, **overrides)
         except (CaseError, SimulationError) as err:   # no equilibrium, or the drop flew apart: a result
             runs.append({"A": a, "c0": c0, "pressure_floor": floor, "status": f"stopped: {err}", "stable": False})
             print(f"pair-force map: {label}: stopped: {err}", flush=True)

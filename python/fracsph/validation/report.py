@@ -1,8 +1,6 @@
 """Writing validation reports: DIR/<name>.json and DIR/<name>.png, error against wall time."""
 from __future__ import annotations
 
-import functools
-import hashlib
 import json
 import math
 import os
@@ -11,7 +9,8 @@ import sys
 
 import numpy as np
 
-from .. import __version__, get_threads
+from .. import __version__, get_threads, parallel
+from ..provenance import core_build
 
 
 def observed_order(runs, key="error_linf"):
@@ -31,22 +30,9 @@ def progress(case, label, row, describe):
     print(f"fracsph validate {case}: {label}: {text}", flush=True)
 
 
-@functools.lru_cache(maxsize=None)
-def core_build():
-    """The first 16 hex digits of the SHA-256 of the compiled core this process loaded (the
-    _fracsph extension module): which build produced a report or a row, so that a report merged
-    from jobs run at different times can say whether they all ran the same core."""
-    from .. import _fracsph
-
-    with open(_fracsph.__file__, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()[:16]
-
-
 def write(out_dir, name, report, figure=None):
     """Writes the JSON report atomically; `figure(path)` draws the PNG when matplotlib exists.
     Under MPI only rank 0 writes (every rank holds the same report)."""
-    from .. import parallel
-
     path = os.path.join(out_dir, f"{name}.json")
     if parallel.rank(parallel.world()) != 0:
         return path
@@ -119,8 +105,6 @@ class Resumable:
         return self.runs
 
     def finish(self):
-        from .. import parallel
-
         if self.enabled and parallel.rank(parallel.world()) == 0 and os.path.exists(self.path):
             os.remove(self.path)
 

@@ -47,6 +47,7 @@ import numpy as np
 from .. import Domain, Neighbors, Physics, Simulation, flowmodes, geometry
 from ..materials import calibrated, entry as calibration_entry
 from ..errors import SimulationError
+from ..provenance import core_build
 from . import report
 
 CALIBRATION = "water-pmma"
@@ -162,7 +163,7 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
         "spread_over_period": spread, "physics_overrides": dict(physics_overrides or {}),
         "peak_speed_m_s": float(max(samples["u"])) if samples["u"] else None,
         "history": {k: [float(x) for x in v] for k, v in samples.items()},
-        "core_build": report.core_build(),
+        "core_build": core_build(),
     }
 
 

@@ -29,6 +29,7 @@ from scipy.spatial import cKDTree
 from .. import Domain, Physics, Simulation, geometry
 from ..errors import SimulationError
 from ..materials import calibrated
+from ..provenance import core_build
 from . import report
 
 CALIBRATION = "water-pmma"
@@ -131,7 +132,7 @@ def run_one(dx, steps, seed=1):
         "q6": q, "bonds": bonds, "q6_isotropic_scale": 1.0 / math.sqrt(max(bonds, 1)),
         "lattice_memory": lattice_memory(p, start, dx), "rdf_peak": float(g[k]), "rdf_peak_r_over_dx": float(r[k]),
         "rdf": {"r_over_dx": r.tolist(), "g": g.tolist()}, "history": history,
-        "collapsed_fraction": float(sim.engine.collapsed_fraction), "core_build": report.core_build(),
+        "collapsed_fraction": float(sim.engine.collapsed_fraction), "core_build": core_build(),
     }
 
 

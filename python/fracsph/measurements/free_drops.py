@@ -1,0 +1,57 @@
+"""A free cohesive drop: a sphere of fluid on a lattice at the cohesive equilibrium density of
+its physics (fracsph.analysis.equilibrium_density), centred in a closed box with a margin of
+several kernel supports, no gravity unless a case adds it (`free_drop`); optionally over a plate.
+The static-drop and stability cases, the contact-angle drops and the calibration start from it.
+
+`low_res_physics` is the paper's low-res set (rho0 930 kg/m^3, c0 1.5 m/s, s_ff 3e-5 N at dx = 0.5
+mm) with s_ff scaled in proportion to dx: the pair-force tension scales as s_ff n^2 h^5 ~ s_ff/dx
+(physics.md s3, Fowler estimate), so s_ff ~ dx keeps sigma fixed across resolutions (the paper's
+two sets follow the same rule: 3e-5 at 0.5 mm, 6.5e-6 at 0.1 mm).
+"""
+from __future__ import annotations
+
+from .. import analysis
+from ..config import Domain, Output, Physics
+from ..simulation import Simulation
+
+LOW_RES = dict(dx=5e-4, rho0=930.0, rho_wall=1000.0, c0=1.5, s_ff=3.0e-5, s_sf=8.0e-6)
+
+
+def low_res_physics(dx=LOW_RES["dx"], profile="literal_core", s_factor=1.0, **overrides):
+    """The paper's low-res set at spacing dx (s_ff, s_sf scaled by dx / 0.5 mm and by s_factor)."""
+    scale = dx / LOW_RES["dx"] * s_factor
+    kw = dict(dx=dx, rho0=LOW_RES["rho0"], rho_wall=LOW_RES["rho_wall"], c0=LOW_RES["c0"], mu=1e-3, pair_force=profile,
+              s_ff=LOW_RES["s_ff"] * scale, s_sf=LOW_RES["s_sf"] * scale)
+    kw.update(overrides)
+    return Physics(**kw)
+
+
+def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None, wall_below=None,
+              velocity=(0.0, 0.0, 0.0), center_offset=(0.0, 0.0, 0.0), dump_directory="", neighbors=None,
+              outflow=False):
+    """A drop of `radius` [m] at its equilibrium density in a closed box; returns (sim, eq).
+    `wall_below` = gap [m] between the drop and a 3-layer plate under it (None: no wall);
+    `dump_directory`: where guard dumps go (a validation's output folder); `neighbors`: a
+    fracsph.Neighbors section (lists, pairing watch); `outflow`: every face of the box is an
+    outflow face (fluid that reaches it leaves and is counted, Simulation.outflow) instead of
+    closed (fluid that reaches it stops the run)."""
+    eq = analysis.equilibrium_density(physics)
+    a = eq["spacing"]
+    h = float(physics.get("h_over_dx") or 3.42) * float(physics.get("dx"))
+    half = radius + margin_h * h
+    lower = [-half, -half, -half]
+    upper = [half, half, half]
+    if wall_below is not None:
+        lower[2] = -(radius + wall_below) - 4 * float(physics.get("dx"))
+    faces = dict(outflow_lower=(True,) * 3, outflow_upper=(True,) * 3) if outflow else {}
+    kw = dict(physics=physics, domain=Domain(lower=tuple(lower), upper=tuple(upper), **faces),
+              output=Output(quiet=True, dump_directory=str(dump_directory)))
+    if time_section is not None:
+        kw["time"] = time_section
+    if neighbors is not None:
+        kw["neighbors"] = neighbors
+    sim = Simulation(**kw)
+    sim.add_fluid_sphere(center=tuple(center_offset), radius=radius, spacing=a, velocity=velocity)
+    if wall_below is not None:
+        sim.add_wall_plate(axis="z", at=-(radius + wall_below), facing=+1)
+    return sim, eq
