@@ -40,7 +40,8 @@ std::string state_json(const RestartState& s) {
             {"contact_line_rate", s.contact_line_rate},
             {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
             {"partition", s.partition}, {"outflow_particles", s.outflow_particles},
-            {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}, {"ledger", s.ledger}};
+            {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}, {"ledger", s.ledger},
+            {"watches", s.watches}};
   return j.dump();
 }
 
@@ -69,6 +70,7 @@ RestartState parse_state(const std::string& text) {
   // The inlets' state; absent in checkpoints written before inlets existed (and so without any).
   if (j.contains("inlet_state")) s.inlet_state = j.at("inlet_state").get<std::vector<double>>();
   if (j.contains("ledger")) s.ledger = j.at("ledger").get<std::vector<double>>();
+  if (j.contains("watches")) s.watches = j.at("watches").get<std::vector<double>>();
   return s;
 }
 
@@ -164,7 +166,7 @@ void write_checkpoint_file(const std::string& path, const Checkpoint& cp) {
     f.group("/state");
     f.write("/state/position_at_build", cp.position_at_build, nf, 3);
     f.attribute("/", "n_fluid", static_cast<std::int64_t>(nf));
-    f.attribute("/", "checkpoint_format", kCheckpointFormat);
+    f.attribute("/", "checkpoint_format", std::to_string(kCheckpointFormat));
     f.attribute("/", "state", state);
     f.attribute("/", "case", cp.case_json);
     f.attribute("/", "version", std::string(version_string()));
@@ -182,10 +184,16 @@ Checkpoint read_checkpoint_file(const std::string& path) {
   std::string state, stored;
   try {
     h5::File f = h5::File::open_read(path);
-    if (!f.has("/state/position_at_build"))
-      throw refuse("written in an older layout than checkpoint format " + std::to_string(kCheckpointFormat) +
-                   " (a fracsph before checkpoints kept fields by name): it cannot be continued; run the case "
-                   "from its start");
+    std::string format;
+    try {
+      format = f.read_string_attribute("/", "checkpoint_format");
+    } catch (const std::exception&) {
+      format = "none";
+    }
+    if (format != std::to_string(kCheckpointFormat))
+      throw refuse("checkpoint_format " + format + ", this fracsph reads format " + std::to_string(kCheckpointFormat) +
+                   (format == "none" ? " (an older layout, or not a checkpoint)" : "") +
+                   ": it cannot be continued; run the case from its start");
     std::size_t rows = 0, cols = 0;
     for (const auto& field : ParticleStore::real_fields()) {
       if (!(field.flags & ParticleStore::kCheckpoint)) continue;
@@ -198,6 +206,7 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     cp.id = f.read_u64("/particles/id");
     cp.kind = f.read_u8("/particles/kind");
     cp.position_at_build = f.read_double("/state/position_at_build", rows, cols);
+    if (cols != 3) throw refuse("/state/position_at_build has " + std::to_string(cols) + " columns, expected 3");
     cp.n_fluid = rows;
     state = f.read_string_attribute("/", "state");
     cp.case_json = f.read_string_attribute("/", "case");
@@ -215,6 +224,16 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     throw refuse(std::string("bad state record (") + e.what() + ")");
   }
   if (cp.n_fluid > cp.size()) throw refuse("more fluid rows than particles");
+  if (cp.kind.size() != cp.size()) throw refuse("/particles/kind has another row count than /particles/id");
+  for (std::size_t k = 0; k < cp.size(); ++k)
+    if ((cp.kind[k] == static_cast<std::uint8_t>(Kind::fluid)) != (k < cp.n_fluid))
+      throw refuse("row " + std::to_string(k) + " is " + (k < cp.n_fluid ? "not fluid" : "fluid") +
+                   ": the first n_fluid rows must be the fluid, the rest walls");
+  std::int64_t counted = 0;
+  for (const std::int64_t c : cp.state.rank_counts) counted += c;
+  if (!cp.state.rank_counts.empty() && counted != static_cast<std::int64_t>(cp.n_fluid))
+    throw refuse("the ranks' fluid counts add to " + std::to_string(counted) + ", not the " +
+                 std::to_string(cp.n_fluid) + " fluid rows");
   for (const auto& field : cp.fields)
     if (field.values.size() != cp.size() * static_cast<std::size_t>(field.components))
       throw refuse("/particles/" + field.name + " has another row count than /particles/id");

@@ -167,14 +167,18 @@ void PS::update_force_factors() {
 }
 
 void PS::forward(unsigned flag) {
-  // Field by field, so each inner loop is one array; the arithmetic is the map's (RealField::mapped).
+  // Field by field, so each inner loop is one array; the arithmetic is RealField::mapped's,
+  // with its choice (position, other vector, scalar) made once per field.
   for (const auto& f : real_fields()) {
     if (!(f.flags & flag)) continue;
+    const bool position = f.comp[0] == &PS::x, vector = f.components == 3;
     for (int c = 0; c < f.components; ++c) {
       auto& a = this->*f.comp[c];
       for (std::size_t g = 0; g < n_ghost(); ++g) {
         const std::size_t s = ghost_source[g];
-        if (s != kRemoteGhost) a[n_owned_ + g] = f.mapped(ghost_map[g], c, a[s]);
+        if (s == kRemoteGhost) continue;
+        const ImageMap& im = ghost_map[g];
+        a[n_owned_ + g] = position ? im.position(c, a[s]) : vector ? im.sign[c] * a[s] : a[s];
       }
     }
   }

@@ -25,8 +25,10 @@ struct sigaction g_previous_term, g_previous_int;
 
 extern "C" void fracsph_on_stop_signal(int sig) {
   int none = 0;
-  if (!g_received.compare_exchange_strong(none, sig) && none == sig) {
-    // The same signal again: the user means it. Its default action ends the process now.
+  if (!g_received.compare_exchange_strong(none, sig) && sig == SIGINT && none == SIGINT) {
+    // A second Ctrl-C: the user means it. Its default action ends the process now. A repeated
+    // SIGTERM is not that: a batch system's and mpirun's forwarded copy often arrive together,
+    // and the ranks must still write their checkpoint.
     std::signal(sig, SIG_DFL);
     std::raise(sig);
   }
@@ -56,6 +58,9 @@ int ScopedStopSignals::received() const { return g_received; }
 int run_case_file(const RunRequest& r, std::shared_ptr<Communicator> comm) {
   const bool root = comm->rank() == 0;
   Engine::validate_walltime(r.walltime_s);   // before anything is read or written
+  // From here on a stop signal asks for a stop at a step's end, also while the case loads and the
+  // engine is set up (a signal then stops the run after its first step, with a checkpoint).
+  const ScopedStopSignals signals;
   auto [c, init] = load_case(r.case_path);
   Json doc = c.source;
   if (!r.out_dir.empty()) doc["output"]["directory"] = r.out_dir;
@@ -80,7 +85,6 @@ int run_case_file(const RunRequest& r, std::shared_ptr<Communicator> comm) {
     engine = std::make_unique<Engine>(run_case, init, comm);
   }
 
-  const ScopedStopSignals signals;
   const auto t0 = std::chrono::steady_clock::now();
   const double walltime = r.walltime_s;
   engine->set_stop_request([&signals, t0, walltime]() -> std::string {

@@ -65,6 +65,9 @@ TEST_CASE("a restart continues bitwise as if the run had never stopped", "[check
   };
   REQUIRE(differing_particles(a, b) == 0);
   REQUIRE(b.pair_force_pairs() == a.pair_force_pairs());
+  // The watches continue too (a restart that started them afresh read another max_mach).
+  REQUIRE(b.max_mach() == a.max_mach());
+  REQUIRE(b.agitation() == a.agitation());
 
   // The run that wrote the checkpoint is the run that never wrote one (a checkpoint that rebuilt
   // the lists re-sorted the pair sums, and the two parted in the last bits).
@@ -100,6 +103,13 @@ TEST_CASE("checkpoints are kept two at a time, and a damaged one is refused and 
   REQUIRE(find_latest_checkpoint(out, notes) == out + "/checkpoints/checkpoint_000000000040.h5");
   REQUIRE(notes.size() == 1);
   REQUIRE(notes[0].find("checkpoint_000000000050.h5") != std::string::npos);
+
+  // A file of another layout (here a frame: HDF5, but no checkpoint_format) is refused by name.
+  std::string frame;
+  for (const auto& f : fs::directory_iterator(out + "/frames"))
+    if (f.path().extension() == ".h5") frame = f.path().string();
+  REQUIRE(!frame.empty());
+  REQUIRE_THROWS_WITH(read_checkpoint_file(frame), Catch::Contains("checkpoint_format none"));
 
   // Flip one byte in the middle of the older one's data: the checksum refuses it.
   const std::string older = out + "/checkpoints/checkpoint_000000000040.h5";

@@ -6,9 +6,9 @@ a function at all, so a module's imports, read at its top, are all it depends on
 import ast
 import pathlib
 
-import fracsph
 
-PACKAGE = pathlib.Path(fracsph.__file__).resolve().parent
+# The source tree's package, not the installed copy: the rule holds for what is about to be committed.
+PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "python" / "fracsph"
 
 # Bottom to top. A module may import modules of lower layers only, and within a package of the
 # same layer (measurements.*, bench.*) its siblings, as long as the whole graph stays acyclic.

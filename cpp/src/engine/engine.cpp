@@ -25,6 +25,7 @@ void Engine::step() {
   // Fluid the drift carried beyond an outflow face leaves now; the store is renumbered, so the
   // lists are rebuilt.
   const bool left = s_.domain().has_outflow() && outflow_faces_.remove_beyond();
+  s_.lists_stale = entered || left;
   if (nonfinite || left || entered || s_.comm->max(std::isfinite(moved2) ? moved2 : 0.0) > 0.25 * s_.skin * s_.skin) {
     guards_.check_state();
     rebuild_neighbors();
@@ -60,6 +61,7 @@ void Engine::rebuild_neighbors() {
   decomposition_.build_ghosts();
   lists_.build();
   decomposition_.measure_balance({&lists_.ff, &lists_.ff_pf}, {&lists_.fw, &lists_.fw_pf}, recut);
+  s_.lists_stale = false;
   s_.times.neighbors += seconds_since(t_start) - (s_.times.communication - communication_before);
 }
 

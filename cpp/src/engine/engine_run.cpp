@@ -72,6 +72,12 @@ std::string Engine::write_checkpoint() {
   if (s_.run_case.output.directory.empty())
     throw CaseError("output.directory", "\"\"", "an output folder",
                     "write_checkpoint needs output.directory: checkpoints go to OUT/checkpoints");
+  // The restart rebuilds at the positions of the last rebuild, in its order: that is this store
+  // only between steps (a step that a guard stopped part-way may have added or removed fluid).
+  if (s_.comm->max(static_cast<std::int64_t>(s_.lists_stale || lists_.x_at_build.size() != s_.fluid.n_owned())) > 0)
+    throw CaseError("checkpoint", "step " + std::to_string(s_.step), "a run at a whole step",
+                    "write_checkpoint: the last step stopped part-way (fluid entered or left and the lists were "
+                    "not rebuilt): no checkpoint can be written now; continue from the previous one");
   ScopedTimer timer(s_.times.output);
   // No list rebuild here: it would reorder the pair sums and so change this run's trajectory.
   // The restart rebuilds at each particle's position at the last rebuild instead (checkpoint.hpp).
@@ -102,6 +108,7 @@ std::string Engine::write_checkpoint() {
     st.outflow_mass.assign(outflow.mass.begin(), outflow.mass.end());
     st.inlet_state = inlets_.serialize();
     st.ledger = ledger_.serialize();
+    st.watches = watches_.serialize();
     st.time = s_.time;
     st.dt = s_.dt;
     st.dt_limit = s_.dt_limit;

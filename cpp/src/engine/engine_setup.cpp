@@ -71,6 +71,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   bounce_back_.restore_count(st.bounce_backs);
   outflow_faces_.restore(st.outflow_particles, st.outflow_mass);
   inlets_.restore(st.inlet_state);
+  watches_.restore(st.watches);
   output_.open();
   output_.restore(st.next_output_time, st.next_output_step, st.frames_json);
   ledger_.restore(st.ledger);   // after the writer exists: it rewrites OUT/scale.csv

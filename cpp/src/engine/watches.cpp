@@ -276,4 +276,23 @@ void Watches::check_agitation() {
       });
 }
 
+std::vector<double> Watches::serialize() const {
+  std::vector<double> v{collapsed_fraction_, agitation_, mach_, max_mach_};
+  for (const Watch* w : {&collapse_watch_, &agitation_watch_, &mach_warn_watch_, &mach_limit_watch_})
+    v.insert(v.end(), {static_cast<double>(w->since_step), w->warned ? 1.0 : 0.0});
+  return v;
+}
+
+void Watches::restore(const std::vector<double>& v) {
+  if (v.empty()) return;
+  if (v.size() != 12) throw CaseError("restart", std::to_string(v.size()) + " values", "12", "the checkpoint's watch state has " + std::to_string(v.size()) + " values, expected 12");
+  collapsed_fraction_ = v[0], agitation_ = v[1], mach_ = v[2], max_mach_ = v[3];
+  std::size_t k = 4;
+  for (Watch* w : {&collapse_watch_, &agitation_watch_, &mach_warn_watch_, &mach_limit_watch_}) {
+    w->since_step = static_cast<std::int64_t>(v[k]);
+    w->warned = v[k + 1] != 0.0;
+    k += 2;
+  }
+}
+
 }  // namespace fracsph

@@ -25,8 +25,8 @@ struct RunRequest {
 };
 
 /// While alive, SIGTERM (a batch system's) and SIGINT (Ctrl-C) ask the run to stop at the end
-/// of a step instead of ending the process; a second signal of the same kind ends it at once
-/// (its default action). The handlers that were installed before are put back on destruction, so
+/// of a step instead of ending the process; a second Ctrl-C ends it at once (its default
+/// action), a repeated SIGTERM does not (mpirun forwards one beside the batch system's). The handlers that were installed before are put back on destruction, so
 /// a library call leaves no signal state behind (Python's own SIGINT handler included). One at a
 /// time per process (std::logic_error otherwise).
 class ScopedStopSignals {

@@ -69,6 +69,8 @@ struct RestartState {
   std::vector<double> inlet_state;
   /// The mass ledger (MassLedger::serialize: M(0), the next scale row's time, the rows).
   std::vector<double> ledger;
+  /// The watches (Watches::serialize: their values and since when each has been over its limit).
+  std::vector<double> watches;
 };
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.

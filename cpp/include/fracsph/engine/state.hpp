@@ -83,6 +83,9 @@ struct SimState {
   double contact_line_rate = 0;           ///< this rank's largest contact-line friction rate [1/s] (last force pass)
   std::uint64_t next_id = 0;              ///< ids are never reused
   std::int64_t n_fluid_total = 0;         ///< fluid on all ranks (reduced at each list rebuild)
+  /// The store changed (fluid entered or left) and the lists were not yet rebuilt: only inside a
+  /// step, or after a step that stopped part-way (a guard). A checkpoint is refused then.
+  bool lists_stale = false;
   /// Where the current run call ends (progress ETA; the last step lands on run_t_end). -1: none.
   double run_t_end = -1;
   std::int64_t run_step_end = -1;

@@ -37,11 +37,17 @@ public:
   /// The exponential mean of u'/u_c; 0 before the first check.
   double agitation() const { return agitation_ > 0.0 ? agitation_ : 0.0; }
   /// max |v| / c0 over the fluid at the latest check, and the largest since this engine started
-  /// (a restart starts afresh); 0 before the first check.
+  /// (a restart continues it: it is in the checkpoint); 0 before the first check.
   double mach() const { return mach_; }
   double max_mach() const { return max_mach_; }
   /// Frame attributes: mach (now, computed for the frame) and max_mach. Collective.
   std::vector<std::pair<std::string, double>> frame_attributes() const;
+  /// The watches' state for a checkpoint (the same on every rank: each value is collective), so a
+  /// restarted run warns and stops where the uninterrupted one does.
+  std::vector<double> serialize() const;
+  /// Takes back serialize()'s state; an empty vector (a checkpoint from before the watches were
+  /// saved) leaves them fresh.
+  void restore(const std::vector<double>& v);
 
 private:
   /// A watch that acts when its quantity stays over a limit: since which step it has been over
