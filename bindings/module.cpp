@@ -41,7 +41,7 @@ void run_interruptible(fracsph::Engine& e, Run&& run) {
     last_check = now;
     py::gil_scoped_acquire gil;
     if (PyErr_CheckSignals() == 0) return "";
-    interrupted = true;   // the KeyboardInterrupt stays set, for error_already_set below
+    interrupted = true;  // the KeyboardInterrupt stays set, for error_already_set below
     return "KeyboardInterrupt";
   });
   try {
@@ -162,42 +162,54 @@ PYBIND11_MODULE(_fracsph, m) {
       if (p) std::rethrow_exception(p);
     } catch (const CaseError& e) {
       py::object cls = py::module_::import("fracsph.errors").attr("CaseError");
-      py::object err = cls(e.what(), py::arg("key") = e.key(), py::arg("value") = e.value(),
-                           py::arg("allowed") = e.allowed());
+      py::object err =
+          cls(e.what(), py::arg("key") = e.key(), py::arg("value") = e.value(), py::arg("allowed") = e.allowed());
       PyErr_SetObject(cls.ptr(), err.ptr());
     } catch (const SimulationError& e) {
       const auto& r = e.report();
       py::object cls = py::module_::import("fracsph.errors").attr("SimulationError");
       py::dict rep;
-      rep["kind"] = r.kind; rep["rank"] = r.rank; rep["step"] = r.step; rep["time"] = r.time;
-      rep["particle_id"] = r.particle_id; rep["field"] = r.field; rep["value"] = r.value; rep["detail"] = r.detail;
+      rep["kind"] = r.kind;
+      rep["rank"] = r.rank;
+      rep["step"] = r.step;
+      rep["time"] = r.time;
+      rep["particle_id"] = r.particle_id;
+      rep["field"] = r.field;
+      rep["value"] = r.value;
+      rep["detail"] = r.detail;
       py::object err = cls(e.what(), rep);
       PyErr_SetObject(cls.ptr(), err.ptr());
     }
   });
 
   m.def("case_schema", []() { return case_schema().dump(); }, "The case schema as a JSON string.");
-  m.def("validate_section", [](const std::string& section, const std::string& json) {
-    validate_section(section, Json::parse(json));
-  }, py::arg("section"), py::arg("json"));
-  m.def("normalize_case", [](const std::string& json) { return parse_case(Json::parse(json)).source.dump(); },
-        "Validates a case document and returns it with every default filled in.");
-  m.def("save_case", [](const std::string& path, const std::string& json, py::array_t<double> position,
-                        py::array_t<double> velocity, py::array_t<double> mass, py::array_t<double> density,
-                        py::array_t<std::uint64_t> id, py::array_t<std::uint8_t> kind, py::object normal,
-                        py::object depth) {
-    save_case(path, Json::parse(json), to_initial(position, velocity, mass, density, id, kind, normal, depth));
-  }, py::arg("path"), py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
-     py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
-     py::arg("depth") = py::none());
+  m.def(
+      "validate_section",
+      [](const std::string& section, const std::string& json) { validate_section(section, Json::parse(json)); },
+      py::arg("section"), py::arg("json"));
+  m.def(
+      "normalize_case", [](const std::string& json) { return parse_case(Json::parse(json)).source.dump(); },
+      "Validates a case document and returns it with every default filled in.");
+  m.def(
+      "save_case",
+      [](const std::string& path, const std::string& json, py::array_t<double> position, py::array_t<double> velocity,
+         py::array_t<double> mass, py::array_t<double> density, py::array_t<std::uint64_t> id,
+         py::array_t<std::uint8_t> kind, py::object normal, py::object depth) {
+        save_case(path, Json::parse(json), to_initial(position, velocity, mass, density, id, kind, normal, depth));
+      },
+      py::arg("path"), py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
+      py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
+      py::arg("depth") = py::none());
   m.def("load_case", [](const std::string& path) {
     auto [c, init] = load_case(path);
     return py::make_tuple(c.source.dump(), initial_to_dict(init));
   });
   m.def("read_particles", [](const std::string& path) { return initial_to_dict(read_particles(path)); });
-  m.def("run_case_file", [](const std::string& case_path, const std::string& out_dir, std::int64_t steps, double t_end,
-                            const std::string& restart, double walltime_s, bool quiet, bool verbose,
-                            const std::string& program, py::object comm) {
+  m.def(
+      "run_case_file",
+      [](const std::string& case_path, const std::string& out_dir, std::int64_t steps, double t_end,
+         const std::string& restart, double walltime_s, bool quiet, bool verbose, const std::string& program,
+         py::object comm) {
         RunRequest r;
         r.case_path = case_path, r.out_dir = out_dir, r.steps = steps, r.t_end = t_end, r.restart = restart;
         r.walltime_s = walltime_s, r.quiet = quiet, r.verbose = verbose, r.program = program;
@@ -206,7 +218,8 @@ PYBIND11_MODULE(_fracsph, m) {
         // under fracsph-run); Python's handlers are back when it returns.
         py::gil_scoped_release release;
         return run_case_file(r, c);
-      }, py::arg("case_path"), py::arg("out_dir") = "", py::arg("steps") = -1, py::arg("t_end") = -1.0,
+      },
+      py::arg("case_path"), py::arg("out_dir") = "", py::arg("steps") = -1, py::arg("t_end") = -1.0,
       py::arg("restart") = "", py::arg("walltime_s") = std::numeric_limits<double>::infinity(),
       py::arg("quiet") = false, py::arg("verbose") = false, py::arg("program") = "fracsph run",
       py::arg("comm") = py::none(),
@@ -215,7 +228,9 @@ PYBIND11_MODULE(_fracsph, m) {
   m.def("set_threads", [](int n) { omp_set_num_threads(n); });
   m.def("get_threads", []() { return omp_get_max_threads(); });
   m.attr("built_with_mpi") = built_with_mpi();
-  m.def("restart_engine", [](const std::string& case_json, const std::string& restart, py::object comm) {
+  m.def(
+      "restart_engine",
+      [](const std::string& case_json, const std::string& restart, py::object comm) {
         std::vector<std::string> notes;
         std::unique_ptr<Engine> e;
         auto c = communicator_of(comm);
@@ -224,9 +239,12 @@ PYBIND11_MODULE(_fracsph, m) {
           e = restart_engine(parse_case(Json::parse(case_json)), restart, notes, c);
         }
         return py::make_tuple(std::move(e), notes);
-      }, py::arg("case_json"), py::arg("restart"), py::arg("comm") = py::none(),
+      },
+      py::arg("case_json"), py::arg("restart"), py::arg("comm") = py::none(),
       "(Engine, notes): continue case_json from 'latest' or a checkpoint file (io/checkpoint.hpp)");
-  m.def("checkpoint_case", [](const std::string& restart, const std::string& directory) {
+  m.def(
+      "checkpoint_case",
+      [](const std::string& restart, const std::string& directory) {
         // What a Python-composed run needs before it continues: which file, and the case it was
         // written with (its physics carries set_viscosity's changes). Read and checksum-verified;
         // the case completed with today's defaults, as restart_engine compares it.
@@ -238,7 +256,8 @@ PYBIND11_MODULE(_fracsph, m) {
           if (!path.empty()) case_json = parse_case(Json::parse(read_checkpoint_file(path).case_json)).source.dump();
         }
         return py::make_tuple(path, case_json, notes);
-      }, py::arg("restart"), py::arg("directory") = "",
+      },
+      py::arg("restart"), py::arg("directory") = "",
       "(path, case_json, notes) of 'latest' (the newest usable checkpoint in directory/checkpoints; "
       "path '' if there is none) or of a checkpoint file");
 
@@ -252,38 +271,47 @@ PYBIND11_MODULE(_fracsph, m) {
              py::gil_scoped_release release;
              return std::make_unique<Engine>(std::move(c), init, cm);
            }),
-           py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
-           py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
-           py::arg("depth") = py::none(), py::arg("comm") = py::none(),
+           py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"), py::arg("density"),
+           py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(), py::arg("depth") = py::none(),
+           py::arg("comm") = py::none(),
            "comm: an mpi4py communicator (every rank passes all particles; each keeps its share), or None")
       .def("step", &Engine::step, py::call_guard<py::gil_scoped_release>())
-      .def("run_steps", [](Engine& e, std::int64_t n) { run_interruptible(e, [&] { e.run_steps(n); }); }, py::arg("n"),
-           "n steps; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
-      .def("run_until", [](Engine& e, double t_end, std::int64_t max_steps) {
-             run_interruptible(e, [&] { e.run_until(t_end, max_steps); });
-           }, py::arg("t_end"), py::arg("max_steps") = -1,
-           "to time t_end (at most max_steps steps); Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
+      .def(
+          "run_steps", [](Engine& e, std::int64_t n) { run_interruptible(e, [&] { e.run_steps(n); }); }, py::arg("n"),
+          "n steps; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
+      .def(
+          "run_until",
+          [](Engine& e, double t_end, std::int64_t max_steps) {
+            run_interruptible(e, [&] { e.run_until(t_end, max_steps); });
+          },
+          py::arg("t_end"), py::arg("max_steps") = -1,
+          "to time t_end (at most max_steps steps); Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
       .def("finish_output", &Engine::finish_output, py::call_guard<py::gil_scoped_release>())
-      .def("run", [](Engine& e) { run_interruptible(e, [&] { e.run(); }); },
-           "the case's time control; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
+      .def(
+          "run", [](Engine& e) { run_interruptible(e, [&] { e.run(); }); },
+          "the case's time control; Ctrl-C stops at the end of a step and raises KeyboardInterrupt")
       .def("write_checkpoint", &Engine::write_checkpoint, py::call_guard<py::gil_scoped_release>(),
            "Writes a restart checkpoint into OUT/checkpoints; returns its path")
       .def_property_readonly("stopped_early", &Engine::stopped_early)
       .def_property_readonly("stop_reason", &Engine::stop_reason)
       .def("write_frame", &Engine::write_frame, py::call_guard<py::gil_scoped_release>())
-      .def("fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"),
-           "A field of this rank's fluid particles (store order)")
-      .def("gather_fluid", [](const Engine& e, const std::vector<std::string>& fields) {
-        ParticleStore all;
-        {
-          py::gil_scoped_release release;
-          all = e.gather_fluid();
-        }
-        py::dict d;
-        if (e.rank() == 0)
-          for (const auto& f : fields) d[py::str(f)] = field_of(all, f);
-        return d;
-      }, py::arg("fields"), "Collective: {field: array} of every rank's fluid sorted by id, on rank 0 ({} elsewhere)")
+      .def(
+          "fluid", [](const Engine& e, const std::string& f) { return field_of(e.fluid(), f); }, py::arg("field"),
+          "A field of this rank's fluid particles (store order)")
+      .def(
+          "gather_fluid",
+          [](const Engine& e, const std::vector<std::string>& fields) {
+            ParticleStore all;
+            {
+              py::gil_scoped_release release;
+              all = e.gather_fluid();
+            }
+            py::dict d;
+            if (e.rank() == 0)
+              for (const auto& f : fields) d[py::str(f)] = field_of(all, f);
+            return d;
+          },
+          py::arg("fields"), "Collective: {field: array} of every rank's fluid sorted by id, on rank 0 ({} elsewhere)")
       .def_property_readonly("ranks", &Engine::ranks)
       .def_property_readonly("rank", &Engine::rank)
       .def_property_readonly("fluid_count", &Engine::fluid_count, "fluid particles on all ranks")
@@ -291,9 +319,10 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("imbalance_after_balance", &Engine::imbalance_after_balance)
       .def_property_readonly("rebalances", &Engine::rebalances)
       .def_property_readonly("remote_ghosts", &Engine::remote_ghosts)
-      .def_property_readonly("agitation", &Engine::agitation,
-                             "u'/u_c of the agitation watch (a ~200-step exponential mean): RMS velocity of fluid "
-                             "particles relative to the kernel mean of their neighbours', over sqrt(sigma_pair / (rho0 dx))")
+      .def_property_readonly(
+          "agitation", &Engine::agitation,
+          "u'/u_c of the agitation watch (a ~200-step exponential mean): RMS velocity of fluid "
+          "particles relative to the kernel mean of their neighbours', over sqrt(sigma_pair / (rho0 dx))")
       .def_property_readonly("collapsed_fraction", &Engine::collapsed_fraction,
                              "fraction of the fluid with a neighbour closer than neighbors.collapse_distance_over_dx "
                              "at the last check, every neighbors.watch_every_steps steps (pairing watch)")
@@ -302,11 +331,16 @@ PYBIND11_MODULE(_fracsph, m) {
                              "neighbors.watch_every_steps steps)")
       .def_property_readonly("max_mach", &Engine::max_mach,
                              "the largest Mach number the watch has seen since this engine started")
-      .def("walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
-      .def("set_fluid_velocity", [](Engine& e, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
-        if (v.ndim() != 2 || v.shape(1) != 3) throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");
-        e.set_fluid_velocity(v.data(), static_cast<std::size_t>(v.shape(0)));
-      }, py::arg("velocity"), "Replaces every fluid velocity (store order, as fluid('velocity') returns it)")
+      .def(
+          "walls", [](const Engine& e, const std::string& f) { return field_of(e.walls(), f); }, py::arg("field"))
+      .def(
+          "set_fluid_velocity",
+          [](Engine& e, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
+            if (v.ndim() != 2 || v.shape(1) != 3)
+              throw CaseError("velocity", "shape", "(n, 3)", "set_fluid_velocity: expected an (n, 3) array");
+            e.set_fluid_velocity(v.data(), static_cast<std::size_t>(v.shape(0)));
+          },
+          py::arg("velocity"), "Replaces every fluid velocity (store order, as fluid('velocity') returns it)")
       .def("set_viscosity", &Engine::set_viscosity, py::arg("mu"),
            "Changes the dynamic viscosity [Pa s] from the next step on; the case (and checkpoints) record it")
       .def_property_readonly("time", &Engine::time)
@@ -318,127 +352,166 @@ PYBIND11_MODULE(_fracsph, m) {
       .def_property_readonly("active_walls", &Engine::active_walls)
       .def_property_readonly("list_rebuilds", &Engine::list_rebuilds)
       .def_property_readonly("bounce_backs", &Engine::bounce_backs)
-      .def("outflow", [](const Engine& e) {
-        const auto& o = e.outflow();
-        py::dict d;
-        for (int f = 0; f < 6; ++f) {
-          py::dict face;
-          face["particles"] = o.particles[f];
-          face["mass_kg"] = o.mass[f];
-          d[Engine::Outflow::kFaceNames[f]] = face;
-        }
-        d["particles"] = o.total_particles();
-        d["mass_kg"] = o.total_mass();
-        return d;
-      }, "Fluid that has left through the outflow faces (domain.outflow_lower / outflow_upper) so far, on all "
-         "ranks: {'x-': {'particles', 'mass_kg'}, ..., 'z+': {...}, 'particles': total, 'mass_kg': total}")
-      .def("inlets", [](const Engine& e) {
-        const Inlets& in = e.inlets();
-        py::list out;
-        for (std::size_t k = 0; k < in.size(); ++k) {
-          const InletState& st = in.state(k);
-          const double m = in.particle_mass();
-          py::dict d;
-          d["kind"] = in.params(k).kind == InletParams::Kind::tube ? "tube" : "area";
-          d["flow_rate_m3_s"] = in.params(k).flow_rate;
-          d["speed_m_s"] = in.speed(k);
-          d["sites"] = in.sites(k);
-          d["particle_mass_kg"] = m;
-          d["due_mass_kg"] = st.due_mass;
-          d["emitted"] = st.emitted;
-          d["injected_mass_kg"] = static_cast<double>(st.emitted) * m;
-          d["backlog_kg"] = st.due_mass - static_cast<double>(st.emitted) * m;
-          d["blocked_steps"] = st.blocked_steps;
-          out.append(d);
-        }
-        return out;
-      }, "Per inlet (case order), the same on every rank: kind, flow_rate_m3_s, speed_m_s, sites (tube), "
-         "particle_mass_kg, due_mass_kg (rho0 Q (t - start), times the rate noise), emitted, injected_mass_kg, "
-         "backlog_kg (due but not yet in: the mouth was blocked), blocked_steps")
-      .def("scale", [](const Engine& e) {
-        // The digital scale's rows as columns (output.scale_every; empty without it).
-        const auto& rows = e.mass_ledger().rows();
-        const std::string columns = MassLedger::kColumns;
-        py::dict d;
-        std::size_t c = 0;
-        for (std::size_t a = 0, b; a <= columns.size(); a = b + 1, ++c) {
-          b = columns.find(',', a);
-          if (b == std::string::npos) b = columns.size();
-          py::array_t<double> col(static_cast<py::ssize_t>(rows.size()));
-          auto w = col.mutable_unchecked<1>();
-          for (std::size_t r = 0; r < rows.size(); ++r) w(static_cast<py::ssize_t>(r)) = rows[r][c];
-          d[py::str(columns.substr(a, b - a))] = col;
-        }
-        return d;
-      }, "The digital scale (output.scale_every): {column: array} with time_s, outflow_kg, outflow_read_ml "
-         "(as a balance of output.scale_resolution_ml reads it), injected_kg, fluid_in_scene_kg, mass_balance_error_kg")
-      .def("mass_balance_error", [](const Engine& e) { return e.mass_ledger().balance_error(); },
-           "M(0) + injected - in the scene - out through the outflow faces [kg], on all ranks (collective)")
+      .def(
+          "outflow",
+          [](const Engine& e) {
+            const auto& o = e.outflow();
+            py::dict d;
+            for (int f = 0; f < 6; ++f) {
+              py::dict face;
+              face["particles"] = o.particles[f];
+              face["mass_kg"] = o.mass[f];
+              d[Engine::Outflow::kFaceNames[f]] = face;
+            }
+            d["particles"] = o.total_particles();
+            d["mass_kg"] = o.total_mass();
+            return d;
+          },
+          "Fluid that has left through the outflow faces (domain.outflow_lower / outflow_upper) so far, on all "
+          "ranks: {'x-': {'particles', 'mass_kg'}, ..., 'z+': {...}, 'particles': total, 'mass_kg': total}")
+      .def(
+          "inlets",
+          [](const Engine& e) {
+            const Inlets& in = e.inlets();
+            py::list out;
+            for (std::size_t k = 0; k < in.size(); ++k) {
+              const InletState& st = in.state(k);
+              const double m = in.particle_mass();
+              py::dict d;
+              d["kind"] = in.params(k).kind == InletParams::Kind::tube ? "tube" : "area";
+              d["flow_rate_m3_s"] = in.params(k).flow_rate;
+              d["speed_m_s"] = in.speed(k);
+              d["sites"] = in.sites(k);
+              d["particle_mass_kg"] = m;
+              d["due_mass_kg"] = st.due_mass;
+              d["emitted"] = st.emitted;
+              d["injected_mass_kg"] = static_cast<double>(st.emitted) * m;
+              d["backlog_kg"] = st.due_mass - static_cast<double>(st.emitted) * m;
+              d["blocked_steps"] = st.blocked_steps;
+              out.append(d);
+            }
+            return out;
+          },
+          "Per inlet (case order), the same on every rank: kind, flow_rate_m3_s, speed_m_s, sites (tube), "
+          "particle_mass_kg, due_mass_kg (rho0 Q (t - start), times the rate noise), emitted, injected_mass_kg, "
+          "backlog_kg (due but not yet in: the mouth was blocked), blocked_steps")
+      .def(
+          "scale",
+          [](const Engine& e) {
+            // The digital scale's rows as columns (output.scale_every; empty without it).
+            const auto& rows = e.mass_ledger().rows();
+            const std::string columns = MassLedger::kColumns;
+            py::dict d;
+            std::size_t c = 0;
+            for (std::size_t a = 0, b; a <= columns.size(); a = b + 1, ++c) {
+              b = columns.find(',', a);
+              if (b == std::string::npos) b = columns.size();
+              py::array_t<double> col(static_cast<py::ssize_t>(rows.size()));
+              auto w = col.mutable_unchecked<1>();
+              for (std::size_t r = 0; r < rows.size(); ++r) w(static_cast<py::ssize_t>(r)) = rows[r][c];
+              d[py::str(columns.substr(a, b - a))] = col;
+            }
+            return d;
+          },
+          "The digital scale (output.scale_every): {column: array} with time_s, outflow_kg, outflow_read_ml "
+          "(as a balance of output.scale_resolution_ml reads it), injected_kg, fluid_in_scene_kg, "
+          "mass_balance_error_kg")
+      .def(
+          "mass_balance_error", [](const Engine& e) { return e.mass_ledger().balance_error(); },
+          "M(0) + injected - in the scene - out through the outflow faces [kg], on all ranks (collective)")
       .def_property_readonly("pair_force_pairs", &Engine::pair_force_pairs)
-      .def("pair_virial_per_particle", [](const Engine& e) {
-        auto v = e.pair_virial_per_particle();
-        py::array_t<double> a({static_cast<py::ssize_t>(v.size() / 3), static_cast<py::ssize_t>(3)});
-        std::copy(v.begin(), v.end(), a.mutable_data());
-        return a;
-      }, "(1/2) sum_j r_ij,a F_ij,a of the pair force per fluid particle [J], shape (n, 3): the xx, yy, zz "
-         "components (order of fluid('id')); the sum over axis 1 is the (1/2) r . F of the pressure")
-      .def("pressure_virial_per_particle", [](const Engine& e) {
-        auto v = e.pressure_virial_per_particle();
-        py::array_t<double> a({static_cast<py::ssize_t>(v.size() / 3), static_cast<py::ssize_t>(3)});
-        std::copy(v.begin(), v.end(), a.mutable_data());
-        return a;
-      }, "(1/2) sum_j r_ij,a F_ij,a of the SPH pressure force per fluid particle [J], shape (n, 3) (xx, yy, zz)")
-      .def("virial", [](const Engine& e) {
-        auto v = e.virial();
-        py::dict d;
-        d["pressure"] = py::make_tuple(v.pressure[0], v.pressure[1], v.pressure[2]);
-        d["pair"] = py::make_tuple(v.pair[0], v.pair[1], v.pair[2]);
-        return d;
-      }, "Virial sums over fluid pairs, sum r_a F_a [J], for the SPH pressure force and the pair force")
-      .def("pair_force_estimates", [](const Engine& e) {
-        auto est = e.pair_force_estimates();
-        py::dict d;
-        d["sigma_pair_n_m"] = est[0];
-        d["cohesive_pressure_pa"] = est[1];
-        return d;
-      })
-      .def("compressibility", [](const Engine& e) {
-        const auto c = e.compressibility();
-        py::dict d;
-        d["kinetic"] = c.kinetic;
-        d["hydrostatic"] = c.hydrostatic;
-        d["capillary"] = c.capillary;
-        d["worst"] = c.worst();
-        d["sigma_n_m"] = c.sigma;
-        d["radius_m"] = c.radius;
-        d["height_m"] = c.height;
-        return d;
-      }, "Expected |d rho|/rho of this c0 in this scene, per term (v^2, g L, 2 sigma/(rho0 R), over c0^2; "
-         "physics.md s5), with the sigma [N/m], drop radius R [m] and height L [m] it used. Collective under MPI")
-      .def("solid_fraction", [](Engine& e) {
-        auto v = e.solid_fraction();
-        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
-      }, "phi_s = n^s / n_0 of every fluid particle (order of fluid('id'))")
+      .def(
+          "pair_virial_per_particle",
+          [](const Engine& e) {
+            auto v = e.pair_virial_per_particle();
+            py::array_t<double> a({static_cast<py::ssize_t>(v.size() / 3), static_cast<py::ssize_t>(3)});
+            std::copy(v.begin(), v.end(), a.mutable_data());
+            return a;
+          },
+          "(1/2) sum_j r_ij,a F_ij,a of the pair force per fluid particle [J], shape (n, 3): the xx, yy, zz "
+          "components (order of fluid('id')); the sum over axis 1 is the (1/2) r . F of the pressure")
+      .def(
+          "pressure_virial_per_particle",
+          [](const Engine& e) {
+            auto v = e.pressure_virial_per_particle();
+            py::array_t<double> a({static_cast<py::ssize_t>(v.size() / 3), static_cast<py::ssize_t>(3)});
+            std::copy(v.begin(), v.end(), a.mutable_data());
+            return a;
+          },
+          "(1/2) sum_j r_ij,a F_ij,a of the SPH pressure force per fluid particle [J], shape (n, 3) (xx, yy, zz)")
+      .def(
+          "virial",
+          [](const Engine& e) {
+            auto v = e.virial();
+            py::dict d;
+            d["pressure"] = py::make_tuple(v.pressure[0], v.pressure[1], v.pressure[2]);
+            d["pair"] = py::make_tuple(v.pair[0], v.pair[1], v.pair[2]);
+            return d;
+          },
+          "Virial sums over fluid pairs, sum r_a F_a [J], for the SPH pressure force and the pair force")
+      .def("pair_force_estimates",
+           [](const Engine& e) {
+             auto est = e.pair_force_estimates();
+             py::dict d;
+             d["sigma_pair_n_m"] = est[0];
+             d["cohesive_pressure_pa"] = est[1];
+             return d;
+           })
+      .def(
+          "compressibility",
+          [](const Engine& e) {
+            const auto c = e.compressibility();
+            py::dict d;
+            d["kinetic"] = c.kinetic;
+            d["hydrostatic"] = c.hydrostatic;
+            d["capillary"] = c.capillary;
+            d["worst"] = c.worst();
+            d["sigma_n_m"] = c.sigma;
+            d["radius_m"] = c.radius;
+            d["height_m"] = c.height;
+            return d;
+          },
+          "Expected |d rho|/rho of this c0 in this scene, per term (v^2, g L, 2 sigma/(rho0 R), over c0^2; "
+          "physics.md s5), with the sigma [N/m], drop radius R [m] and height L [m] it used. Collective under MPI")
+      .def(
+          "solid_fraction",
+          [](Engine& e) {
+            auto v = e.solid_fraction();
+            return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+          },
+          "phi_s = n^s / n_0 of every fluid particle (order of fluid('id'))")
       .def_property_readonly("next_id", &Engine::next_id)
       .def_property_readonly("case_json", [](const Engine& e) { return e.config().source.dump(); })
       .def("mean_neighbours", &Engine::mean_neighbours)
       .def("bytes", &Engine::bytes)
-      .def("dt_limits", [](const Engine& e) {
-        auto l = e.dt_limits();
-        py::dict d;
-        d["acoustic"] = l[0]; d["viscous"] = l[1]; d["force"] = l[2]; d["capillary"] = l[3];
-        d["contact-line"] = l[4];
-        return d;
-      })
+      .def("dt_limits",
+           [](const Engine& e) {
+             auto l = e.dt_limits();
+             py::dict d;
+             d["acoustic"] = l[0];
+             d["viscous"] = l[1];
+             d["force"] = l[2];
+             d["capillary"] = l[3];
+             d["contact-line"] = l[4];
+             return d;
+           })
       .def("set_quiet", &Engine::set_quiet)
-      .def("phase_times", [](const Engine& e) {
-        const auto& t = e.phase_times();
-        py::dict d;
-        d["neighbors"] = t.neighbors; d["density"] = t.density; d["forces"] = t.forces;
-        d["cohesion"] = t.cohesion; d["walls"] = t.walls; d["integration"] = t.integration;
-        d["output"] = t.output; d["communication"] = t.communication;
-        d["inlets"] = t.inlets; d["ledger"] = t.ledger; d["shifting"] = t.shifting;
-        return d;
-      })
+      .def("phase_times",
+           [](const Engine& e) {
+             const auto& t = e.phase_times();
+             py::dict d;
+             d["neighbors"] = t.neighbors;
+             d["density"] = t.density;
+             d["forces"] = t.forces;
+             d["cohesion"] = t.cohesion;
+             d["walls"] = t.walls;
+             d["integration"] = t.integration;
+             d["output"] = t.output;
+             d["communication"] = t.communication;
+             d["inlets"] = t.inlets;
+             d["ledger"] = t.ledger;
+             d["shifting"] = t.shifting;
+             return d;
+           })
       .def("reset_phase_times", &Engine::reset_phase_times);
 }

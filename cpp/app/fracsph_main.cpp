@@ -57,16 +57,15 @@ int main(int argc, char** argv) {
   app.add_option("--steps", steps, "number of steps (overrides the case's time control)");
   app.add_option("--t-end", t_end, "simulated end time in s (overrides the case's time control)");
   app.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS)");
-  app.add_option("--restart", restart, "continue from a checkpoint: 'latest' (newest usable one in OUT/checkpoints) or a file");
+  app.add_option("--restart", restart,
+                 "continue from a checkpoint: 'latest' (newest usable one in OUT/checkpoints) or a file");
   app.add_option("--walltime", walltime, "wall-clock limit in s: write a checkpoint and exit 0 when reached");
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   app.add_flag("-v,--verbose", verbose, "progress lines even if the case says output.quiet");
   app.set_version_flag("--version", fracsph::version_string());
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return root ? app.exit(e) : (e.get_exit_code());
-  }
+  } catch (const CLI::ParseError& e) { return root ? app.exit(e) : (e.get_exit_code()); }
 
   try {
     if (threads > 0) omp_set_num_threads(threads);

@@ -13,8 +13,8 @@ namespace {
 
 using namespace schema_table;
 
-const std::vector<std::string> kTopKeys = {"format", "version", "physics", "domain", "time",
-                                           "neighbors", "output", "inlets", "particles"};
+const std::vector<std::string> kTopKeys = {"format",    "version", "physics", "domain",   "time",
+                                           "neighbors", "output",  "inlets",  "particles"};
 
 std::string range_text(const KeySpec& k) {
   std::ostringstream o;
@@ -24,18 +24,23 @@ std::string range_text(const KeySpec& k) {
 
 std::string type_name(KeyType t) {
   switch (t) {
-    case KeyType::number: return "a number";
-    case KeyType::integer: return "an integer";
-    case KeyType::boolean: return "true or false";
-    case KeyType::vec3: return "a list of 3 numbers";
-    case KeyType::bool3: return "a list of 3 booleans";
-    case KeyType::string: return "a string";
+    case KeyType::number:
+      return "a number";
+    case KeyType::integer:
+      return "an integer";
+    case KeyType::boolean:
+      return "true or false";
+    case KeyType::vec3:
+      return "a list of 3 numbers";
+    case KeyType::bool3:
+      return "a list of 3 booleans";
+    case KeyType::string:
+      return "a string";
   }
   return "?";
 }
 
-[[noreturn]] void fail(const std::string& key, const Json& value, const std::string& allowed,
-                       const std::string& why) {
+[[noreturn]] void fail(const std::string& key, const Json& value, const std::string& allowed, const std::string& why) {
   std::string v = value.dump();
   throw CaseError(key, v, allowed, "case key '" + key + "' = " + v + ": " + why + " (allowed: " + allowed + ")");
 }
@@ -99,14 +104,13 @@ const SectionSpec& find_section(const std::string& name) {
   std::vector<std::string> names;
   for (const auto& s : schema()) names.emplace_back(s.name);
   std::string hint = did_you_mean(name, names);
-  throw CaseError(name, "", "", "unknown case section '" + name + "'" +
-                                    (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
+  throw CaseError(name, "", "",
+                  "unknown case section '" + name + "'" + (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
 }
 
 /// Validates a section and returns it with defaults filled in.
 Json complete_section(const SectionSpec& spec, const Json& given) {
-  if (!given.is_object())
-    fail(spec.name, given, "an object", "a case section must be a JSON object");
+  if (!given.is_object()) fail(spec.name, given, "an object", "a case section must be a JSON object");
   std::vector<std::string> names;
   for (const auto& k : spec.keys) names.emplace_back(k.name);
   for (auto it = given.begin(); it != given.end(); ++it) {
@@ -123,8 +127,8 @@ Json complete_section(const SectionSpec& spec, const Json& given) {
     if (it == given.end() || it->is_null()) {
       if (k.required)
         throw CaseError(std::string(spec.name) + "." + k.name, "", range_text(k),
-                        "missing required case key '" + std::string(spec.name) + "." + k.name +
-                            "' (" + k.doc + ", " + k.unit + ")");
+                        "missing required case key '" + std::string(spec.name) + "." + k.name + "' (" + k.doc + ", " +
+                            k.unit + ")");
       if (!k.default_value.is_null()) out[k.name] = k.default_value;
       continue;
     }
@@ -156,15 +160,16 @@ std::string did_you_mean(const std::string& word, const std::vector<std::string>
   std::size_t best_d = std::numeric_limits<std::size_t>::max();
   for (const auto& k : known) {
     std::size_t d = distance(word, k);
-    if (d < best_d) { best_d = d; best = k; }
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
   }
   std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
   return best_d <= limit ? best : std::string();
 }
 
-void validate_section(const std::string& section, const Json& value) {
-  complete_section(find_section(section), value);
-}
+void validate_section(const std::string& section, const Json& value) { complete_section(find_section(section), value); }
 
 /// The case's "inlets" list, completed, and its typed entries; each entry's keys are named
 /// inlets[k].key in errors. Checks that need the physics (dx) are made here too.
@@ -196,7 +201,8 @@ static std::vector<InletParams> parse_inlets(const Json& document, double dx, Js
     in.start = e["start"];
     if (e.contains("stop")) in.stop = e["stop"].get<double>();
     if (!(in.stop > in.start))
-      fail(name + ".stop", e["stop"], "> " + name + ".start = " + e["start"].dump() + " s", "the flow stops before it starts");
+      fail(name + ".stop", e["stop"], "> " + name + ".start = " + e["start"].dump() + " s",
+           "the flow stops before it starts");
     in.seed = e["seed"].get<std::uint64_t>();
     in.rate_noise = e["rate_noise"];
     in.rate_noise_time = e["rate_noise_time"];
@@ -221,8 +227,12 @@ static std::vector<InletParams> parse_inlets(const Json& document, double dx, Js
 
 /// One key's entry in the published schema.
 static Json key_doc(const KeySpec& k) {
-  return {{"type", type_name(k.type)}, {"required", k.required}, {"default", k.default_value},
-          {"range", *k.choices ? std::string(k.choices) : range_text(k)}, {"unit", k.unit}, {"doc", k.doc}};
+  return {{"type", type_name(k.type)},
+          {"required", k.required},
+          {"default", k.default_value},
+          {"range", *k.choices ? std::string(k.choices) : range_text(k)},
+          {"unit", k.unit},
+          {"doc", k.doc}};
 }
 
 Json case_schema() {
@@ -232,7 +242,7 @@ Json case_schema() {
     for (const auto& k : s.keys) keys[k.name] = key_doc(k);
     out[s.name] = keys;
   }
-  Json inlet = Json::object();   // one entry of the "inlets" list
+  Json inlet = Json::object();  // one entry of the "inlets" list
   for (const auto& k : inlet_spec().keys) inlet[k.name] = key_doc(k);
   out["inlet"] = inlet;
   return out;
@@ -244,8 +254,7 @@ Case parse_case(const Json& document) {
     if (std::find(kTopKeys.begin(), kTopKeys.end(), it.key()) == kTopKeys.end()) {
       std::string hint = did_you_mean(it.key(), kTopKeys);
       throw CaseError(it.key(), it.value().dump(), "",
-                      "unknown case key '" + it.key() + "'" +
-                          (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
+                      "unknown case key '" + it.key() + "'" + (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
     }
   }
   if (document.contains("format") && document["format"] != "fracsph-case")
@@ -323,8 +332,8 @@ Case parse_case(const Json& document) {
       const bool lower = side[0] == 'l';
       if (!(lower ? c.domain.symmetry_lower[a] : c.domain.symmetry_upper[a])) continue;
       const std::string name = std::string("symmetry_") + side, value = d[name].dump();
-      const std::string where = "case key 'domain." + name + "' = " + value + ": the " + side + " face of axis " +
-                                std::string(1, "xyz"[a]);
+      const std::string where =
+          "case key 'domain." + name + "' = " + value + ": the " + side + " face of axis " + std::string(1, "xyz"[a]);
       if (c.domain.periodic[a])
         throw CaseError("domain." + name, value, "false on a periodic axis",
                         where + " cannot be a mirror plane: the axis is periodic (domain.periodic)");
@@ -382,7 +391,8 @@ Case parse_case(const Json& document) {
     throw CaseError("output.every_steps", o["every_steps"].dump(), "either every_time or every_steps",
                     "give either output.every_time or output.every_steps, not both");
   c.output.progress_interval_s = o["progress_interval_s"];
-  if (o.contains("checkpoint_every_steps")) c.output.checkpoint_every_steps = o["checkpoint_every_steps"].get<std::int64_t>();
+  if (o.contains("checkpoint_every_steps"))
+    c.output.checkpoint_every_steps = o["checkpoint_every_steps"].get<std::int64_t>();
   c.output.checkpoint_keep = o["checkpoint_keep"].get<int>();
   if (o.contains("scale_every")) c.output.scale_every = o["scale_every"].get<double>();
   c.output.scale_resolution_ml = o["scale_resolution_ml"];

@@ -22,7 +22,7 @@ struct KeySpec {
   bool hi_open = false;
   const char* unit = "";
   const char* doc = "";
-  const char* choices = "";   // for strings: the allowed values, comma separated
+  const char* choices = "";  // for strings: the allowed values, comma separated
 };
 
 constexpr double inf = std::numeric_limits<double>::infinity();

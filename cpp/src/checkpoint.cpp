@@ -25,7 +25,8 @@ struct Fnv {
       h *= 1099511628211ull;
     }
   }
-  template <class T> void vec(const std::vector<T>& v) {
+  template <class T>
+  void vec(const std::vector<T>& v) {
     const std::uint64_t n = v.size();
     bytes(&n, sizeof n);
     if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
@@ -34,13 +35,24 @@ struct Fnv {
 };
 
 std::string state_json(const RestartState& s) {
-  Json j = {{"step", s.step}, {"rebuilds", s.rebuilds}, {"bounce_backs", s.bounce_backs},
-            {"next_output_step", s.next_output_step}, {"time", s.time}, {"dt", s.dt},
-            {"next_output_time", s.next_output_time}, {"dt_limit", s.dt_limit}, {"next_id", s.next_id},
+  Json j = {{"step", s.step},
+            {"rebuilds", s.rebuilds},
+            {"bounce_backs", s.bounce_backs},
+            {"next_output_step", s.next_output_step},
+            {"time", s.time},
+            {"dt", s.dt},
+            {"next_output_time", s.next_output_time},
+            {"dt_limit", s.dt_limit},
+            {"next_id", s.next_id},
             {"contact_line_rate", s.contact_line_rate},
-            {"frames", Json::parse(s.frames_json)}, {"ranks", s.ranks}, {"rank_counts", s.rank_counts},
-            {"partition", s.partition}, {"outflow_particles", s.outflow_particles},
-            {"outflow_mass", s.outflow_mass}, {"inlet_state", s.inlet_state}, {"ledger", s.ledger},
+            {"frames", Json::parse(s.frames_json)},
+            {"ranks", s.ranks},
+            {"rank_counts", s.rank_counts},
+            {"partition", s.partition},
+            {"outflow_particles", s.outflow_particles},
+            {"outflow_mass", s.outflow_mass},
+            {"inlet_state", s.inlet_state},
+            {"ledger", s.ledger},
             {"watches", s.watches}};
   return j.dump();
 }
@@ -123,8 +135,10 @@ void Checkpoint::put_rows(const ParticleStore& st, std::size_t first) {
   }
   id.resize(std::max(id.size(), first + n));
   kind.resize(std::max(kind.size(), first + n));
-  std::copy(st.id.begin(), st.id.begin() + static_cast<std::ptrdiff_t>(n), id.begin() + static_cast<std::ptrdiff_t>(first));
-  std::copy(st.kind.begin(), st.kind.begin() + static_cast<std::ptrdiff_t>(n), kind.begin() + static_cast<std::ptrdiff_t>(first));
+  std::copy(st.id.begin(), st.id.begin() + static_cast<std::ptrdiff_t>(n),
+            id.begin() + static_cast<std::ptrdiff_t>(first));
+  std::copy(st.kind.begin(), st.kind.begin() + static_cast<std::ptrdiff_t>(n),
+            kind.begin() + static_cast<std::ptrdiff_t>(first));
 }
 
 void Checkpoint::restore_rows(ParticleStore& st, const std::vector<std::size_t>& row_of) const {
@@ -187,9 +201,7 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     std::string format;
     try {
       format = f.read_string_attribute("/", "checkpoint_format");
-    } catch (const std::exception&) {
-      format = "none";
-    }
+    } catch (const std::exception&) { format = "none"; }
     if (format != std::to_string(kCheckpointFormat))
       throw refuse("checkpoint_format " + format + ", this fracsph reads format " + std::to_string(kCheckpointFormat) +
                    (format == "none" ? " (an older layout, or not a checkpoint)" : "") +
@@ -211,18 +223,14 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     state = f.read_string_attribute("/", "state");
     cp.case_json = f.read_string_attribute("/", "case");
     stored = f.read_string_attribute("/", "checksum");
-  } catch (const CaseError&) {
-    throw;
-  } catch (const std::exception& e) {
+  } catch (const CaseError&) { throw; } catch (const std::exception& e) {
     throw refuse(std::string("unreadable (") + e.what() + "); truncated or not a checkpoint");
   }
   const std::string got = checksum(cp, state);
   if (got != stored) throw refuse("checksum " + got + " does not match the stored " + stored + " (altered or damaged)");
   try {
     cp.state = parse_state(state);
-  } catch (const std::exception& e) {
-    throw refuse(std::string("bad state record (") + e.what() + ")");
-  }
+  } catch (const std::exception& e) { throw refuse(std::string("bad state record (") + e.what() + ")"); }
   if (cp.n_fluid > cp.size()) throw refuse("more fluid rows than particles");
   if (cp.kind.size() != cp.size()) throw refuse("/particles/kind has another row count than /particles/id");
   for (std::size_t k = 0; k < cp.size(); ++k)
@@ -245,7 +253,8 @@ std::vector<std::string> list_checkpoints(const std::string& dir) {
   if (!fs::is_directory(dir)) return all;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string f = e.path().filename().string();
-    if (f.rfind("checkpoint_", 0) == 0 && f.size() > 3 && f.substr(f.size() - 3) == ".h5") all.push_back(e.path().string());
+    if (f.rfind("checkpoint_", 0) == 0 && f.size() > 3 && f.substr(f.size() - 3) == ".h5")
+      all.push_back(e.path().string());
   }
   std::sort(all.begin(), all.end());
   return all;
@@ -260,19 +269,17 @@ std::string find_latest_checkpoint(const std::string& directory, std::vector<std
   fs::path dir = fs::path(directory) / "checkpoints";
   if (!fs::is_directory(dir)) dir = fs::path(directory);
   auto all = list_checkpoints(dir.string());
-  for (auto it = all.rbegin(); it != all.rend(); ++it) {   // newest (highest step) first
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {  // newest (highest step) first
     try {
       read_checkpoint_file(*it);
       return *it;
-    } catch (const CaseError& e) {
-      notes.push_back(std::string(e.what()) + "; trying the previous checkpoint");
-    }
+    } catch (const CaseError& e) { notes.push_back(std::string(e.what()) + "; trying the previous checkpoint"); }
   }
   return "";
 }
 
-std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes,
-                                       std::shared_ptr<Communicator> comm) {
+std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart,
+                                       std::vector<std::string>& notes, std::shared_ptr<Communicator> comm) {
   std::string path = restart;
   if (restart == "latest") {
     path = find_latest_checkpoint(run_case.output.directory, notes);
@@ -286,7 +293,8 @@ std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& 
   const Json saved = parse_case(Json::parse(cp.case_json)).source;
   for (const char* section : {"physics", "domain", "neighbors", "inlets"})
     if (saved.at(section) != run_case.source.at(section))
-      throw CaseError(std::string("restart.") + section, path, std::string("the same ") + section + " as the checkpoint",
+      throw CaseError(std::string("restart.") + section, path,
+                      std::string("the same ") + section + " as the checkpoint",
                       "checkpoint " + path + " was written with another '" + section +
                           "' section than this case: a restart continues the same run");
   notes.push_back("restarting from " + path);

@@ -75,11 +75,11 @@ public:
                         MPI_DOUBLE, comm_),
           "MPI_Alltoallv");
     recv.resize(n);
-    for (std::size_t r = 0; r < n; ++r)
-      recv[r].assign(rbuf.begin() + rdisp[r], rbuf.begin() + rdisp[r] + rcount[r]);
+    for (std::size_t r = 0; r < n; ++r) recv[r].assign(rbuf.begin() + rdisp[r], rbuf.begin() + rdisp[r] + rcount[r]);
   }
 
-  std::vector<double> gather(const std::vector<double>& local, int root, std::vector<std::int64_t>& counts) const override {
+  std::vector<double> gather(const std::vector<double>& local, int root,
+                             std::vector<std::int64_t>& counts) const override {
     int mine = static_cast<int>(local.size());
     std::vector<int> c(static_cast<std::size_t>(size_)), disp(static_cast<std::size_t>(size_));
     check(MPI_Gather(&mine, 1, MPI_INT, c.data(), 1, MPI_INT, root, comm_), "MPI_Gather");

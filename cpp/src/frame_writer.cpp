@@ -21,8 +21,7 @@ const char* version_string() { return FRACSPH_VERSION; }
 
 namespace {
 
-const char* kUnits =
-    "SI: position m, velocity m/s, density kg/m^3, pressure Pa, mass kg, time s; kind 0 fluid, 1 wall";
+const char* kUnits = "SI: position m, velocity m/s, density kg/m^3, pressure Pa, mass kg, time s; kind 0 fluid, 1 wall";
 
 // Writes the store's fields with any of `flags` under `group`: every owned particle, or only
 // `rows` (a guard dump). One routine for frames, walls and dumps keeps the layout identical.
@@ -129,15 +128,18 @@ void FrameWriter::write_index() {
     if (time) x << "        <Time Value=\"" << *time << "\"/>\n";
     x << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
       << "        <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << n
-      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/position</DataItem></Geometry>\n";
+      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file
+      << ":/particles/position</DataItem></Geometry>\n";
     const char* vec[] = {"velocity"};
     for (const char* v : vec)
-      x << "        <Attribute Name=\"" << v << "\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"" << n
-        << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << v << "</DataItem></Attribute>\n";
+      x << "        <Attribute Name=\"" << v << "\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\""
+        << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << v
+        << "</DataItem></Attribute>\n";
     const char* sca[] = {"density", "pressure", "mass"};
     for (const char* s : sca)
-      x << "        <Attribute Name=\"" << s << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
-        << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << s << "</DataItem></Attribute>\n";
+      x << "        <Attribute Name=\"" << s << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\""
+        << n << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << s
+        << "</DataItem></Attribute>\n";
     x << "        <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
       << "\" NumberType=\"UInt\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/id</DataItem></Attribute>\n";
     x << "      </Grid>\n";
@@ -177,7 +179,7 @@ void write_guard_dump(const std::string& path, const ParticleStore& fluid, const
                       const std::string& case_json) {
   h5::write_atomically(path, [&](h5::File& f) {
     // Every real field (acceleration and the half-step velocity too): the state the guard saw.
-        f.group("/particles");
+    f.group("/particles");
     write_store(f, fluid, "/particles", &fluid_rows, ParticleStore::kAllFields);
     f.group("/walls");
     write_store(f, walls, "/walls", &wall_rows, ParticleStore::kAllFields);

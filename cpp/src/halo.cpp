@@ -19,7 +19,10 @@ void Halo::build(ParticleStore& s, const DomainParams& domain, const RcbPartitio
   const auto len = domain.length();
   // Per axis, the maps an image may apply on it: the periodic shifts k L (|k| up to what the
   // cutoff spans; k = 0 is the identity), then the reflections in the mirror planes, x' = 2c - x.
-  struct AxisMap { double sign, shift; bool identity; };
+  struct AxisMap {
+    double sign, shift;
+    bool identity;
+  };
   std::vector<AxisMap> axis_maps[3];
   for (int a = 0; a < 3; ++a) {
     const int images = domain.periodic[a] ? static_cast<int>(std::ceil(cutoff / len[a])) : 0;
@@ -49,8 +52,10 @@ void Halo::build(ParticleStore& s, const DomainParams& domain, const RcbPartitio
           }
           if (!inside) continue;
           near.clear();
-          if (P == 1) near.push_back(0);
-          else partition.parts_near(at, cutoff, near);
+          if (P == 1)
+            near.push_back(0);
+          else
+            partition.parts_near(at, cutoff, near);
           for (int r : near) {
             if (r == me) {
               if (image) s.add_ghost(static_cast<std::uint32_t>(i), map);
@@ -69,8 +74,7 @@ void Halo::build(ParticleStore& s, const DomainParams& domain, const RcbPartitio
   std::vector<std::vector<double>> send(static_cast<std::size_t>(P)), recv;
   for (std::size_t r = 0; r < send.size(); ++r) {
     send[r].reserve(send_index_[r].size() * rec);
-    for (std::size_t e = 0; e < send_index_[r].size(); ++e)
-      s.pack(send_index_[r][e], send_map_[r][e], send[r]);
+    for (std::size_t e = 0; e < send_index_[r].size(); ++e) s.pack(send_index_[r][e], send_map_[r][e], send[r]);
   }
   comm.exchange(send, recv);
   for (std::size_t r = 0; r < recv.size(); ++r) {
@@ -88,7 +92,7 @@ std::size_t Halo::sent_copies() const {
 }
 
 void Halo::forward(ParticleStore& s, const Communicator& comm, unsigned flag) const {
-  s.forward(flag);   // local ghosts (images), through their maps
+  s.forward(flag);  // local ghosts (images), through their maps
   const std::size_t P = send_index_.size();
   if (P <= 1) return;
   const std::size_t K = ParticleStore::forwarded_size(flag);
@@ -131,9 +135,12 @@ void fold_into_domain(ParticleStore& s, const DomainParams& domain) {
     std::vector<double>* vectors[] = {&s.vx, &s.vy, &s.vz, &s.vex, &s.vey, &s.vez, &s.ax, &s.ay, &s.az};
     for (std::size_t i = 0; i < s.n_owned(); ++i) {
       double plane;
-      if (domain.symmetry_lower[a] && c[i] < domain.lower[a]) plane = domain.lower[a];
-      else if (domain.symmetry_upper[a] && c[i] > domain.upper[a]) plane = domain.upper[a];
-      else continue;
+      if (domain.symmetry_lower[a] && c[i] < domain.lower[a])
+        plane = domain.lower[a];
+      else if (domain.symmetry_upper[a] && c[i] > domain.upper[a])
+        plane = domain.upper[a];
+      else
+        continue;
       c[i] = 2.0 * plane - c[i];
       for (int k = 0; k < 3; ++k) (*vectors[3 * k + a])[i] = -(*vectors[3 * k + a])[i];
     }

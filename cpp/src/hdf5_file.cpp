@@ -22,7 +22,9 @@ const SilenceHdf5 silence_once;
 struct Handle {
   hid_t id;
   herr_t (*close)(hid_t);
-  ~Handle() { if (id >= 0) close(id); }
+  ~Handle() {
+    if (id >= 0) close(id);
+  }
 };
 
 hid_t ensure_parent_groups(hid_t file, const std::string& name) {
@@ -38,8 +40,8 @@ hid_t ensure_parent_groups(hid_t file, const std::string& name) {
 }
 
 template <class T>
-void write_dataset(hid_t file, const std::string& path, const std::string& name, hid_t type,
-                   const T* data, std::size_t rows, std::size_t cols) {
+void write_dataset(hid_t file, const std::string& path, const std::string& name, hid_t type, const T* data,
+                   std::size_t rows, std::size_t cols) {
   ensure_parent_groups(file, name);
   hsize_t dims[2] = {rows, cols};
   Handle space{H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr), H5Sclose};
@@ -50,8 +52,8 @@ void write_dataset(hid_t file, const std::string& path, const std::string& name,
 }
 
 template <class T>
-std::vector<T> read_dataset(hid_t file, const std::string& path, const std::string& name, hid_t type,
-                            std::size_t& rows, std::size_t& cols) {
+std::vector<T> read_dataset(hid_t file, const std::string& path, const std::string& name, hid_t type, std::size_t& rows,
+                            std::size_t& cols) {
   Handle set{H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose};
   if (set.id < 0) fail("missing dataset " + name, path);
   Handle space{H5Dget_space(set.id), H5Sclose};
@@ -67,9 +69,7 @@ std::vector<T> read_dataset(hid_t file, const std::string& path, const std::stri
   return out;
 }
 
-hid_t open_object(hid_t file, const std::string& object) {
-  return H5Oopen(file, object.c_str(), H5P_DEFAULT);
-}
+hid_t open_object(hid_t file, const std::string& object) { return H5Oopen(file, object.c_str(), H5P_DEFAULT); }
 
 }  // namespace
 
@@ -89,9 +89,7 @@ File::~File() {
   if (id_ >= 0) H5Fclose(id_);
 }
 
-void File::group(const std::string& name) {
-  ensure_parent_groups(id_, name + "/");
-}
+void File::group(const std::string& name) { ensure_parent_groups(id_, name + "/"); }
 
 void File::write(const std::string& name, const std::vector<double>& data, std::size_t rows, std::size_t cols) {
   write_dataset(id_, path_, name, H5T_NATIVE_DOUBLE, data.data(), rows, cols);
@@ -127,9 +125,7 @@ void File::attribute(const std::string& object, const std::string& name, const s
   if (a.id < 0 || H5Awrite(a.id, type.id, &data) < 0) fail("cannot write attribute " + name, path_);
 }
 
-bool File::has(const std::string& name) const {
-  return H5Lexists(id_, name.c_str(), H5P_DEFAULT) > 0;
-}
+bool File::has(const std::string& name) const { return H5Lexists(id_, name.c_str(), H5P_DEFAULT) > 0; }
 
 std::vector<double> File::read_double(const std::string& name, std::size_t& rows, std::size_t& cols) const {
   return read_dataset<double>(id_, path_, name, H5T_NATIVE_DOUBLE, rows, cols);
@@ -160,7 +156,7 @@ std::string File::read_string_attribute(const std::string& object, const std::st
     H5Dvlen_reclaim(mem.id, space.id, H5P_DEFAULT, &text);
     return out;
   }
-  std::size_t n = H5Tget_size(type.id);   // fixed-length (files written by other tools)
+  std::size_t n = H5Tget_size(type.id);  // fixed-length (files written by other tools)
   std::string out(n, '\0');
   Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
   H5Tset_size(mem.id, n);

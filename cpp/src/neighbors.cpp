@@ -46,9 +46,8 @@ namespace {
 // index <= i is owned, and indices ascend within a cell, so a binary search per cell skips the
 // owned j <= i without loading them: half the candidates of a half list are never touched.
 template <bool kHalf, class Accept>
-void build_list(std::size_t n_src, const double* sx, const double* sy, const double* sz,
-                const ParticleStore& dst, const CellGrid& grid, double cutoff, Accept accept,
-                NeighborList& out) {
+void build_list(std::size_t n_src, const double* sx, const double* sy, const double* sz, const ParticleStore& dst,
+                const CellGrid& grid, double cutoff, Accept accept, NeighborList& out) {
   const double rc2 = cutoff * cutoff;
   const int nthreads = omp_get_max_threads();
   // Free the previous list first: keeping it alive while building doubles the peak memory.
@@ -130,15 +129,16 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
 
 void build_half_list(const ParticleStore& s, const CellGrid& grid, double cutoff, NeighborList& out) {
   const std::size_t n_owned = s.n_owned();
-  build_list<true>(n_owned, s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
-             [n_owned](std::uint32_t i, std::uint32_t j) { return j >= n_owned || j > i; }, out);
+  build_list<true>(
+      n_owned, s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
+      [n_owned](std::uint32_t i, std::uint32_t j) { return j >= n_owned || j > i; }, out);
 }
 
-void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned,
-                      const ParticleStore& dst, const std::vector<char>& dst_owned,
-                      const CellGrid& grid, double cutoff, NeighborList& out) {
-  build_list<false>(n_src, src.x.data(), src.y.data(), src.z.data(), dst, grid, cutoff,
-             [&](std::uint32_t i, std::uint32_t j) { return i < src_owned || dst_owned[j]; }, out);
+void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned, const ParticleStore& dst,
+                      const std::vector<char>& dst_owned, const CellGrid& grid, double cutoff, NeighborList& out) {
+  build_list<false>(
+      n_src, src.x.data(), src.y.data(), src.z.data(), dst, grid, cutoff,
+      [&](std::uint32_t i, std::uint32_t j) { return i < src_owned || dst_owned[j]; }, out);
 }
 
 }  // namespace fracsph

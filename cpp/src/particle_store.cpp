@@ -28,7 +28,7 @@ const std::vector<PS::RealField>& PS::real_fields() {
 
 std::size_t PS::packed_size() {
   static const std::size_t n = [] {
-    std::size_t k = 2;   // id, kind
+    std::size_t k = 2;  // id, kind
     for (const auto& f : real_fields()) k += static_cast<std::size_t>(f.components);
     return k;
   }();
@@ -39,7 +39,7 @@ void PS::pack(std::size_t i, const ImageMap& image, std::vector<double>& out) co
   for (const auto& f : real_fields())
     for (int c = 0; c < f.components; ++c) {
       const double v = (this->*f.comp[c])[i];
-      out.push_back(f.components == 3 ? image.sign[c] * v : v);   // vectors reflect with the image
+      out.push_back(f.components == 3 ? image.sign[c] * v : v);  // vectors reflect with the image
     }
   // position is the first field
   const std::size_t base = out.size() - packed_size() + 2;
@@ -75,19 +75,24 @@ void PS::resize(std::size_t n) {
   kind.resize(n);
 }
 
-void PS::add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass,
-             double density, std::uint64_t pid, Kind k, const std::array<double, 3>& normal,
-             double wall_depth) {
+void PS::add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass, double density,
+             std::uint64_t pid, Kind k, const std::array<double, 3>& normal, double wall_depth) {
   if (n_ghost() != 0) throw std::logic_error("ParticleStore::add with ghosts present");
   const std::size_t i = size();
   resize(i + 1);
-  x[i] = pos[0]; y[i] = pos[1]; z[i] = pos[2];
-  vx[i] = vex[i] = vel[0]; vy[i] = vey[i] = vel[1]; vz[i] = vez[i] = vel[2];
+  x[i] = pos[0];
+  y[i] = pos[1];
+  z[i] = pos[2];
+  vx[i] = vex[i] = vel[0];
+  vy[i] = vey[i] = vel[1];
+  vz[i] = vez[i] = vel[2];
   ax[i] = ay[i] = az[i] = 0.0;
   rho[i] = density;
   p[i] = 0.0;
   m[i] = mass;
-  nx[i] = normal[0]; ny[i] = normal[1]; nz[i] = normal[2];
+  nx[i] = normal[0];
+  ny[i] = normal[1];
+  nz[i] = normal[2];
   depth[i] = wall_depth;
   id[i] = pid;
   kind[i] = static_cast<std::uint8_t>(k);
@@ -144,7 +149,9 @@ void PS::add_ghost(std::uint32_t source, const ImageMap& image) {
       const double v = (this->*f.comp[c])[source];
       (this->*f.comp[c])[g] = f.components == 3 ? image.sign[c] * v : v;
     }
-  x[g] += image.shift[0]; y[g] += image.shift[1]; z[g] += image.shift[2];
+  x[g] += image.shift[0];
+  y[g] += image.shift[1];
+  z[g] += image.shift[2];
   id[g] = id[source];
   kind[g] = kind[source];
   // A ghost of a ghost (corner images) points at the original owner with the composed map.

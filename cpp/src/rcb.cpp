@@ -71,7 +71,7 @@ void RcbPartition::parts_near(const std::array<double, 3>& p, double radius, std
       continue;
     }
     const bool right = p[nd.axis] + radius >= nd.cut, left = p[nd.axis] - radius < nd.cut;
-    if (right) stack[top++] = nd.right;   // pushed first, popped after the left subtree
+    if (right) stack[top++] = nd.right;  // pushed first, popped after the left subtree
     if (left) stack[top++] = nd.left;
   }
 }
@@ -80,7 +80,8 @@ std::vector<double> RcbPartition::serialize() const {
   std::vector<double> v;
   v.reserve(1 + 5 * nodes_.size());
   v.push_back(static_cast<double>(nodes_.size()));
-  for (const Node& nd : nodes_) v.insert(v.end(), {double(nd.axis), nd.cut, double(nd.left), double(nd.right), double(nd.part)});
+  for (const Node& nd : nodes_)
+    v.insert(v.end(), {double(nd.axis), nd.cut, double(nd.left), double(nd.right), double(nd.part)});
   return v;
 }
 
@@ -93,7 +94,8 @@ RcbPartition RcbPartition::deserialize(const std::vector<double>& v, const RcbBo
   int leaves = 0;
   for (std::size_t k = 0; k < n; ++k) {
     const double* e = &v[1 + 5 * k];
-    p.nodes_.push_back({static_cast<int>(e[0]), e[1], static_cast<int>(e[2]), static_cast<int>(e[3]), static_cast<int>(e[4])});
+    p.nodes_.push_back(
+        {static_cast<int>(e[0]), e[1], static_cast<int>(e[2]), static_cast<int>(e[3]), static_cast<int>(e[4])});
     leaves += p.nodes_.back().part >= 0;
   }
   p.boxes_.assign(static_cast<std::size_t>(leaves), domain);
@@ -133,7 +135,8 @@ int RcbPartition::build(const std::vector<double>& xyz, const std::vector<double
   const double lower = box.lower[axis], upper = box.upper[axis];
   auto coord = [&](std::uint32_t i) { return std::clamp(xyz[3 * i + axis], lower, upper); };
   const auto b = idx.begin() + static_cast<std::ptrdiff_t>(begin), e = idx.begin() + static_cast<std::ptrdiff_t>(end);
-  std::sort(b, e, [&](std::uint32_t p, std::uint32_t q) { return coord(p) < coord(q) || (coord(p) == coord(q) && p < q); });
+  std::sort(b, e,
+            [&](std::uint32_t p, std::uint32_t q) { return coord(p) < coord(q) || (coord(p) == coord(q) && p < q); });
   const std::size_t n = end - begin;
   std::vector<double> c(n), cum(n + 1, 0.0);
   for (std::size_t k = 0; k < n; ++k) {
@@ -141,8 +144,12 @@ int RcbPartition::build(const std::vector<double>& xyz, const std::vector<double
     cum[k + 1] = cum[k] + w[idx[begin + k]];
   }
   // Local weight at or below / strictly below a coordinate, by binary search on the sorted run.
-  auto le = [&](double x) { return cum[static_cast<std::size_t>(std::upper_bound(c.begin(), c.end(), x) - c.begin())]; };
-  auto lt = [&](double x) { return cum[static_cast<std::size_t>(std::lower_bound(c.begin(), c.end(), x) - c.begin())]; };
+  auto le = [&](double x) {
+    return cum[static_cast<std::size_t>(std::upper_bound(c.begin(), c.end(), x) - c.begin())];
+  };
+  auto lt = [&](double x) {
+    return cum[static_cast<std::size_t>(std::lower_bound(c.begin(), c.end(), x) - c.begin())];
+  };
   const double inf = std::numeric_limits<double>::infinity();
   const double total = comm.sum(cum[n]);
   const double target = total * left_parts / parts;
@@ -151,7 +158,7 @@ int RcbPartition::build(const std::vector<double>& xyz, const std::vector<double
     // q: the coordinate at which the global weight at-or-below first reaches the target.
     double q = lower;
     if (comm.sum(le(lower)) < target) {
-      double lo = lower, hi = upper;   // W(<= lo) < target <= W(<= hi)
+      double lo = lower, hi = upper;  // W(<= lo) < target <= W(<= hi)
       const double tol = 1e-12 * (upper - lower);
       while (hi - lo > tol) {
         const double mid = 0.5 * (lo + hi);

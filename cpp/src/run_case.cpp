@@ -39,7 +39,7 @@ extern "C" void fracsph_on_stop_signal(int sig) {
 ScopedStopSignals::ScopedStopSignals() {
   if (g_scope_alive.exchange(true)) throw std::logic_error("ScopedStopSignals: one at a time per process");
   g_received = 0;
-  struct sigaction on_stop {};
+  struct sigaction on_stop{};
   on_stop.sa_handler = fracsph_on_stop_signal;
   sigemptyset(&on_stop.sa_mask);
   sigaction(SIGTERM, &on_stop, &g_previous_term);
@@ -57,7 +57,7 @@ int ScopedStopSignals::received() const { return g_received; }
 
 int run_case_file(const RunRequest& r, std::shared_ptr<Communicator> comm) {
   const bool root = comm->rank() == 0;
-  Engine::validate_walltime(r.walltime_s);   // before anything is read or written
+  Engine::validate_walltime(r.walltime_s);  // before anything is read or written
   // From here on a stop signal asks for a stop at a step's end, also while the case loads and the
   // engine is set up (a signal then stops the run after its first step, with a checkpoint).
   const ScopedStopSignals signals;

@@ -10,9 +10,7 @@ namespace {
 std::string error_of(const Json& j) {
   try {
     parse_case(j);
-  } catch (const CaseError& e) {
-    return e.what();
-  }
+  } catch (const CaseError& e) { return e.what(); }
   return "";
 }
 }  // namespace

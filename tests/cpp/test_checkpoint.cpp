@@ -42,7 +42,7 @@ TEST_CASE("a restart continues bitwise as if the run had never stopped", "[check
   if (zeta > 0.0) REQUIRE(a.dt_limit() == "contact-line");
   const std::int64_t rebuilds_before = a.list_rebuilds();
   const std::string path = a.write_checkpoint();
-  REQUIRE(a.list_rebuilds() == rebuilds_before);   // writing one rebuilds nothing
+  REQUIRE(a.list_rebuilds() == rebuilds_before);  // writing one rebuilds nothing
   a.run_steps(60);
 
   Engine b(parse_case(c), read_checkpoint_file(path));
@@ -130,10 +130,8 @@ TEST_CASE("checkpoints are kept two at a time, and a damaged one is refused and 
       f.flush();
       try {
         read_checkpoint_file(older);
-      } catch (const CaseError& err) {
-        refused = std::string(err.what()).find("refused") != std::string::npos;
-      }
-      if (!refused) {   // an unused byte: put it back and try another
+      } catch (const CaseError& err) { refused = std::string(err.what()).find("refused") != std::string::npos; }
+      if (!refused) {  // an unused byte: put it back and try another
         f.seekp(off);
         f.write(&c, 1);
         f.flush();
@@ -160,12 +158,12 @@ TEST_CASE("a restart keeps the count of fluid that left through outflow faces", 
   const Json j = test::sliding_off_case(out, dx, n);
   Engine a(parse_case(j), test::scene_particles(dx, n, 0.0));
   a.run_steps(150);
-  REQUIRE(a.outflow().total_particles() > 0);   // the checkpoint holds a partial count
+  REQUIRE(a.outflow().total_particles() > 0);  // the checkpoint holds a partial count
   const std::string path = a.write_checkpoint();
   a.run_steps(60);
 
   Engine b(parse_case(j), read_checkpoint_file(path));
-  REQUIRE(b.outflow().total_particles() > 0);   // restored, not restarted from zero
+  REQUIRE(b.outflow().total_particles() > 0);  // restored, not restarted from zero
   b.run_steps(60);
   REQUIRE(b.outflow().particles == a.outflow().particles);
   REQUIRE(b.outflow().mass == a.outflow().mass);
@@ -192,7 +190,7 @@ TEST_CASE("a checkpoint written before a case key existed restarts: the key read
   std::vector<std::string> notes;
   auto b = restart_engine(parse_case(j), path, notes);
   REQUIRE(b->step_count() == 20);
-  Json other = j;   // a domain that does differ is still refused
+  Json other = j;  // a domain that does differ is still refused
   other["domain"]["outflow_upper"] = {false, false, true};
   REQUIRE_THROWS_AS(restart_engine(parse_case(other), path, notes), CaseError);
 }

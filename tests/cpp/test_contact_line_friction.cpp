@@ -44,8 +44,8 @@ Case block_case(double zeta, bool film, double h_over_dx = 2.4) {
   Json j;
   // No viscosity: the friction is the only velocity-dependent force, so the difference of two
   // runs' accelerations (zeta and 0) is the friction alone.
-  j["physics"] = {{"dx", kDx}, {"h_over_dx", h_over_dx}, {"rho0", kRho}, {"c0", 1.0}, {"mu", 0.0},
-                  {"contact_line_friction", zeta}};
+  j["physics"] = {{"dx", kDx}, {"h_over_dx", h_over_dx},       {"rho0", kRho}, {"c0", 1.0},
+                  {"mu", 0.0}, {"contact_line_friction", zeta}};
   const double margin = film ? 0.0 : (kPlateMargin + 1) * kDx;
   j["domain"] = {{"lower", {-margin, 0.0, -4 * kDx}},
                  {"upper", {kBlock * kDx + margin, kWidth * kDx, 2 * kLayers * kDx}},
@@ -75,14 +75,14 @@ std::array<double, 3> friction_force(double zeta, double fluid_vx, double fluid_
 
 TEST_CASE("contact-line friction: -zeta U per unit length of a line moving normal to itself", "[walls]") {
   const double zeta = 0.5, u = 0.01;
-  const double line_length = 2 * kWidth * kDx;   // two lines across the periodic width
+  const double line_length = 2 * kWidth * kDx;  // two lines across the periodic width
   // The continuum's quarter that the fluid samples (kLineSamplingFactor = 4), on the lattice edge
   // at both shipped kernel widths: 1.00 and 0.88 of zeta U L, as docs/physics.md s4b states.
   const auto [h_over_dx, measured] = GENERATE(table<double, double>({{2.4, 1.00}, {3.42, 0.88}}));
   const auto f = friction_force(zeta, u, 0.0, 0.0, false, h_over_dx);
   INFO("h / dx = " << h_over_dx << ": friction / (zeta U L) = " << f[0] / (-zeta * u * line_length));
   REQUIRE(f[0] == Approx(-measured * zeta * u * line_length).epsilon(0.02));
-  REQUIRE(std::abs(f[1]) < 1e-9 * std::abs(f[0]));   // the block is symmetric across y
+  REQUIRE(std::abs(f[1]) < 1e-9 * std::abs(f[0]));  // the block is symmetric across y
   // Linear in U and in zeta.
   const auto f2 = friction_force(2 * zeta, 3 * u, 0.0, 0.0, false, h_over_dx);
   REQUIRE(f2[0] == Approx(6 * f[0]).epsilon(1e-9));
@@ -92,9 +92,9 @@ TEST_CASE("contact-line friction: nothing along the line, on a flat film or agai
           "[walls]") {
   const double zeta = 0.5, u = 0.01;
   const double scale = zeta * u * 2 * kWidth * kDx;
-  const auto along = friction_force(zeta, 0.0, u, 0.0, false);   // the lines slide along themselves
+  const auto along = friction_force(zeta, 0.0, u, 0.0, false);  // the lines slide along themselves
   for (double c : along) REQUIRE(std::abs(c) < 1e-9 * scale);
-  const auto film = friction_force(zeta, u, 0.0, 0.0, true);     // a periodic film: no line at all
+  const auto film = friction_force(zeta, u, 0.0, 0.0, true);  // a periodic film: no line at all
   for (double c : film) REQUIRE(std::abs(c) < 1e-9 * scale);
   const auto comoving = friction_force(zeta, u, 0.0, u, false);  // the wall moves with the fluid
   for (double c : comoving) REQUIRE(std::abs(c) < 1e-9 * scale);

@@ -41,8 +41,7 @@ TEST_CASE("density of a uniform periodic lattice is uniform and close to rho0", 
   REQUIRE(e.mean_neighbours() == Approx(166.0).margin(6.0));
 }
 
-TEST_CASE("momentum is conserved in a periodic box: drift <= 1e-12 relative over 1000 steps",
-          "[engine][momentum]") {
+TEST_CASE("momentum is conserved in a periodic box: drift <= 1e-12 relative over 1000 steps", "[engine][momentum]") {
   const double dx = 1e-3;
   auto init = test::jittered_box(8, dx, 0.1, 0.05, 3);
   Engine e(parse_case(test::basic_case(dx, 8 * dx, true)), init);
@@ -51,7 +50,7 @@ TEST_CASE("momentum is conserved in a periodic box: drift <= 1e-12 relative over
   const std::size_t n0 = e.fluid().n_owned();
   e.run_steps(1000);
   const auto p1 = momentum(e.fluid(), scale1);
-  REQUIRE(e.list_rebuilds() > 2);   // particles moved and the lists were rebuilt
+  REQUIRE(e.list_rebuilds() > 2);  // particles moved and the lists were rebuilt
   for (int c = 0; c < 3; ++c) REQUIRE(std::abs(p1[c] - p0[c]) <= 1e-12 * scale0);
   REQUIRE(e.fluid().n_owned() == n0);
 }
@@ -80,7 +79,7 @@ TEST_CASE("a time step far above the stability limit stops with a FRACSPH-ERROR 
   const double dx = 1e-3;
   auto init = test::jittered_box(6, dx, 0.2, 0.5, 9);
   Json j = test::basic_case(dx, 6 * dx, true);
-  j["time"]["dt"] = 5e-2;   // 100x the acoustic limit
+  j["time"]["dt"] = 5e-2;  // 100x the acoustic limit
   Engine e(parse_case(j), init);
   try {
     e.run_steps(100000);
@@ -136,19 +135,19 @@ TEST_CASE("fluid crossing an outflow face leaves the run, counted at that face; 
   }
   const auto& o = e.outflow();
   REQUIRE(e.fluid_count() == 0);
-  REQUIRE(partial > 0);   // seen part-way: some out, some still in
+  REQUIRE(partial > 0);  // seen part-way: some out, some still in
   REQUIRE(o.particles[4] == n0);
   REQUIRE(o.mass[4] == Approx(m0).epsilon(1e-12));
   for (int f : {0, 1, 2, 3, 5}) REQUIRE(o.particles[f] == 0);
   const std::int64_t steps = e.step_count();
-  e.run_steps(10);   // an emptied domain goes on
+  e.run_steps(10);  // an emptied domain goes on
   REQUIRE(e.step_count() == steps + 10);
 }
 
 TEST_CASE("overlapping particles at t = 0 are refused", "[engine][case]") {
   const double dx = 1e-3;
   InitialParticles p = test::jittered_box(4, dx, 0.0, 0.0, 1);
-  p.position[0] = p.position[3] + 0.2 * dx;   // particle 0 lands 0.2 dx from particle 1
+  p.position[0] = p.position[3] + 0.2 * dx;  // particle 0 lands 0.2 dx from particle 1
   p.position[1] = p.position[4];
   p.position[2] = p.position[5];
   REQUIRE_THROWS_AS(Engine(parse_case(test::basic_case(dx, 4 * dx, true)), p), CaseError);
@@ -162,10 +161,10 @@ TEST_CASE("the Mach watch measures max |v| / c0, warns, and its guard stops a ru
     for (std::size_t i = 0; i < p.size(); ++i) p.velocity[3 * i] = speed;
     return p;
   };
-  Json j = test::basic_case(dx, 6 * dx, true);   // c0 = 1 m/s
+  Json j = test::basic_case(dx, 6 * dx, true);  // c0 = 1 m/s
   {
     Engine slow(parse_case(j), moving(0.5));
-    REQUIRE(slow.mach() == 0.0);                   // no check yet
+    REQUIRE(slow.mach() == 0.0);  // no check yet
     slow.run_steps(100);
     REQUIRE(slow.mach() == Approx(0.5).epsilon(1e-9));
     REQUIRE(slow.max_mach() == Approx(0.5).epsilon(1e-9));
@@ -181,7 +180,7 @@ TEST_CASE("the Mach watch measures max |v| / c0, warns, and its guard stops a ru
     REQUIRE(err.report().step == 60);
     REQUIRE(std::string(err.what()).find("raise physics.c0") != std::string::npos);
   }
-  j["neighbors"]["mach_limit"] = 0.0;              // the guard off: the run goes on
+  j["neighbors"]["mach_limit"] = 0.0;  // the guard off: the run goes on
   Engine unguarded(parse_case(j), moving(1.5));
   unguarded.run_steps(200);
   REQUIRE(unguarded.max_mach() == Approx(1.5).epsilon(1e-9));

@@ -63,11 +63,11 @@ TEST_CASE("a tube inlet delivers rho0 Q t to within one particle mass at every s
     dt_changes += e.dt() != last_dt;
     last_dt = e.dt();
   }
-  REQUIRE(in.state(0).blocked_steps == 0);   // the mouth was free at every step
-  REQUIRE(dt_changes > 100);                 // the time step did adapt
+  REQUIRE(in.state(0).blocked_steps == 0);  // the mouth was free at every step
+  REQUIRE(dt_changes > 100);                // the time step did adapt
   REQUIRE(worst_due_error < 1e-12);
   REQUIRE(worst_gap <= m);
-  REQUIRE(in.state(0).emitted > 500);   // 1.6 s of flow at 500 particles/s
+  REQUIRE(in.state(0).emitted > 500);  // 1.6 s of flow at 500 particles/s
   // What entered is in the scene or has left through the outflow face: nothing lost, nothing twice.
   double in_scene = 0.0;
   for (std::size_t i = 0; i < e.fluid().n_owned(); ++i) in_scene += e.fluid().m[i];
@@ -119,7 +119,7 @@ TEST_CASE("an inlet's bad input is refused naming the key", "[inlet][case]") {
   refused(j, "inlets[0].stop");
   j = inlet_case(1e-8);
   j["inlets"][0]["center"] = {6 * kDx, 6 * kDx, 21 * kDx};
-  refused(j, "inlets[0].center");   // outside the domain
+  refused(j, "inlets[0].center");  // outside the domain
   j = inlet_case(1e-8);
   j["inlets"][0]["kind"] = "hose";
   refused(j, "inlets[0].kind");
@@ -196,15 +196,15 @@ TEST_CASE("the mass balance closes at every step and the digital scale samples t
     e.step();
     worst = std::max(worst, std::abs(ledger.balance_error()));
   }
-  REQUIRE(e.outflow().total_particles() > 64);   // the block and some of the stream have left
-  REQUIRE(worst <= 1e-6 * m);                    // round-off of the sums, far below one particle
+  REQUIRE(e.outflow().total_particles() > 64);  // the block and some of the stream have left
+  REQUIRE(worst <= 1e-6 * m);                   // round-off of the sums, far below one particle
   const auto& rows = ledger.rows();
   REQUIRE(rows.size() == static_cast<std::size_t>(std::floor(e.time() / 0.02 * (1 + 1e-12))) + 1);
   for (std::size_t r = 1; r < rows.size(); ++r) {
-    REQUIRE(rows[r][0] >= 0.02 * r * (1 - 1e-12));          // sampled at the first step past r every
-    REQUIRE(rows[r][1] >= rows[r - 1][1]);                  // the scale only gains
+    REQUIRE(rows[r][0] >= 0.02 * r * (1 - 1e-12));  // sampled at the first step past r every
+    REQUIRE(rows[r][1] >= rows[r - 1][1]);          // the scale only gains
     const double exact_ml = rows[r][1] / 1000.0 * 1e6;
-    REQUIRE(rows[r][2] <= exact_ml + 1e-9);                 // a balance reads down to its resolution
+    REQUIRE(rows[r][2] <= exact_ml + 1e-9);  // a balance reads down to its resolution
     REQUIRE(rows[r][2] > exact_ml - 0.001 - 1e-9);
     REQUIRE(std::abs(rows[r][5]) <= 1e-6 * m);
   }

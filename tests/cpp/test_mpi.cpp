@@ -43,7 +43,8 @@ std::string shared_dir(const Communicator& comm, const char* name) {
 
 double kinetic_energy(const ParticleStore& s) {
   double e = 0.0;
-  for (std::size_t i = 0; i < s.n_owned(); ++i) e += 0.5 * s.m[i] * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+  for (std::size_t i = 0; i < s.n_owned(); ++i)
+    e += 0.5 * s.m[i] * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
   return e;
 }
 
@@ -97,7 +98,7 @@ TEST_CASE("decomposed neighbour sets match brute force, and no particle is lost 
   // Every rank makes the same cloud; each starts with a contiguous share of it.
   InitialParticles full = test::jittered_box(n, dx, 0.45, 0.0, 11);
   const std::size_t N = full.size();
-  for (std::size_t i = 0; i < N; ++i) full.mass[i] = (1.0 + static_cast<double>(i % 7)) / 1024.0;   // exact sums
+  for (std::size_t i = 0; i < N; ++i) full.mass[i] = (1.0 + static_cast<double>(i % 7)) / 1024.0;  // exact sums
   ParticleStore s;
   const auto P = static_cast<std::size_t>(comm->size()), me = static_cast<std::size_t>(comm->rank());
   std::vector<double> xyz, w;
@@ -135,13 +136,14 @@ TEST_CASE("decomposed neighbour sets match brute force, and no particle is lost 
       double r2 = 0.0;
       for (int a = 0; a < 3; ++a) {
         double r = (a == 0 ? s.x[i] : a == 1 ? s.y[i] : s.z[i]) - full.position[3 * k + a];
-        if (d.periodic[a]) r -= std::round(r / (n * dx)) * (n * dx);   // minimum image (box > 2 cutoff)
+        if (d.periodic[a]) r -= std::round(r / (n * dx)) * (n * dx);  // minimum image (box > 2 cutoff)
         r2 += r * r;
       }
       if (r2 < rc2) expect.insert(full.id[k]);
     }
     std::vector<std::uint64_t> diff;
-    std::set_symmetric_difference(found[i].begin(), found[i].end(), expect.begin(), expect.end(), std::back_inserter(diff));
+    std::set_symmetric_difference(found[i].begin(), found[i].end(), expect.begin(), expect.end(),
+                                  std::back_inserter(diff));
     mismatches += static_cast<std::int64_t>(diff.size());
   }
   double mass = 0.0, mass_ref = 0.0;
@@ -172,12 +174,12 @@ void matches_one_rank_after_100_steps(const Json& physics) {
   const int n = 8;
   Json j = test::scene_case("", dx, n);
   j["output"].erase("directory");
-  j["neighbors"]["rebalance_threshold"] = 1.0;   // re-cut at every list rebuild: exercise it
+  j["neighbors"]["rebalance_threshold"] = 1.0;  // re-cut at every list rebuild: exercise it
   for (const auto& [key, value] : physics.items()) j["physics"][key] = value;
   const InitialParticles init = test::scene_particles(dx, n, 0.2);
   Engine par(parse_case(j), init, comm);
   par.run_steps(100);
-  Engine ser(parse_case(j), init);   // every rank runs the one-rank reference itself
+  Engine ser(parse_case(j), init);  // every rank runs the one-rank reference itself
   ser.run_steps(100);
   const Deviation dev = against_one_rank(par, ser, *comm, dx);
   const double pos = dev.position_dx, ke = dev.kinetic_rel, same = dev.same_ids ? 1.0 : 0.0;
@@ -186,7 +188,7 @@ void matches_one_rank_after_100_steps(const Json& physics) {
   REQUIRE(same == 1.0);
   REQUIRE(pos <= 1e-10);
   REQUIRE(ke <= 1e-10);
-  REQUIRE(par.list_rebuilds() > 2);   // particles moved: migration and ghosts were rebuilt
+  REQUIRE(par.list_rebuilds() > 2);  // particles moved: migration and ghosts were rebuilt
   if (comm->size() > 1) REQUIRE(par.rebalances() >= 2);
 }
 
@@ -275,11 +277,9 @@ TEST_CASE("a restart on another rank count continues within 1e-10 dx", "[mpi][ch
       a.run_steps(60);
       path = a.write_checkpoint();
       a.run_steps(60);
-      reference = a.gather_fluid();   // on world rank 0, which is the sub-communicator's rank 0
+      reference = a.gather_fluid();  // on world rank 0, which is the sub-communicator's rank 0
       writer_ranks = a.ranks();
-    } catch (const std::exception& e) {
-      failure = e.what();
-    }
+    } catch (const std::exception& e) { failure = e.what(); }
     MPI_Comm_free(&sub);
   }
   INFO(failure);
@@ -344,7 +344,7 @@ TEST_CASE("right after balancing, the work imbalance is <= 1.05 (block on a larg
   Json j = test::scene_case("", dx, plate);
   j["output"].erase("directory");
   j["domain"]["periodic"] = {false, false, false};
-  j["physics"]["body_force"] = {2.0, 0.0, -9.81};   // it slides along x
+  j["physics"]["body_force"] = {2.0, 0.0, -9.81};  // it slides along x
   InitialParticles p = test::jittered_box(n, dx, 0.05, 0.0, 5);
   for (std::size_t i = 0; i < p.size(); ++i) p.position[3 * i] += 2 * dx, p.position[3 * i + 1] += 2 * dx;
   test::add_wall_plate(p, dx, plate, plate);
@@ -364,12 +364,22 @@ TEST_CASE("inlets let in the same particles, with the same ids, on many ranks as
   const int n = 8;
   Json j = test::scene_case("", dx, n);
   j["output"].erase("directory");
-  j["inlets"] = Json::array(
-      {Json{{"kind", "tube"}, {"center", {4 * dx, 4 * dx, 14 * dx}}, {"direction", {0.0, 0.0, -1.0}},
-            {"inner_diameter", 3 * dx}, {"flow_rate", 6.25e-8}, {"seed", 5}, {"rate_noise", 0.3},
-            {"rate_noise_time", 0.005}, {"position_jitter_over_dx", 0.2}},
-       Json{{"kind", "area"}, {"center", {4 * dx, 4 * dx, 20 * dx}}, {"direction", {0.0, 0.0, -1.0}},
-            {"edge1", {6 * dx, 0.0, 0.0}}, {"edge2", {0.0, 6 * dx, 0.0}}, {"flow_rate", 6e-8}, {"seed", 9}}});
+  j["inlets"] = Json::array({Json{{"kind", "tube"},
+                                  {"center", {4 * dx, 4 * dx, 14 * dx}},
+                                  {"direction", {0.0, 0.0, -1.0}},
+                                  {"inner_diameter", 3 * dx},
+                                  {"flow_rate", 6.25e-8},
+                                  {"seed", 5},
+                                  {"rate_noise", 0.3},
+                                  {"rate_noise_time", 0.005},
+                                  {"position_jitter_over_dx", 0.2}},
+                             Json{{"kind", "area"},
+                                  {"center", {4 * dx, 4 * dx, 20 * dx}},
+                                  {"direction", {0.0, 0.0, -1.0}},
+                                  {"edge1", {6 * dx, 0.0, 0.0}},
+                                  {"edge2", {0.0, 6 * dx, 0.0}},
+                                  {"flow_rate", 6e-8},
+                                  {"seed", 9}}});
   // Particles emitted onto the cohesive block splash off it faster than c0 = 1.5 m/s (Mach 1.18
   // at step 190, measured): a test of ids, not of the weakly compressible regime.
   j["neighbors"]["mach_limit"] = 0.0;
@@ -392,6 +402,6 @@ TEST_CASE("inlets let in the same particles, with the same ids, on many ranks as
   // Round-off of the other summation order, grown by the falling particles' impacts on the block:
   // 1.0e-9 dx on 2 ranks after 400 steps (a decision about a site is exact; its outcome matches).
   REQUIRE(pos <= 1e-7);
-  REQUIRE(par.fluid_count() == static_cast<std::int64_t>(n * n * n) + par.inlets().state(0).emitted +
-                                   par.inlets().state(1).emitted);
+  REQUIRE(par.fluid_count() ==
+          static_cast<std::int64_t>(n * n * n) + par.inlets().state(0).emitted + par.inlets().state(1).emitted);
 }

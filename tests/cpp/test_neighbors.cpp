@@ -57,8 +57,7 @@ std::size_t mismatches(const Relation& a, const Relation& b) {
 
 }  // namespace
 
-TEST_CASE("cell-list half list matches brute force, with periodic wraps and particles on cell faces",
-          "[neighbors]") {
+TEST_CASE("cell-list half list matches brute force, with periodic wraps and particles on cell faces", "[neighbors]") {
   const double rc = 1.0;
   for (int periodic_mask : {0, 1, 5, 7}) {
     DomainParams d;
@@ -70,11 +69,9 @@ TEST_CASE("cell-list half list matches brute force, with periodic wraps and part
     std::uniform_real_distribution<double> u(0.0, 1.0);
     std::uint64_t id = 0;
     // Random particles, then particles exactly on cell faces and on the domain faces.
-    for (int n = 0; n < 300; ++n)
-      s.add({u(rng) * 4.0, u(rng) * 3.0, u(rng) * 5.0}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+    for (int n = 0; n < 300; ++n) s.add({u(rng) * 4.0, u(rng) * 3.0, u(rng) * 5.0}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
     for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 3; ++j)
-        s.add({1.0 * i, 1.0 * j, 2.0}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
+      for (int j = 0; j < 3; ++j) s.add({1.0 * i, 1.0 * j, 2.0}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
     // Pairs at the cutoff plus and minus one ulp.
     s.add({1.5, 1.5, 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
     s.add({1.5 + std::nextafter(rc, 2.0), 1.5, 3.5}, {0, 0, 0}, 1, 1, id++, Kind::fluid);
@@ -94,7 +91,8 @@ TEST_CASE("cell-list half list matches brute force, with periodic wraps and part
     for (std::size_t i = 0; i < list.n_sources(); ++i)
       for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
         const std::uint32_t j = list.index[k];
-        if (j < s.n_owned()) REQUIRE(owned_pairs.insert({std::min<std::uint32_t>(i, j), std::max<std::uint32_t>(i, j)}).second);
+        if (j < s.n_owned())
+          REQUIRE(owned_pairs.insert({std::min<std::uint32_t>(i, j), std::max<std::uint32_t>(i, j)}).second);
       }
   }
 }
@@ -113,7 +111,7 @@ TEST_CASE("a periodic box shorter than the cutoff gets several images", "[neighb
   grid.build(s.x.data(), s.y.data(), s.z.data(), s.size(), 1.0, d.lower);
   NeighborList list;
   build_half_list(s, grid, 1.0, list);
-  REQUIRE(list.pairs() == 2);   // images at distance 0.6 (k = +-1); 1.2 is beyond the cutoff
+  REQUIRE(list.pairs() == 2);  // images at distance 0.6 (k = +-1); 1.2 is beyond the cutoff
 }
 
 TEST_CASE("mirror planes: images reflect position and every vector field; corners get both reflections",
@@ -143,7 +141,8 @@ TEST_CASE("mirror planes: images reflect position and every vector field; corner
     REQUIRE(s.nz[g] == s.nz[src]);
     REQUIRE(s.depth[g] == s.depth[src]);
   }
-  REQUIRE(at == std::set<std::array<double, 3>>{{-0.3, 0.2, 2.0}, {0.3, -0.2, 2.0}, {-0.3, -0.2, 2.0}, {4.4, 2.0, 2.0}});
+  REQUIRE(at ==
+          std::set<std::array<double, 3>>{{-0.3, 0.2, 2.0}, {0.3, -0.2, 2.0}, {-0.3, -0.2, 2.0}, {4.4, 2.0, 2.0}});
   // Forward refreshes an image through its map.
   s.x[0] = 0.5;
   s.vx[0] = -2.0;

@@ -20,13 +20,13 @@ TEST_CASE("pair-force profiles: value at 0, sign, range (physics.md section 3)",
   auto lit = PairForceProfile::named("literal", h);
   REQUIRE(lit.range() == Approx(2.0));
   REQUIRE(lit.value(0.0) == Approx(0.0).margin(1e-15));
-  for (double r = 0.05; r < 2.0; r += 0.05) REQUIRE(lit.value(r) < 0.0);   // attractive everywhere
+  for (double r = 0.05; r < 2.0; r += 0.05) REQUIRE(lit.value(r) < 0.0);  // attractive everywhere
   REQUIRE(lit.value(2.0) == 0.0);
   REQUIRE(lit.value(2.5) == 0.0);
   auto lc = PairForceProfile::named("literal_core", h);
   REQUIRE(lc.range() == Approx(2.0));
-  REQUIRE(lc.value(0.0) == Approx(2.0 - 0.125));   // repulsive core
-  REQUIRE(lc.value(1.2) < 0.0);                    // literal attraction beyond h
+  REQUIRE(lc.value(0.0) == Approx(2.0 - 0.125));  // repulsive core
+  REQUIRE(lc.value(1.2) < 0.0);                   // literal attraction beyond h
   REQUIRE(lc.value(1.2) == Approx(lit.value(1.2)));
   auto core = PairForceProfile::named("repulsive_core", h);
   REQUIRE(core.range() == Approx(1.0));
@@ -79,7 +79,7 @@ TEST_CASE("cohesive periodic box conserves momentum and the estimates match phys
   j["physics"]["pair_force"] = "literal";
   j["physics"]["s_ff"] = 3.0e-5;
   Engine e(parse_case(j), init);
-  REQUIRE(e.pair_force_pairs() > 8 * e.fluid().n_owned() * 100);   // range 2h: many neighbours
+  REQUIRE(e.pair_force_pairs() > 8 * e.fluid().n_owned() * 100);  // range 2h: many neighbours
   // physics.md: K_s = 0.0107 for the literal reading, 0.30 N/m at the printed low-res s_ff.
   const auto est = e.pair_force_estimates();
   REQUIRE(est[0] == Approx(0.30).epsilon(0.05));
@@ -87,13 +87,17 @@ TEST_CASE("cohesive periodic box conserves momentum and the estimates match phys
   double p0[3] = {0, 0, 0}, scale = 0;
   const auto& f = e.fluid();
   for (std::size_t i = 0; i < f.n_owned(); ++i) {
-    p0[0] += f.m[i] * f.vx[i]; p0[1] += f.m[i] * f.vy[i]; p0[2] += f.m[i] * f.vz[i];
+    p0[0] += f.m[i] * f.vx[i];
+    p0[1] += f.m[i] * f.vy[i];
+    p0[2] += f.m[i] * f.vz[i];
     scale += f.m[i] * std::sqrt(f.vx[i] * f.vx[i] + f.vy[i] * f.vy[i] + f.vz[i] * f.vz[i]);
   }
   e.run_steps(200);
   double p1[3] = {0, 0, 0};
   for (std::size_t i = 0; i < f.n_owned(); ++i) {
-    p1[0] += f.m[i] * f.vx[i]; p1[1] += f.m[i] * f.vy[i]; p1[2] += f.m[i] * f.vz[i];
+    p1[0] += f.m[i] * f.vx[i];
+    p1[1] += f.m[i] * f.vy[i];
+    p1[2] += f.m[i] * f.vz[i];
   }
   for (int c = 0; c < 3; ++c) REQUIRE(std::abs(p1[c] - p0[c]) <= 1e-12 * scale);
 }
@@ -103,12 +107,13 @@ TEST_CASE("a scene without cohesion builds no pair-force lists", "[pairforce]") 
   Engine e(parse_case(test::basic_case(dx, 6 * dx, true)), test::jittered_box(6, dx, 0.0, 0.0, 1));
   REQUIRE(e.pair_force_pairs() == 0);
   Json j = test::basic_case(dx, 6 * dx, true);
-  j["physics"]["pair_force"] = "literal";   // a profile with zero strength is no force either
+  j["physics"]["pair_force"] = "literal";  // a profile with zero strength is no force either
   Engine e2(parse_case(j), test::jittered_box(6, dx, 0.0, 0.0, 1));
   REQUIRE(e2.pair_force_pairs() == 0);
 }
 
-TEST_CASE("agitation watch: velocity relative to the neighbours' kernel mean, in capillary speeds", "[pairforce][guard]") {
+TEST_CASE("agitation watch: velocity relative to the neighbours' kernel mean, in capillary speeds",
+          "[pairforce][guard]") {
   // A translating box has no agitation; random velocities of RMS speed v_rms read at most
   // v_rms (1 - self weight of the Shepard mean ~ 0.08) over u_c = sqrt(sigma_pair/(rho0 dx)),
   // less after the 10 steps to the first check, in which pressure waves take some of it
@@ -117,10 +122,10 @@ TEST_CASE("agitation watch: velocity relative to the neighbours' kernel mean, in
   Json j = test::basic_case(dx, 8 * dx, true);
   j["physics"]["c0"] = 1.5;
   j["physics"]["s_ff"] = 8e-6;
-  auto noisy = test::jittered_box(8, dx, 0.0, v_rms, 5);   // uniform +-v_rms per axis: RMS speed v_rms
+  auto noisy = test::jittered_box(8, dx, 0.0, v_rms, 5);  // uniform +-v_rms per axis: RMS speed v_rms
   Engine e(parse_case(j), noisy);
   const double u_c = std::sqrt(e.pair_force_estimates()[0] / (1000.0 * dx));
-  REQUIRE(e.agitation() == 0.0);       // no check yet
+  REQUIRE(e.agitation() == 0.0);  // no check yet
   e.run_steps(10);
   REQUIRE(e.agitation() * u_c > 0.6 * v_rms);
   REQUIRE(e.agitation() * u_c < 0.95 * v_rms);
@@ -131,7 +136,7 @@ TEST_CASE("agitation watch: velocity relative to the neighbours' kernel mean, in
   t.run_steps(10);
   REQUIRE(t.agitation() * u_c < 1e-6 * 0.3);
 
-  j["neighbors"] = {{"agitation_limit", 0.0}};   // off
+  j["neighbors"] = {{"agitation_limit", 0.0}};  // off
   Engine off(parse_case(j), test::jittered_box(8, dx, 0.0, v_rms, 5));
   off.run_steps(10);
   REQUIRE(off.agitation() == 0.0);
@@ -147,7 +152,7 @@ TEST_CASE("pair_pass over a list with skin equals the pair-by-pair sum, coincide
   ParticleStore s;
   for (std::uint64_t id = 0; id < 400; ++id)
     s.add({u(rng) * 6 * h, u(rng) * 6 * h, u(rng) * 6 * h}, {0, 0, 0}, 1e-9 * (0.5 + u(rng)), 1000.0, id, Kind::fluid);
-  s.add({s.x[7], s.y[7], s.z[7]}, {0, 0, 0}, 1e-9, 1000.0, 400, Kind::fluid);   // on top of particle 7
+  s.add({s.x[7], s.y[7], s.z[7]}, {0, 0, 0}, 1e-9, 1000.0, 400, Kind::fluid);  // on top of particle 7
   std::vector<double> inv_m(s.size());
   for (std::size_t k = 0; k < s.size(); ++k) inv_m[k] = 1.0 / s.m[k];
   for (const char* name : {"literal", "literal_core", "repulsive_core", "attractive_only", "cosine"}) {
@@ -174,8 +179,12 @@ TEST_CASE("pair_pass over a list with skin equals the pair-by-pair sum, coincide
         const double r = std::sqrt(rx * rx + ry * ry + rz * rz);
         if (r >= range || r == 0.0) continue;
         const double f = 3e-5 * prof.value(r) / r;
-        bx[i] += f * rx / s.m[i]; by[i] += f * ry / s.m[i]; bz[i] += f * rz / s.m[i];
-        bx[j] -= f * rx / s.m[j]; by[j] -= f * ry / s.m[j]; bz[j] -= f * rz / s.m[j];
+        bx[i] += f * rx / s.m[i];
+        by[i] += f * ry / s.m[i];
+        bz[i] += f * rz / s.m[i];
+        bx[j] -= f * rx / s.m[j];
+        by[j] -= f * ry / s.m[j];
+        bz[j] -= f * rz / s.m[j];
         scale = std::max(scale, std::abs(f) * r / s.m[i]);
       }
     INFO(name);
@@ -199,7 +208,7 @@ TEST_CASE("pair_pass over a list with skin equals the pair-by-pair sum, coincide
         const double rx = s.x[i] - s.x[j], ry = s.y[i] - s.y[j], rz = s.z[i] - s.z[j];
         in_range += rx * rx + ry * ry + rz * rz < range * range ? 1 : 0;
       }
-    REQUIRE(listed > in_range + 100);   // the skin holds pairs to discard
+    REQUIRE(listed > in_range + 100);  // the skin holds pairs to discard
     double total = 0.0;
     for (double c : n_in) total += c;
     REQUIRE(total == Approx(2.0 * static_cast<double>(in_range)));
@@ -234,9 +243,10 @@ TEST_CASE("the one-mass pair force gives the general evaluator's accelerations t
     auto accelerations = [&](double one_inv_mass) {
       PairAccumulator<3> acc;
       acc.reset(s.size(), omp_get_max_threads());
-      for_pair_force(prof, 3e-5, inv_m.data(), inv_m.data(), [&](const auto& ev) {
-        pair_pass<3>(list, s.size(), p, p, prof.range(), ev, s.size(), s.size(), acc, acc);
-      }, one_inv_mass);
+      for_pair_force(
+          prof, 3e-5, inv_m.data(), inv_m.data(),
+          [&](const auto& ev) { pair_pass<3>(list, s.size(), p, p, prof.range(), ev, s.size(), s.size(), acc, acc); },
+          one_inv_mass);
       std::vector<double> a(3 * s.size(), 0.0);
       double* out[3] = {a.data(), a.data() + s.size(), a.data() + 2 * s.size()};
       acc.reduce_into(out, s.size());

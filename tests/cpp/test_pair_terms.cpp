@@ -21,10 +21,12 @@ TEST_CASE("pressure and viscosity pair terms are antisymmetric: |m_i a_ij + m_j 
   for (int trial = 0; trial < 2000; ++trial) {
     double vx[2], vy[2], vz[2], rho[2], p[2], m[2];
     for (int k = 0; k < 2; ++k) {
-      vx[k] = u(rng); vy[k] = u(rng); vz[k] = u(rng);
+      vx[k] = u(rng);
+      vy[k] = u(rng);
+      vz[k] = u(rng);
       rho[k] = 1000.0 * pos(rng);
       p[k] = 1.0e3 * u(rng);
-      m[k] = 1.0e-9 * pos(rng);   // unequal masses
+      m[k] = 1.0e-9 * pos(rng);  // unequal masses
     }
     double inv_rho[2] = {1.0 / rho[0], 1.0 / rho[1]};
     double p_over_rho2[2] = {p[0] * inv_rho[0] * inv_rho[0], p[1] * inv_rho[1] * inv_rho[1]};
@@ -48,16 +50,16 @@ TEST_CASE("pressure and viscosity pair terms are antisymmetric: |m_i a_ij + m_j 
 TEST_CASE("pressure pushes a close pair apart and viscosity damps their relative velocity", "[pair]") {
   const double h = 1.0;
   WendlandC2 kernel(h);
-  double vx[2] = {1.0, 0.0}, vy[2] = {0, 0}, vz[2] = {0, 0}, inv_rho[2] = {1e-3, 1e-3},
-         p_over_rho2[2] = {1e-4, 1e-4}, m[2] = {1, 1};
+  double vx[2] = {1.0, 0.0}, vy[2] = {0, 0}, vz[2] = {0, 0}, inv_rho[2] = {1e-3, 1e-3}, p_over_rho2[2] = {1e-4, 1e-4},
+         m[2] = {1, 1};
   PairSide side{vx, vy, vz, inv_rho, p_over_rho2, m};
   PressureViscosity<true, false> pressure{kernel, side, side};
   double oi[3], oj[3];
-  pressure(0, 1, 0.5, 0.0, 0.0, 0.5, oi, oj);   // i to the right of j
+  pressure(0, 1, 0.5, 0.0, 0.0, 0.5, oi, oj);  // i to the right of j
   REQUIRE(oi[0] > 0.0);
   REQUIRE(oj[0] < 0.0);
   PressureViscosity<false, true> visc{kernel, side, side, 1e-3, 1e-3, 0.0025};
-  visc(0, 1, 0.0, 0.5, 0.0, 0.5, oi, oj);        // i moves +x faster than j
+  visc(0, 1, 0.0, 0.5, 0.0, 0.5, oi, oj);  // i moves +x faster than j
   REQUIRE(oi[0] < 0.0);
   REQUIRE(oj[0] > 0.0);
   // Beyond the support nothing acts.
@@ -102,8 +104,7 @@ fracsph::Engine lone_pair(double r, double rho0, double eps) {
   using namespace fracsph;
   const double dx = 1e-3;
   Json j;
-  j["physics"] = {{"dx", dx}, {"h_over_dx", 2.4}, {"rho0", rho0}, {"c0", 5.0}, {"mu", 0.0},
-                  {"artificial_stress", eps}};
+  j["physics"] = {{"dx", dx}, {"h_over_dx", 2.4}, {"rho0", rho0}, {"c0", 5.0}, {"mu", 0.0}, {"artificial_stress", eps}};
   j["domain"] = {{"lower", {-0.01, -0.01, -0.01}}, {"upper", {0.01, 0.01, 0.01}}};
   j["output"] = {{"quiet", true}};
   InitialParticles p;
@@ -120,13 +121,12 @@ fracsph::Engine lone_pair(double r, double rho0, double eps) {
 
 }  // namespace
 
-TEST_CASE("artificial stress: pairs in tension get eps (|P_i| + |P_j|)/rho^2 (W/W(dx))^4 more repulsion",
-          "[pair]") {
+TEST_CASE("artificial stress: pairs in tension get eps (|P_i| + |P_j|)/rho^2 (W/W(dx))^4 more repulsion", "[pair]") {
   using namespace fracsph;
   const double dx = 1e-3, r = 0.6 * dx;
   Engine off = lone_pair(r, 1000.0, 0.0), on = lone_pair(r, 1000.0, 0.2);
   const ParticleStore &a = off.fluid(), &b = on.fluid();
-  REQUIRE(a.p[0] < 0.0);   // a lone pair is far below rho0: in tension
+  REQUIRE(a.p[0] < 0.0);  // a lone pair is far below rho0: in tension
   const WendlandC2 k(2.4 * dx);
   const double fw = k.w(r) / k.w(dx);
   const double extra = 0.2 * 2.0 * (-a.p[0]) / (a.rho[0] * a.rho[0]) * std::pow(fw, 4);
@@ -134,7 +134,7 @@ TEST_CASE("artificial stress: pairs in tension get eps (|P_i| + |P_j|)/rho^2 (W/
   const double expected = a.m[1] * (-extra * k.grad_over_r(r)) * (-r);
   REQUIRE(b.ax[0] - a.ax[0] == Approx(expected).epsilon(1e-9));
   REQUIRE(b.ax[0] - a.ax[0] < 0.0);
-  REQUIRE(b.ax[1] - a.ax[1] == Approx(-expected).epsilon(1e-9));   // momentum conserved
+  REQUIRE(b.ax[1] - a.ax[1] == Approx(-expected).epsilon(1e-9));  // momentum conserved
   // The virial carries the term (one formula per force): sum r_ij F_ij along x.
   REQUIRE(on.virial().pressure[0] - off.virial().pressure[0] == Approx(a.m[0] * (-r) * expected).epsilon(1e-9));
 }

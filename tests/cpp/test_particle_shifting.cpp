@@ -72,7 +72,7 @@ TEST_CASE("particle shifting: none inside a perfect lattice, B = 1 there", "[shi
 TEST_CASE("particle shifting moves a crowded particle back towards its site", "[shifting]") {
   auto p = lattice(4, 4);
   const std::size_t i = index_of(p, 0, 0, 0);
-  p[i].x += 0.3 * kDx;   // towards its +x neighbour
+  p[i].x += 0.3 * kDx;  // towards its +x neighbour
   p[i].y -= 0.1 * kDx;
   const ParticleShift s = shift_of(p, i, kH * kDx);
   CHECK(s.region == ShiftRegion::interior);
@@ -90,7 +90,7 @@ TEST_CASE("particle shifting moves a crowded particle back towards its site", "[
 }
 
 TEST_CASE("particle shifting at a free surface moves along it only", "[shifting]") {
-  auto p = lattice(4, 0);   // the top face at z = 0, empty above
+  auto p = lattice(4, 0);  // the top face at z = 0, empty above
   const std::size_t i = index_of(p, 0, 0, 0);
   p[i].x += 0.2 * kDx;
   const ParticleShift s = shift_of(p, i, kH * kDx);
@@ -105,7 +105,7 @@ TEST_CASE("particle shifting at a free surface moves along it only", "[shifting]
   const std::size_t below = index_of(flat, 0, 0, -kDx);
   const ParticleShift under = shift_of(flat, below, kH * kDx);
   CHECK(under.region == ShiftRegion::interior);
-  CHECK(std::abs(under.dz) < 0.05 * kDx);   // of the surface layer's ~1.2 (scale / h = kDx)
+  CHECK(std::abs(under.dz) < 0.05 * kDx);  // of the surface layer's ~1.2 (scale / h = kDx)
   const ParticleShift wide = shift_of(flat, below, kH * kDx, 3.42 * kDx);
   CHECK(wide.region == ShiftRegion::surface);
   CHECK(std::abs(wide.dz) < 1e-9 * kDx);
@@ -160,7 +160,8 @@ TEST_CASE("the shift's sums give j the reaction it would sum itself", "[shifting
   // The driver evaluates each pair once and gives out_j to j: it must be what j's own evaluation
   // of the pair (r_ji = -r_ij, its own V) puts into out_i.
   const WendlandC2 kernel(kH);
-  const double m[2] = {kRho * kDx * kDx * kDx, 0.7 * kRho * kDx * kDx * kDx}, inv_rho[2] = {1.0 / kRho, 1.0 / (1.1 * kRho)};
+  const double m[2] = {kRho * kDx * kDx * kDx, 0.7 * kRho * kDx * kDx * kDx},
+               inv_rho[2] = {1.0 / kRho, 1.0 / (1.1 * kRho)};
   const ShiftingSums eval{{kernel, m, inv_rho}, 1.0 / kernel.w(kDx)};
   const double rx = 0.6 * kDx, ry = -0.4 * kDx, rz = 0.9 * kDx, r = std::sqrt(rx * rx + ry * ry + rz * rz);
   double oi[kShiftingSums], oj[kShiftingSums], back_i[kShiftingSums], back_j[kShiftingSums];

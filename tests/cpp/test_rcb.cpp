@@ -40,8 +40,9 @@ TEST_CASE("recursive coordinate bisection balances work to 5 % and tiles the dom
     REQUIRE(p.parts() == parts);
     REQUIRE(p.imbalance() <= 1.05);
     double volume = 0.0;
-    for (const auto& b : p.boxes()) volume += (b.upper[0] - b.lower[0]) * (b.upper[1] - b.lower[1]) * (b.upper[2] - b.lower[2]);
-    REQUIRE(volume == Approx(1.0).epsilon(1e-12));   // the boxes tile the domain
+    for (const auto& b : p.boxes())
+      volume += (b.upper[0] - b.lower[0]) * (b.upper[1] - b.lower[1]) * (b.upper[2] - b.lower[2]);
+    REQUIRE(volume == Approx(1.0).epsilon(1e-12));  // the boxes tile the domain
     std::size_t wrong = 0;
     for (std::size_t i = 0; i < c.w.size(); ++i) {
       const std::array<double, 3> x{c.xyz[3 * i], c.xyz[3 * i + 1], c.xyz[3 * i + 2]};
@@ -49,7 +50,7 @@ TEST_CASE("recursive coordinate bisection balances work to 5 % and tiles the dom
       wrong += !p.boxes()[static_cast<std::size_t>(o)].contains(x);
       for (int q = 0; q < parts; ++q) wrong += q != o && p.boxes()[static_cast<std::size_t>(q)].contains(x);
     }
-    REQUIRE(wrong == 0);   // each point lies in its owner's box and in no other
+    REQUIRE(wrong == 0);  // each point lies in its owner's box and in no other
   }
 }
 

@@ -11,8 +11,8 @@ namespace fracsph::test {
 inline Json basic_case(double dx, double length, bool periodic, double mu = 1e-3) {
   Json j;
   j["physics"] = {{"dx", dx}, {"rho0", 1000.0}, {"c0", 1.0}, {"mu", mu}};
-  j["domain"] = {{"lower", {0.0, 0.0, 0.0}}, {"upper", {length, length, length}},
-                 {"periodic", {periodic, periodic, periodic}}};
+  j["domain"] = {
+      {"lower", {0.0, 0.0, 0.0}}, {"upper", {length, length, length}}, {"periodic", {periodic, periodic, periodic}}};
   j["time"] = {{"cfl", 0.25}};
   j["output"] = {{"quiet", true}};
   return j;

@@ -36,8 +36,8 @@ InitialParticles slab(int n, int layers, double dx, const std::vector<std::array
 Json slab_case(double dx, int n) {
   Json j;
   j["physics"] = {{"dx", dx}, {"rho0", 1000.0}, {"c0", 1.0}, {"mu", 1e-3}};
-  j["domain"] = {{"lower", {0.0, 0.0, -4 * dx}}, {"upper", {n * dx, n * dx, 20 * dx}},
-                 {"periodic", {true, true, false}}};
+  j["domain"] = {
+      {"lower", {0.0, 0.0, -4 * dx}}, {"upper", {n * dx, n * dx, 20 * dx}}, {"periodic", {true, true, false}}};
   j["output"] = {{"quiet", true}};
   return j;
 }
@@ -54,8 +54,14 @@ TEST_CASE("solid fraction against distance to a flat wall (physics.md section 4)
   double layer0 = 0, layer1 = 0;
   int c0 = 0, c1 = 0;
   for (std::size_t i = 0; i < f.n_owned(); ++i) {
-    if (std::abs(f.z[i] - 0.5 * dx) < 1e-9) { layer0 += phi[i]; ++c0; }
-    if (std::abs(f.z[i] - 1.5 * dx) < 1e-9) { layer1 += phi[i]; ++c1; }
+    if (std::abs(f.z[i] - 0.5 * dx) < 1e-9) {
+      layer0 += phi[i];
+      ++c0;
+    }
+    if (std::abs(f.z[i] - 1.5 * dx) < 1e-9) {
+      layer1 += phi[i];
+      ++c1;
+    }
   }
   layer0 /= c0;
   layer1 /= c1;
@@ -99,7 +105,7 @@ TEST_CASE("bounce-back moves a penetrated particle out and never moves a bulk pa
   std::size_t probe = 0;
   for (std::size_t i = 0; i < f.n_owned(); ++i)
     if (f.id[i] == init.id.back()) probe = i;
-  REQUIRE(f.z[probe] > 0.0);   // moved out by about 0.84 dx (phi_s = 0.709 at -0.5 dx)
+  REQUIRE(f.z[probe] > 0.0);  // moved out by about 0.84 dx (phi_s = 0.709 at -0.5 dx)
   auto phi = e.solid_fraction();
   REQUIRE(phi[probe] <= 0.5 + 1e-9);
 

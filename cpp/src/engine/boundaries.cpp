@@ -10,14 +10,14 @@ namespace fracsph {
 BounceBack::Result BounceBack::apply() {
   const auto& ph = s_.physics();
   Result result;
-  if (!ph.bounce_back) return result;   // (a rank without wall pairs still joins the reductions below)
+  if (!ph.bounce_back) return result;  // (a rank without wall pairs still joins the reductions below)
   ScopedTimer timer(s_.times.walls);
   ParticleStore& fluid = s_.fluid;
   const ParticleStore& active = s_.active;
   const double n0 = s_.lattice_n0;
   std::vector<double> ns, gx, gy, gz;
   sph_.wall_proximity(ns, gx, gy, gz);
-  const WallProximity proximity{s_.kernel, active.m.data(), 1.0 / ph.wall_rho0()};   // the n^s formula
+  const WallProximity proximity{s_.kernel, active.m.data(), 1.0 / ph.wall_rho0()};  // the n^s formula
   const std::size_t nf = fluid.n_owned();
   std::int64_t moved = 0;
   double max_disp2 = 0.0;
@@ -67,10 +67,10 @@ BounceBack::Result BounceBack::apply() {
     }
     const double phi_after = ns_after / n0;
     if (phi_after > s_.phi_inside) {
-      inside = std::make_unique<GuardReport>(GuardReport{
-          "inside-wall", s_.rank(), s_.step, s_.time, fluid.id[i], "solid_fraction", phi_after,
-          "solid fraction " + fmt("%.3f", phi_after) + " after the bounce-back (" + fmt("%.3f", phi) + " before; " +
-              fmt("%.3f", s_.phi_inside) + " is 0.5 dx behind a flat wall surface)"});
+      inside = std::make_unique<GuardReport>(
+          GuardReport{"inside-wall", s_.rank(), s_.step, s_.time, fluid.id[i], "solid_fraction", phi_after,
+                      "solid fraction " + fmt("%.3f", phi_after) + " after the bounce-back (" + fmt("%.3f", phi) +
+                          " before; " + fmt("%.3f", s_.phi_inside) + " is 0.5 dx behind a flat wall surface)"});
       inside_index = i;
     }
   }
@@ -87,7 +87,7 @@ bool OutflowFaces::remove_beyond() {
   const std::size_t nf = fluid.n_owned();
   const std::vector<double>* coord[3] = {&fluid.x, &fluid.y, &fluid.z};
   std::vector<char> leaving(nf, 0);
-  std::vector<double> here(12, 0.0);   // per face: particles, then mass
+  std::vector<double> here(12, 0.0);  // per face: particles, then mass
   for (std::size_t i = 0; i < nf; ++i) {
     for (int a = 0; a < 3; ++a) {
       const double c = (*coord[a])[i];
@@ -98,7 +98,7 @@ bool OutflowFaces::remove_beyond() {
       leaving[i] = 1;
       here[face] += 1.0;
       here[6 + face] += fluid.m[i];
-      break;   // a particle beyond two faces (a corner) is counted at the first
+      break;  // a particle beyond two faces (a corner) is counted at the first
     }
   }
   s_.comm->sum_in_place(here);

@@ -13,7 +13,7 @@ void Engine::step() {
   // The particle shift (docs/physics.md s5b) of the positions the last forces saw: the lists and
   // ghosts are those of the last pass, and the drift's displacement check sees the shift.
   if (s_.physics().particle_shifting > 0.0) sph_.shift_particles(dt);
-  const VelocityVerlet::Drift drift = integrator_.drift(dt);          // v_est, v += dt/2 a, x += dt v
+  const VelocityVerlet::Drift drift = integrator_.drift(dt);  // v_est, v += dt/2 a, x += dt v
   check_step_length(drift.max_step2);
   // Fluid enters at the inlets now (before anything renumbers the store: the emission's spacing
   // check uses the lists of the last build); the new particles need the lists rebuilt.
@@ -32,15 +32,17 @@ void Engine::step() {
   } else {
     forward_kinematics();
   }
-  const BounceBack::Result bounced = bounce_back_.apply();           // fluid inside a wall moves out
+  const BounceBack::Result bounced = bounce_back_.apply();  // fluid inside a wall moves out
   if (bounced.moved > 0) {
-    if (bounced.beyond_skin) rebuild_neighbors();
-    else forward_kinematics();
+    if (bounced.beyond_skin)
+      rebuild_neighbors();
+    else
+      forward_kinematics();
   }
-  compute_density();                                                   // rho, P (and ghosts')
-  sph_.forces();                                                       // a at the new positions
-  inlets_.drive();                                                     // plug flow in the tubes
-  integrator_.kick(dt);                                                // v += dt/2 a
+  compute_density();     // rho, P (and ghosts')
+  sph_.forces();         // a at the new positions
+  inlets_.drive();       // plug flow in the tubes
+  integrator_.kick(dt);  // v += dt/2 a
   s_.time += dt;
   ++s_.step;
   guards_.check_state();
@@ -55,8 +57,8 @@ void Engine::step() {
 void Engine::rebuild_neighbors() {
   const auto t_start = Clock::now();
   const double communication_before = s_.times.communication;
-  fold_into_domain(s_.fluid, s_.domain());       // periodic wrap, reflection through mirror planes
-  const bool recut = decomposition_.migrate();   // re-cut if out of balance; send fluid to its owner
+  fold_into_domain(s_.fluid, s_.domain());      // periodic wrap, reflection through mirror planes
+  const bool recut = decomposition_.migrate();  // re-cut if out of balance; send fluid to its owner
   lists_.sort_by_cell();
   decomposition_.build_ghosts();
   lists_.build();
@@ -81,7 +83,13 @@ void Engine::check_step_length(double max_step2) {
   for (std::size_t i = 0; i < f.n_owned(); ++i) {
     const double v = std::sqrt(f.vx[i] * f.vx[i] + f.vy[i] * f.vy[i] + f.vz[i] * f.vz[i]);
     if (v * dt > jump_limit) {
-      const GuardReport r{"too-fast", s_.rank(), s_.step, s_.time, f.id[i], "velocity", v,
+      const GuardReport r{"too-fast",
+                          s_.rank(),
+                          s_.step,
+                          s_.time,
+                          f.id[i],
+                          "velocity",
+                          v,
                           "moved " + fmt("%.3g", v * dt / s_.kernel.h) + " h in one step (limit 0.5 h): dt = " +
                               fmt("%.3e", dt) + " s is too large (" + s_.dt_limit + ")"};
       guards_.stop_if_any(&r, i);

@@ -16,13 +16,13 @@ Engine::Virial Engine::virial() const {
   auto tally = [&](const NeighborList& list, double cutoff, const auto& eval, std::array<double, 3>& out) {
     for_each_listed_pair(list, s_.fluid, s_.fluid, cutoff,
                          [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
-      double oi[3], oj[3];
-      eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
-      const double w = (j < nf ? 1.0 : 0.5) * s_.fluid.m[i];
-      out[0] += w * rx * oi[0];
-      out[1] += w * ry * oi[1];
-      out[2] += w * rz * oi[2];
-    });
+                           double oi[3], oj[3];
+                           eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
+                           const double w = (j < nf ? 1.0 : 0.5) * s_.fluid.m[i];
+                           out[0] += w * rx * oi[0];
+                           out[1] += w * ry * oi[1];
+                           out[2] += w * rz * oi[2];
+                         });
   };
   sph_.with_pressure_evaluator([&](const auto& ev) { tally(lists_.ff, s_.kernel.h, ev, v.pressure); });
   if (s_.cohesion && s_.physics().s_ff > 0.0)
@@ -42,22 +42,23 @@ std::vector<double> Engine::per_particle_virial(const NeighborList& list, double
   std::vector<double> w(3 * nf, 0.0);
   for_each_listed_pair(list, s_.fluid, s_.fluid, cutoff,
                        [&](std::size_t i, std::uint32_t j, double rx, double ry, double rz, double r2) {
-    double oi[3], oj[3];
-    eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
-    const double half = 0.5 * s_.fluid.m[i];   // (1/2) r_a F_a with F = m_i out_i
-    const double d[3] = {half * rx * oi[0], half * ry * oi[1], half * rz * oi[2]};
-    for (int c = 0; c < 3; ++c) {
-      w[3 * i + c] += d[c];
-      if (j < nf) w[3 * j + c] += d[c];
-    }
-  });
+                         double oi[3], oj[3];
+                         eval(static_cast<std::uint32_t>(i), j, rx, ry, rz, std::sqrt(r2), oi, oj);
+                         const double half = 0.5 * s_.fluid.m[i];  // (1/2) r_a F_a with F = m_i out_i
+                         const double d[3] = {half * rx * oi[0], half * ry * oi[1], half * rz * oi[2]};
+                         for (int c = 0; c < 3; ++c) {
+                           w[3 * i + c] += d[c];
+                           if (j < nf) w[3 * j + c] += d[c];
+                         }
+                       });
   return w;
 }
 
 std::vector<double> Engine::pair_virial_per_particle() const {
   if (!s_.cohesion || s_.physics().s_ff <= 0.0) return std::vector<double>(3 * s_.fluid.n_owned(), 0.0);
   std::vector<double> w;
-  sph_.with_cohesion_evaluator([&](const auto& ev) { w = per_particle_virial(lists_.ff_pf, s_.pf_profile.range(), ev); });
+  sph_.with_cohesion_evaluator(
+      [&](const auto& ev) { w = per_particle_virial(lists_.ff_pf, s_.pf_profile.range(), ev); });
   return w;
 }
 
@@ -93,13 +94,14 @@ Engine::Compressibility Engine::compressibility() const {
   for (std::size_t i = 0; i < s_.fluid.n_owned(); ++i) {
     const double p[3] = {s_.fluid.x[i], s_.fluid.y[i], s_.fluid.z[i]};
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
-    v2 = std::max(v2, s_.fluid.vx[i] * s_.fluid.vx[i] + s_.fluid.vy[i] * s_.fluid.vy[i] + s_.fluid.vz[i] * s_.fluid.vz[i]);
+    v2 = std::max(v2,
+                  s_.fluid.vx[i] * s_.fluid.vx[i] + s_.fluid.vy[i] * s_.fluid.vy[i] + s_.fluid.vz[i] * s_.fluid.vz[i]);
   }
   Compressibility c;
   double extent[3];
   const auto& d = s_.domain();
   for (int a = 0; a < 3; ++a) {
-    double top = s_.comm->max(hi[a]), bottom = -s_.comm->max(-lo[a]);                        // global
+    double top = s_.comm->max(hi[a]), bottom = -s_.comm->max(-lo[a]);  // global
     // Across a mirror plane the body goes on in its image: the extent of both together.
     for (int side = 0; side < 2 && top >= bottom; ++side) {
       if (!(side == 0 ? d.symmetry_lower[a] : d.symmetry_upper[a])) continue;
@@ -111,15 +113,15 @@ Engine::Compressibility Engine::compressibility() const {
     extent[a] = top - bottom;
   }
   v2 = s_.comm->max(v2);
-  if (!(extent[0] >= 0.0) || ph.c0 <= 0.0) return c;                                 // no fluid anywhere
+  if (!(extent[0] >= 0.0) || ph.c0 <= 0.0) return c;  // no fluid anywhere
   // A lattice body of n layers spans (n - 1) spacings between centres and n spacings of fluid.
   for (double& e : extent) e += ph.dx;
   const double c2 = ph.c0 * ph.c0;
   const auto& g = ph.body_force;
   const double gnorm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   // The box's extent along the unit body force: exact for an axis-aligned force.
-  c.height = gnorm > 0 ? (std::abs(g[0]) * extent[0] + std::abs(g[1]) * extent[1] + std::abs(g[2]) * extent[2]) / gnorm
-                       : 0.0;
+  c.height =
+      gnorm > 0 ? (std::abs(g[0]) * extent[0] + std::abs(g[1]) * extent[1] + std::abs(g[2]) * extent[2]) / gnorm : 0.0;
   c.radius = 0.5 * std::max(extent[0], std::max(extent[1], extent[2]));
   c.sigma = ph.surface_tension_hint > 0 ? ph.surface_tension_hint
                                         : (s_.cohesion ? std::max(pair_force_estimates()[0], 0.0) : 0.0);
@@ -135,10 +137,11 @@ void Engine::warn_if_compressible() const {
   // drop, whose estimate here is 3.2 % at c0 = 1.5 m/s, stood 7.3 % below its Young-Laplace
   // height; at c0 = 2.5 (1.2 %), 4.7 % below.
   constexpr double kLimit = 0.03;
-  const Compressibility c = compressibility();   // collective: every rank computes it
+  const Compressibility c = compressibility();  // collective: every rank computes it
   if (s_.quiet || s_.comm->rank() != 0 || !(c.worst() > kLimit)) return;
-  const char* term = c.worst() == c.capillary ? "surface tension, 2 sigma / (rho0 R)"
-                     : c.worst() == c.hydrostatic ? "hydrostatic head, g L" : "flow speed, v^2";
+  const char* term = c.worst() == c.capillary     ? "surface tension, 2 sigma / (rho0 R)"
+                     : c.worst() == c.hydrostatic ? "hydrostatic head, g L"
+                                                  : "flow speed, v^2";
   std::fprintf(stderr,
                "fracsph: warning: c0 = %.3g m/s is soft for this scene: expected |d rho|/rho ~ %.1f %% from the %s "
                "(sigma = %.3g N/m, R = %.3g mm, L = %.3g mm), above the 3 %% of the paper; c0 >= %.3g m/s keeps "
@@ -165,8 +168,6 @@ double Engine::mean_neighbours() const {
   return total > 0 ? static_cast<double>(pairs) / static_cast<double>(total) : 0.0;
 }
 
-std::size_t Engine::bytes() const {
-  return s_.fluid.bytes() + s_.walls.bytes() + s_.active.bytes() + lists_.bytes();
-}
+std::size_t Engine::bytes() const { return s_.fluid.bytes() + s_.walls.bytes() + s_.active.bytes() + lists_.bytes(); }
 
 }  // namespace fracsph

@@ -30,7 +30,8 @@ void Engine::validate_initial(const InitialParticles& init, bool restart) const 
   auto bad = [&](const char* field, std::size_t i, double v, const char* allowed) {
     std::ostringstream o;
     o.precision(17);
-    o << "initial particle " << i << " (id " << init.id[i] << "): " << field << " = " << v << " (allowed: " << allowed << ")";
+    o << "initial particle " << i << " (id " << init.id[i] << "): " << field << " = " << v << " (allowed: " << allowed
+      << ")";
     throw CaseError(std::string("particles.") + field, std::to_string(v), allowed, o.str());
   };
   std::unordered_set<std::uint64_t> ids;
@@ -55,8 +56,8 @@ void Engine::validate_initial(const InitialParticles& init, bool restart) const 
       // Only at a fresh start: during a run nothing keeps fluid off a plane (a particle and its
       // image repel in proportion to their distance), so a checkpoint may hold one close to it.
       const double off_plane = 1e-2 * s_.physics().dx;
-      if (!restart &&
-          ((d.symmetry_lower[a] && x - d.lower[a] < off_plane) || (d.symmetry_upper[a] && d.upper[a] - x < off_plane))) {
+      if (!restart && ((d.symmetry_lower[a] && x - d.lower[a] < off_plane) ||
+                       (d.symmetry_upper[a] && d.upper[a] - x < off_plane))) {
         std::ostringstream o;
         o << "at least 0.01 dx from the mirror plane on axis " << a
           << " (domain.symmetry_lower/upper): a particle on the plane coincides with its own image; put the lattice "
@@ -78,8 +79,8 @@ void Engine::check_initial_wall_overlap() {
     if (phi > s_.phi_inside) {
       std::ostringstream o;
       o.precision(9);
-      o << "fluid particle id " << s_.fluid.id[i] << " at (" << s_.fluid.x[i] << ", " << s_.fluid.y[i] << ", " << s_.fluid.z[i]
-        << ") is inside a wall at t = 0: solid fraction " << phi << " > " << s_.phi_inside
+      o << "fluid particle id " << s_.fluid.id[i] << " at (" << s_.fluid.x[i] << ", " << s_.fluid.y[i] << ", "
+        << s_.fluid.z[i] << ") is inside a wall at t = 0: solid fraction " << phi << " > " << s_.phi_inside
         << " (0.5 dx behind a flat wall surface); particles overlap the wall";
       error = std::make_unique<CaseError>("particles.position", std::to_string(phi),
                                           "solid fraction <= " + std::to_string(s_.phi_inside), o.str());
@@ -93,23 +94,23 @@ void Engine::check_initial_spacing() const {
   // blocks) would explode on the first step: refuse the case instead.
   const double limit = 0.5 * s_.physics().dx;
   auto scan = [&](const NeighborList& list, const ParticleStore& b, const char* what) {
-    for_each_listed_pair(list, s_.fluid, b, limit, [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
-      const double r = std::sqrt(r2);
-      std::ostringstream o;
-      o.precision(9);
-      o << "fluid particle id " << s_.fluid.id[i] << " at (" << s_.fluid.x[i] << ", " << s_.fluid.y[i] << ", "
-        << s_.fluid.z[i] << ") is " << r / s_.physics().dx << " dx from " << what << " id " << b.id[j] << " at ("
-        << b.x[j] << ", " << b.y[j] << ", " << b.z[j] << "): particles overlap at t = 0 (allowed: spacing >= 0.5 dx)";
-      throw CaseError("particles.position", std::to_string(r), ">= 0.5 dx", o.str());
-    });
+    for_each_listed_pair(list, s_.fluid, b, limit,
+                         [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
+                           const double r = std::sqrt(r2);
+                           std::ostringstream o;
+                           o.precision(9);
+                           o << "fluid particle id " << s_.fluid.id[i] << " at (" << s_.fluid.x[i] << ", "
+                             << s_.fluid.y[i] << ", " << s_.fluid.z[i] << ") is " << r / s_.physics().dx << " dx from "
+                             << what << " id " << b.id[j] << " at (" << b.x[j] << ", " << b.y[j] << ", " << b.z[j]
+                             << "): particles overlap at t = 0 (allowed: spacing >= 0.5 dx)";
+                           throw CaseError("particles.position", std::to_string(r), ">= 0.5 dx", o.str());
+                         });
   };
   std::unique_ptr<CaseError> error;
   try {
     scan(lists_.ff, s_.fluid, "fluid particle");
     scan(lists_.fw, s_.active, "wall particle");
-  } catch (const CaseError& e) {
-    error = std::make_unique<CaseError>(e);
-  }
+  } catch (const CaseError& e) { error = std::make_unique<CaseError>(e); }
   guards_.raise_if_any(error.get());
 }
 

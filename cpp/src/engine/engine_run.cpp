@@ -11,12 +11,11 @@ namespace fracsph {
 
 void Engine::validate_walltime(double walltime_s) {
   // The one check of the limit, for both front ends; +infinity is "no limit".
-  if (!(walltime_s > 0.0))
-    throw CaseError("--walltime", fmt("%g", walltime_s), "> 0 s", "--walltime must be > 0 s");
+  if (!(walltime_s > 0.0)) throw CaseError("--walltime", fmt("%g", walltime_s), "> 0 s", "--walltime must be > 0 s");
 }
 
 bool Engine::stop_requested() {
-  if (!stop_request_) return false;   // set on every rank alike by the front end, or on none
+  if (!stop_request_) return false;  // set on every rank alike by the front end, or on none
   std::string reason = stop_request_();
   const int who = s_.comm->first_rank_with(!reason.empty());
   if (who < 0) return false;
@@ -42,7 +41,10 @@ void Engine::run_steps(std::int64_t n) {
   const RunCallEnd end{s_};
   for (std::int64_t k = 0; k < n; ++k) {
     step();
-    if (stop_requested()) { stopped_early_ = true; break; }
+    if (stop_requested()) {
+      stopped_early_ = true;
+      break;
+    }
   }
 }
 
@@ -53,14 +55,19 @@ void Engine::run_until(double t_end, std::int64_t max_steps) {
   const std::int64_t stop = max_steps >= 0 ? s_.step + max_steps : -1;
   while (s_.time < t_end * (1.0 - 1e-14) && (stop < 0 || s_.step < stop)) {
     step();
-    if (stop_requested()) { stopped_early_ = true; break; }
+    if (stop_requested()) {
+      stopped_early_ = true;
+      break;
+    }
   }
 }
 
 void Engine::run() {
   // time.steps counts from step 0, so a restarted run stops where the uninterrupted one would.
-  if (s_.run_case.time.steps) run_steps(std::max<std::int64_t>(0, *s_.run_case.time.steps - s_.step));
-  else if (s_.run_case.time.t_end) run_until(*s_.run_case.time.t_end);
+  if (s_.run_case.time.steps)
+    run_steps(std::max<std::int64_t>(0, *s_.run_case.time.steps - s_.step));
+  else if (s_.run_case.time.t_end)
+    run_until(*s_.run_case.time.t_end);
   else
     throw CaseError("time.t_end", "", "time.t_end or time.steps",
                     "the case says neither time.t_end nor time.steps: how long should it run?");
@@ -88,10 +95,10 @@ std::string Engine::write_checkpoint() {
   std::vector<double> at_build(3 * s_.fluid.n_owned());
   for (std::size_t i = 0; i < s_.fluid.n_owned(); ++i)
     at_build[3 * i] = lists_.x_at_build[i], at_build[3 * i + 1] = lists_.y_at_build[i],
-    at_build[3 * i + 2] = lists_.z_at_build[i];
+                 at_build[3 * i + 2] = lists_.z_at_build[i];
   std::vector<std::int64_t> at_build_counts;
-  at_build = s_.comm->gather(at_build, 0, at_build_counts);   // collective, rank order as `all`
-  const double contact_line_rate = s_.comm->max(s_.contact_line_rate);   // collective
+  at_build = s_.comm->gather(at_build, 0, at_build_counts);             // collective, rank order as `all`
+  const double contact_line_rate = s_.comm->max(s_.contact_line_rate);  // collective
   std::string path;
   if (s_.comm->rank() == 0) {
     Checkpoint cp;

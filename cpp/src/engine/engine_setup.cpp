@@ -49,7 +49,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   s_.run_case = std::move(c);
   s_.comm = std::move(comm);
   const RestartState& st = cp.state;
-  s_.rebuilds = st.rebuilds - 1;   // setup() rebuilds once more, landing on the checkpoint's count
+  s_.rebuilds = st.rebuilds - 1;  // setup() rebuilds once more, landing on the checkpoint's count
   setup(cp.particles_at_build(), &st);
   if (s_.n_fluid_total != static_cast<std::int64_t>(cp.n_fluid))
     throw CaseError("restart", std::to_string(s_.n_fluid_total), std::to_string(cp.n_fluid),
@@ -66,7 +66,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   s_.time = st.time;
   s_.dt = st.dt;
   s_.dt_limit = st.dt_limit;
-  s_.contact_line_rate = st.contact_line_rate;   // every rank: the limit takes the maximum
+  s_.contact_line_rate = st.contact_line_rate;  // every rank: the limit takes the maximum
   s_.next_id = st.next_id;
   bounce_back_.restore_count(st.bounce_backs);
   outflow_faces_.restore(st.outflow_particles, st.outflow_mass);
@@ -74,7 +74,7 @@ Engine::Engine(Case c, const Checkpoint& cp, std::shared_ptr<Communicator> comm)
   watches_.restore(st.watches);
   output_.open();
   output_.restore(st.next_output_time, st.next_output_step, st.frames_json);
-  ledger_.restore(st.ledger);   // after the writer exists: it rewrites OUT/scale.csv
+  ledger_.restore(st.ledger);  // after the writer exists: it rewrites OUT/scale.csv
   output_.write_walls();
   if (s_.speaks())
     std::fprintf(stderr, "fracsph: restarted at step %lld, t = %.6e s, %lld fluid particles on %d rank(s)%s\n",
@@ -118,8 +118,8 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
       o << "domain axis " << "xyz"[a] << " is " << len << " m long and mirrored at both faces (domain.symmetry_lower "
         << "and symmetry_upper): it must be at least the ghost reach, " << s_.ghost_cutoff
         << " m (the longest interaction range + skin), long";
-      throw CaseError("domain.upper", std::to_string(len), ">= " + std::to_string(s_.ghost_cutoff) + " m along the axis",
-                      o.str());
+      throw CaseError("domain.upper", std::to_string(len),
+                      ">= " + std::to_string(s_.ghost_cutoff) + " m along the axis", o.str());
     }
   }
   s_.quiet = s_.run_case.output.quiet;
@@ -172,7 +172,7 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
     s_.ghost_cutoff = std::max(s_.ghost_cutoff, s_.kernel.h + s_.cutoff);
 
   lists_.setup_walls();
-  inlets_.setup();   // its sites against the domain and the walls
+  inlets_.setup();  // its sites against the domain and the walls
   const bool first_cut = decomposition_.rebalance_requested();
   rebuild_neighbors();
   if (first_cut) {

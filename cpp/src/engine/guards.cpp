@@ -17,15 +17,20 @@ void Guards::stop_if_any(const GuardReport* mine, std::size_t fluid_index) const
   if (comm.rank() == who) {
     GuardReport report = *mine;
     if (fluid_index != kNoParticle) write_guard_dump_for(report, fluid_index);
-    text = Json{{"kind", report.kind}, {"rank", report.rank}, {"step", report.step}, {"time", report.time},
-                {"particle_id", report.particle_id}, {"field", report.field}, {"value", report.value},
+    text = Json{{"kind", report.kind},
+                {"rank", report.rank},
+                {"step", report.step},
+                {"time", report.time},
+                {"particle_id", report.particle_id},
+                {"field", report.field},
+                {"value", report.value},
                 {"detail", report.detail}}
                .dump();
   }
   comm.broadcast(text, who);
   const Json j = Json::parse(text);
-  throw SimulationError(GuardReport{j["kind"], j["rank"], j["step"], j["time"], j["particle_id"], j["field"],
-                                    j["value"], j["detail"]});
+  throw SimulationError(
+      GuardReport{j["kind"], j["rank"], j["step"], j["time"], j["particle_id"], j["field"], j["value"], j["detail"]});
 }
 
 void Guards::write_guard_dump_for(GuardReport& report, std::size_t fluid_index) const {
@@ -45,7 +50,9 @@ void Guards::write_guard_dump_for(GuardReport& report, std::size_t fluid_index) 
   near(fluid, fluid_rows);
   near(active, wall_rows);
   const auto& o = s_.run_case.output;
-  const std::string dir = !o.dump_directory.empty() ? o.dump_directory : !o.directory.empty() ? o.directory : std::string(".");
+  const std::string dir = !o.dump_directory.empty() ? o.dump_directory
+                          : !o.directory.empty()    ? o.directory
+                                                    : std::string(".");
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   const std::string path = dir + "/fracsph-guard-rank" + std::to_string(report.rank) + "-step" +
@@ -66,9 +73,10 @@ void Guards::raise_if_any(const CaseError* error) const {
   if (who < 0) return;
   std::string text;
   if (comm.rank() == who)
-    text = Json{{"key", error->key()}, {"value", error->value()}, {"allowed", error->allowed()},
-                {"message", error->what()}}
-               .dump();
+    text =
+        Json{
+            {"key", error->key()}, {"value", error->value()}, {"allowed", error->allowed()}, {"message", error->what()}}
+            .dump();
   comm.broadcast(text, who);
   const Json j = Json::parse(text);
   throw CaseError(j["key"].get<std::string>(), j["value"].get<std::string>(), j["allowed"].get<std::string>(),
@@ -89,9 +97,9 @@ std::unique_ptr<GuardReport> Guards::first_bad_state(std::size_t& index) const {
     const char* name;
     const std::vector<double>* v;
   };
-  const FieldRef fields[] = {{"position.x", &fluid.x},      {"position.y", &fluid.y},      {"position.z", &fluid.z},
-                             {"velocity.x", &fluid.vx},     {"velocity.y", &fluid.vy},     {"velocity.z", &fluid.vz},
-                             {"density", &fluid.rho},       {"pressure", &fluid.p},        {"acceleration.x", &fluid.ax},
+  const FieldRef fields[] = {{"position.x", &fluid.x},      {"position.y", &fluid.y},     {"position.z", &fluid.z},
+                             {"velocity.x", &fluid.vx},     {"velocity.y", &fluid.vy},    {"velocity.z", &fluid.vz},
+                             {"density", &fluid.rho},       {"pressure", &fluid.p},       {"acceleration.x", &fluid.ax},
                              {"acceleration.y", &fluid.ay}, {"acceleration.z", &fluid.az}};
   for (const auto& f : fields) {
     const auto& v = *f.v;
@@ -116,9 +124,9 @@ std::unique_ptr<GuardReport> Guards::first_bad_state(std::size_t& index) const {
     for (std::size_t i = 0; i < nf; ++i)
       if ((closed_lower && c[i] < d.lower[a]) || (closed_upper && c[i] >= d.upper[a])) {
         index = i;
-        return std::make_unique<GuardReport>(GuardReport{
-            "left-domain", s_.rank(), s_.step, s_.time, fluid.id[i], axis_names[a], c[i],
-            "outside [" + fmt("%.6g", d.lower[a]) + ", " + fmt("%.6g", d.upper[a]) + ")"});
+        return std::make_unique<GuardReport>(
+            GuardReport{"left-domain", s_.rank(), s_.step, s_.time, fluid.id[i], axis_names[a], c[i],
+                        "outside [" + fmt("%.6g", d.lower[a]) + ", " + fmt("%.6g", d.upper[a]) + ")"});
       }
   }
   return nullptr;

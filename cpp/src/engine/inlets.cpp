@@ -59,7 +59,7 @@ void Inlets::setup() {
   const auto& ph = s_.physics();
   const auto& d = s_.domain();
   const double dx = ph.dx;
-  particle_mass_ = ph.rho0 * dx * dx * dx;   // as every fluid particle of a scene composed in Python
+  particle_mass_ = ph.rho0 * dx * dx * dx;  // as every fluid particle of a scene composed in Python
   const std::size_t n = params_.size();
   sites_.assign(n, {});
   e1_.assign(n, {0, 0, 0});
@@ -92,7 +92,7 @@ void Inlets::setup() {
     } else {
       const P3 c = cross(in.edge1, in.edge2);
       area = std::sqrt(dot(c, c));
-      if (!(area > 0.0)) area = std::sqrt(dot(in.edge1, in.edge1)) * dx;   // a line source, one spacing wide
+      if (!(area > 0.0)) area = std::sqrt(dot(in.edge1, in.edge1)) * dx;  // a line source, one spacing wide
     }
     speed_[k] = in.speed ? *in.speed : in.flow_rate / area;
     // A tube's sites, or an area source's corners (its draws lie between them), must lie in the
@@ -184,13 +184,17 @@ double Inlets::nearest2(const std::array<double, 3>& p, double reach, bool walls
     for (std::size_t i = 0; i < n; ++i) {
       P3 q = images[i];
       if (p[a] - d.lower[a] < reach) {
-        if (d.periodic[a]) q[a] = images[i][a] + len, images.push_back(q);
-        else if (d.symmetry_lower[a]) q[a] = 2.0 * d.lower[a] - images[i][a], images.push_back(q);
+        if (d.periodic[a])
+          q[a] = images[i][a] + len, images.push_back(q);
+        else if (d.symmetry_lower[a])
+          q[a] = 2.0 * d.lower[a] - images[i][a], images.push_back(q);
       }
       q = images[i];
       if (d.upper[a] - p[a] < reach) {
-        if (d.periodic[a]) q[a] = images[i][a] - len, images.push_back(q);
-        else if (d.symmetry_upper[a]) q[a] = 2.0 * d.upper[a] - images[i][a], images.push_back(q);
+        if (d.periodic[a])
+          q[a] = images[i][a] - len, images.push_back(q);
+        else if (d.symmetry_upper[a])
+          q[a] = 2.0 * d.upper[a] - images[i][a], images.push_back(q);
       }
     }
   }
@@ -198,12 +202,12 @@ double Inlets::nearest2(const std::array<double, 3>& p, double reach, bool walls
   const ParticleStore& f = s_.fluid;
   for (const P3& q : images) {
     lists_.for_fluid_near(q, [&](std::uint32_t j) {
-      if (j >= f.n_owned()) return;   // ghosts are other ranks' owned particles, or images of these
+      if (j >= f.n_owned()) return;  // ghosts are other ranks' owned particles, or images of these
       const double rx = q[0] - f.x[j], ry = q[1] - f.y[j], rz = q[2] - f.z[j];
       best = std::min(best, rx * rx + ry * ry + rz * rz);
     });
     if (walls) {
-      const ParticleStore& w = s_.walls;   // every rank holds every wall: no reduction needed
+      const ParticleStore& w = s_.walls;  // every rank holds every wall: no reduction needed
       lists_.for_walls_near(q, [&](std::uint32_t j) {
         if (j >= w.n_owned()) return;
         const double rx = q[0] - w.x[j], ry = q[1] - w.y[j], rz = q[2] - w.z[j];
@@ -233,13 +237,13 @@ bool Inlets::emit(double t_new) {
     const bool walls = in.kind == InletParams::Kind::area;
     std::vector<double> near(cand.size());
     for (std::size_t c = 0; c < cand.size(); ++c) near[c] = -nearest2(cand[c], reach, walls);
-    s_.comm->max_in_place(near);   // -min over ranks: every rank takes the same decisions
+    s_.comm->max_in_place(near);  // -min over ranks: every rank takes the same decisions
     std::vector<P3> taken;
-    std::int64_t used = 0;   // candidates looked at, in order
+    std::int64_t used = 0;  // candidates looked at, in order
     for (std::size_t c = 0; c < cand.size() && static_cast<std::int64_t>(taken.size()) < wanted; ++c) {
       ++used;
-      if (-near[c] < reach * reach) continue;   // fluid (or a wall) too close
-      bool clear = true;                        // and the particles let in this step
+      if (-near[c] < reach * reach) continue;  // fluid (or a wall) too close
+      bool clear = true;                       // and the particles let in this step
       for (const P3& q : taken) {
         const double rx = cand[c][0] - q[0], ry = cand[c][1] - q[1], rz = cand[c][2] - q[2];
         clear = clear && rx * rx + ry * ry + rz * rz >= reach * reach;
@@ -257,7 +261,7 @@ bool Inlets::emit(double t_new) {
     if (taken.empty()) continue;
     const P3 v{speed_[k] * in.direction[0], speed_[k] * in.direction[1], speed_[k] * in.direction[2]};
     ParticleStore& f = s_.fluid;
-    f.clear_ghosts();   // owned particles are appended; the lists are rebuilt after the emission
+    f.clear_ghosts();  // owned particles are appended; the lists are rebuilt after the emission
     for (const P3& p : taken) {
       const std::uint64_t id = s_.next_id++;
       if (decomposition_.partition().locate(p) != s_.rank()) continue;

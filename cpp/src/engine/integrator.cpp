@@ -101,8 +101,11 @@ double TimeStepControl::choose() {
     s_.dt_limit = "end";
   }
   if (!(s_.dt >= tc.dt_min) && s_.dt_limit != "end") {
-    GuardReport r{"dt-floor", s_.rank(), s_.step, s_.time, 0, "dt", s_.dt,
-                  "time step below time.dt_min = " + fmt("%.3e", tc.dt_min) + " (limited by " + s_.dt_limit + ")"};
+    GuardReport r{
+        "dt-floor", s_.rank(),
+        s_.step,    s_.time,
+        0,          "dt",
+        s_.dt,      "time step below time.dt_min = " + fmt("%.3e", tc.dt_min) + " (limited by " + s_.dt_limit + ")"};
     throw SimulationError(r);
   }
   return s_.dt;

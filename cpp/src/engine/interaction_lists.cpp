@@ -23,16 +23,16 @@ void InteractionLists::setup_walls() {
   for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(walls.n_owned()); ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     double rho = walls.m[i] * kernel.w_at_zero();
-    wall_grid_.for_each_neighbor_column(wall_grid_.coords_of(walls.x[i], walls.y[i], walls.z[i]),
-                                        [&](CellGrid::Range r) {
-      for (std::uint32_t k = r.begin; k < r.end; ++k) {
-        const std::uint32_t j = order[k];
-        if (j == i) continue;
-        const double dx = walls.x[i] - walls.x[j], dy = walls.y[i] - walls.y[j], dz = walls.z[i] - walls.z[j];
-        const double rr = std::sqrt(dx * dx + dy * dy + dz * dz);
-        if (rr < h) rho += walls.m[j] * kernel.w(rr);
-      }
-    });
+    wall_grid_.for_each_neighbor_column(
+        wall_grid_.coords_of(walls.x[i], walls.y[i], walls.z[i]), [&](CellGrid::Range r) {
+          for (std::uint32_t k = r.begin; k < r.end; ++k) {
+            const std::uint32_t j = order[k];
+            if (j == i) continue;
+            const double dx = walls.x[i] - walls.x[j], dy = walls.y[i] - walls.y[j], dz = walls.z[i] - walls.z[j];
+            const double rr = std::sqrt(dx * dx + dy * dy + dz * dz);
+            if (rr < h) rho += walls.m[j] * kernel.w(rr);
+          }
+        });
     wall_base_density_[i] = rho;
   }
   for (std::size_t g = 0; g < walls.n_ghost(); ++g)

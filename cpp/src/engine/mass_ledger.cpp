@@ -58,7 +58,8 @@ void MassLedger::write_csv() const {
     f << "# fracsph digital scale: mass through the outflow faces against time; outflow_read_ml as a balance of "
       << s_.run_case.output.scale_resolution_ml << " mL reads it (volume = mass / rho0)\n"
       << kColumns << "\n";
-    for (const Row& r : rows_) f << r[0] << "," << r[1] << "," << r[2] << "," << r[3] << "," << r[4] << "," << r[5] << "\n";
+    for (const Row& r : rows_)
+      f << r[0] << "," << r[1] << "," << r[2] << "," << r[3] << "," << r[4] << "," << r[5] << "\n";
     if (!f) throw CaseError("output.directory", dir, "a writable folder", "cannot write " + tmp);
   }
   std::filesystem::rename(tmp, path);
@@ -71,14 +72,15 @@ std::vector<double> MassLedger::serialize() const {
 }
 
 void MassLedger::restore(const std::vector<double>& v) {
-  if (v.size() < 2 || (v.size() - 2) % 6 != 0) {   // a checkpoint from before the ledger: start now
+  if (v.size() < 2 || (v.size() - 2) % 6 != 0) {  // a checkpoint from before the ledger: start now
     start();
     return;
   }
   initial_mass_ = v[0];
   next_row_time_ = v[1];
   rows_.clear();
-  for (std::size_t k = 2; k < v.size(); k += 6) rows_.push_back({v[k], v[k + 1], v[k + 2], v[k + 3], v[k + 4], v[k + 5]});
+  for (std::size_t k = 2; k < v.size(); k += 6)
+    rows_.push_back({v[k], v[k + 1], v[k + 2], v[k + 3], v[k + 4], v[k + 5]});
   write_csv();
 }
 

@@ -7,10 +7,14 @@
 
 namespace fracsph {
 
-OutputSchedule::OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets,
-                               const MassLedger& ledger, const Decomposition& decomposition, const Guards& guards,
-                               const Watches& watches)
-    : s_(s), outflow_(outflow), inlets_(inlets), ledger_(ledger), decomposition_(decomposition), guards_(guards),
+OutputSchedule::OutputSchedule(SimState& s, const OutflowFaces& outflow, const Inlets& inlets, const MassLedger& ledger,
+                               const Decomposition& decomposition, const Guards& guards, const Watches& watches)
+    : s_(s),
+      outflow_(outflow),
+      inlets_(inlets),
+      ledger_(ledger),
+      decomposition_(decomposition),
+      guards_(guards),
       watches_(watches) {}
 
 std::vector<std::pair<std::string, double>> OutputSchedule::frame_attributes() const {
@@ -30,9 +34,7 @@ void OutputSchedule::open() {
   if (s_.rank() == 0) {
     try {
       writer_ = std::make_unique<FrameWriter>(s_.run_case);
-    } catch (const CaseError& e) {
-      error = std::make_unique<CaseError>(e);
-    }
+    } catch (const CaseError& e) { error = std::make_unique<CaseError>(e); }
   }
   guards_.raise_if_any(error.get());
 }
@@ -61,7 +63,7 @@ void OutputSchedule::write_frame() {
   if (!has_output_) return;
   ScopedTimer timer(s_.times.output);
   const ParticleStore all = gather_owned(s_.fluid, *s_.comm, 0, true);
-  const auto attributes = frame_attributes();   // collective: on every rank, not only the writer's
+  const auto attributes = frame_attributes();  // collective: on every rank, not only the writer's
   if (writer_) writer_->write_frame(all, s_.time, s_.step, s_.dt, attributes);
 }
 

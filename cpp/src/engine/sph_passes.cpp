@@ -42,8 +42,8 @@ void SphPasses::density() {
 namespace {
 
 struct PairTermParams {
-  double mu_i, mu_j, eta2, beta_max;   // the pair's two viscosities: (mu_i + mu_j) in the Morris term
-  double stress_epsilon = 0.0, inv_w_spacing = 0.0;   // the artificial stress (fluid-fluid only)
+  double mu_i, mu_j, eta2, beta_max;                 // the pair's two viscosities: (mu_i + mu_j) in the Morris term
+  double stress_epsilon = 0.0, inv_w_spacing = 0.0;  // the artificial stress (fluid-fluid only)
 };
 
 template <bool kP, bool kV, bool kNoSlip, bool kAS>
@@ -55,7 +55,12 @@ void force_pass(const NeighborList& list, std::size_t n_sources, const ParticleS
       {a.vex.data(), a.vey.data(), a.vez.data(), a.inv_rho.data(), a.p_over_rho2.data(), a.m.data()},
       {b.vex.data(), b.vey.data(), b.vez.data(), b.inv_rho.data(), b.p_over_rho2.data(), b.m.data(), b.nx.data(),
        b.ny.data(), b.nz.data(), b.depth.data()},
-      tp.mu_i, tp.mu_j, tp.eta2, tp.beta_max, tp.stress_epsilon, tp.inv_w_spacing};
+      tp.mu_i,
+      tp.mu_j,
+      tp.eta2,
+      tp.beta_max,
+      tp.stress_epsilon,
+      tp.inv_w_spacing};
   pair_pass<3>(list, n_sources, {a.x.data(), a.y.data(), a.z.data()}, {b.x.data(), b.y.data(), b.z.data()}, kernel.h,
                eval, n_sources, j_owned, acc_i, acc_j);
 }
@@ -94,8 +99,8 @@ void SphPasses::forces() {
     force_dispatch<false>(true, ph.mu > 0.0, lists_.ff, nf, fluid, fluid, kernel, tp_ff, nf, acc_force_fluid_,
                           acc_force_fluid_);
   if (lists_.fw.pairs() > 0)
-    force_dispatch<true>(ph.walls_in_density, ph.fluid_wall_viscosity_sum() > 0.0, lists_.fw, nf, fluid, active,
-                         kernel, tp_fw, 0, acc_force_fluid_, acc_force_wall_);
+    force_dispatch<true>(ph.walls_in_density, ph.fluid_wall_viscosity_sum() > 0.0, lists_.fw, nf, fluid, active, kernel,
+                         tp_fw, 0, acc_force_fluid_, acc_force_wall_);
   s_.times.forces += seconds_since(t_forces);
   if (s_.cohesion) {
     ScopedTimer cohesion_timer(s_.times.cohesion);
@@ -108,9 +113,9 @@ void SphPasses::forces() {
     if (ph.s_sf > 0.0 && lists_.fw_pf.pairs() > 0)
       for_pair_force(s_.pf_profile, ph.s_sf, lists_.fluid_inv_mass.data(), lists_.active_inv_mass.data(),
                      [&](const auto& sf) {
-        pair_pass<3>(lists_.fw_pf, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, range, sf, nf, 0,
-                     acc_force_fluid_, acc_force_wall_);
-      });
+                       pair_pass<3>(lists_.fw_pf, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, range,
+                                    sf, nf, 0, acc_force_fluid_, acc_force_wall_);
+                     });
   }
   {
     ScopedTimer timer(s_.times.forces);
@@ -142,7 +147,9 @@ double SphPasses::contact_line_friction() {
   acc_wall_line_.reset(nf, threads);
   acc_wall_line_unused_.reset(0, threads);
   const WallColourAndVelocity eval{{s_.kernel, active.m.data(), 1.0 / s_.physics().wall_rho0()},
-                                   active.vx.data(), active.vy.data(), active.vz.data()};
+                                   active.vx.data(),
+                                   active.vy.data(),
+                                   active.vz.data()};
   pair_pass<7>(lists_.fw, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, s_.kernel.h, eval, nf, 0,
                acc_wall_line_, acc_wall_line_unused_);
   acc_wall_line_.sum_into(wall_line_, nf);
@@ -151,7 +158,7 @@ double SphPasses::contact_line_friction() {
   const auto& wl = wall_line_;
   for (std::size_t i = 0; i < nf; ++i) {
     const double sw = wl[0][i];
-    if (!(sw > 0.0)) continue;   // no wall within h
+    if (!(sw > 0.0)) continue;  // no wall within h
     const double gf[3] = {colour_[0][i], colour_[1][i], colour_[2][i]}, gw[3] = {wl[1][i], wl[2][i], wl[3][i]};
     // The estimated velocity at the new time, as the viscous term uses (modified Verlet).
     const double v[3] = {fluid.vex[i] - wl[4][i] / sw, fluid.vey[i] - wl[5][i] / sw, fluid.vez[i] - wl[6][i] / sw};
@@ -191,8 +198,7 @@ void SphPasses::shift_particles(double dt) {
     const auto i = static_cast<std::size_t>(ii);
     double sums[kShiftingSums];
     for (int c = 0; c < kShiftingSums; ++c) sums[c] = shift_sums_[c][i];
-    const double speed =
-        std::sqrt(fluid.vx[i] * fluid.vx[i] + fluid.vy[i] * fluid.vy[i] + fluid.vz[i] * fluid.vz[i]);
+    const double speed = std::sqrt(fluid.vx[i] * fluid.vx[i] + fluid.vy[i] * fluid.vy[i] + fluid.vz[i] * fluid.vz[i]);
     const ParticleShift d = particle_shift(sums, scale * speed, max_shift);
     fluid.x[i] += d.dx;
     fluid.y[i] += d.dy;
@@ -219,6 +225,5 @@ void SphPasses::wall_proximity(std::vector<double>& ns, std::vector<double>& gx,
   double* out[4] = {ns.data(), gx.data(), gy.data(), gz.data()};
   acc_proximity_.reduce_into(out, nf);
 }
-
 
 }  // namespace fracsph

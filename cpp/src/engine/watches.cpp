@@ -25,10 +25,11 @@ void Watches::check_collapse() {
   if (!(limit > 0.0)) return;
   const std::size_t nf = fluid.n_owned();
   std::vector<char> close(nf, 0);
-  for_each_listed_pair(lists_.ff, fluid, fluid, limit, [&](std::size_t i, std::uint32_t j, double, double, double, double) {
-    close[i] = 1;
-    if (j < nf) close[j] = 1;
-  });
+  for_each_listed_pair(lists_.ff, fluid, fluid, limit,
+                       [&](std::size_t i, std::uint32_t j, double, double, double, double) {
+                         close[i] = 1;
+                         if (j < nf) close[j] = 1;
+                       });
   std::int64_t collapsed = 0;
   std::size_t first = Guards::kNoParticle;
   for (std::size_t i = 0; i < nf; ++i) {
@@ -36,8 +37,7 @@ void Watches::check_collapse() {
     if (close[i] && first == Guards::kNoParticle) first = i;
   }
   const std::int64_t total = s_.comm->sum(collapsed);
-  collapsed_fraction_ =
-      s_.n_fluid_total > 0 ? static_cast<double>(total) / static_cast<double>(s_.n_fluid_total) : 0.0;
+  collapsed_fraction_ = s_.n_fluid_total > 0 ? static_cast<double>(total) / static_cast<double>(s_.n_fluid_total) : 0.0;
   const auto& nb = s_.run_case.neighbors;
   const bool over = collapsed_fraction_ > nb.collapse_fraction;
   // The description is collective, so it is made on every rank when the watch is about to act.
@@ -50,7 +50,12 @@ void Watches::check_collapse() {
   act_on_watch(
       collapse_watch_, over, nb.collapse_persist_steps, nb.collapse_stop, first,
       [&](std::int64_t held) {
-        return GuardReport{"collapse", s_.rank(), s_.step, s_.time, fluid.id[first], "collapsed_fraction",
+        return GuardReport{"collapse",
+                           s_.rank(),
+                           s_.step,
+                           s_.time,
+                           fluid.id[first],
+                           "collapsed_fraction",
                            collapsed_fraction_,
                            what + " has" + close_text + " (limit " + fmt("%.3g", 100.0 * nb.collapse_fraction) +
                                " %) and has for " + std::to_string(held) +
@@ -69,16 +74,18 @@ std::string Watches::where_collapsed(const std::vector<char>& close) const {
   // neighbour marks the particle as next to a wall.
   std::vector<double> n(nf, kernel.w_at_zero());
   std::vector<char> by_wall(nf, 0);
-  for_each_listed_pair(lists_.ff, fluid, fluid, kernel.h, [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
-    const double w = kernel.w(std::sqrt(r2));
-    n[i] += w;
-    if (j < nf) n[j] += w;
-  });
-  for_each_listed_pair(lists_.fw, fluid, s_.active, kernel.h, [&](std::size_t i, std::uint32_t, double, double, double, double r2) {
-    n[i] += kernel.w(std::sqrt(r2));
-    by_wall[i] = 1;
-  });
-  double counts[3] = {0.0, 0.0, 0.0};   // next to a wall, at a free surface, in the bulk
+  for_each_listed_pair(lists_.ff, fluid, fluid, kernel.h,
+                       [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
+                         const double w = kernel.w(std::sqrt(r2));
+                         n[i] += w;
+                         if (j < nf) n[j] += w;
+                       });
+  for_each_listed_pair(lists_.fw, fluid, s_.active, kernel.h,
+                       [&](std::size_t i, std::uint32_t, double, double, double, double r2) {
+                         n[i] += kernel.w(std::sqrt(r2));
+                         by_wall[i] = 1;
+                       });
+  double counts[3] = {0.0, 0.0, 0.0};  // next to a wall, at a free surface, in the bulk
   for (std::size_t i = 0; i < nf; ++i) {
     if (!close[i]) continue;
     counts[by_wall[i] ? 0 : n[i] < 0.75 * s_.lattice_n0 ? 1 : 2] += 1.0;
@@ -92,29 +99,29 @@ std::string Watches::where_collapsed(const std::vector<char>& close) const {
 
 std::string Watches::pairing_cause() const {
   const PhysicsParams& ph = s_.physics();
-  const std::string eos = "Tait EOS with c0 = " + fmt("%.3g", ph.c0) + " m/s, gamma = " + fmt("%.3g", ph.gamma) +
-                          (ph.pressure_floor ? ", pressure floor " + fmt("%.3g", *ph.pressure_floor) + " Pa"
-                                             : std::string(", no pressure floor")) +
-                          (ph.artificial_stress > 0.0 ? ", artificial stress " + fmt("%.3g", ph.artificial_stress)
-                                                      : std::string()) +
-                          (ph.particle_shifting > 0.0 ? ", particle shifting " + fmt("%.3g", ph.particle_shifting)
-                                                      : std::string());
+  const std::string eos =
+      "Tait EOS with c0 = " + fmt("%.3g", ph.c0) + " m/s, gamma = " + fmt("%.3g", ph.gamma) +
+      (ph.pressure_floor ? ", pressure floor " + fmt("%.3g", *ph.pressure_floor) + " Pa"
+                         : std::string(", no pressure floor")) +
+      (ph.artificial_stress > 0.0 ? ", artificial stress " + fmt("%.3g", ph.artificial_stress) : std::string()) +
+      (ph.particle_shifting > 0.0 ? ", particle shifting " + fmt("%.3g", ph.particle_shifting) : std::string());
   if (ph.has_pair_force())
-    return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) + " N, s_sf = " +
-           fmt("%.3g", ph.s_sf) + " N) and a " + eos +
+    return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) +
+           " N, s_sf = " + fmt("%.3g", ph.s_sf) + " N) and a " + eos +
            ": a pair force against a stiff EOS pairs the arrangement; lower physics.c0 or s_ff, or lengthen the "
            "kernel (physics.h_over_dx); fracsph validate stability and pair-force-map map the boundary (particle "
            "shifting is no cure here yet: docs/physics.md s5b).";
   if (!ph.pressure_floor)
     return "The scene has no pair force and a " + eos +
            ": negative EOS pressure pulls particles together (the tensile instability, Swegle et al. 1995: "
-           "at a kernel-deficient free surface and wherever the flow expands); physics.pressure_floor = 0 clamps it (a water-column collapse paired "
+           "at a kernel-deficient free surface and wherever the flow expands); physics.pressure_floor = 0 clamps it (a "
+           "water-column collapse paired "
            "2 % with it, 17-21 % without), or physics.artificial_stress = 0.2-0.5 repels pairs in tension and keeps "
            "the tension (the same collapse at a / dx = 20: 12 and 10 % paired, 20 % without), or "
            "physics.particle_shifting = 2-5 moves particles away from crowding (7 and 2 % paired there).";
   return "The scene has no pair force and a " + eos +
-         ": close passes of a weakly compressible fluid stirred hard; raise physics.c0 (now Ma = " + fmt("%.2f", mach_) +
-         ") or refine dx.";
+         ": close passes of a weakly compressible fluid stirred hard; raise physics.c0 (now Ma = " +
+         fmt("%.2f", mach_) + ") or refine dx.";
 }
 
 double Watches::fastest(std::size_t& index) const {
@@ -134,7 +141,7 @@ void Watches::check_mach() {
   // start-up estimate (Engine::warn_if_compressible) cannot see a drop that accelerates later.
   const auto& nb = s_.run_case.neighbors;
   const double c0 = s_.physics().c0;
-  if (!(c0 > 0.0)) return;   // measured even with both actions off (mach(), max_mach(), frames)
+  if (!(c0 > 0.0)) return;  // measured even with both actions off (mach(), max_mach(), frames)
   std::size_t index = Guards::kNoParticle;
   const double local = fastest(index);
   const double global = s_.comm->max(local);
@@ -146,13 +153,20 @@ void Watches::check_mach() {
   const auto where = [&]() {
     return fmt("(%.4g, ", fluid.x[index]) + fmt("%.4g, ", fluid.y[index]) + fmt("%.4g) m", fluid.z[index]);
   };
-  const std::string knob = "raise physics.c0 (|d rho|/rho ~ Ma^2), or expect the run to leave the weakly compressible "
-                           "regime";
+  const std::string knob =
+      "raise physics.c0 (|d rho|/rho ~ Ma^2), or expect the run to leave the weakly compressible "
+      "regime";
   if (nb.mach_limit > 0.0)
     act_on_watch(
         mach_limit_watch_, mach_ > nb.mach_limit, nb.mach_persist_steps, true, index,
         [&](std::int64_t held) {
-          return GuardReport{"mach", s_.rank(), s_.step, s_.time, fluid.id[index], "mach", mach_,
+          return GuardReport{"mach",
+                             s_.rank(),
+                             s_.step,
+                             s_.time,
+                             fluid.id[index],
+                             "mach",
+                             mach_,
                              "the fastest fluid particle moves at " + fmt("%.3g", std::sqrt(global)) + " m/s at " +
                                  where() + ", Mach " + fmt("%.3g", mach_) + " against c0 = " + fmt("%.3g", c0) +
                                  " m/s (neighbors.mach_limit " + fmt("%.3g", nb.mach_limit) + "), and has for " +
@@ -160,13 +174,12 @@ void Watches::check_mach() {
         },
         nullptr);
   if (nb.mach_warn > 0.0)
-    act_on_watch(mach_warn_watch_, mach_ > nb.mach_warn, nb.mach_persist_steps, false, index, nullptr,
-                 [&](std::int64_t held) {
-                   return "the fastest fluid has moved faster than Mach " + fmt("%.3g", nb.mach_warn) + " for " +
-                          std::to_string(held) + " steps (now " + fmt("%.3g", std::sqrt(global)) + " m/s, Mach " +
-                          fmt("%.3g", mach_) + " against c0 = " + fmt("%.3g", c0) +
-                          " m/s; neighbors.mach_warn): " + knob;
-                 });
+    act_on_watch(
+        mach_warn_watch_, mach_ > nb.mach_warn, nb.mach_persist_steps, false, index, nullptr, [&](std::int64_t held) {
+          return "the fastest fluid has moved faster than Mach " + fmt("%.3g", nb.mach_warn) + " for " +
+                 std::to_string(held) + " steps (now " + fmt("%.3g", std::sqrt(global)) + " m/s, Mach " +
+                 fmt("%.3g", mach_) + " against c0 = " + fmt("%.3g", c0) + " m/s; neighbors.mach_warn): " + knob;
+        });
 }
 
 std::vector<std::pair<std::string, double>> Watches::frame_attributes() const {
@@ -193,7 +206,8 @@ void Watches::act_on_watch(Watch& w, bool over_now, std::int64_t persist, bool s
   if (!w.warned) {
     w.warned = true;
     if (s_.speaks() && warning)
-      std::fprintf(stderr, "fracsph: warning at step %lld: %s\n", static_cast<long long>(s_.step), warning(held).c_str());
+      std::fprintf(stderr, "fracsph: warning at step %lld: %s\n", static_cast<long long>(s_.step),
+                   warning(held).c_str());
   }
 }
 
@@ -221,20 +235,20 @@ void Watches::check_agitation() {
   }
   for_each_listed_pair(lists_.ff, fluid, fluid, kernel.h,
                        [&](std::size_t i, std::uint32_t j, double, double, double, double r2) {
-    const double w = kernel.w(std::sqrt(r2));
-    const double wj = w * fluid.m[j] / fluid.rho[j];
-    sw[i] += wj;
-    sx[i] += wj * fluid.vx[j];
-    sy[i] += wj * fluid.vy[j];
-    sz[i] += wj * fluid.vz[j];
-    if (j < nf) {   // an owned pair is listed once; a ghost's own rank (or image) lists its side
-      const double wi = w * fluid.m[i] / fluid.rho[i];
-      sw[j] += wi;
-      sx[j] += wi * fluid.vx[i];
-      sy[j] += wi * fluid.vy[i];
-      sz[j] += wi * fluid.vz[i];
-    }
-  });
+                         const double w = kernel.w(std::sqrt(r2));
+                         const double wj = w * fluid.m[j] / fluid.rho[j];
+                         sw[i] += wj;
+                         sx[i] += wj * fluid.vx[j];
+                         sy[i] += wj * fluid.vy[j];
+                         sz[i] += wj * fluid.vz[j];
+                         if (j < nf) {  // an owned pair is listed once; a ghost's own rank (or image) lists its side
+                           const double wi = w * fluid.m[i] / fluid.rho[i];
+                           sw[j] += wi;
+                           sx[j] += wi * fluid.vx[i];
+                           sy[j] += wi * fluid.vy[i];
+                           sz[j] += wi * fluid.vz[i];
+                         }
+                       });
   double num = 0.0, den = 0.0, worst = -1.0;
   std::size_t worst_i = 0;
   for (std::size_t i = 0; i < nf; ++i) {
@@ -259,13 +273,19 @@ void Watches::check_agitation() {
       agitation_watch_, agitation_ > nb.agitation_limit, nb.agitation_persist_steps, nb.agitation_stop,
       nf > 0 ? worst_i : Guards::kNoParticle,
       [&](std::int64_t held) {
-        return GuardReport{"agitation", s_.rank(), s_.step, s_.time, fluid.id[worst_i], "velocity_fluctuation",
-                           std::sqrt(worst),
-                           "the fluid's RMS velocity relative to its neighbours is " + fmt("%.3g", agitation_) +
-                               " of the capillary speed of one spacing (" + fmt("%.3g", u_c) + " m/s; limit " +
-                               fmt("%.3g", nb.agitation_limit) + ") and has been for " + std::to_string(held) +
-                               " steps: the particle arrangement boils (a stiff EOS against the pair force; lower c0 or "
-                               "the pair-force strength, or lengthen the kernel)"};
+        return GuardReport{
+            "agitation",
+            s_.rank(),
+            s_.step,
+            s_.time,
+            fluid.id[worst_i],
+            "velocity_fluctuation",
+            std::sqrt(worst),
+            "the fluid's RMS velocity relative to its neighbours is " + fmt("%.3g", agitation_) +
+                " of the capillary speed of one spacing (" + fmt("%.3g", u_c) + " m/s; limit " +
+                fmt("%.3g", nb.agitation_limit) + ") and has been for " + std::to_string(held) +
+                " steps: the particle arrangement boils (a stiff EOS against the pair force; lower c0 or "
+                "the pair-force strength, or lengthen the kernel)"};
       },
       [&](std::int64_t held) {
         return "the fluid's RMS velocity relative to its neighbours has been " + fmt("%.3g", agitation_) +
@@ -285,7 +305,9 @@ std::vector<double> Watches::serialize() const {
 
 void Watches::restore(const std::vector<double>& v) {
   if (v.empty()) return;
-  if (v.size() != 12) throw CaseError("restart", std::to_string(v.size()) + " values", "12", "the checkpoint's watch state has " + std::to_string(v.size()) + " values, expected 12");
+  if (v.size() != 12)
+    throw CaseError("restart", std::to_string(v.size()) + " values", "12",
+                    "the checkpoint's watch state has " + std::to_string(v.size()) + " values, expected 12");
   collapsed_fraction_ = v[0], agitation_ = v[1], mach_ = v[2], max_mach_ = v[3];
   std::size_t k = 4;
   for (Watch* w : {&collapse_watch_, &agitation_watch_, &mach_warn_watch_, &mach_limit_watch_}) {

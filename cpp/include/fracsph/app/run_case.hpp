@@ -13,15 +13,15 @@ namespace fracsph {
 
 /// A front end's options, as its command line gave them.
 struct RunRequest {
-  std::string case_path;        ///< CASE.json (its particle file beside it)
-  std::string out_dir;          ///< empty: the case's output.directory
-  std::int64_t steps = -1;      ///< >= 0: run this many steps from step 0 (replaces the case's time control)
-  double t_end = -1.0;          ///< >= 0: run to this simulated time [s] (replaces the case's time control)
-  std::string restart;          ///< empty: a fresh start; "latest" or a checkpoint file
-  double walltime_s = std::numeric_limits<double>::infinity();   ///< wall-clock limit [s]
-  bool quiet = false;           ///< no progress lines (output.quiet = true)
-  bool verbose = false;         ///< progress lines even if the case says output.quiet
-  std::string program = "fracsph-run";   ///< the name its messages begin with
+  std::string case_path;    ///< CASE.json (its particle file beside it)
+  std::string out_dir;      ///< empty: the case's output.directory
+  std::int64_t steps = -1;  ///< >= 0: run this many steps from step 0 (replaces the case's time control)
+  double t_end = -1.0;      ///< >= 0: run to this simulated time [s] (replaces the case's time control)
+  std::string restart;      ///< empty: a fresh start; "latest" or a checkpoint file
+  double walltime_s = std::numeric_limits<double>::infinity();  ///< wall-clock limit [s]
+  bool quiet = false;                                           ///< no progress lines (output.quiet = true)
+  bool verbose = false;                                         ///< progress lines even if the case says output.quiet
+  std::string program = "fracsph-run";                          ///< the name its messages begin with
 };
 
 /// While alive, SIGTERM (a batch system's) and SIGINT (Ctrl-C) ask the run to stop at the end

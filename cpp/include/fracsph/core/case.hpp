@@ -20,18 +20,18 @@ using Vec3d = std::array<double, 3>;
 
 /// Physical parameters, SI units. physics.md sections 1, 2, 4 and 5.
 struct PhysicsParams {
-  double dx = 0.0;                  ///< lattice spacing [m]; m = rho0 dx^3
-  double h_over_dx = 3.42;          ///< kernel support h / dx; 40^(1/3) = 3.42 (physics.md s1)
-  double rho0 = 1000.0;             ///< fluid EOS reference density [kg/m^3]
-  double c0 = 0.0;                  ///< artificial speed of sound [m/s]
-  double gamma = 7.0;               ///< Tait exponent
-  double p0 = 0.0;                  ///< background pressure [Pa]
+  double dx = 0.0;          ///< lattice spacing [m]; m = rho0 dx^3
+  double h_over_dx = 3.42;  ///< kernel support h / dx; 40^(1/3) = 3.42 (physics.md s1)
+  double rho0 = 1000.0;     ///< fluid EOS reference density [kg/m^3]
+  double c0 = 0.0;          ///< artificial speed of sound [m/s]
+  double gamma = 7.0;       ///< Tait exponent
+  double p0 = 0.0;          ///< background pressure [Pa]
   /// Lower clamp on the EOS pressure [Pa]. A free surface without cohesion has a kernel-deficient
   /// summation density, so the Tait pressure there is about -B: a spurious tension that is not in
   /// the physics. A floor of 0 removes it in scenes without surface tension; leave it unset when
   /// cohesion is on (the pair force is balanced by negative pressure in the bulk).
   std::optional<double> pressure_floor;
-  double mu = 1.0e-3;               ///< dynamic viscosity [Pa s]
+  double mu = 1.0e-3;  ///< dynamic viscosity [Pa s]
   /// The walls' viscosity in the fluid-wall Morris term [Pa s]: the pair carries mu + wall_viscosity
   /// instead of 2 mu. Unset: mu (follows Engine::set_viscosity). Larger is a friction on the fluid
   /// within h of a wall: the dissipation of a moving contact line's viscous wedge (Cox-Voinov, a
@@ -56,13 +56,13 @@ struct PhysicsParams {
   /// Cap on the no-slip extrapolation factor beta = 1 + d_wall/d_fluid (Morris 1997 use 1.5;
   /// 3 measured closer on Poiseuille, see the validation report).
   double wall_beta_max = 3.0;
-  Vec3d body_force{0.0, 0.0, 0.0};  ///< body acceleration (gravity or driving force) [m/s^2]
-  double rho_wall = 0.0;            ///< wall reference density [kg/m^3]; 0 means rho0
-  bool walls_in_density = true;     ///< walls enter the fluid density sum and carry an EOS pressure
-  bool bounce_back = true;          ///< move fluid that penetrated a wall back out (physics.md s4)
-  double bounce_back_beta = 2.0;    ///< dd = beta dx (phi_s / 0.5 - 1)
+  Vec3d body_force{0.0, 0.0, 0.0};         ///< body acceleration (gravity or driving force) [m/s^2]
+  double rho_wall = 0.0;                   ///< wall reference density [kg/m^3]; 0 means rho0
+  bool walls_in_density = true;            ///< walls enter the fluid density sum and carry an EOS pressure
+  bool bounce_back = true;                 ///< move fluid that penetrated a wall back out (physics.md s4)
+  double bounce_back_beta = 2.0;           ///< dd = beta dx (phi_s / 0.5 - 1)
   bool bounce_back_keep_velocity = false;  ///< true: position-only move (momentum untouched)
-  double surface_tension_hint = 0.0;///< sigma [N/m] used only by the capillary dt limit
+  double surface_tension_hint = 0.0;       ///< sigma [N/m] used only by the capillary dt limit
   /// Pair force (physics.md s3): "none", "literal" (physics.md's reading, range 2h),
   /// "literal_core" (the same plus a repulsive core of range h; the default, because the literal
   /// reading alone lets drops pair: fracsph validate static-drop), "repulsive_core",
@@ -71,8 +71,8 @@ struct PhysicsParams {
   std::string pair_force = "literal_core";
   /// Overrides of the profile's A, B, h1/h, h2/h (F/s = A w(r/h1) - B w(r/h2)).
   std::optional<double> pair_force_A, pair_force_B, pair_force_h1, pair_force_h2;
-  double s_ff = 0.0;                ///< fluid-fluid strength [N]
-  double s_sf = 0.0;                ///< solid-fluid strength [N]
+  double s_ff = 0.0;  ///< fluid-fluid strength [N]
+  double s_sf = 0.0;  ///< solid-fluid strength [N]
   bool has_pair_force() const { return pair_force != "none" && (s_ff > 0.0 || s_sf > 0.0); }
 
   double h() const { return h_over_dx * dx; }
@@ -110,21 +110,21 @@ struct DomainParams {
 };
 
 struct TimeParams {
-  double cfl = 0.25;                   ///< factor on the acoustic limit h_M / (c0 + v_max)
+  double cfl = 0.25;  ///< factor on the acoustic limit h_M / (c0 + v_max)
   /// Factor on the viscous limit h_M^2 / nu. physics.md's 0.125 went unstable in Poiseuille flow
   /// at 40 particles across (the no-slip extrapolation raises the wall's effective viscosity up
   /// to wall_beta_max times); 0.0625 was stable at every resolution measured.
   double viscous_factor = 0.0625;
-  std::optional<double> dt;            ///< fixed time step [s]; adaptive if absent
-  std::optional<double> dt_max;        ///< upper bound on the adaptive step [s]
-  double dt_min = 1.0e-12;             ///< floor: a step below it stops the run [s]
-  std::optional<double> t_end;         ///< simulated end time [s]
-  std::optional<std::int64_t> steps;   ///< number of steps (alternative to t_end)
+  std::optional<double> dt;           ///< fixed time step [s]; adaptive if absent
+  std::optional<double> dt_max;       ///< upper bound on the adaptive step [s]
+  double dt_min = 1.0e-12;            ///< floor: a step below it stops the run [s]
+  std::optional<double> t_end;        ///< simulated end time [s]
+  std::optional<std::int64_t> steps;  ///< number of steps (alternative to t_end)
 };
 
 struct NeighborParams {
-  double skin_over_h = 0.2;   ///< Verlet skin / h; list rebuilt when a particle moved skin/2
-  int sort_every = 1;         ///< re-sort particles by cell every N list rebuilds (0: never)
+  double skin_over_h = 0.2;  ///< Verlet skin / h; list rebuilt when a particle moved skin/2
+  int sort_every = 1;        ///< re-sort particles by cell every N list rebuilds (0: never)
   /// Domain decomposition (MPI): at a list rebuild, the RCB cuts are recomputed when the work of
   /// the busiest rank exceeds this many times the mean (fluid plus walls within reach of fluid).
   double rebalance_threshold = 1.10;
@@ -168,16 +168,16 @@ struct NeighborParams {
 };
 
 struct OutputParams {
-  std::string directory;               ///< empty: no output
-  std::string dump_directory;          ///< guard dumps; empty: directory, else the working folder
-  std::optional<double> every_time;    ///< write a frame every this many simulated seconds
+  std::string directory;             ///< empty: no output
+  std::string dump_directory;        ///< guard dumps; empty: directory, else the working folder
+  std::optional<double> every_time;  ///< write a frame every this many simulated seconds
   std::optional<std::int64_t> every_steps;
-  double progress_interval_s = 5.0;    ///< wall seconds between progress lines
+  double progress_interval_s = 5.0;  ///< wall seconds between progress lines
   bool quiet = false;
-  std::optional<std::int64_t> checkpoint_every_steps;   ///< restart checkpoints in OUT/checkpoints
-  int checkpoint_keep = 2;             ///< newest checkpoints kept
-  std::optional<double> scale_every;   ///< digital scale: a row every this many simulated seconds
-  double scale_resolution_ml = 0.1;    ///< its reading resolution (0: exact)
+  std::optional<std::int64_t> checkpoint_every_steps;  ///< restart checkpoints in OUT/checkpoints
+  int checkpoint_keep = 2;                             ///< newest checkpoints kept
+  std::optional<double> scale_every;                   ///< digital scale: a row every this many simulated seconds
+  double scale_resolution_ml = 0.1;                    ///< its reading resolution (0: exact)
 };
 
 /// A source of fluid (case key "inlets", a list; engine/inlets.hpp). Particles enter at sites
@@ -187,19 +187,19 @@ struct OutputParams {
 struct InletParams {
   enum class Kind { tube, area };
   Kind kind = Kind::tube;
-  Vec3d center{0, 0, 0};       ///< tube: centre of the emission disc; area: centre of the source [m]
-  Vec3d direction{0, 0, -1};   ///< unit vector (normalised by parse_case): where the fluid goes
-  double inner_diameter = 1.5e-3;   ///< tube [m]: emission sites lie within inner_diameter/2 - dx/2
-  double drive_length = 0;     ///< tube [m]: fluid in the bore this far ahead of the disc moves at `speed`
-  Vec3d edge1{0, 0, 0}, edge2{0, 0, 0};   ///< area: its two edges [m] (edge2 = 0: a line source)
-  double flow_rate = 0;        ///< volume flow rate [m^3/s] (rho0 Q is the mass rate)
-  std::optional<double> speed; ///< emission speed [m/s]; default: Q over the sites' cross-section
-  double start = 0, stop = std::numeric_limits<double>::infinity();   ///< [s]
-  std::uint64_t seed = 0;      ///< for the jitter, the rate noise and the area source's positions
-  double rate_noise = 0;       ///< relative standard deviation of the flow rate (0: steady)
-  double rate_noise_time = 0.1;   ///< its correlation time [s]
-  double position_jitter_over_dx = 0;   ///< tube: random in-plane offset of each emission, in dx
-  double min_spacing_over_dx = 0.8;     ///< no emission where fluid is closer than this many dx
+  Vec3d center{0, 0, 0};                 ///< tube: centre of the emission disc; area: centre of the source [m]
+  Vec3d direction{0, 0, -1};             ///< unit vector (normalised by parse_case): where the fluid goes
+  double inner_diameter = 1.5e-3;        ///< tube [m]: emission sites lie within inner_diameter/2 - dx/2
+  double drive_length = 0;               ///< tube [m]: fluid in the bore this far ahead of the disc moves at `speed`
+  Vec3d edge1{0, 0, 0}, edge2{0, 0, 0};  ///< area: its two edges [m] (edge2 = 0: a line source)
+  double flow_rate = 0;                  ///< volume flow rate [m^3/s] (rho0 Q is the mass rate)
+  std::optional<double> speed;           ///< emission speed [m/s]; default: Q over the sites' cross-section
+  double start = 0, stop = std::numeric_limits<double>::infinity();  ///< [s]
+  std::uint64_t seed = 0;              ///< for the jitter, the rate noise and the area source's positions
+  double rate_noise = 0;               ///< relative standard deviation of the flow rate (0: steady)
+  double rate_noise_time = 0.1;        ///< its correlation time [s]
+  double position_jitter_over_dx = 0;  ///< tube: random in-plane offset of each emission, in dx
+  double min_spacing_over_dx = 0.8;    ///< no emission where fluid is closer than this many dx
 };
 
 struct Case {
@@ -209,8 +209,8 @@ struct Case {
   NeighborParams neighbors;
   OutputParams output;
   std::vector<InletParams> inlets;
-  std::string particles_file;   ///< initial particles (HDF5), relative to the case file
-  Json source;                  ///< the validated document, stored in every output file
+  std::string particles_file;  ///< initial particles (HDF5), relative to the case file
+  Json source;                 ///< the validated document, stored in every output file
 };
 
 /// Parses and validates a whole case document. Throws CaseError naming key, value and range.

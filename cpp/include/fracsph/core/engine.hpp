@@ -55,7 +55,7 @@ struct RestartState {
   /// next step's "contact-line" limit (a restart restores the forces, it does not recompute them).
   double contact_line_rate = 0;
   std::uint64_t next_id = 0;
-  std::string frames_json = "[]";   ///< frames written so far (the XDMF index continues)
+  std::string frames_json = "[]";  ///< frames written so far (the XDMF index continues)
   /// The decomposition: the fluid rows are each rank's particles in rank order (rank_counts),
   /// cut by `partition` (RcbPartition::serialize). A restart on as many ranks takes its own rows
   /// back in the same order (bitwise continuation); on another count it re-cuts.
@@ -75,22 +75,20 @@ struct RestartState {
 
 /// Initial particles, as read from the case's HDF5 file or passed from Python.
 struct InitialParticles {
-  std::vector<double> position;       // 3 N, row-major
-  std::vector<double> velocity;       // 3 N
-  std::vector<double> mass;           // N
-  std::vector<double> density;        // N
-  std::vector<std::uint64_t> id;      // N
-  std::vector<std::uint8_t> kind;     // N, Kind
-  std::vector<double> normal;         // 3 N or empty: wall surface normal into the fluid
-  std::vector<double> depth;          // N or empty: wall particle depth behind the surface [m]
+  std::vector<double> position;    // 3 N, row-major
+  std::vector<double> velocity;    // 3 N
+  std::vector<double> mass;        // N
+  std::vector<double> density;     // N
+  std::vector<std::uint64_t> id;   // N
+  std::vector<std::uint8_t> kind;  // N, Kind
+  std::vector<double> normal;      // 3 N or empty: wall surface normal into the fluid
+  std::vector<double> depth;       // N or empty: wall particle depth behind the surface [m]
   std::size_t size() const { return mass.size(); }
 };
 
-
 class Engine {
 public:
-  Engine(Case c, const InitialParticles& init,
-         std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
+  Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
   /// Continues a run from a checkpoint (io/checkpoint.hpp) with case `c` (the checkpoint's case,
   /// or the same physics with another end time or output folder). Restores every field instead
   /// of recomputing it, so the run continues bitwise as if never stopped (same thread count).

@@ -14,8 +14,7 @@ namespace fracsph {
 class CaseError : public std::runtime_error {
 public:
   CaseError(std::string key, std::string value, std::string allowed, const std::string& message)
-      : std::runtime_error(message), key_(std::move(key)), value_(std::move(value)),
-        allowed_(std::move(allowed)) {}
+      : std::runtime_error(message), key_(std::move(key)), value_(std::move(value)), allowed_(std::move(allowed)) {}
   explicit CaseError(const std::string& message) : std::runtime_error(message) {}
   const std::string& key() const { return key_; }
   const std::string& value() const { return value_; }
@@ -26,7 +25,7 @@ private:
 };
 
 struct GuardReport {
-  std::string kind;     // nonfinite, left-domain, too-fast, dt-floor, inside-wall, collapse
+  std::string kind;  // nonfinite, left-domain, too-fast, dt-floor, inside-wall, collapse
   int rank = 0;
   std::int64_t step = 0;
   double time = 0.0;
@@ -34,13 +33,12 @@ struct GuardReport {
   std::string field;
   double value = 0.0;
   std::string detail;
-  std::string line() const;   // "FRACSPH-ERROR kind=... rank=... step=... ..."
+  std::string line() const;  // "FRACSPH-ERROR kind=... rank=... step=... ..."
 };
 
 class SimulationError : public std::runtime_error {
 public:
-  explicit SimulationError(GuardReport report)
-      : std::runtime_error(report.line()), report_(std::move(report)) {}
+  explicit SimulationError(GuardReport report) : std::runtime_error(report.line()), report_(std::move(report)) {}
   const GuardReport& report() const { return report_; }
 
 private:

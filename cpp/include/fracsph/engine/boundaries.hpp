@@ -23,8 +23,8 @@ public:
       : s_(s), lists_(lists), sph_(sph), guards_(guards) {}
 
   struct Result {
-    std::int64_t moved = 0;     ///< particles moved, on all ranks
-    bool beyond_skin = false;   ///< a move took a particle beyond what the Verlet skin covers
+    std::int64_t moved = 0;    ///< particles moved, on all ranks
+    bool beyond_skin = false;  ///< a move took a particle beyond what the Verlet skin covers
   };
   /// Moves the owned fluid that is inside a wall (solid fraction > 0.5) back out; stops the run
   /// (guard "inside-wall") when one is still 0.5 dx deep after its move. Collective. The caller

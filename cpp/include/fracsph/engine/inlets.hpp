@@ -36,11 +36,11 @@ namespace fracsph {
 
 /// What one inlet has done so far (the same on every rank).
 struct InletState {
-  double due_mass = 0.0;            ///< D [kg]: the mass the source should have delivered by now
-  std::int64_t emitted = 0;         ///< particles that entered
-  std::int64_t next_site = 0;       ///< tube: the site tried first at the next emission
-  std::int64_t draws = 0;           ///< random positions drawn so far (area) or jitters used (tube)
-  std::int64_t blocked_steps = 0;   ///< steps at which a particle was due but no site was free
+  double due_mass = 0.0;           ///< D [kg]: the mass the source should have delivered by now
+  std::int64_t emitted = 0;        ///< particles that entered
+  std::int64_t next_site = 0;      ///< tube: the site tried first at the next emission
+  std::int64_t draws = 0;          ///< random positions drawn so far (area) or jitters used (tube)
+  std::int64_t blocked_steps = 0;  ///< steps at which a particle was due but no site was free
 };
 
 class Inlets {
@@ -91,8 +91,8 @@ private:
   const InteractionLists& lists_;
   const Decomposition& decomposition_;
   std::vector<InletParams> params_;
-  std::vector<std::vector<std::array<double, 3>>> sites_;   ///< tube sites, in trial order
-  std::vector<std::array<double, 3>> e1_, e2_;              ///< in-plane unit vectors per inlet
+  std::vector<std::vector<std::array<double, 3>>> sites_;  ///< tube sites, in trial order
+  std::vector<std::array<double, 3>> e1_, e2_;             ///< in-plane unit vectors per inlet
   std::vector<double> speed_;
   std::vector<InletState> state_;
   double particle_mass_ = 0.0;

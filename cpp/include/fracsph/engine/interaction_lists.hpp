@@ -30,11 +30,11 @@ public:
   /// build in SimState::rebuilds.
   void build();
 
-  NeighborList ff, fw, ff_pf, fw_pf;   ///< fluid-fluid and fluid-wall: SPH (h) and pair force
+  NeighborList ff, fw, ff_pf, fw_pf;  ///< fluid-fluid and fluid-wall: SPH (h) and pair force
   std::vector<double> x_at_build, y_at_build, z_at_build;
-  std::vector<double> active_base_density;   ///< wall-wall density part (frozen) of active walls
-  std::vector<double> fluid_inv_mass, active_inv_mass;   ///< 1/m of fluid and active, set with the lists
-  double fluid_one_inv_mass = 0.0;   ///< 1/m when all fluid on all ranks has one mass, else 0
+  std::vector<double> active_base_density;              ///< wall-wall density part (frozen) of active walls
+  std::vector<double> fluid_inv_mass, active_inv_mass;  ///< 1/m of fluid and active, set with the lists
+  double fluid_one_inv_mass = 0.0;                      ///< 1/m when all fluid on all ranks has one mass, else 0
 
   std::size_t bytes() const;
 
@@ -62,7 +62,7 @@ private:
 
   SimState& s_;
   CellGrid fluid_grid_, wall_grid_, fluid_pf_grid_, wall_pf_grid_;
-  std::vector<double> wall_base_density_;   ///< wall-wall density of every wall in SimState::walls
+  std::vector<double> wall_base_density_;  ///< wall-wall density of every wall in SimState::walls
 };
 
 /// Serial walk over the listed pairs of owned sources of `a` within `cutoff`, for analyses and

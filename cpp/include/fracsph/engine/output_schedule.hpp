@@ -65,8 +65,8 @@ private:
   const Decomposition& decomposition_;
   const Guards& guards_;
   const Watches& watches_;
-  bool has_output_ = false;                 ///< output.directory set (frames are gathered then)
-  std::unique_ptr<FrameWriter> writer_;     ///< rank 0 only
+  bool has_output_ = false;              ///< output.directory set (frames are gathered then)
+  std::unique_ptr<FrameWriter> writer_;  ///< rank 0 only
   double next_output_time_ = 0;
   std::int64_t next_output_step_ = 0;
   Clock::time_point wall_start_ = Clock::now(), last_progress_ = Clock::now();

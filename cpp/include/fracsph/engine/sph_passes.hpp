@@ -72,8 +72,8 @@ private:
   PairAccumulator<7> acc_wall_line_, acc_wall_line_unused_;
   PairAccumulator<kShiftingSums> acc_shift_, acc_shift_unused_;
   std::vector<double> shift_sums_[kShiftingSums];  ///< the shift's sums of the owned fluid
-  std::vector<double> colour_[3];      ///< grad c_f of the owned fluid (contact-line friction)
-  std::vector<double> wall_line_[7];   ///< n^s, grad c_w, sum W v_wall of the owned fluid
+  std::vector<double> colour_[3];                  ///< grad c_f of the owned fluid (contact-line friction)
+  std::vector<double> wall_line_[7];               ///< n^s, grad c_w, sum W v_wall of the owned fluid
 };
 
 }  // namespace fracsph

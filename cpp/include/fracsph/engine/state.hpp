@@ -56,33 +56,33 @@ inline std::string fmt(const char* f, double v) {
 }
 
 struct SimState {
-  Case run_case;                          ///< the validated case (physics, domain, time, ...)
-  std::shared_ptr<Communicator> comm;     ///< one rank, or MPI
+  Case run_case;                       ///< the validated case (physics, domain, time, ...)
+  std::shared_ptr<Communicator> comm;  ///< one rank, or MPI
 
   // The model, derived from the case once (setup).
   WendlandC2 kernel;
   EosTait eos_fluid, eos_wall;
-  double skin = 0, cutoff = 0;            ///< Verlet skin and the SPH lists' cutoff h + skin
-  bool cohesion = false;                  ///< a pair force is present (s_ff or s_sf > 0)
+  double skin = 0, cutoff = 0;  ///< Verlet skin and the SPH lists' cutoff h + skin
+  bool cohesion = false;        ///< a pair force is present (s_ff or s_sf > 0)
   PairForceProfile pf_profile;
-  double pf_cutoff = 0;                   ///< pair-force range + skin
-  double ghost_cutoff = 0;                ///< the longest list cutoff (2h + skin with walls on many ranks)
-  double lattice_n0 = 0;                  ///< kernel number density of a full cubic lattice of dx
-  double phi_inside = 1;                  ///< solid fraction 0.5 dx behind a flat wall surface ("inside")
-  double inv_w_spacing = 0;               ///< 1 / W(dx), the artificial stress's scale
+  double pf_cutoff = 0;      ///< pair-force range + skin
+  double ghost_cutoff = 0;   ///< the longest list cutoff (2h + skin with walls on many ranks)
+  double lattice_n0 = 0;     ///< kernel number density of a full cubic lattice of dx
+  double phi_inside = 1;     ///< solid fraction 0.5 dx behind a flat wall surface ("inside")
+  double inv_w_spacing = 0;  ///< 1 / W(dx), the artificial stress's scale
 
   // The particles.
-  ParticleStore fluid;     ///< owned fluid, then its ghosts (periodic and mirror images, other ranks')
-  ParticleStore walls;     ///< all walls (static), then their periodic and mirror images (built once)
-  ParticleStore active;    ///< walls within reach of fluid, compact copy, rebuilt with the lists
+  ParticleStore fluid;   ///< owned fluid, then its ghosts (periodic and mirror images, other ranks')
+  ParticleStore walls;   ///< all walls (static), then their periodic and mirror images (built once)
+  ParticleStore active;  ///< walls within reach of fluid, compact copy, rebuilt with the lists
 
   // The clock and counters.
   double time = 0, dt = 0;
   std::int64_t step = 0, rebuilds = 0;
-  std::string dt_limit = "none";          ///< which limit chose the last dt
-  double contact_line_rate = 0;           ///< this rank's largest contact-line friction rate [1/s] (last force pass)
-  std::uint64_t next_id = 0;              ///< ids are never reused
-  std::int64_t n_fluid_total = 0;         ///< fluid on all ranks (reduced at each list rebuild)
+  std::string dt_limit = "none";   ///< which limit chose the last dt
+  double contact_line_rate = 0;    ///< this rank's largest contact-line friction rate [1/s] (last force pass)
+  std::uint64_t next_id = 0;       ///< ids are never reused
+  std::int64_t n_fluid_total = 0;  ///< fluid on all ranks (reduced at each list rebuild)
   /// The store changed (fluid entered or left) and the lists were not yet rebuilt: only inside a
   /// step, or after a step that stopped part-way (a guard). A checkpoint is refused then.
   bool lists_stale = false;

@@ -58,8 +58,10 @@ private:
     /// Records this check's verdict: since when the quantity has been over (idempotent within a
     /// step, so a caller may record before act_on_watch does).
     void record(std::int64_t step, bool over_now) {
-      if (!over_now) since_step = -1;
-      else if (since_step < 0) since_step = step;
+      if (!over_now)
+        since_step = -1;
+      else if (since_step < 0)
+        since_step = step;
     }
     /// Whether, as recorded, the watch acts at `step`: over for `persist` steps, and a stop or a
     /// warning not yet given (a caller makes a collective description of the state beforehand).
@@ -87,8 +89,8 @@ private:
   const Guards& guards_;
   double collapsed_fraction_ = 0.0;
   Watch collapse_watch_;
-  double agitation_ = -1.0;               ///< exponential mean of u'/u_c over ~20 checks; < 0: no check yet
-  double agitation_speed_scale_ = 0.0;    ///< u_c
+  double agitation_ = -1.0;             ///< exponential mean of u'/u_c over ~20 checks; < 0: no check yet
+  double agitation_speed_scale_ = 0.0;  ///< u_c
   Watch agitation_watch_;
   double mach_ = 0.0, max_mach_ = 0.0;
   Watch mach_warn_watch_, mach_limit_watch_;

@@ -38,10 +38,10 @@ struct CheckpointField {
 
 struct Checkpoint {
   std::size_t n_fluid = 0;
-  std::vector<CheckpointField> fields;       // the kCheckpoint fields, in the table's order
-  std::vector<std::uint64_t> id;             // every row
-  std::vector<std::uint8_t> kind;            // every row
-  std::vector<double> position_at_build;     // fluid rows, 3 each
+  std::vector<CheckpointField> fields;    // the kCheckpoint fields, in the table's order
+  std::vector<std::uint64_t> id;          // every row
+  std::vector<std::uint8_t> kind;         // every row
+  std::vector<double> position_at_build;  // fluid rows, 3 each
   RestartState state;
   std::string case_json;
 
@@ -78,7 +78,8 @@ std::string find_latest_checkpoint(const std::string& directory, std::vector<std
 /// the same physics, domain and neighbours sections (CaseError otherwise); refused newer
 /// checkpoints are described on `notes`. Every rank of `comm` reads the file; the run continues
 /// on `comm` (on as many ranks as wrote it: bitwise; on another count: re-cut).
-std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart, std::vector<std::string>& notes,
+std::unique_ptr<Engine> restart_engine(const Case& run_case, const std::string& restart,
+                                       std::vector<std::string>& notes,
                                        std::shared_ptr<Communicator> comm = std::make_shared<Communicator>());
 
 }  // namespace fracsph

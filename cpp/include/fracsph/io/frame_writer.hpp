@@ -45,7 +45,12 @@ private:
   std::string case_json_;
   double h_over_dx_;
   std::size_t n_walls_ = 0;
-  struct FrameInfo { std::string file; double time; std::size_t n; std::int64_t step; };
+  struct FrameInfo {
+    std::string file;
+    double time;
+    std::size_t n;
+    std::int64_t step;
+  };
   std::vector<FrameInfo> frames_;
 };
 

@@ -11,7 +11,7 @@ namespace fracsph::h5 {
 
 class File {
 public:
-  static File create(const std::string& path);   // truncates
+  static File create(const std::string& path);  // truncates
   static File open_read(const std::string& path);
   File(File&& o) noexcept : id_(o.id_) { o.id_ = -1; }
   File& operator=(File&&) = delete;

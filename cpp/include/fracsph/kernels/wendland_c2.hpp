@@ -14,8 +14,8 @@ struct WendlandC2 {
   double h = 0.0;
   double h2 = 0.0;
   double inv_h = 0.0;
-  double w_norm = 0.0;       // 21/(2 pi h^3)
-  double grad_norm = 0.0;    // -210/(pi h^5), for (1/r) dW/dr
+  double w_norm = 0.0;     // 21/(2 pi h^3)
+  double grad_norm = 0.0;  // -210/(pi h^5), for (1/r) dW/dr
 
   WendlandC2() = default;
   explicit WendlandC2(double support) : h(support), h2(support * support), inv_h(1.0 / support) {

@@ -15,7 +15,9 @@ namespace fracsph {
 
 class CellGrid {
 public:
-  struct Range { std::uint32_t begin, end; };   // into order()
+  struct Range {
+    std::uint32_t begin, end;
+  };  // into order()
 
   CellGrid() = default;
   /// Bins points (x[i], y[i], z[i]) for i in [0, n).
@@ -40,8 +42,8 @@ public:
 
   static constexpr std::int64_t kOffset = std::int64_t(1) << 20;
   static std::uint64_t pack(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
-    return (static_cast<std::uint64_t>(iz + kOffset) << 42) |
-           (static_cast<std::uint64_t>(iy + kOffset) << 21) | static_cast<std::uint64_t>(ix + kOffset);
+    return (static_cast<std::uint64_t>(iz + kOffset) << 42) | (static_cast<std::uint64_t>(iy + kOffset) << 21) |
+           static_cast<std::uint64_t>(ix + kOffset);
   }
 
 private:
@@ -51,8 +53,8 @@ private:
 
   double cell_ = 1.0, inv_cell_ = 1.0;
   std::array<double, 3> origin_{0, 0, 0};
-  std::vector<std::uint64_t> keys_;         // sorted keys of occupied cells
-  std::vector<std::uint32_t> start_;        // keys_.size() + 1 offsets into order_
+  std::vector<std::uint64_t> keys_;   // sorted keys of occupied cells
+  std::vector<std::uint32_t> start_;  // keys_.size() + 1 offsets into order_
   std::vector<std::uint32_t> order_;
 };
 

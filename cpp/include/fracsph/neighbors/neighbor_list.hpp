@@ -16,8 +16,8 @@ namespace fracsph {
 class ParticleStore;
 
 struct NeighborList {
-  std::vector<std::uint32_t> offset{0};   // n_sources + 1
-  std::vector<std::uint32_t> index;       // target indices
+  std::vector<std::uint32_t> offset{0};  // n_sources + 1
+  std::vector<std::uint32_t> index;      // target indices
   std::size_t n_sources() const { return offset.size() - 1; }
   std::size_t pairs() const { return index.size(); }
   std::size_t bytes() const { return (offset.capacity() + index.capacity()) * sizeof(std::uint32_t); }
@@ -28,8 +28,7 @@ void build_half_list(const ParticleStore& s, const CellGrid& grid, double cutoff
 
 /// Cross list: sources src[0, n_src), targets in `dst` (binned by `grid`); listed when the source
 /// is owned (i < src_owned) or the target is owned (dst_owned[j] != 0).
-void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned,
-                      const ParticleStore& dst, const std::vector<char>& dst_owned,
-                      const CellGrid& grid, double cutoff, NeighborList& out);
+void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned, const ParticleStore& dst,
+                      const std::vector<char>& dst_owned, const CellGrid& grid, double cutoff, NeighborList& out);
 
 }  // namespace fracsph

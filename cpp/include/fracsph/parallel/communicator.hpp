@@ -36,7 +36,8 @@ public:
   }
   /// Concatenation of every rank's `local`, in rank order, on `root` (empty elsewhere); `counts`
   /// receives each rank's length on root.
-  virtual std::vector<double> gather(const std::vector<double>& local, int root, std::vector<std::int64_t>& counts) const {
+  virtual std::vector<double> gather(const std::vector<double>& local, int root,
+                                     std::vector<std::int64_t>& counts) const {
     counts.assign(1, static_cast<std::int64_t>(local.size()));
     return local;
   }

@@ -39,9 +39,9 @@ public:
   std::size_t sent_copies() const;
 
 private:
-  std::vector<std::vector<std::uint32_t>> send_index_;   // per destination rank: owned indices
-  std::vector<std::vector<ImageMap>> send_map_;          // per destination rank: one per entry
-  std::vector<std::size_t> recv_begin_, recv_count_;     // per source rank: ghost rows
+  std::vector<std::vector<std::uint32_t>> send_index_;  // per destination rank: owned indices
+  std::vector<std::vector<ImageMap>> send_map_;         // per destination rank: one per entry
+  std::vector<std::size_t> recv_begin_, recv_count_;    // per source rank: ghost rows
   std::size_t remote_ = 0;
 };
 

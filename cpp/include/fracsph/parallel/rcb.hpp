@@ -61,7 +61,7 @@ private:
     int axis = 0;
     double cut = 0.0;
     int left = -1, right = -1;
-    int part = -1;   // leaf: the part; inner node: -1
+    int part = -1;  // leaf: the part; inner node: -1
   };
   RcbPartition() = default;
   int build(const std::vector<double>& xyz, const std::vector<double>& w, std::vector<std::uint32_t>& idx,

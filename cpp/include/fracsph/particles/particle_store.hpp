@@ -44,17 +44,17 @@ struct ImageMap {
 class ParticleStore {
 public:
   enum Flag : unsigned {
-    kForwardKinematics = 1u,   ///< refreshed on the ghosts after every drift (Engine::step)
-    kForwardDensity = 2u,      ///< refreshed on the ghosts after every density pass
-    kOutput = 4u,              ///< written to output frames
-    kCheckpoint = 8u,          ///< written to restart checkpoints and restored from them
+    kForwardKinematics = 1u,  ///< refreshed on the ghosts after every drift (Engine::step)
+    kForwardDensity = 2u,     ///< refreshed on the ghosts after every density pass
+    kOutput = 4u,             ///< written to output frames
+    kCheckpoint = 8u,         ///< written to restart checkpoints and restored from them
     kAllFields = 15u,
   };
 
   struct RealField {
     const char* name;
     int components;
-    std::vector<double> ParticleStore::*comp[3];
+    std::vector<double> ParticleStore::* comp[3];
     unsigned flags;
     /// The value of component c in the image `im` of a particle whose value is v: a position is
     /// mapped (sign and shift), every other vector reflected (sign), a scalar copied.
@@ -81,7 +81,7 @@ public:
 
   // Ghost bookkeeping, indexed by (i - n_owned).
   std::vector<std::uint32_t> ghost_source;
-  std::vector<ImageMap> ghost_map;    // source -> ghost
+  std::vector<ImageMap> ghost_map;  // source -> ghost
 
   static const std::vector<RealField>& real_fields();
   /// ghost_source of a ghost received from another rank.
@@ -98,9 +98,8 @@ public:
   std::size_t n_ghost() const { return size() - n_owned_; }
 
   /// Appends an owned particle (ghosts must have been cleared).
-  void add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass,
-           double density, std::uint64_t pid, Kind k, const std::array<double, 3>& normal = {0, 0, 0},
-           double wall_depth = 0.0);
+  void add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass, double density,
+           std::uint64_t pid, Kind k, const std::array<double, 3>& normal = {0, 0, 0}, double wall_depth = 0.0);
   /// Removes owned particles whose flag is set (order of the rest kept). Clears ghosts.
   void remove_if(const std::vector<char>& remove);
   /// Reorders owned particles: new[i] = old[order[i]]. Clears ghosts.

@@ -25,9 +25,9 @@ struct WallProximity {
   const double* wall_mass;
   double inv_wall_rho0 = 0.0;
 
-  void operator()(std::uint32_t, std::uint32_t j, double rx, double ry, double rz, double r,
-                  double* out_i, double* out_j) const {
-    const double vf = wall_mass[j] * inv_wall_rho0 * kernel.grad_over_r(r);   // V_j (1/r) dW/dr
+  void operator()(std::uint32_t, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
+                  double* out_j) const {
+    const double vf = wall_mass[j] * inv_wall_rho0 * kernel.grad_over_r(r);  // V_j (1/r) dW/dr
     out_i[0] = kernel.w(r);
     out_i[1] = vf * rx;
     out_i[2] = vf * ry;

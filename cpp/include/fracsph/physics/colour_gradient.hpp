@@ -17,7 +17,7 @@ struct FluidColourGradient {
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
                   double* out_j) const {
-    const double g = kernel.grad_over_r(r);   // (1/r) dW/dr; grad_i W_ij = g r_ij, grad_j W_ji = -g r_ij
+    const double g = kernel.grad_over_r(r);  // (1/r) dW/dr; grad_i W_ij = g r_ij, grad_j W_ji = -g r_ij
     const double vi = m[i] * inv_rho[i] * g, vj = m[j] * inv_rho[j] * g;
     out_i[0] = vj * rx;
     out_i[1] = vj * ry;

@@ -55,7 +55,7 @@ struct WallColourAndVelocity {
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
                   double* out_j) const {
-    proximity(i, j, rx, ry, rz, r, out_i, out_j);   // out_i[0] = W_ij
+    proximity(i, j, rx, ry, rz, r, out_i, out_j);  // out_i[0] = W_ij
     out_i[4] = out_i[0] * wall_vx[j];
     out_i[5] = out_i[0] * wall_vy[j];
     out_i[6] = out_i[0] * wall_vz[j];
@@ -78,7 +78,7 @@ inline ContactLineFrictionResult contact_line_friction(double zeta, const double
   const double w = std::sqrt(gw[0] * gw[0] + gw[1] * gw[1] + gw[2] * gw[2]);
   if (!(t > 0.0) || !(w > 0.0)) return out;
   const double nx = gw[0] / w, ny = gw[1] / w, nz = gw[2] / w;
-  const double ex = tx / t, ey = ty / t, ez = tz / t;   // along the line (t is normal to n)
+  const double ex = tx / t, ey = ty / t, ez = tz / t;  // along the line (t is normal to n)
   const double vn = v[0] * nx + v[1] * ny + v[2] * nz, ve = v[0] * ex + v[1] * ey + v[2] * ez;
   const double ux = v[0] - vn * nx - ve * ex, uy = v[1] - vn * ny - ve * ey, uz = v[2] - vn * nz - ve * ez;
   out.rate = kLineSamplingFactor * zeta * t / rho;

@@ -13,8 +13,8 @@ struct DensitySummation {
   double weight_i = 1.0;  // 0 when the targets must not enter the sources' density
   double weight_j = 1.0;
 
-  void operator()(std::uint32_t i, std::uint32_t j, double, double, double, double r,
-                  double* out_i, double* out_j) const {
+  void operator()(std::uint32_t i, std::uint32_t j, double, double, double, double r, double* out_i,
+                  double* out_j) const {
     const double w = kernel.w(r);
     out_i[0] = weight_i * m_j[j] * w;
     out_j[0] = weight_j * m_i[i] * w;

@@ -16,13 +16,18 @@ struct EosTait {
   double b = 0.0;
   double inv_rho0 = 0.0;
   bool gamma_is_7 = true;
-  double floor = -std::numeric_limits<double>::infinity();   // pressure clamp (physics.pressure_floor)
+  double floor = -std::numeric_limits<double>::infinity();  // pressure clamp (physics.pressure_floor)
 
   EosTait() = default;
-  EosTait(double rho0_, double c0_, double gamma_, double p0_,
-          double floor_ = -std::numeric_limits<double>::infinity())
-      : rho0(rho0_), c0(c0_), gamma(gamma_), p0(p0_), b(c0_ * c0_ * rho0_ / gamma_),
-        inv_rho0(1.0 / rho0_), gamma_is_7(gamma_ == 7.0), floor(floor_) {}
+  EosTait(double rho0_, double c0_, double gamma_, double p0_, double floor_ = -std::numeric_limits<double>::infinity())
+      : rho0(rho0_),
+        c0(c0_),
+        gamma(gamma_),
+        p0(p0_),
+        b(c0_ * c0_ * rho0_ / gamma_),
+        inv_rho0(1.0 / rho0_),
+        gamma_is_7(gamma_ == 7.0),
+        floor(floor_) {}
 
   double pressure(double rho) const {
     const double x = rho * inv_rho0;

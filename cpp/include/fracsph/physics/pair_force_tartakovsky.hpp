@@ -31,10 +31,10 @@
 namespace fracsph {
 
 struct PairForceProfile {
-  double a = 0.0, a1 = 1.0, b = 0.0, a2 = 1.0;   // F/s = a w(r/(a1 h)) - b w(r/(a2 h))
+  double a = 0.0, a1 = 1.0, b = 0.0, a2 = 1.0;  // F/s = a w(r/(a1 h)) - b w(r/(a2 h))
   bool cosine = false;
   double h = 0.0;
-  double inv_h1 = 0.0, inv_h2 = 0.0;   // 1 / (a1 h), 1 / (a2 h): set by with_scales()
+  double inv_h1 = 0.0, inv_h2 = 0.0;  // 1 / (a1 h), 1 / (a2 h): set by with_scales()
 
   /// This profile with its inverse lengths set; named() and from() return it so. Call it again
   /// after changing h, a1 or a2 by hand.
@@ -48,12 +48,30 @@ struct PairForceProfile {
   static PairForceProfile named(const std::string& name, double h) {
     PairForceProfile p;
     p.h = h;
-    if (name == "literal") { p.a = 0.125; p.a1 = 1.0; p.b = 0.125; p.a2 = 2.0; }
-    else if (name == "literal_core") { p.a = 2.0; p.a1 = 1.0; p.b = 0.125; p.a2 = 2.0; }
-    else if (name == "repulsive_core") { p.a = 2.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
-    else if (name == "attractive_only") { p.a = 1.0; p.a1 = 0.5; p.b = 1.0; p.a2 = 1.0; }
-    else if (name == "cosine") { p.cosine = true; }
-    else throw std::invalid_argument("unknown pair-force profile '" + name + "'");
+    if (name == "literal") {
+      p.a = 0.125;
+      p.a1 = 1.0;
+      p.b = 0.125;
+      p.a2 = 2.0;
+    } else if (name == "literal_core") {
+      p.a = 2.0;
+      p.a1 = 1.0;
+      p.b = 0.125;
+      p.a2 = 2.0;
+    } else if (name == "repulsive_core") {
+      p.a = 2.0;
+      p.a1 = 0.5;
+      p.b = 1.0;
+      p.a2 = 1.0;
+    } else if (name == "attractive_only") {
+      p.a = 1.0;
+      p.a1 = 0.5;
+      p.b = 1.0;
+      p.a2 = 1.0;
+    } else if (name == "cosine") {
+      p.cosine = true;
+    } else
+      throw std::invalid_argument("unknown pair-force profile '" + name + "'");
     return p.with_scales();
   }
 
@@ -82,9 +100,7 @@ struct PairForceProfile {
   /// F / s of the two-Wendland profiles (everything but "cosine").
   double polynomial_value(double r) const { return a * shape(r * inv_h1) - b * shape(r * inv_h2); }
   /// F / s of the Tartakovsky-Meakin cosine.
-  double cosine_value(double r) const {
-    return r < h ? std::cos(1.5 * 3.14159265358979323846 * r / h) : 0.0;
-  }
+  double cosine_value(double r) const { return r < h ? std::cos(1.5 * 3.14159265358979323846 * r / h) : 0.0; }
   /// F / s at distance r (positive: repulsive).
   double value(double r) const { return cosine ? cosine_value(r) : polynomial_value(r); }
 };
@@ -101,23 +117,31 @@ template <bool kCosine, bool kOneMass = false>
 struct PairForceEvaluator {
   PairForceProfile profile;
   double s = 0.0;
-  const double* inv_m_i;   // 1 / mass of the sources and of the targets (unused with kOneMass)
+  const double* inv_m_i;  // 1 / mass of the sources and of the targets (unused with kOneMass)
   const double* inv_m_j;
-  double inv_m = 0.0;      // kOneMass: the one 1 / mass
+  double inv_m = 0.0;  // kOneMass: the one 1 / mass
 
-  void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
-                  double* out_i, double* out_j) const {
+  void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
+                  double* out_j) const {
     const double v = kCosine ? profile.cosine_value(r) : profile.polynomial_value(r);
-    const double inv_r = r > 0.0 ? 1.0 / r : 0.0;   // coincident particles: no direction, no force
-    const double f = s * v * inv_r;                  // F_ij / r: times r_ij gives F e_ij
+    const double inv_r = r > 0.0 ? 1.0 / r : 0.0;  // coincident particles: no direction, no force
+    const double f = s * v * inv_r;                // F_ij / r: times r_ij gives F e_ij
     const double fx = f * rx, fy = f * ry, fz = f * rz;
     if constexpr (kOneMass) {
-      out_i[0] = fx * inv_m; out_i[1] = fy * inv_m; out_i[2] = fz * inv_m;
-      out_j[0] = -out_i[0]; out_j[1] = -out_i[1]; out_j[2] = -out_i[2];
+      out_i[0] = fx * inv_m;
+      out_i[1] = fy * inv_m;
+      out_i[2] = fz * inv_m;
+      out_j[0] = -out_i[0];
+      out_j[1] = -out_i[1];
+      out_j[2] = -out_i[2];
     } else {
       const double inv_mi = inv_m_i[i], inv_mj = inv_m_j[j];
-      out_i[0] = fx * inv_mi; out_i[1] = fy * inv_mi; out_i[2] = fz * inv_mi;
-      out_j[0] = -fx * inv_mj; out_j[1] = -fy * inv_mj; out_j[2] = -fz * inv_mj;
+      out_i[0] = fx * inv_mi;
+      out_i[1] = fy * inv_mi;
+      out_i[2] = fz * inv_mi;
+      out_j[0] = -fx * inv_mj;
+      out_j[1] = -fy * inv_mj;
+      out_j[2] = -fz * inv_mj;
     }
   }
 };
@@ -128,8 +152,10 @@ template <class Fn>
 void for_pair_force(const PairForceProfile& profile, double s, const double* inv_m_i, const double* inv_m_j, Fn&& fn,
                     double one_inv_mass = 0.0) {
   if (one_inv_mass > 0.0) {
-    if (profile.cosine) fn(PairForceEvaluator<true, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
-    else fn(PairForceEvaluator<false, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
+    if (profile.cosine)
+      fn(PairForceEvaluator<true, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
+    else
+      fn(PairForceEvaluator<false, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
   } else if (profile.cosine) {
     fn(PairForceEvaluator<true>{profile, s, inv_m_i, inv_m_j});
   } else {

@@ -61,6 +61,7 @@ public:
     }
     reduce_into(dst, n);
   }
+
 private:
   std::vector<std::vector<double>> buffers_;
 };
@@ -79,9 +80,9 @@ constexpr std::uint32_t kPairChunk = 128;
 /// When source and target are the same store, pass the same accumulator for both. The caller
 /// resets the accumulators (same thread count) before the pass and reduces them after it.
 template <int D, class Eval>
-void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si, PairPositions sj,
-               double cutoff, const Eval& eval, std::size_t i_owned, std::size_t j_owned,
-               PairAccumulator<D>& acc_i, PairAccumulator<D>& acc_j) {
+void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si, PairPositions sj, double cutoff,
+               const Eval& eval, std::size_t i_owned, std::size_t j_owned, PairAccumulator<D>& acc_i,
+               PairAccumulator<D>& acc_j) {
   const double rc2 = cutoff * cutoff;
   const int threads = omp_get_max_threads();
   const std::uint32_t* off = list.offset.data();
@@ -103,7 +104,7 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
       for (std::uint32_t begin = off[i]; begin < off[i + 1]; begin += kPairChunk) {
         const std::uint32_t n = std::min(kPairChunk, off[i + 1] - begin);
         const std::uint32_t* row = idx + begin;
-        for (std::uint32_t k = 0; k < n; ++k) {     // vectorised: no branch, no scatter
+        for (std::uint32_t k = 0; k < n; ++k) {  // vectorised: no branch, no scatter
           const std::uint32_t j = row[k];
           const double rx = xi - sj.x[j], ry = yi - sj.y[j], rz = zi - sj.z[j];
           const double r2 = rx * rx + ry * ry + rz * rz;

@@ -97,7 +97,7 @@ inline double shifting_clump_weight(double w, double inv_w_spacing) {
 /// with d = -r_ij, j the reaction V_i grad_j W_ji with d = r_ij.
 struct ShiftingSums {
   FluidColourGradient colour;
-  double inv_w_spacing;   // 1 / W(dx)
+  double inv_w_spacing;  // 1 / W(dx)
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
                   double* out_j) const {
@@ -119,7 +119,7 @@ struct ShiftingWallSums {
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
                   double* out_j) const {
     double p_i[4], p_j[4];
-    proximity(i, j, rx, ry, rz, r, p_i, p_j);   // [W_ij, V_j grad_i W_ij]
+    proximity(i, j, rx, ry, rz, r, p_i, p_j);  // [W_ij, V_j grad_i W_ij]
     const double to_j[3] = {-rx, -ry, -rz};
     shifting_terms(p_i + 1, shifting_clump_weight(p_i[0], inv_w_spacing), to_j, out_i);
     for (int c = 0; c < kShiftingSums; ++c) out_j[c] = 0.0;
@@ -131,7 +131,7 @@ enum class ShiftRegion : std::uint8_t { isolated = 0, surface = 1, interior = 2 
 
 struct ParticleShift {
   double dx = 0, dy = 0, dz = 0;
-  double lambda = 0;   ///< B's smallest eigenvalue
+  double lambda = 0;  ///< B's smallest eigenvalue
   ShiftRegion region = ShiftRegion::isolated;
 };
 
@@ -142,8 +142,8 @@ inline ParticleShift particle_shift(const double sums[kShiftingSums], double sca
   Eigen::Matrix3d b;
   b << sums[3], sums[6], sums[7], sums[6], sums[4], sums[8], sums[7], sums[8], sums[5];
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.compute(b);   // the iterative solver: computeDirect loses the tangential pair's directions
-  const Eigen::Vector3d& lambda = eig.eigenvalues();   // ascending
+  eig.compute(b);  // the iterative solver: computeDirect loses the tangential pair's directions
+  const Eigen::Vector3d& lambda = eig.eigenvalues();  // ascending
   out.lambda = lambda(0);
   if (!(out.lambda >= kShiftingLambdaIsolated)) return out;
   const Eigen::Vector3d full(-scale * sums[0], -scale * sums[1], -scale * sums[2]);

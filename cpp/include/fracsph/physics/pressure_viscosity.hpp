@@ -36,10 +36,10 @@ struct PairSide {
   const double* vx;
   const double* vy;
   const double* vz;
-  const double* inv_rho;       // 1/rho
-  const double* p_over_rho2;   // P/rho^2
+  const double* inv_rho;      // 1/rho
+  const double* p_over_rho2;  // P/rho^2
   const double* m;
-  const double* nx = nullptr;     // wall normal into the fluid (walls only)
+  const double* nx = nullptr;  // wall normal into the fluid (walls only)
   const double* ny = nullptr;
   const double* nz = nullptr;
   const double* depth = nullptr;  // distance behind the wall surface (walls only)
@@ -52,12 +52,12 @@ struct PressureViscosity {
   double mu_i = 0.0, mu_j = 0.0;
   double eta2 = 0.0;
   double beta_max = 3.0;
-  double stress_epsilon = 0.0;   // eps of the artificial stress
-  double inv_w_spacing = 0.0;    // 1 / W(dx)
+  double stress_epsilon = 0.0;  // eps of the artificial stress
+  double inv_w_spacing = 0.0;   // 1 / W(dx)
 
-  void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r,
-                  double* out_i, double* out_j) const {
-    const double f = kernel.grad_over_r(r);   // (1/r) dW/dr
+  void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
+                  double* out_j) const {
+    const double f = kernel.grad_over_r(r);  // (1/r) dW/dr
     double x = 0.0, y = 0.0;
     if constexpr (kPressure) {
       double p_sum = si.p_over_rho2[i] + sj.p_over_rho2[j];
@@ -86,8 +86,12 @@ struct PressureViscosity {
       gz += y * (si.vz[i] - sj.vz[j]);
     }
     const double mj = sj.m[j], mi = si.m[i];
-    out_i[0] = mj * gx; out_i[1] = mj * gy; out_i[2] = mj * gz;
-    out_j[0] = -mi * gx; out_j[1] = -mi * gy; out_j[2] = -mi * gz;
+    out_i[0] = mj * gx;
+    out_i[1] = mj * gy;
+    out_i[2] = mj * gz;
+    out_j[0] = -mi * gx;
+    out_j[1] = -mi * gy;
+    out_j[2] = -mi * gz;
   }
 };
 
