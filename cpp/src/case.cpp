@@ -16,30 +16,6 @@ using namespace schema_table;
 const std::vector<std::string> kTopKeys = {"format",    "version", "physics", "domain",   "time",
                                            "neighbors", "output",  "inlets",  "particles"};
 
-std::string range_text(const KeySpec& k) {
-  std::ostringstream o;
-  o << (k.lo_open ? "(" : "[") << k.lo << ", " << k.hi << (k.hi_open ? ")" : "]");
-  return o.str();
-}
-
-std::string type_name(KeyType t) {
-  switch (t) {
-    case KeyType::number:
-      return "a number";
-    case KeyType::integer:
-      return "an integer";
-    case KeyType::boolean:
-      return "true or false";
-    case KeyType::vec3:
-      return "a list of 3 numbers";
-    case KeyType::bool3:
-      return "a list of 3 booleans";
-    case KeyType::string:
-      return "a string";
-  }
-  return "?";
-}
-
 [[noreturn]] void fail(const std::string& key, const Json& value, const std::string& allowed, const std::string& why) {
   std::string v = value.dump();
   throw CaseError(key, v, allowed, "case key '" + key + "' = " + v + ": " + why + " (allowed: " + allowed + ")");
@@ -223,29 +199,6 @@ static std::vector<InletParams> parse_inlets(const Json& document, double dx, Js
     inlets.push_back(in);
   }
   return inlets;
-}
-
-/// One key's entry in the published schema.
-static Json key_doc(const KeySpec& k) {
-  return {{"type", type_name(k.type)},
-          {"required", k.required},
-          {"default", k.default_value},
-          {"range", *k.choices ? std::string(k.choices) : range_text(k)},
-          {"unit", k.unit},
-          {"doc", k.doc}};
-}
-
-Json case_schema() {
-  Json out = Json::object();
-  for (const auto& s : schema()) {
-    Json keys = Json::object();
-    for (const auto& k : s.keys) keys[k.name] = key_doc(k);
-    out[s.name] = keys;
-  }
-  Json inlet = Json::object();  // one entry of the "inlets" list
-  for (const auto& k : inlet_spec().keys) inlet[k.name] = key_doc(k);
-  out["inlet"] = inlet;
-  return out;
 }
 
 Case parse_case(const Json& document) {

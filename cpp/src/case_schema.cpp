@@ -3,6 +3,8 @@
 // schema); parse_case (case.cpp) copies it into the typed Case.
 #include "case_schema.hpp"
 
+#include <sstream>
+
 namespace fracsph::schema_table {
 
 const std::vector<SectionSpec>& schema() {
@@ -209,4 +211,56 @@ const SectionSpec& inlet_spec() {
   return spec;
 }
 
+std::string range_text(const KeySpec& k) {
+  std::ostringstream o;
+  o << (k.lo_open ? "(" : "[") << k.lo << ", " << k.hi << (k.hi_open ? ")" : "]");
+  return o.str();
+}
+
+std::string type_name(KeyType t) {
+  switch (t) {
+    case KeyType::number:
+      return "a number";
+    case KeyType::integer:
+      return "an integer";
+    case KeyType::boolean:
+      return "true or false";
+    case KeyType::vec3:
+      return "a list of 3 numbers";
+    case KeyType::bool3:
+      return "a list of 3 booleans";
+    case KeyType::string:
+      return "a string";
+  }
+  return "?";
+}
+
+/// One key's entry in the published schema.
+static Json key_doc(const KeySpec& k) {
+  return {{"type", type_name(k.type)},
+          {"required", k.required},
+          {"default", k.default_value},
+          {"range", *k.choices ? std::string(k.choices) : range_text(k)},
+          {"unit", k.unit},
+          {"doc", k.doc}};
+}
+
 }  // namespace fracsph::schema_table
+
+namespace fracsph {
+
+Json case_schema() {
+  using namespace schema_table;
+  Json out = Json::object();
+  for (const auto& s : schema()) {
+    Json keys = Json::object();
+    for (const auto& k : s.keys) keys[k.name] = key_doc(k);
+    out[s.name] = keys;
+  }
+  Json inlet = Json::object();  // one entry of the "inlets" list
+  for (const auto& k : inlet_spec().keys) inlet[k.name] = key_doc(k);
+  out["inlet"] = inlet;
+  return out;
+}
+
+}  // namespace fracsph

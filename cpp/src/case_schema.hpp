@@ -3,6 +3,7 @@
 // default, range, unit and doc. Internal to the core: parse_case (src/case.cpp) checks and
 // completes a case against it, case_schema() publishes it (Python builds its sections from it).
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "fracsph/core/case.hpp"
@@ -36,5 +37,9 @@ struct SectionSpec {
 const std::vector<SectionSpec>& schema();
 /// The keys of one entry of the case's "inlets" list.
 const SectionSpec& inlet_spec();
+/// "[lo, hi)" and the like: a key's allowed range as errors and the published schema print it.
+std::string range_text(const KeySpec& k);
+/// "a number", "a list of 3 booleans", ...: a key's type in words.
+std::string type_name(KeyType t);
 
 }  // namespace fracsph::schema_table
