@@ -5,6 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 . .venv/bin/activate
+bash scripts/lint.sh          # ruff and clang-format, seconds: before the long part
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2}
 cmake -S . -B build-tests -G Ninja -DFRACSPH_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-tests

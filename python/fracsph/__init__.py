@@ -7,8 +7,8 @@ modified velocity Verlet. Compose a scene with :class:`Simulation`; all quantiti
 from ._fracsph import __version__, get_threads, set_threads
 from .config import Domain, Neighbors, Output, Physics, Time, schema
 from .errors import CaseError, SimulationError
-from .simulation import Simulation
 from .materials import calibrated
+from .simulation import Simulation
 
 __all__ = ["Simulation", "Physics", "Domain", "Time", "Neighbors", "Output", "CaseError",
            "SimulationError", "calibrated", "schema", "set_threads", "get_threads", "__version__"]

@@ -6,8 +6,8 @@ reading, so both are measured and fitted:
 1. s_ff to sigma: the Kirkwood-Buff tension of a film (measurements.films.measure_film). The pair
    tension scales as s_ff n^2 h^5 (Fowler), so the first guess is s_ff proportional to dx, to
    the target and to (3.42 / (h/dx))^5, from one reference measurement (literal_core: 0.198 N/m
-   at the printed low-res s_ff = 3e-5 N, dx = 0.5 mm, h = 3.42 dx); then proportional updates s <- s * target / sigma(s), and a secant
-   once two points exist, until sigma is within the tolerance (3 %).
+   at the printed low-res s_ff = 3e-5 N, dx = 0.5 mm, h = 3.42 dx); then proportional updates
+   s <- s * target / sigma(s), and a secant once two points exist, until sigma is within the tolerance (3 %).
 2. s_sf to theta, with that s_ff, on one of two drops (`theta_drop`):
    - "zero-gravity" (the default): the spherical-cap angle of a sessile drop of 6 spacings radius
      without gravity (Bond number 0, so the cap is exact; measurements.contact_angles.run_ratio);

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import geometry
-from .config import Domain, Output, Physics
+from .config import Domain, Physics
 from .errors import CaseError
 from .materials import calibrated
 from .simulation import Simulation

@@ -210,7 +210,7 @@ def test_runtime_guard_exit_code_3_and_one_greppable_line(tmp_path, monkeypatch)
     exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
     r = subprocess.run([exe, path, "-o", str(tmp_path / "out")], capture_output=True, text=True)
     assert r.returncode == 3
-    lines = [l for l in r.stderr.splitlines() if l.startswith("FRACSPH-ERROR ")]
+    lines = [text for text in r.stderr.splitlines() if text.startswith("FRACSPH-ERROR ")]
     assert len(lines) == 1
     for field in ("kind=", "rank=", "step=", "time=", "particle_id=", "field=", "value="):
         assert field in lines[0]

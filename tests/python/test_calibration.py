@@ -12,14 +12,14 @@ def test_calibration_round_trip(tmp_path, monkeypatch):
     back Physics keywords with the same s_ff and s_sf, and fracsph.Physics accepts them."""
     monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "reg.json"))
     lines = []
-    res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_ring_time=0.03, drop_damp_time=0.02, drop_free=100,
-                                max_iterations=1, log=lines.append)
+    res = calibration.calibrate(sigma=0.07, theta=65.0, dx=5e-4, film_steps=300, drop_ring_time=0.03, drop_damp_time=0.02,
+                                drop_free=100, max_iterations=1, log=lines.append)
     assert len(res["evaluations"]["sigma"]) >= 1 and len(res["evaluations"]["theta"]) >= 1
     assert res["s_ff"] > 0 and res["s_sf"] > 0
     assert res["sigma_measured"] > 0 and 0 < res["theta_measured"] < 180
     # The first guess scales the reference: within a factor 2 of the target after one film.
     assert 0.035 < res["evaluations"]["sigma"][0]["sigma"] < 0.14
-    assert any("sigma =" in l for l in lines) and any("theta =" in l for l in lines)
+    assert any("sigma =" in text for text in lines) and any("theta =" in text for text in lines)
     path = materials.store("test-water", res)
     kw = fracsph.calibrated("test-water", dx=5e-4)
     assert kw["s_ff"] == res["s_ff"] and kw["s_sf"] == res["s_sf"] and kw["pair_force"] == "literal_core"

@@ -6,7 +6,6 @@ a function at all, so a module's imports, read at its top, are all it depends on
 import ast
 import pathlib
 
-
 # The source tree's package, not the installed copy: the rule holds for what is about to be committed.
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "python" / "fracsph"
 

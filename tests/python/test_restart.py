@@ -125,7 +125,8 @@ def test_a_damaged_checkpoint_is_refused_and_the_previous_used(tmp_path):
 
     doc = json.load(open(case))
     doc["physics"]["c0"] = 2.0
-    doc["particles"] = os.path.join(os.path.dirname(case), doc["particles"]) if not os.path.isabs(doc["particles"]) else doc["particles"]
+    if not os.path.isabs(doc["particles"]):
+        doc["particles"] = os.path.join(os.path.dirname(case), doc["particles"])
     json.dump(doc, open(bad, "w"))
     r = subprocess.run([EXE, str(bad), "-o", str(out), "--restart", "latest"], capture_output=True, text=True, env=ENV)
     assert r.returncode == 2 and "another 'physics' section" in r.stderr

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 import fracsph
-from fracsph import validation
-from fracsph import geometry
+from fracsph import geometry, validation
 
 
 def test_poiseuille_coarse(tmp_path):
@@ -112,8 +111,9 @@ def test_contact_angle_of_one_ratio():
 
 
 def test_cap_angle_formula():
-    from fracsph import references
     import numpy as np
+
+    from fracsph import references
 
     # A hemisphere of radius 1: height 1, volume 2 pi / 3 -> 90 deg; a cap of angle 60 deg.
     assert references.cap_angle_deg(1.0, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-9)
@@ -193,7 +193,8 @@ def test_young_laplace_drop_reproduces_the_reference_table():
     from fracsph import references
     from fracsph.measurements import sessile_drops
 
-    rows = [r for r in references.reference_table() if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
+    rows = [r for r in references.reference_table()
+            if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
     assert len(rows) == 27
     for r in rows:
         height, base, _ = references.young_laplace_drop(r["volume_mL"] * 1e-6, r["theta_deg"], r["rho_kg_m3"], r["sigma_N_m"])
@@ -524,6 +525,7 @@ def test_sessile_size_dependence_fit_recovers_a_line_tension():
     Young-Laplace base radius at each angle) give back theta_inf and tau; a drop lower than
     three spacings is left out of the fit."""
     import numpy as np
+
     from fracsph import references
     from fracsph.validation import sessile
 

@@ -25,7 +25,6 @@ from .. import Domain, Output, Physics, Simulation, Time, parallel, set_threads
 from ..errors import CaseError
 from .results import write_json
 
-
 VARIANTS = ("plain", "cohesion", "idle_walls")
 
 
@@ -108,7 +107,7 @@ def tank(args):
         out = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if out.returncode != 0:
             raise RuntimeError(f"bench worker failed: {out.stderr[-2000:]}")
-        line = [l for l in out.stdout.splitlines() if l.startswith("RESULT")][-1]
+        line = [text for text in out.stdout.splitlines() if text.startswith("RESULT")][-1]
         r = json.loads(line[len("RESULT"):])
         runs.append(r)
         ph = r["phase_s"]

@@ -7,7 +7,22 @@ with an analytic reference and reports error against run time (JSON + PNG).
 import difflib
 
 from ..errors import CaseError
-from . import capillary, channel, dambreak, decomposition, drops, hydrostatic, impact, laplace, pairforce_map, sessile, slab, sliding, structure, wetting
+from . import (
+    capillary,
+    channel,
+    dambreak,
+    decomposition,
+    drops,
+    hydrostatic,
+    impact,
+    laplace,
+    pairforce_map,
+    sessile,
+    slab,
+    sliding,
+    structure,
+    wetting,
+)
 
 CASES = {
     "poiseuille": channel.poiseuille,

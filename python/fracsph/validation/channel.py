@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .. import Domain, Output, Physics, Simulation, Time
+from .. import Domain, Output, Physics, Simulation
 from . import report
 
 L = 1.0e-3

@@ -31,8 +31,7 @@ import time
 
 import numpy as np
 
-from .. import Neighbors, Physics, Time
-from .. import analysis
+from .. import Neighbors, Physics, Time, analysis
 from ..errors import CaseError, SimulationError
 from ..materials import calibrated
 from ..measurements.free_drops import free_drop, low_res_physics

@@ -41,10 +41,11 @@ import threading
 import numpy as np
 
 from .. import get_threads, parallel, protocols, set_threads
-from ..materials import calibrated, entry as calibration_entry
 from ..errors import CaseError
+from ..materials import calibrated
+from ..materials import entry as calibration_entry
 from ..measurements.sessile_drops import CALIBRATION, FREE_STEPS, drop_identity, drop_label, run_drop
-from ..references import G, SIGMA_TABLE, reference_height, reference_table, young_laplace_drop
+from ..references import SIGMA_TABLE, G, reference_height, reference_table, young_laplace_drop
 from . import report
 
 VOLUMES_ML = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
@@ -250,7 +251,8 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
                        label=f"Young-Laplace at {theta:.1f} deg (calibrated at {dx * 1e3:g} mm)")
             a.axhline(2 * lam * np.sin(np.radians(theta) / 2) * 1e3, color=line.get_color(), ls=":", lw=0.8,
                       label="puddle limit 2 lambda_c sin(theta/2)")
-            b.loglog([r.get("wall_s_total_estimate", r["wall_s"]) for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o", label=f"dx = {dx * 1e3:g} mm")
+            b.loglog([r.get("wall_s_total_estimate", r["wall_s"]) for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o",
+                     label=f"dx = {dx * 1e3:g} mm")
         a.set_xlabel("drop volume [mL]")
         a.set_ylabel("apex height [mm]")
         a.set_title("sessile drops (paper Fig. 2)")

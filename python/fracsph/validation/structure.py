@@ -47,13 +47,13 @@ RDF_BINS = 60
 SAMPLES = 10
 
 
-def _sph_harm(l, m, polar, azimuth):
-    """Y_l^m with the polar angle first; scipy renamed and reordered it in 1.15."""
+def _sph_harm(degree, order, polar, azimuth):
+    """Y_l^m (l = degree, m = order) with the polar angle first; scipy renamed and reordered it in 1.15."""
     from scipy import special
 
     if hasattr(special, "sph_harm_y"):
-        return special.sph_harm_y(l, m, polar, azimuth)
-    return special.sph_harm(m, l, azimuth, polar)
+        return special.sph_harm_y(degree, order, polar, azimuth)
+    return special.sph_harm(order, degree, azimuth, polar)
 
 
 def q6(positions, box, cutoff):
