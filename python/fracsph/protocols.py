@@ -6,6 +6,12 @@ settle(sim)   the wetting drops' schedule (physics.md s3, s4): RING_TIME [s] at 
               the start freezes where it first pins; at water's viscosity alone it rings for ~1e5
               steps (see `settle`). The contact-angle and sessile cases, the Laplace drops and
               the calibration's theta drops all settle this way.
+second_half(series), in_second_half(k, n)
+              what a measurement averages over a run: its second half. The first half is the
+              transient the start leaves (the release from relaxation, the ringing of a settled
+              drop, a film's surfaces relaxing); the films, drops and columns read the rest.
+QUICK_RING_TIME, QUICK_DAMP_TIME
+              the schedule of CI's quick runs: the schedule's shape, not a settled drop.
 """
 from __future__ import annotations
 
@@ -15,6 +21,17 @@ MU_STATICS = 0.05
 MU_RING = 1.0e-3
 RING_TIME = 0.4
 DAMP_TIME = 0.2
+QUICK_RING_TIME, QUICK_DAMP_TIME = 0.05, 0.03
+
+
+def second_half(series):
+    """The samples of `series` a measurement averages: from sample len // 2 on."""
+    return series[len(series) // 2:]
+
+
+def in_second_half(k, n):
+    """Whether sample k (from 0) of n is one of second_half's."""
+    return k >= n // 2
 
 
 def settle(sim, ring_time=RING_TIME, damp_time=DAMP_TIME, mu_ring=MU_RING, mu_final=MU_STATICS, stages=10,

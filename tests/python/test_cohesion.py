@@ -85,28 +85,27 @@ def test_the_compressibility_estimate_is_the_formula_and_a_soft_c0_is_warned_abo
     assert "soft" not in capfd.readouterr().err
 
 
-def test_equilibrium_density_is_bisected_once_per_physics_in_a_process(monkeypatch):
+def test_equilibrium_density_is_bisected_once_per_physics_in_a_process():
     """equilibrium_density keeps its answer by physics, arguments and thread count: the same
-    question again builds no bulk and gives the same numbers; another physics, target pressure or
-    thread count is bisected afresh; a caller changing its answer changes nothing kept."""
+    question again bisects nothing (nothing new is kept) and gives the same numbers; another
+    physics, target pressure or thread count is bisected afresh; a caller changing its answer
+    changes nothing kept."""
     from fracsph import analysis
 
     phys = fracsph.Physics(dx=5e-4, h_over_dx=2.4, rho0=930.0, c0=1.5, pair_force="literal_core", s_ff=2.0e-5)
     first = analysis.equilibrium_density(phys)
-    built = []
-    real_bulk = analysis._bulk
-    monkeypatch.setattr(analysis, "_bulk", lambda *a: (built.append(a), real_bulk(*a))[1])
+    kept = len(analysis._EQUILIBRIA)
     again = analysis.equilibrium_density(fracsph.Physics(**phys.to_dict()))
-    assert again == first and not built
+    assert again == first and len(analysis._EQUILIBRIA) == kept
     again["spacing"] = -1.0
     assert analysis.equilibrium_density(phys) == first
     squeezed = analysis.equilibrium_density(phys, pressure_pa=50.0)
-    assert built and squeezed["spacing"] < first["spacing"]
-    built.clear()
+    assert len(analysis._EQUILIBRIA) == kept + 1 and squeezed["spacing"] < first["spacing"]
     threads = fracsph.get_threads()
     fracsph.set_threads(1 if threads > 1 else 2)
     try:
         other = analysis.equilibrium_density(phys)
     finally:
         fracsph.set_threads(threads)
-    assert built and other["spacing"] == pytest.approx(first["spacing"], abs=1e-4 * 5e-4)
+    assert len(analysis._EQUILIBRIA) == kept + 2
+    assert other["spacing"] == pytest.approx(first["spacing"], abs=1e-4 * 5e-4)

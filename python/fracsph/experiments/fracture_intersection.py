@@ -11,12 +11,9 @@ from __future__ import annotations
 
 import glob
 import os
-import time
 
-import numpy as np
 
 from .. import Output, analysis, flowmodes, parallel, pictures, scenes
-from ..errors import SimulationError
 from ..validation import report
 
 NAME = "fracture-intersection"
@@ -61,16 +58,13 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
         physics_overrides=overrides,
         output=Output(directory=run_dir, every_time=frames_every, scale_every=min(0.05, frames_every),
                       quiet=not root, progress_interval_s=10.0))
-    t0 = time.time()
+    ended = report.run_guarded(lambda: sim.run(t_end=p["t_end"]))
     row = {"flow_rate_ml_min": p["flow_rate_ml_min"], "dx": p["dx"], "seed": seed, "ranks": 1 if comm is None else comm.Get_size(),
            "upper_height_m": p["upper_height"], "lower_height_m": p["lower_height"], "width_m": p["width"],
            "aperture_m": 2.5e-3, "fracture_depth_m": p["fracture_depth"], "fracture_back": info.fracture_back,
-           "wall_particles": info.total_wall_particles, "physics_overrides": overrides, "status": "ok"}
-    try:
-        sim.run(t_end=p["t_end"])
-    except SimulationError as err:
-        row.update(status="stopped", message=str(err))
-    row["wall_s"] = time.time() - t0
+           "wall_particles": info.total_wall_particles, "physics_overrides": overrides,
+           "status": "ok" if ended.status == "ran" else ended.status,
+           **({"message": ended.message} if ended.message else {}), "wall_s": ended.wall_s}
     row["simulated_s"] = sim.time
     row["steps"] = sim.step
     inlet = sim.inlets[0]

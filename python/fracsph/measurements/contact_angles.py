@@ -22,7 +22,7 @@ import numpy as np
 
 from .. import analysis
 from ..errors import CaseError, SimulationError
-from ..protocols import DAMP_TIME, RING_TIME, settle
+from ..protocols import DAMP_TIME, RING_TIME, second_half, settle
 from ..references import cap_angle_from_centroid
 from .free_drops import LOW_RES, free_drop, low_res_physics
 
@@ -74,9 +74,9 @@ def run_ratio(ratio, dx=LOW_RES["dx"], ring_time=RING_TIME, damp_time=DAMP_TIME,
         est = sim.engine.pair_force_estimates()
         bond = float(eq["density"] * gravity * radius ** 2 / max(est["sigma_pair_n_m"], 1e-12))
         row.update(status="ran", particles=sim.engine.n_fluid + sim.engine.n_walls, fluid_particles=sim.engine.n_fluid,
-                   steps=sim.engine.step_count, theta_deg=float(np.mean(angles[len(angles) // 2:])),
-                   theta_std_deg=float(np.std(angles[len(angles) // 2:])), height_m=height,
-                   bond_pair_estimate=bond, error_rel=float(np.mean(cap_err[len(cap_err) // 2:])), nn_min_dx=nn["min"] / dx, nn_p01_dx=nn["p01"] / dx,
+                   steps=sim.engine.step_count, theta_deg=float(np.mean(second_half(angles))),
+                   theta_std_deg=float(np.std(second_half(angles))), height_m=height,
+                   bond_pair_estimate=bond, error_rel=float(np.mean(second_half(cap_err))), nn_min_dx=nn["min"] / dx, nn_p01_dx=nn["p01"] / dx,
                    bounce_backs=sim.engine.bounce_backs)
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=0)

@@ -20,6 +20,7 @@ from .. import analysis
 from ..config import Domain, Output, Physics
 from ..errors import CaseError
 from ..materials import calibrated
+from ..protocols import in_second_half
 from ..simulation import Simulation
 
 SIGMA_PAPER = 0.07
@@ -70,7 +71,7 @@ def measure_film(physics, steps=2000, lateral=10, thickness=16):
     chunk = 50
     for k in range(steps // chunk):
         sim.run(steps=chunk)
-        if k >= (steps // chunk) // 2:
+        if in_second_half(k, steps // chunk):
             samples.append(analysis.kirkwood_buff(sim, w * w))
     wall = time.perf_counter() - t0
     sig = np.array([s["sigma_n_m"] for s in samples])

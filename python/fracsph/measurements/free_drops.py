@@ -3,6 +3,10 @@ its physics (fracsph.analysis.equilibrium_density), centred in a closed box with
 several kernel supports, no gravity unless a case adds it (`free_drop`); optionally over a plate.
 The static-drop and stability cases, the contact-angle drops and the calibration start from it.
 
+`observe` runs a drop and returns its figures over the run: the peak speed (over the second half:
+the first is the transient its release leaves), the density error, the kinetic energy and the
+nearest-neighbour distances.
+
 `low_res_physics` is the paper's low-res set (rho0 930 kg/m^3, c0 1.5 m/s, s_ff 3e-5 N at dx = 0.5
 mm) with s_ff scaled in proportion to dx: the pair-force tension scales as s_ff n^2 h^5 ~ s_ff/dx
 (physics.md s3, Fowler estimate), so s_ff ~ dx keeps sigma fixed across resolutions (the paper's
@@ -10,8 +14,13 @@ two sets follow the same rule: 3e-5 at 0.5 mm, 6.5e-6 at 0.1 mm).
 """
 from __future__ import annotations
 
+import time
+
+import numpy as np
+
 from .. import analysis
 from ..config import Domain, Output, Physics
+from ..protocols import second_half
 from ..simulation import Simulation
 
 LOW_RES = dict(dx=5e-4, rho0=930.0, rho_wall=1000.0, c0=1.5, s_ff=3.0e-5, s_sf=8.0e-6)
@@ -55,3 +64,37 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     if wall_below is not None:
         sim.add_wall_plate(axis="z", at=-(radius + wall_below), facing=+1)
     return sim, eq
+
+
+def observe(sim, eq, steps, checks=50, relax_steps=0):
+    """Settles the drop for `relax_steps` (Simulation.relax: the lattice sphere finds its shape),
+    then runs `steps` in `checks` chunks; returns the drop's figures over those steps (peak speed,
+    density error, kinetic energy series, nearest-neighbour distances in dx)."""
+    dx = float(sim.physics.get("dx"))
+    if relax_steps:
+        sim.relax(steps=relax_steps, every=10)
+    peaks, dens_err, ke = [], 0.0, []
+    chunk = max(1, steps // checks)
+    done = 0
+    t0 = time.perf_counter()
+    while done < steps:
+        n = min(chunk, steps - done)
+        sim.run(steps=n)
+        done += n
+        v = np.linalg.norm(sim.fluid.velocity, axis=1)
+        peaks.append(float(v.max()))
+        pos = sim.fluid.position
+        rr = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
+        core = rr < 0.5 * np.percentile(rr, 99)
+        if core.any():
+            dens_err = max(dens_err, float(abs(sim.fluid.density[core].mean() - eq["density"]) / eq["density"]))
+        u = sim.fluid.velocity
+        ke.append(float(0.5 * np.sum(sim.fluid.mass * np.sum(u * u, axis=1))))
+    wall = time.perf_counter() - t0
+    nn = analysis.nearest_neighbour_stats(sim.fluid.position)
+    # The release from relaxation starts a transient that decays; the spurious currents proper are
+    # what is left in the second half.
+    return {"wall_s": wall, "peak_speed_m_s": max(second_half(peaks)), "peak_speed_whole_run_m_s": max(peaks),
+            "density_error_rel": dens_err,
+            "kinetic_energy_j": {"first": ke[0], "max": max(ke), "last": ke[-1]},
+            "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx}

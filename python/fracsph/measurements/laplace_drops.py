@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import analysis
 from ..config import Domain, Output
-from ..protocols import settle
+from ..protocols import in_second_half, settle
 from ..simulation import Simulation
 from . import films
 
@@ -56,7 +56,7 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
     chunk, samples = SAMPLE_EVERY, []
     for k in range(steps // chunk):
         sim.run(steps=chunk)
-        if k >= (steps // chunk) // 2:
+        if in_second_half(k, steps // chunk):
             pos = sim.fluid.position
             c = pos.mean(axis=0)
             rr = np.sqrt(((pos - c) ** 2).sum(axis=1))

@@ -23,7 +23,7 @@ from .. import analysis, geometry
 from ..config import Domain, Output, Physics
 from ..errors import CaseError, SimulationError
 from ..materials import calibrated, entry as calibration_entry
-from ..protocols import DAMP_TIME, MU_RING, RING_TIME, settle
+from ..protocols import DAMP_TIME, MU_RING, RING_TIME, second_half, settle
 from ..provenance import core_build
 from ..references import G, reference_height, reference_table, young_laplace_angle, young_laplace_points
 from ..simulation import Simulation
@@ -37,7 +37,8 @@ PROGRESS_INTERVAL_S = 300.0             # wall seconds between a checkpointed dr
 
 def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps=FREE_STEPS, table=None,
              name=CALIBRATION, start_theta=None, mu_ring=MU_RING, start_shape="young-laplace",
-             physics_kw=None, theta_reference=None, work_dir=None, checkpoint_every=None, symmetry="none"):
+             physics_kw=None, theta_reference=None, work_dir=None, checkpoint_every=None, symmetry="none",
+             progress_interval_s=PROGRESS_INTERVAL_S):
     """One drop of `volume_ml` at `dx` with the stored calibration `name`; returns its row.
     `physics_kw` (Physics keywords, with s_ff and s_sf) and `theta_reference` [deg] replace the
     stored calibration and its angle (the calibration's own sessile measurement uses them).
@@ -64,7 +65,11 @@ def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps
     drop and its wall are axisymmetric, so the images stand for the other three quarters exactly:
     over 150 steps a quarter drop moves as the same quarter of the whole one to 3e-12 dx
     (tests/python/test_symmetry.py). What it gives up: modes that break the symmetry (a drop
-    that slides off sideways) cannot appear. fluid_particles in the row counts the quarter."""
+    that slides off sideways) cannot appear. fluid_particles in the row counts the quarter.
+
+    `progress_interval_s`: wall seconds between a drop's own progress lines (a drop with a
+    work_dir tells the steps left in the whole drop and their ETA); None: it tells none, and
+    settle runs without its progress calls (the steps are the same either way)."""
     if start_shape not in ("young-laplace", "cap"):
         raise CaseError(f"sessile: start_shape = {start_shape!r}", key="start_shape", value=repr(start_shape),
                         allowed="young-laplace, cap")
@@ -122,19 +127,20 @@ def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps
             sim.rank == 0 and print(f"fracsph validate sessile: {drop_label(volume_ml, dx)}: "
                                     f"{'; '.join(resumed)}: step {sim.step}, t = {sim.time:.4f} s", flush=True)
         # A drop with a work_dir is a long one: it tells its own ETA (the quiet ones do not).
-        clock = _DropClock(drop_label(volume_ml, dx), sim, PROGRESS_INTERVAL_S)
+        telling = work_dir is not None and progress_interval_s is not None
+        clock = _DropClock(drop_label(volume_ml, dx), sim, progress_interval_s)
         chunk = max(1, free_steps // 10)      # the measurement: 10 chunks
-        tell = (lambda s, t_end: clock.tell(t_end, 10 * chunk)) if work_dir is not None else None
+        tell = (lambda s, t_end: clock.tell(t_end, 10 * chunk)) if telling else None
         settle(sim, ring_time, damp_time, mu_ring=mu_ring, start_time=0.0, progress=tell)
         heights = []
         for k in range(10):
             sim.run(steps=chunk)
-            if work_dir is not None:
+            if telling:
                 clock.tell(sim.time, (9 - k) * chunk)
             # The whole drop on every rank (under MPI each rank owns a share of it).
             pos = sim.everywhere("position")["position"]
             heights.append(float(pos[:, 2].max()) + 0.5 * a)
-        hm = float(np.mean(heights[len(heights) // 2:]))
+        hm = float(np.mean(second_half(heights)))
         if quarter:      # with the images in the planes x = 0 and y = 0: a particle's neighbours across them
             pos = np.concatenate([pos * m for m in ((1, 1, 1), (-1, 1, 1), (1, -1, 1), (-1, -1, 1))])
         nn = analysis.nearest_neighbour_stats(pos)
@@ -143,7 +149,7 @@ def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps
         row["density_variation_estimate"] = sim.engine.compressibility()
         row.update(status="ran", particles=n_fluid + sim.engine.n_walls, fluid_particles=n_fluid,
                    active_walls=sim.engine.active_walls, steps=sim.engine.step_count, height_m=hm,
-                   height_std_m=float(np.std(heights[len(heights) // 2:])), start_height_m=h0,
+                   height_std_m=float(np.std(second_half(heights))), start_height_m=h0,
                    error_rel=float(abs(hm - h_ref) / h_ref), nn_p01_dx=nn["p01"] / dx,
                    theta_apparent_deg=young_laplace_angle(volume, hm))
     except (CaseError, SimulationError) as err:

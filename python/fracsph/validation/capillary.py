@@ -18,13 +18,11 @@ other stored calibration (h = 3.42 dx) runs beside it at 0.5 mm.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from scipy.optimize import curve_fit
 
 from .. import Domain, Physics, Simulation, geometry
-from ..errors import SimulationError
 from ..materials import calibrated, entry as calibration_entry
 from ..provenance import core_build
 from . import report
@@ -74,15 +72,10 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods, calibration=CALI
         history["t"].append(s.time)
         history["amplitude_dx"].append(float(2.0 / wavelength_dx * np.sum((top - top.mean()) * np.cos(k * centres)) / dx))
 
-    t_end = periods * 2.0 * math.pi / omega_th
-    t0 = time.perf_counter()
-    status, message = "ran", ""
     sample(sim)
-    try:
-        sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS)
-    except SimulationError as err:
-        status, message = "stopped", str(err)
-    wall = time.perf_counter() - t0
+    ended = report.run_guarded(lambda: sim.run(t_end=periods * 2.0 * math.pi / omega_th, callback=sample,
+                                               every=SAMPLE_STEPS))
+    message = ended.message
     t, a = np.array(history["t"]), np.array(history["amplitude_dx"])
     fit = {"omega": float("nan"), "gamma": float("nan"), "rms_dx": float("nan")}
     try:
@@ -97,19 +90,21 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods, calibration=CALI
     return {
         "dx": dx, "calibration": calibration, "h_over_dx": kw.get("h_over_dx"), "wavelength_dx": wavelength_dx,
         "depth_dx": depth_dx, "amplitude_dx": amplitude_dx,
-        "status": status, "message": message, "sigma_n_m": sigma, "k_per_m": k,
+        "status": ended.status, "message": message, "sigma_n_m": sigma, "k_per_m": k,
         "omega_theory": omega_th, "gamma_viscous": gamma_th, "omega_fit": fit["omega"], "gamma_fit": fit["gamma"],
         "fit_rms_dx": fit["rms_dx"], "omega_ratio": fit["omega"] / omega_th, "gamma_ratio": fit["gamma"] / gamma_th,
-        "fluid_particles": e.n_fluid, "steps": e.step_count, "wall_s": wall, "history": history,
+        "fluid_particles": e.n_fluid, "steps": e.step_count, "wall_s": ended.wall_s, "history": history,
         "core_build": core_build(),
     }
 
 
-def capillary_wave(out_dir, quick=False, plot=True):
-    saved = report.Resumable(out_dir, "capillary-wave", lambda r: (r["dx"], r["wavelength_dx"], r["calibration"]),
+def capillary_wave(out_dir, quick=False, plot=True, run=run_one):
+    """Every wave of RUNS and CANDIDATES (QUICK_RUNS in the quick run); `run` is one (run_one).
+    The finished waves are kept in DIR/capillary-wave.partial.json (report.Resumable)."""
+    saved = report.Resumable(out_dir, "capillary-wave", report.fields("dx", "wavelength_dx", "calibration"),
                              enabled=not quick)
     runs = saved.run_missing(
-        QUICK_RUNS if quick else RUNS + CANDIDATES, lambda item: (item[0], item[1], item[5]), run_one,
+        QUICK_RUNS if quick else RUNS + CANDIDATES, lambda item: (item[0], item[1], item[5]), run,
         lambda dx, lam, d, a, periods, cal: f"lambda = {lam} dx, d = {d} dx at dx = {dx * 1e3:g} mm, {cal}",
         lambda r: (f"omega {r['omega_fit']:.1f} rad/s = {r['omega_ratio']:.3f} of theory, decay {r['gamma_fit']:.2f}/s = "
                    f"{r['gamma_ratio']:.1f} x 2 nu k^2, fit rms {r['fit_rms_dx']:.2f} dx, {r['steps']} steps, "
@@ -125,7 +120,7 @@ def capillary_wave(out_dir, quick=False, plot=True):
            "runs": runs, "quick": quick, "pass": passed}
 
     def figure(path):
-        fig, (a, b) = report.two_panels()
+        fig, (a, b) = report.panels()
         for r in runs:
             h = r["history"]
             t = np.array(h["t"])
@@ -143,6 +138,6 @@ def capillary_wave(out_dir, quick=False, plot=True):
         report.label(b, "wall time [s]", "|fit / theory - 1|", "error against run time")
         report.save_figure(fig, path)
 
-    return report.conclude(out_dir, "capillary-wave", rep, figure if plot else None, saved,
+    return report.conclude(out_dir, rep, figure, plot, saved,
                            ["dx", "calibration", "wavelength_dx", "fluid_particles", "omega_ratio", "gamma_ratio", "fit_rms_dx", "steps",
                             "wall_s"])

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .. import Domain, Output, Physics, Simulation, Time
+from .. import Domain, Output, Physics, Simulation
 from . import report
 
 L = 1.0e-3
@@ -85,16 +85,15 @@ def run_one(n_across, kind):
     }, profiles
 
 
-def _study(kind, out_dir, quick, plot, resolutions=(10, 20, 40)):
+def _study(kind, out_dir, quick, plot, resolutions=(10, 20, 40), run=run_one):
     resolutions = resolutions[:1] if quick else resolutions
     runs, profiles = [], {}
     for n in resolutions:
-        r, prof = run_one(n, kind)
+        r, profiles[n] = run(n, kind)
         runs.append(r)
-        profiles[n] = prof
-        print(f"fracsph validate {kind}: {n} across, {r['steps']} steps, {r['wall_s']:.1f} s, "
-              f"L-inf {r['error_linf']:.4f} (steady), "
-              + ", ".join(f"t={k}: {v:.4f}" for k, v in r["error_linf_at"].items()), flush=True)
+        report.progress(kind, f"{n} across", r, lambda r: (
+            f"{r['steps']} steps, {r['wall_s']:.1f} s, L-inf {r['error_linf']:.4f} (steady), "
+            + ", ".join(f"t={k}: {v:.4f}" for k, v in r["error_linf_at"].items())))
     finest = runs[-1]
     transient_ok = all(v <= FIRST_BAR for k, v in finest["error_linf_at"].items() if float(k) < STEADY)
     passed = finest["error_linf"] <= STEADY_BAR and transient_ok
@@ -114,39 +113,34 @@ def _study(kind, out_dir, quick, plot, resolutions=(10, 20, 40)):
     exact = poiseuille_exact if kind == "poiseuille" else couette_exact
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, (a, b) = report.panels()
         yy = np.linspace(0, L, 200)
         n = resolutions[-1]
         for t in TIMES:
             a.plot(exact(yy, t) * 1e6, yy * 1e3, "k-", lw=0.8)
             y, v = profiles[n][t]
             a.plot(v * 1e6, y * 1e3, ".", ms=2, label=f"t = {t:g} s")
-        a.set_xlabel("v_x [um/s]")
-        a.set_ylabel("y [mm]")
-        a.set_title(f"{kind}: {n} particles across (lines: analytic)")
-        a.legend(fontsize=7)
+        report.label(a, "v_x [um/s]", "y [mm]", f"{kind}: {n} particles across (lines: analytic)")
         w = [r["wall_s"] for r in runs]
         b.loglog(w, [r["error_linf"] for r in runs], "o-", label="L-inf (steady)")
         b.loglog(w, [r["error_l2"] for r in runs], "s-", label="L2 (steady)")
         for r in runs:
             b.annotate(f"{r['n_across']}", (r["wall_s"], r["error_linf"]), fontsize=7)
-        b.set_xlabel("wall time [s]")
-        b.set_ylabel("error / v_max")
-        b.set_title("error against run time")
-        b.legend(fontsize=7)
+        report.label(b, "wall time [s]", "error / v_max", "error against run time")
         report.save_figure(fig, path)
 
-    report.write(out_dir, kind, rep, figure if plot else None)
-    print(report.table(runs, ["n_across", "particles", "steps", "wall_s", "error_linf", "error_l2"]))
-    print(f"observed order {rep['observed_order']}, pass = {rep['pass']}")
-    return rep
+    print(f"observed order {rep['observed_order']}")
+    return report.conclude(out_dir, rep, figure, plot,
+                           columns=["n_across", "particles", "steps", "wall_s", "error_linf", "error_l2"])
 
 
-def poiseuille(out_dir, quick=False, plot=True):
-    return _study("poiseuille", out_dir, quick, plot)
+def poiseuille(out_dir, quick=False, plot=True, run=run_one):
+    """Plane Poiseuille flow at 10, 20, 40 particles across (10 in the quick run); `run` is one
+    channel (run_one)."""
+    return _study("poiseuille", out_dir, quick, plot, run=run)
 
 
-def couette(out_dir, quick=False, plot=True):
-    return _study("couette", out_dir, quick, plot)
+def couette(out_dir, quick=False, plot=True, run=run_one):
+    """Plane Couette flow at 10, 20, 40 particles across (10 in the quick run); `run` is one
+    channel (run_one)."""
+    return _study("couette", out_dir, quick, plot, run=run)

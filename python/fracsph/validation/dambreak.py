@@ -30,12 +30,10 @@ from __future__ import annotations
 import csv
 import math
 import os
-import time
 
 import numpy as np
 
 from .. import Domain, Physics, Simulation, flowmodes
-from ..errors import SimulationError
 from ..provenance import core_build
 from . import report
 
@@ -105,17 +103,15 @@ def run_one(a_over_dx, model=MODEL, t_end=T_END):
     a = COLUMN_WIDTH
     t_scale = math.sqrt(a / (2.0 * G))
     history = {"T": [0.0], "Z": [front(sim, dx) / a], "paired": [0.0]}
-    t0 = time.perf_counter()
-    status, message = "ran", ""
-    try:
+
+    def advance():
         for k in range(1, int(round(t_end / SAMPLE_T)) + 1):
             sim.run(t_end=k * SAMPLE_T * t_scale)
             history["T"].append(sim.time / t_scale)
             history["Z"].append(front(sim, dx) / a)
             history["paired"].append(float(sim.engine.collapsed_fraction))
-    except SimulationError as err:
-        status, message = "stopped", str(err)
-    wall = time.perf_counter() - t0
+
+    ended = report.run_guarded(advance)
     e = sim.engine
     errors = {}
     for source, (T, Z) in reference().items():
@@ -125,8 +121,9 @@ def run_one(a_over_dx, model=MODEL, t_end=T_END):
                           "error_rel": ((z_sim - Z[inside]) / Z[inside]).tolist()}
     worst = max((abs(x) for v in errors.values() for x in v["error_rel"]), default=float("nan"))
     return {
-        "a_over_dx": a_over_dx, "model": model[0], "physics_overrides": dict(model[1]), "dx": dx, "a_m": a, "c0_m_s": sim.physics.get("c0"), "status": status, "message": message,
-        "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": wall,
+        "a_over_dx": a_over_dx, "model": model[0], "physics_overrides": dict(model[1]), "dx": dx, "a_m": a, "c0_m_s": sim.physics.get("c0"),
+        "status": ended.status, "message": ended.message, "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls,
+        "steps": e.step_count, "wall_s": ended.wall_s,
         "error_linf": worst, "errors": errors, "max_paired_fraction": max(history["paired"]),
         "max_mach": e.max_mach, "history": history, "core_build": core_build(),
     }
@@ -143,11 +140,14 @@ def verdict(runs):
                 and finest["max_paired_fraction"] <= PAIRING_BAR)
 
 
-def dam_break(out_dir, quick=False, plot=True, resolutions=None):
+def dam_break(out_dir, quick=False, plot=True, resolutions=None, run=run_one):
+    """MODEL and CANDIDATES at every a / dx of `resolutions` (default RESOLUTIONS; MODEL at
+    QUICK_RESOLUTIONS in the quick run); `run` is one column (run_one). The finished columns are
+    kept in DIR/dam-break.partial.json (report.Resumable)."""
     resolutions = resolutions or (QUICK_RESOLUTIONS if quick else RESOLUTIONS)
     models = (MODEL,) if quick else (MODEL,) + CANDIDATES
     saved = report.Resumable(out_dir, "dam-break", lambda r: (r["a_over_dx"], _model_name(r)), enabled=not quick)
-    saved.run_missing([(n, m) for m in models for n in resolutions], lambda item: (item[0], item[1][0]), run_one,
+    saved.run_missing([(n, m) for m in models for n in resolutions], lambda item: (item[0], item[1][0]), run,
                       lambda n, m: f"a/dx = {n}, {m[0]}", lambda r: (
         f"front within {100 * r['error_linf']:.1f} % of the references for T in {TIME_WINDOW}, "
         f"paired at most {100 * r['max_paired_fraction']:.2f} %, max Mach {r['max_mach']:.2f}, "
@@ -183,7 +183,7 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None):
     }
 
     def figure(path):
-        fig, (ax, bx) = report.two_panels()
+        fig, (ax, bx) = report.panels()
         for source, (T, Z) in reference().items():
             ax.plot(T, Z, "ks" if source == "martin_moyce" else "k^", mfc="none",
                     label={"martin_moyce": "Martin & Moyce 1952", "koshizuka_oka": "Koshizuka & Oka 1996"}[source])
@@ -210,6 +210,6 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None):
     for name, cand in candidates.items():
         print(f"candidate {name}: pass = {cand['pass']}, front within {100 * cand['error_linf_finest']:.1f} %, "
               f"paired at most {100 * cand['max_paired_fraction_finest']:.1f} % at the finest resolution")
-    return report.conclude(out_dir, "dam-break", rep, figure if plot else None, saved,
+    return report.conclude(out_dir, rep, figure, plot, saved,
                            ["a_over_dx", "model", "fluid_particles", "steps", "wall_s", "error_linf",
                             "max_paired_fraction", "max_mach"])

@@ -124,33 +124,26 @@ def decomposition(out_dir, quick=False, plot=True, ranks=None):
            "steps": STEPS, "reference": "the one-rank run", "tolerances": {"position_dx": 1e-10, "kinetic_energy_rel": 1e-10,
                                                                            "imbalance": 1.05},
            "runs": runs, "pass": ok}
-    print(report.table(runs, ["ranks", "max_position_deviation_dx", "kinetic_energy_deviation_rel", "imbalance",
-                              "wall_s", "communication_s"]))
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.6))
+        fig, ax = report.panels(2, (9, 3.6))
         r = [x["ranks"] for x in runs]
         ax[0].semilogy(r[1:], [max(x["max_position_deviation_dx"], 1e-18) for x in runs[1:]], "o-", label="position [dx]")
         ax[0].semilogy(r[1:], [max(x["kinetic_energy_deviation_rel"], 1e-18) for x in runs[1:]], "s-",
                        label="kinetic energy [rel]")
         ax[0].axhline(1e-10, color="k", ls="--", lw=0.8, label="bar 1e-10")
-        ax[0].set_xlabel("ranks")
-        ax[0].set_ylabel(f"deviation from 1 rank after {STEPS} steps")
-        ax[0].legend(fontsize=8)
+        report.label(ax[0], "ranks", f"deviation from 1 rank after {STEPS} steps")
         ax[1].bar(r, [x["imbalance"] for x in runs], color="tab:blue", label="imbalance after balancing")
         ax[1].axhline(1.05, color="k", ls="--", lw=0.8, label="bar 1.05")
         ax[1].set_ylim(0.9, 1.2)
-        ax[1].set_xlabel("ranks")
-        ax[1].set_ylabel("max / mean work")
-        ax[1].legend(fontsize=8)
+        report.label(ax[1], "ranks", "max / mean work")
         report.save_figure(fig, path)
 
-    report.write(out_dir, "decomposition", rep, figure if plot else None)
     for k in counts:
         os.remove(os.path.join(out_dir, f"decomposition-{k}.npz"))
-    return rep
+    return report.conclude(out_dir, rep, figure, plot, columns=["ranks", "max_position_deviation_dx",
+                                                                "kinetic_energy_deviation_rel", "imbalance", "wall_s",
+                                                                "communication_s"])
 
 
 if __name__ == "__main__":

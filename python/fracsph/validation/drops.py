@@ -1,9 +1,9 @@
 """Free cohesive drops: the static-drop quality study and the stability table (issue 3).
 
-Both start from `free_drop` (fracsph.measurements.free_drops): a sphere of fluid on a lattice at
-the cohesive equilibrium density of its physics, centred in a closed box, no gravity unless a case
-adds it. The static drops use the paper's low-res set with s_ff scaled in proportion to dx
-(`low_res_physics`, there).
+Both start from `free_drop` and are measured by `observe` (fracsph.measurements.free_drops): a
+sphere of fluid on a lattice at the cohesive equilibrium density of its physics, centred in a
+closed box, no gravity unless a case adds it. The static drops use the paper's low-res set with
+s_ff scaled in proportion to dx (`low_res_physics`, there).
 
 static-drop: peak spurious speed, density error and nearest-neighbour distances of a drop at rest
 over 1e4 steps after 1000 steps of relaxation (velocities removed every 10 steps, so the lattice
@@ -32,13 +32,11 @@ import time
 import numpy as np
 
 from .. import Neighbors, Physics, Time
-from .. import analysis
 from ..errors import CaseError, SimulationError
 from ..materials import calibrated
-from ..measurements.free_drops import free_drop, low_res_physics
+from ..measurements.free_drops import free_drop, low_res_physics, observe
 from . import report
 
-PROFILES = ("literal_core", "literal", "repulsive_core", "attractive_only", "cosine")
 # (profile, s_ff factor on the printed low-res value): every profile at the printed strength, and
 # the two range-2h readings at the strength that gives sigma ~ 0.07 N/m (literal_core: 0.271 from
 # fracsph calibrate at dx = 0.5 mm; literal: 0.25, from its Kirkwood-Buff sigma 0.057 N/m at 0.2).
@@ -49,44 +47,6 @@ RADIUS_CELLS = (5, 7, 10)
 STEPS = 10000
 RELAX_STEPS = 1000
 NN_BAR_DX = 0.5
-
-
-def _kinetic(sim):
-    v = sim.fluid.velocity
-    return float(0.5 * np.sum(sim.fluid.mass * np.sum(v * v, axis=1)))
-
-
-def observe(sim, eq, steps, checks=50, relax_steps=0):
-    """Settles the drop for `relax_steps` (Simulation.relax: the lattice sphere finds its shape),
-    then runs `steps` in `checks` chunks; returns the drop's figures over those steps (peak speed,
-    density error, kinetic energy series, nearest-neighbour distances in dx)."""
-    dx = float(sim.physics.get("dx"))
-    if relax_steps:
-        sim.relax(steps=relax_steps, every=10)
-    peaks, dens_err, ke = [], 0.0, []
-    chunk = max(1, steps // checks)
-    done = 0
-    t0 = time.perf_counter()
-    while done < steps:
-        n = min(chunk, steps - done)
-        sim.run(steps=n)
-        done += n
-        v = np.linalg.norm(sim.fluid.velocity, axis=1)
-        peaks.append(float(v.max()))
-        pos = sim.fluid.position
-        rr = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
-        core = rr < 0.5 * np.percentile(rr, 99)
-        if core.any():
-            dens_err = max(dens_err, float(abs(sim.fluid.density[core].mean() - eq["density"]) / eq["density"]))
-        ke.append(_kinetic(sim))
-    wall = time.perf_counter() - t0
-    nn = analysis.nearest_neighbour_stats(sim.fluid.position)
-    # The release from relaxation starts a transient that decays; the spurious currents proper are
-    # what is left in the second half.
-    return {"wall_s": wall, "peak_speed_m_s": max(peaks[len(peaks) // 2:]), "peak_speed_whole_run_m_s": max(peaks),
-            "density_error_rel": dens_err,
-            "kinetic_energy_j": {"first": ke[0], "max": max(ke), "last": ke[-1]},
-            "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx}
 
 
 def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=1.0, dump_directory="", **overrides):
@@ -115,28 +75,24 @@ def run_static(profile, radius_cells, steps=STEPS, radius=DROP_RADIUS, s_factor=
     return row
 
 
-def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
-    """The full case runs 21 drops of 1.1e4 steps (about 2 h on one core). After each drop the
-    finished rows are kept in DIR/static-drop.partial.json; a later run in the same DIR takes
-    the drops done there (same profile, strength, radius and steps) and runs only the rest,
-    so a session that ends mid-way loses one drop, not the case. The final static-drop.json
-    is written once every drop is done, and the partial file is then removed."""
+def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS, run=run_static):
+    """Every (profile, s_ff factor) of `rows` at every radius of RADIUS_CELLS; `run` is one drop
+    (run_static). The full case runs 21 drops of 1.1e4 steps (about 2 h on one core): the
+    finished ones are kept in DIR/static-drop.partial.json (report.Resumable), and a later run in
+    the same DIR runs only the drops not done there with the same profile, strength, radius and
+    steps."""
     steps = 500 if quick else STEPS
     cells = RADIUS_CELLS[:1] if quick else RADIUS_CELLS
     rows = rows[:1] if quick else rows
-    kept = report.Resumable(out_dir, "static-drop",
-                            lambda r: (r["profile"], r["s_factor"], r["radius_cells"], r["steps_asked"]), enabled=not quick)
-    for prof, factor in rows:
-        for rc in cells:
-            if kept.get((prof, factor, rc, steps)) is not None:
-                continue
-            r = run_static(prof, rc, steps, s_factor=factor, dump_directory=out_dir)
-            kept.add(r)
-            report.progress("static-drop", f"{prof} (s_ff x {factor:g}), R = {rc} dx", r, lambda r: (
-                f"{r['particles']} particles, {r['steps']} steps, {r['wall_s']:.1f} s: peak speed "
-                f"{r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the capillary speed), density error "
-                f"{r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx: {r['status']}"))
-    runs = kept.runs
+    saved = report.Resumable(out_dir, "static-drop", report.fields("profile", "s_factor", "radius_cells", "steps_asked"),
+                             enabled=not quick)
+    runs = saved.run_missing(
+        [(prof, factor, rc) for prof, factor in rows for rc in cells], lambda item: (*item, steps),
+        lambda prof, factor, rc: run(prof, rc, steps, s_factor=factor, dump_directory=out_dir),
+        lambda prof, factor, rc: f"{prof} (s_ff x {factor:g}), R = {rc} dx", lambda r: (
+            f"{r['particles']} particles, {r['steps']} steps, {r['wall_s']:.1f} s: peak speed "
+            f"{r['peak_speed_m_s']:.3e} m/s ({r['error_rel']:.3f} of the capillary speed), density error "
+            f"{r['density_error_rel']:.4f}, nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx: {r['status']}"))
     default = [r for r in runs if r["profile"] == rows[0][0]]
     passed = all(r["status"] == "stable" for r in default)
     rep = {"case": "static-drop", "setup": {"radius_m": DROP_RADIUS, "steps": steps, "parameters": "low-res set, s ~ dx",
@@ -146,28 +102,20 @@ def static_drop(out_dir, quick=False, plot=True, rows=STATIC_ROWS):
     profiles = list(dict.fromkeys(f"{p} x{f:g}" for p, f in rows))
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+        fig, (a, b) = report.panels(2, (11, 4))
         for prof in profiles:
             rs = [r for r in runs if f"{r['profile']} x{r['s_factor']:g}" == prof and r["status"] != "stopped"]
             if not rs:
                 continue
             a.loglog([r["wall_s"] for r in rs], [max(r["error_rel"], 1e-9) for r in rs], "o-", label=prof)
             b.plot([r["radius_cells"] for r in rs], [r["nn_p01_dx"] for r in rs], "o-", label=prof)
-        a.set_xlabel("wall time [s]")
-        a.set_ylabel("peak spurious speed / capillary speed")
-        a.set_title("static drop: error against run time")
+        report.label(a, "wall time [s]", "peak spurious speed / capillary speed", "static drop: error against run time",
+                     legend=False)
         b.axhline(NN_BAR_DX, color="k", lw=0.8)
-        b.set_xlabel("drop radius [spacings]")
-        b.set_ylabel("1st percentile nearest neighbour [dx]")
-        b.legend(fontsize=7)
+        report.label(b, "drop radius [spacings]", "1st percentile nearest neighbour [dx]")
         report.save_figure(fig, path)
 
-    report.write(out_dir, "static-drop", rep, figure if plot else None)
-    kept.finish()
-    print(f"pass = {rep['pass']}")
-    return rep
+    return report.conclude(out_dir, rep, figure, plot, saved)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -217,7 +165,8 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
     row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps,
            "physics_overrides": dict(overrides or {})}
     if overrides and not name.startswith("c0="):
-        raise ValueError(f"stability case {name!r}: candidate physics apply to the c0 rows only")
+        raise CaseError(f"stability case {name!r}: candidate physics apply to the c0 rows only", key="overrides",
+                        value=repr(overrides), allowed="only with the c0=... rows")
     try:
         if name.startswith("c0="):
             physics = stability_physics(dx, strength, c0=float(name[3:]), **(overrides or {}))
@@ -275,7 +224,9 @@ STABILITY_CANDIDATES = (("pressure floor 0", {"pressure_floor": 0.0}),
 STABILITY_CANDIDATE_CASES = ("c0=4", "c0=10", "c0=20")
 
 
-def stability(out_dir, quick=False, plot=True, strength="calibrated"):
+def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stability_case):
+    """Every row of STABILITY_CASES, and the candidates on the stiff rows (two rows in the quick
+    run); `run` is one row (stability_case)."""
     cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
     items = [(name, None, None) for name in cases]
@@ -286,7 +237,7 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated"):
     for name, model, overrides in items:
         # A candidate's guard dumps go to a folder of their own (dump names carry no model).
         dumps = out_dir if model is None else os.path.join(out_dir, "dumps-" + model.replace(" ", "-"))
-        r = stability_case(name, steps, strength, dump_directory=dumps, overrides=overrides)
+        r = run(name, steps, strength, dump_directory=dumps, overrides=overrides)
         r["model"] = model or "table"
         runs.append(r)
         report.progress("stability", name + (f", {model}" if model else ""), r, lambda r: (
@@ -306,9 +257,7 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated"):
                      "printed low-res set"}}
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(9, 4))
+        fig, ax = report.panels(1, (9, 4))
         names = [r["case"] + ("" if r["model"] == "table" else f" | {r['model']}") for r in runs]
         vals = [r.get("nn_p01_dx", 0.0) for r in runs]
         colours = {"stable": "tab:green", "unstable": "tab:orange", "stopped": "tab:red"}
@@ -316,10 +265,8 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated"):
         ax.set_xticks(range(len(runs)))
         ax.set_xticklabels(names, rotation=30, ha="right", fontsize=7)
         ax.axhline(NN_BAR_DX, color="k", lw=0.8)
-        ax.set_ylabel("1st percentile nearest neighbour [dx]")
-        ax.set_title("stability: green stable, orange unstable, red stopped (0: never ran)")
+        report.label(ax, "", "1st percentile nearest neighbour [dx]",
+                     "stability: green stable, orange unstable, red stopped (0: never ran)", legend=False)
         report.save_figure(fig, path)
 
-    report.write(out_dir, "stability", rep, figure if plot else None)
-    print(f"pass = {rep['pass']}")
-    return rep
+    return report.conclude(out_dir, rep, figure, plot)

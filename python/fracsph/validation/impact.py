@@ -22,13 +22,11 @@ off, so that the spread of a run that left the weakly compressible regime is sti
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from scipy.ndimage import median_filter
 
 from .. import Domain, Neighbors, Output, Physics, Simulation, flowmodes
-from ..errors import SimulationError
 from ..materials import calibrated
 from ..provenance import core_build
 from . import report
@@ -102,13 +100,7 @@ def run_one(dx, speed, guarded=True, dump_directory=""):
         history["t"].append(s.time)
         history["D_over_D0"].append(footprint(s, dx) / d0)
 
-    t0 = time.perf_counter()
-    status, message, kind = "ran", "", None
-    try:
-        sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS)
-    except SimulationError as err:
-        status, message, kind = "stopped", str(err), err.report.get("kind") if isinstance(err.report, dict) else None
-    wall = time.perf_counter() - t0
+    ended = report.run_guarded(lambda: sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS))
     e = sim.engine
     # A rim that joins or leaves the largest body for one sample flips the footprint: D_max is the
     # maximum of its running median over SMOOTH_SAMPLES samples.
@@ -120,8 +112,8 @@ def run_one(dx, speed, guarded=True, dump_directory=""):
     return {
         "dx": dx, "speed_m_s": speed, "guarded": guarded, "volume_ml": VOLUME_ML, "d0_m": d0, "d0_over_dx": d0 / dx,
         "weber": RHO * speed ** 2 * d0 / SIGMA, "reynolds": RHO * speed * d0 / MU,
-        "status": status, "message": message, "guard": kind, "simulated_s": sim.time, "t_end_s": t_end,
-        "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": wall,
+        "status": ended.status, "message": ended.message, "guard": ended.guard, "simulated_s": sim.time, "t_end_s": t_end,
+        "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": ended.wall_s,
         "spread_max": spread, "t_spread_max_s": history["t"][k] if history["t"] else None,
         "spread_final": history["D_over_D0"][-1] if history["t"] else None,
         "recoiled": bool(history["t"] and history["D_over_D0"][-1] < 0.95 * spread),
@@ -131,14 +123,17 @@ def run_one(dx, speed, guarded=True, dump_directory=""):
     }
 
 
-def impact(out_dir, quick=False, plot=True):
+def impact(out_dir, quick=False, plot=True, run=run_one):
+    """Each speed of SPEEDS at each spacing of RESOLUTIONS (1 m/s at 0.5 mm in the quick run);
+    `run` is one drop (run_one). The finished drops are kept in DIR/impact.partial.json
+    (report.Resumable)."""
     # Each run twice: with the default watches (the verdict's), and with the Mach guard off, to
     # measure the spread of a run that has left the weakly compressible regime.
     todo = [(5e-4, 1.0, g) for g in (True, False)] if quick else \
         [(dx, u, g) for dx in RESOLUTIONS for u in SPEEDS for g in (True, False)]
-    saved = report.Resumable(out_dir, "impact", lambda r: (r["dx"], r["speed_m_s"], r["guarded"]), enabled=not quick)
+    saved = report.Resumable(out_dir, "impact", report.fields("dx", "speed_m_s", "guarded"), enabled=not quick)
     runs = saved.run_missing(
-        todo, tuple, lambda dx, u, guarded: run_one(dx, u, guarded, dump_directory=out_dir),
+        todo, tuple, lambda dx, u, guarded: run(dx, u, guarded, dump_directory=out_dir),
         lambda dx, u, guarded: f"{u:g} m/s at dx = {dx * 1e3:g} mm" + ("" if guarded else ", Mach guard off"),
         lambda r: (f"D_max/D_0 = {r['spread_max']:.2f} (Laan {r['laan']:.2f}, Clanet {r['clanet']:.2f}; "
                    f"{100 * r['error_rel']:+.1f} %), recoiled {r['recoiled']}, max Mach {r['max_mach']:.2f}, "
@@ -155,7 +150,7 @@ def impact(out_dir, quick=False, plot=True):
            "runs": runs, "quick": quick, "pass": passed}
 
     def figure(path):
-        fig, (a, b) = report.two_panels()
+        fig, (a, b) = report.panels()
         for r in runs:
             h = r["history"]
             a.plot(np.array(h["t"]) * r["speed_m_s"] / r["d0_m"], h["D_over_D0"], "-" if r["guarded"] else "--",
@@ -163,21 +158,17 @@ def impact(out_dir, quick=False, plot=True):
                    + ("" if r["status"] == "ran" else " (stopped)"))
         for u, ls in zip(SPEEDS, ("--", ":")):
             a.axhline(laan(u), color="k", ls=ls, lw=0.8, label=f"Laan et al. 2014, {u:g} m/s")
-        a.set_xlabel("t U / D_0")
-        a.set_ylabel("D / D_0 (wetted footprint)")
-        a.set_title("a 0.1 mL drop hitting the plate")
-        a.legend(fontsize=7)
+        report.label(a, "t U / D_0", "D / D_0 (wetted footprint)", "a 0.1 mL drop hitting the plate")
         for r in runs:
             b.loglog(r["wall_s"], max(abs(r["error_rel"]), 1e-3), "o" if r["speed_m_s"] == 1.0 else "s",
                      mfc="k" if r["status"] == "ran" else "none", mec="k")
             b.annotate(f"{r['speed_m_s']:g} m/s, {r['dx'] * 1e3:g} mm", (r["wall_s"], max(abs(r["error_rel"]), 1e-3)),
                        fontsize=7)
         b.axhline(SPREAD_BAR, color="tab:red", lw=0.8)
-        b.set_xlabel("wall time [s]")
-        b.set_ylabel("|D_max / D_max(Laan) - 1|")
-        b.set_title("error against run time (open: a guard stopped it)")
+        report.label(b, "wall time [s]", "|D_max / D_max(Laan) - 1|", "error against run time (open: a guard stopped it)",
+                     legend=False)
         report.save_figure(fig, path)
 
-    return report.conclude(out_dir, "impact", rep, figure if plot else None, saved,
+    return report.conclude(out_dir, rep, figure, plot, saved,
                            ["dx", "speed_m_s", "guarded", "status", "spread_max", "laan", "clanet", "error_rel",
                             "recoiled", "max_mach", "steps", "wall_s"])

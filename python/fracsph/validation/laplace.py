@@ -72,45 +72,43 @@ DAMP_CAPILLARY_TIMES = 1.0
 FILM_MU = 1e-3
 
 
-def _resume_key(row):
-    return tuple(row.get(k) for k in ("kind", "set", "profile", "s_factor", "radius_cells", "steps_asked",
-                                       "ring_capillary_times", "damp_capillary_times", "mu", "s_ff", "h_over_dx",
-                                       "start"))
+#: The key of a finished film or drop (report.Resumable): what it ran with.
+_resume_key = report.fields("kind", "set", "profile", "s_factor", "radius_cells", "steps_asked", "ring_capillary_times",
+                            "damp_capillary_times", "mu", "s_ff", "h_over_dx", "start")
 
 
 def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_factor=1.0, kept=None,
-                ring=RING_CAPILLARY_TIMES, damp=DAMP_CAPILLARY_TIMES, **overrides):
-    """The film and drops of `radii` [spacings] of one parameter set; returns the set's summary
-    (the flat-limit Laplace sigma, the film's, their difference) and its drop rows. `kept`
+                ring=RING_CAPILLARY_TIMES, damp=DAMP_CAPILLARY_TIMES, run_drop=laplace_drops.run_one,
+                run_film=films.run_one, **overrides):
+    """The film and drops of `radii` [spacings] of one parameter set, measured by `run_film`
+    (films.run_one) and `run_drop` (laplace_drops.run_one); returns the set's summary (the
+    flat-limit Laplace sigma, the film's, their difference) and its drop rows. `kept`
     (report.Resumable) gives back the runs already done with the same parameters."""
     kept = kept or report.Resumable(".", "laplace", _resume_key, enabled=False)
     p, physics = films.physics_for(set_name, profile, s_factor, **overrides)
     common = {"set": set_name, "profile": profile, "s_factor": s_factor, "s_ff": float(physics.get("s_ff")),
               "h_over_dx": float(physics.get("h_over_dx") or 3.42)}
-    film_overrides = dict(overrides, mu=FILM_MU)
     film_key = dict(common, kind="film", steps_asked=film_steps, mu=FILM_MU)
     kb = kept.get(_resume_key(film_key))
     if kb is None:
-        kb = films.run_one(set_name, profile, s_factor, steps=film_steps, **film_overrides)
-        kb.update(film_key)
+        kb = {**run_film(set_name, profile, s_factor, steps=film_steps, **dict(overrides, mu=FILM_MU)), **film_key}
         kept.add(kb)
     rho0 = float(physics.get("rho0"))
-    runs = []
-    for rc in radii:
-        key = dict(common, kind="drop", radius_cells=rc, steps_asked=steps, ring_capillary_times=ring,
-                   damp_capillary_times=damp, mu=float(physics.get("mu")), start="laplace-compressed")
-        r = kept.get(_resume_key(key))
-        if r is None:
-            t_c = (rho0 * (rc * p["dx"]) ** 3 / kb["sigma_measured"]) ** 0.5
-            r = laplace_drops.run_one(set_name, rc, profile, s_factor, steps=steps, ring_time=ring * t_c,
-                                      damp_time=damp * t_c, sigma_start=kb["sigma_measured"], **overrides)
-            r.update(key)
-            kept.add(r)
-        runs.append(r)
-        report.progress("laplace", f"{set_name}, R = {rc} spacings", r, lambda r: (
-            f"{r['radius_m'] * 1e3:.3f} mm, {r['particles']} particles: P_in = {r['pressure_inside_pa']:.2f} Pa, "
-            f"P_in R / 2 = {r['sigma_of_radius_n_m']:.4f} N/m, core compression {r['core_compression'] * 100:.2f} %, "
-            f"nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s"))
+
+    def drop(rc, key):
+        t_c = (rho0 * (rc * p["dx"]) ** 3 / kb["sigma_measured"]) ** 0.5
+        return {**run_drop(set_name, rc, profile, s_factor, steps=steps, ring_time=ring * t_c, damp_time=damp * t_c,
+                           sigma_start=kb["sigma_measured"], **overrides), **key}
+
+    keys = [dict(common, kind="drop", radius_cells=rc, steps_asked=steps, ring_capillary_times=ring,
+                 damp_capillary_times=damp, mu=float(physics.get("mu")), start="laplace-compressed") for rc in radii]
+    done = len(kept.runs)
+    kept.run_missing(list(zip(radii, keys)), lambda item: _resume_key(item[1]), drop,
+                     lambda rc, key: f"{set_name}, R = {rc} spacings", lambda r: (
+        f"{r['radius_m'] * 1e3:.3f} mm, {r['particles']} particles: P_in = {r['pressure_inside_pa']:.2f} Pa, "
+        f"P_in R / 2 = {r['sigma_of_radius_n_m']:.4f} N/m, core compression {r['core_compression'] * 100:.2f} %, "
+        f"nn min {r['nn_min_dx']:.2f} dx, p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s"))
+    runs = kept.runs[done:]
     inv_r = np.array([1.0 / r["radius_m"] for r in runs])
     p_in = np.array([r["pressure_inside_pa"] for r in runs])
     slope, intercept = np.polyfit(inv_r, p_in, 1)
@@ -131,9 +129,11 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
     return summary, runs
 
 
-def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", s_factor=1.0, **overrides):
-    """Every set of `sets`: its film and its drops of RADII spacings. The finished runs are kept in
-    DIR/laplace.partial.json (report.Resumable): the full case takes hours."""
+def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", s_factor=1.0,
+            run_drop=laplace_drops.run_one, run_film=films.run_one, **overrides):
+    """Every set of `sets`: its film and its drops of RADII spacings (measure_set, with `run_film`
+    and `run_drop`). The finished runs are kept in DIR/laplace.partial.json (report.Resumable):
+    the full case takes hours."""
     overrides.setdefault("mu", MU_STATICS)
     radii = RADII[:2] if quick else RADII
     sets = sets[:1] if quick else sets
@@ -143,7 +143,8 @@ def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", 
     kept = report.Resumable(out_dir, "laplace", _resume_key, enabled=not quick)
     summaries, runs = [], []
     for name in sets:
-        summary, rows = measure_set(name, radii, steps, film_steps, profile, s_factor, kept, ring, damp, **overrides)
+        summary, rows = measure_set(name, radii, steps, film_steps, profile, s_factor, kept, ring, damp, run_drop,
+                                    run_film, **overrides)
         summaries.append(summary)
         runs.extend(rows)
     judged = [s for s in summaries if s["set"] in films.CALIBRATED_SETS] or summaries
@@ -155,19 +156,15 @@ def laplace(out_dir, quick=False, plot=True, sets=SETS, profile="literal_core", 
            "judged_sets": [s["set"] for s in judged],
            "paper_sets_within_bar": {s["set"]: bool(s["laplace_vs_slab_rel"] <= BAR) for s in paper},
            "pass": bool(all(s["laplace_vs_slab_rel"] <= BAR for s in judged))}
-    print(f"pass = {rep['pass']}")
-
-    report.write(out_dir, "laplace", rep, (lambda path: draw(rep, path)) if plot else None)
-    kept.finish()
-    return rep
+    return report.conclude(out_dir, rep, lambda path: draw(rep, path), plot, kept,
+                           ["set", "radius_cells", "particles", "pressure_inside_pa", "sigma_of_radius_n_m", "error_rel",
+                            "steps", "wall_s"])
 
 
 def draw(rep, path):
     """The figure of a laplace report (P_in and P_in R / 2 against 1/R, per set)."""
     summaries, runs = rep["sets"], rep["runs"]
-    import matplotlib.pyplot as plt
-
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (ax, bx) = report.panels(2, (11, 4))
     for summary in summaries:
         rows = [r for r in runs if r["set"] == summary["set"]]
         inv_r = np.array([1.0 / r["radius_m"] for r in rows])
@@ -181,11 +178,7 @@ def draw(rep, path):
                 label=f"flat limit {summary['sigma_laplace_n_m']:.3f} N/m")
         bx.axhline(summary["sigma_kirkwood_buff_n_m"], color=line.get_color(), ls="--", lw=0.8,
                    label=f"film {summary['sigma_kirkwood_buff_n_m']:.3f} N/m")
-    ax.set_xlabel("1/R [1/m]")
-    ax.set_ylabel("P_in [Pa]")
-    ax.legend(fontsize=7)
-    bx.set_xlabel("1/R [1/m]")
-    bx.set_ylabel("sigma(R) = P_in R / 2 [N/m]")
-    bx.legend(fontsize=7)
+    report.label(ax, "1/R [1/m]", "P_in [Pa]")
+    report.label(bx, "1/R [1/m]", "sigma(R) = P_in R / 2 [N/m]")
     report.save_figure(fig, path)
 

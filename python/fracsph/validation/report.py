@@ -1,15 +1,30 @@
-"""Writing validation reports: DIR/<name>.json and DIR/<name>.png, error against wall time."""
+"""What every validation case and experiment shares: one shape, and its repeated parts here.
+
+A case is a function `case(out_dir, quick=False, plot=True, ...)` that
+1. lists its runs (argument tuples; the quick list is CI's) and runs each through a runner it
+   takes as a parameter (a scene and its measurement, returning one row; tests pass stand-ins),
+   the long ones through `Resumable.run_missing`, so a session that ends mid-way loses one run;
+2. compares the rows with its reference against its bars and builds its report, the dict
+   {"case", "setup", "bars", "runs", "quick", "pass", ...};
+3. draws its figure (`panels`, `label`, `save_figure`), error against wall time among them;
+4. ends with `conclude`: DIR/<case>.json (with core_build, the build of the core that ran it), the
+   PNG, the runs' table and the verdict.
+A run a guard stops is a result, not a crash: `run_guarded` and `stopped` give its row status
+"stopped" and the message naming why, and `progress` prints it so.
+"""
 from __future__ import annotations
 
+import collections
 import json
-import math
 import os
 import platform
 import sys
+import time
 
 import numpy as np
 
 from .. import __version__, get_threads, parallel
+from ..errors import SimulationError
 from ..provenance import core_build
 
 
@@ -28,6 +43,28 @@ def progress(case, label, row, describe):
     for a run whose status is "stopped", the message that stopped it."""
     text = f"stopped: {row['message']}" if row.get("status") == "stopped" else describe(row)
     print(f"fracsph validate {case}: {label}: {text}", flush=True)
+
+
+def stopped(row, err):
+    """`row` of a run that an input check or a guard stopped (CaseError, SimulationError): status
+    "stopped" and the message that names why."""
+    return {**row, "status": "stopped", "message": str(err)}
+
+
+#: How a simulation's steps ended (run_guarded): status "ran" or "stopped", the guard's message
+#: ("" when it ran) and kind (None when it ran), and the wall time [s].
+Outcome = collections.namedtuple("Outcome", "status message guard wall_s")
+
+
+def run_guarded(advance):
+    """Calls advance() (a simulation's steps) and times it. A guard that stops it
+    (SimulationError) ends the run, not the case: its row records what the run reached."""
+    t0 = time.perf_counter()
+    try:
+        advance()
+    except SimulationError as err:
+        return Outcome("stopped", str(err), err.report.get("kind"), time.perf_counter() - t0)
+    return Outcome("ran", "", None, time.perf_counter() - t0)
 
 
 def write(out_dir, name, report, figure=None):
@@ -60,6 +97,11 @@ def write(out_dir, name, report, figure=None):
         figure(png + ".tmp.png")
         os.replace(png + ".tmp.png", png)
     return path
+
+
+def fields(*names):
+    """The resume key of a row (Resumable): its values of `names` (None where it has none)."""
+    return lambda row: tuple(row.get(n) for n in names)
 
 
 class Resumable:
@@ -109,25 +151,27 @@ class Resumable:
             os.remove(self.path)
 
 
-def conclude(out_dir, name, rep, figure, saved, columns, runs=None):
-    """The end of a validation case: writes DIR/<name>.json (and the PNG when `figure` is given),
-    removes the partial file of `saved` (a Resumable), prints the runs' table over `columns` and
-    the verdict, and returns the report."""
-    write(out_dir, name, rep, figure)
-    saved.finish()
-    print(table(rep["runs"] if runs is None else runs, columns))
+def conclude(out_dir, rep, figure=None, plot=True, saved=None, columns=None, runs=None):
+    """The end of every validation case: writes DIR/<case>.json (and, when `plot`, the PNG that
+    `figure(path)` draws), removes the partial file of `saved` (a Resumable), prints the table of
+    `runs` (default: the report's) over `columns` and the verdict, and returns the report."""
+    write(out_dir, rep["case"], rep, figure if plot else None)
+    if saved is not None:
+        saved.finish()
+    if columns:
+        print(table(rep["runs"] if runs is None else runs, columns))
     print(f"pass = {rep['pass']}")
     return rep
 
 
-def two_panels():
-    """A report's figure and its two panels side by side (11 x 4.2 in)."""
+def panels(n=2, size=(11, 4.2)):
+    """A report's figure and its `n` panels side by side."""
     import matplotlib.pyplot as plt
 
-    return plt.subplots(1, 2, figsize=(11, 4.2))
+    return plt.subplots(1, n, figsize=size)
 
 
-def label(ax, xlabel, ylabel, title, legend=True):
+def label(ax, xlabel, ylabel, title="", legend=True):
     """An axis's labels and title, and its legend in the reports' small type."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -165,7 +209,3 @@ def table(runs, columns):
                          else f"{str(v):>14s}")
         lines.append("  ".join(cells))
     return "\n".join(lines)
-
-
-def finite(x):
-    return x is not None and math.isfinite(x)

@@ -1,16 +1,12 @@
 """The paper's Fig. 2: apex heights of sessile drops from 0.005 to 2 mL on a horizontal wall.
 
-Each drop is fracsph.measurements.sessile_drops.run_drop: the calibrated parameters at its
-resolution (fracsph.calibrated(CALIBRATION, dx=), made by `fracsph calibrate --sigma 0.07 --theta
-65 --dx DX --store water-pmma`), gravity 9.81 m/s^2 and a 3-layer wall. It starts as the
-Young-Laplace drop of its volume at the calibrated angle (fracsph.references.young_laplace_points,
-at the cohesive equilibrium density; from the zero-gravity cap a large drop must flatten and its
-contact line advance against hysteresis) and settles by fracsph.protocols.settle: it rings at
-water's viscosity for `ring_time` (0.4 s), then the viscosity rises to 0.05 Pa s over
-`damp_time` (0.2 s). The contact line has hysteresis, and a drop damped from the start froze
-wherever it first pinned (0.2 mL at dx = 0.5 mm: 2.39 or 2.76 mm from a 35 or a 66 deg start);
-ringing first, the two starts end within 0.6 %. The apex height (highest particle plus half a
-spacing, above the wall surface) is averaged over the last `free_steps`, at 0.05 Pa s.
+Each drop is fracsph.measurements.sessile_drops.run_drop (its docstring has the scene, the
+Young-Laplace start and the apex height), with the calibrated parameters at its resolution
+(fracsph.calibrated(CALIBRATION, dx=), made by `fracsph calibrate --sigma 0.07 --theta 65 --dx DX
+--store water-pmma`), gravity 9.81 m/s^2, on SCHEDULE: fracsph.protocols.settle's 0.4 s at
+water's viscosity, then 0.2 s while it rises to 0.05 Pa s (a drop damped from the start froze
+wherever its contact line first pinned; ringing first, starts 30 deg apart end within 0.6 %), the
+apex height averaged over the last FREE_STEPS.
 
 The sweep runs each drop as a quarter (run_drop's symmetry="quarter"): the fluid and plate in
 x, y > 0 with mirror planes at x = 0 and y = 0 (domain.symmetry_lower), whose images are the
@@ -44,20 +40,19 @@ from .. import get_threads, parallel, protocols, set_threads
 from ..materials import calibrated, entry as calibration_entry
 from ..errors import CaseError
 from ..measurements.sessile_drops import CALIBRATION, FREE_STEPS, drop_identity, drop_label, run_drop
-from ..references import G, SIGMA_TABLE, reference_height, reference_table, young_laplace_drop
+from ..references import G, RHO_TABLE, SIGMA_TABLE, reference_height, reference_table, young_laplace_drop
 from . import report
 
 VOLUMES_ML = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 RESOLUTIONS = (5e-4, 2.5e-4)
 BAR = 0.05
-QUICK_RING, QUICK_DAMP = 0.05, 0.03     # the CI run: the schedule's shape, not a settled drop
+#: (ring_time [s], damp_time [s], free_steps) of the sweep's drops, and of the CI run (the
+#: schedule's shape, not a settled drop).
+SCHEDULE = (protocols.RING_TIME, protocols.DAMP_TIME, FREE_STEPS)
+QUICK_SCHEDULE = (protocols.QUICK_RING_TIME, protocols.QUICK_DAMP_TIME, 200)
 
-_RESUME_FIELDS = tuple(drop_identity(0, 0, {"s_ff": 0, "s_sf": 0}, 0, "", 0, 0, 0, ""))
-
-
-def _resume_key(row):
-    """The key of a finished drop's row (report.Resumable): its drop_identity fields."""
-    return tuple(row.get(k) for k in _RESUME_FIELDS)
+#: The key of a finished drop's row (report.Resumable): its drop_identity fields.
+_resume_key = report.fields(*drop_identity(0, 0, {"s_ff": 0, "s_sf": 0}, 0, "", 0, 0, 0, ""))
 
 
 def drop_dir(out_dir, key):
@@ -69,11 +64,13 @@ def drop_dir(out_dir, key):
 
 
 def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS, workers=1,
-            symmetry="quarter"):
-    """Every drop of `volumes` [mL] at every spacing of `resolutions` [m]. The finished drops are
-    kept in DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a
-    later run in the same DIR runs only the drops not done with the same calibration and
-    schedule. A drop in progress writes a checkpoint every sessile_drops.CHECKPOINT_EVERY steps into
+            symmetry="quarter", schedule=None, run=run_drop):
+    """Every drop of `volumes` [mL] at every spacing of `resolutions` [m], each settled on
+    `schedule` (ring_time [s], damp_time [s], free_steps; default SCHEDULE, QUICK_SCHEDULE in the
+    quick run) by `run` (sessile_drops.run_drop). The finished drops are kept in
+    DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a later run
+    in the same DIR runs only the drops not done with the same calibration and schedule. A drop
+    in progress writes a checkpoint every sessile_drops.CHECKPOINT_EVERY steps into
     drop_dir(DIR, key) and continues from it (the frames stay there, for ParaView).
 
     `workers` > 1 runs the drops in that many processes, each with 1/workers of this process's
@@ -92,8 +89,7 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
         raise CaseError(f"sessile: workers = {workers} under mpirun with {parallel.launched_ranks()} ranks",
                         key="workers", value=str(workers), allowed="1 under mpirun (each drop runs on every rank)")
     table = reference_table()
-    ring, damp = (QUICK_RING, QUICK_DAMP) if quick else (protocols.RING_TIME, protocols.DAMP_TIME)
-    free = 200 if quick else FREE_STEPS
+    ring, damp, free = schedule or (QUICK_SCHEDULE if quick else SCHEDULE)
     kept = report.Resumable(out_dir, "sessile", _resume_key, enabled=not quick)
     todo = []
     for dx in resolutions:
@@ -117,10 +113,10 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
     drop_kw = {"ring_time": ring, "damp_time": damp, "free_steps": free, "symmetry": symmetry}
     if workers == 1 or len(todo) <= 1:
         for v, dx, work in todo:
-            finished(v, dx, work, run_drop(v, dx, table=table, work_dir=work, **drop_kw))
+            finished(v, dx, work, run(v, dx, table=table, work_dir=work, **drop_kw))
     else:
         _run_in_workers(sorted(todo, key=lambda t: -drop_cost(t[0], t[1], ring + damp, symmetry)), workers, drop_kw,
-                        finished)
+                        finished, run)
     runs = sorted(kept.runs, key=lambda r: (-r["dx"], r["volume_ml"]))
     rep = write_report(out_dir, runs, quick=quick, plot=plot, table=table)
     kept.finish()
@@ -138,7 +134,7 @@ def drop_cost(volume_ml, dx, schedule_time, symmetry="none"):
     return share * volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
 
 
-def _drop_in_worker(v, dx, work, drop_kw, threads, results):
+def _drop_in_worker(run, v, dx, work, drop_kw, threads, results):
     """One drop in a spawned process: its row, or the error it raised, goes to `results`. The
     process dies with its parent (Linux PR_SET_PDEATHSIG): a sweep killed by a batch system
     leaves no drop writing into DIR/drops behind it."""
@@ -148,17 +144,18 @@ def _drop_in_worker(v, dx, work, drop_kw, threads, results):
         pass
     set_threads(threads)
     try:
-        results.put((v, dx, run_drop(v, dx, work_dir=work, **drop_kw), None))
+        results.put((v, dx, run(v, dx, work_dir=work, **drop_kw), None))
     except BaseException as err:            # a bug: run_drop turns guards and CaseErrors into rows
         results.put((v, dx, None, f"{type(err).__name__}: {err}"))
 
 
-def _run_in_workers(todo, workers, drop_kw, finished):
-    """Runs the drops `todo` [(volume, dx, work_dir)] in `workers` spawned processes, in that
-    order, with 1/workers of this process's threads each, and hands each row to
-    finished(v, dx, work, row) here as it comes. One process per drop, spawned, not forked (a
-    forked OpenMP runtime can hang in the child): a drop that raises or whose process dies
-    (killed, out of memory) is named and the others go on; the error is raised at the end.
+def _run_in_workers(todo, workers, drop_kw, finished, run=run_drop):
+    """Runs the drops `todo` [(volume, dx, work_dir)] by `run` (picklable: a module's function, or
+    a functools.partial of one) in `workers` spawned processes, in that order, with 1/workers of
+    this process's threads each, and hands each row to finished(v, dx, work, row) here as it
+    comes. One process per drop, spawned, not forked (a forked OpenMP runtime can hang in the
+    child): a drop that raises or whose process dies (killed, out of memory) is named and the
+    others go on; the error is raised at the end.
     Ctrl-C or SIGTERM here terminates every running drop at once (a SIGTERM sent to this
     process alone does not reach them); each continues from its last checkpoint when the sweep
     is run again.
@@ -182,7 +179,7 @@ def _run_in_workers(todo, workers, drop_kw, finished):
         while waiting or running:
             while waiting and len(running) < workers:
                 v, dx, work = waiting.pop(0)
-                proc = ctx.Process(target=_drop_in_worker, args=(v, dx, work, drop_kw, threads, results), daemon=True)
+                proc = ctx.Process(target=_drop_in_worker, args=(run, v, dx, work, drop_kw, threads, results), daemon=True)
                 proc.start()
                 running[(v, dx)] = (proc, work)
             try:
@@ -236,11 +233,9 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
            "core_builds": sorted({r.get("core_build") or "unrecorded" for r in runs})}
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+        fig, (a, b) = report.panels(2, (11, 4))
         vv = np.array(sorted({row["volume_mL"] for row in table}))
-        lam = np.sqrt(0.07 / (930 * G))
+        lam = np.sqrt(SIGMA_TABLE / (RHO_TABLE * G))
         for dx in resolutions:
             rs = [r for r in runs if r["dx"] == dx and r["status"] == "ran"]
             theta = next((r["theta_calibrated_deg"] for r in rs), 65.0)
@@ -250,20 +245,14 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
                        label=f"Young-Laplace at {theta:.1f} deg (calibrated at {dx * 1e3:g} mm)")
             a.axhline(2 * lam * np.sin(np.radians(theta) / 2) * 1e3, color=line.get_color(), ls=":", lw=0.8,
                       label="puddle limit 2 lambda_c sin(theta/2)")
-            b.loglog([r.get("wall_s_total_estimate", r["wall_s"]) for r in rs], [max(r["error_rel"], 1e-4) for r in rs], "o", label=f"dx = {dx * 1e3:g} mm")
-        a.set_xlabel("drop volume [mL]")
-        a.set_ylabel("apex height [mm]")
-        a.set_title("sessile drops (paper Fig. 2)")
-        a.legend(fontsize=6)
+            b.loglog([r.get("wall_s_total_estimate", r["wall_s"]) for r in rs], [max(r["error_rel"], 1e-4) for r in rs],
+                     "o", label=f"dx = {dx * 1e3:g} mm")
+        report.label(a, "drop volume [mL]", "apex height [mm]", "sessile drops (paper Fig. 2)")
         b.axhline(BAR, color="k", lw=0.8)
-        b.set_xlabel("wall time [s]")
-        b.set_ylabel("|H - H_ref| / H_ref")
-        b.legend(fontsize=7)
+        report.label(b, "wall time [s]", "|H - H_ref| / H_ref")
         report.save_figure(fig, path)
 
-    report.write(out_dir, "sessile", rep, figure if plot else None)
-    print(f"pass = {rep['pass']}")
-    return rep
+    return report.conclude(out_dir, rep, figure, plot)
 
 
 def angle_against_size(runs, dx, min_height_dx=3.0):

@@ -16,7 +16,9 @@ from ..measurements.films import SIGMA_PAPER, run_one
 from . import report
 
 
-def slab(out_dir, quick=False, plot=True):
+def slab(out_dir, quick=False, plot=True, run=run_one):
+    """Every parameter set and reading of the study (one in the quick run); `run` measures one
+    film (films.run_one)."""
     cases = [("low-res", "literal", 1.0)] if quick else [
         ("low-res", "literal_core", 1.0), ("low-res", "literal", 1.0), ("low-res", "literal", 0.2),
         ("low-res", "repulsive_core", 1.0), ("low-res", "attractive_only", 1.0), ("low-res", "cosine", 1.0),
@@ -24,19 +26,15 @@ def slab(out_dir, quick=False, plot=True):
     runs = []
     for set_name, profile, factor in cases:
         try:
-            r = run_one(set_name, profile, factor, steps=1000 if quick else 3000)
+            r = {**run(set_name, profile, factor, steps=1000 if quick else 3000), "status": "ran"}
         except (CaseError, SimulationError) as err:     # no equilibrium density, or the film flew apart
-            runs.append({"set": set_name, "profile": profile, "s_factor": factor, "status": "stopped",
-                         "message": str(err)})
-            print(f"fracsph validate slab: {set_name} {profile} s_ff x {factor:g}: stopped: {err}", flush=True)
-            continue
-        r["status"] = "ran"
+            r = report.stopped({"set": set_name, "profile": profile, "s_factor": factor}, err)
         runs.append(r)
-        print(f"fracsph validate slab: {set_name} {profile} s_ff x {factor:g}: sigma = {r['sigma_measured']:.4f} "
-              f"+- {r['sigma_std']:.4f} N/m (pressure {r['sigma_pressure_part']:+.4f}, pair "
-              f"{r['sigma_pair_part']:+.4f}), normal stress {r['normal_stress_n_m']:+.2e} N/m, density "
-              f"{r['mean_density']:.0f} (eq {r['equilibrium_density']:.0f}), nn min {r['nn_min_dx']:.2f} dx, "
-              f"p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s", flush=True)
+        report.progress("slab", f"{set_name} {profile} s_ff x {factor:g}", r, lambda r: (
+            f"sigma = {r['sigma_measured']:.4f} +- {r['sigma_std']:.4f} N/m (pressure {r['sigma_pressure_part']:+.4f}, "
+            f"pair {r['sigma_pair_part']:+.4f}), normal stress {r['normal_stress_n_m']:+.2e} N/m, density "
+            f"{r['mean_density']:.0f} (eq {r['equilibrium_density']:.0f}), nn min {r['nn_min_dx']:.2f} dx, "
+            f"p01 {r['nn_p01_dx']:.2f} dx, {r['steps']} steps, {r['wall_s']:.1f} s"))
     # Mechanical equilibrium: the normal stress is small against the tension.
     ran = [r for r in runs if r["status"] == "ran"]
     balanced = bool(ran) and all(abs(r["normal_stress_n_m"]) <= 0.1 * max(abs(r["sigma_measured"]), 1e-3) for r in ran)
@@ -44,16 +42,12 @@ def slab(out_dir, quick=False, plot=True):
            "bars": {"normal_stress_over_sigma": 0.1}, "runs": runs, "quick": quick, "pass": bool(balanced)}
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig, ax = report.panels(1, (7, 4))
         labels = [f"{r['set']}\n{r['profile']} x{r['s_factor']:g}" for r in ran]
         ax.bar(labels, [r["sigma_measured"] for r in ran], yerr=[r["sigma_std"] for r in ran])
         ax.tick_params(axis="x", labelsize=6)
         ax.axhline(SIGMA_PAPER, color="k", lw=0.8, label="paper's claim 0.07 N/m")
-        ax.set_ylabel("sigma (Kirkwood-Buff) [N/m]")
-        ax.legend(fontsize=8)
+        report.label(ax, "", "sigma (Kirkwood-Buff) [N/m]")
         report.save_figure(fig, path)
 
-    report.write(out_dir, "slab", rep, figure if plot else None)
-    return rep
+    return report.conclude(out_dir, rep, figure, plot)

@@ -40,13 +40,11 @@ model's, and each candidate gets the same verdict beside it (`candidates` in the
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from .. import Domain, Neighbors, Physics, Simulation, flowmodes, geometry
 from ..materials import calibrated, entry as calibration_entry
-from ..errors import SimulationError
 from ..provenance import core_build
 from . import report
 
@@ -130,13 +128,7 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
         labels, _ = flowmodes.components(p, LINK_OVER_DX * dx, period=(PLATE_LENGTH, PLATE_WIDTH, 0))
         samples["largest_body_fraction"].append(float(np.bincount(labels).max() / len(labels)))
 
-    t0 = time.perf_counter()
-    status, message = "ran", ""
-    try:
-        sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS)
-    except SimulationError as err:
-        status, message = "stopped", str(err)
-    wall = time.perf_counter() - t0
+    ended = report.run_guarded(lambda: sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS))
     e = sim.engine
     u_term, accel, u_late = terminal(samples["t"], samples["u"], g_along) if len(samples["t"]) > 3 else (None, float("nan"), float("nan"))
     # The early acceleration (first fifth of the run) against free sliding.
@@ -152,8 +144,8 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
     bo = bond_number(volume_ml)
     return {
         "dx": dx, "volume_ml": volume_ml, "inclination_deg": inclination_deg, "t_end_s": t_end,
-        "status": status, "message": message, "calibration": CALIBRATION, "theta_deg": theta,
-        "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": wall,
+        "status": ended.status, "message": ended.message, "calibration": CALIBRATION, "theta_deg": theta,
+        "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": ended.wall_s,
         "bond_sin_alpha": bo * math.sin(math.radians(inclination_deg)),
         "terminal": u_term is not None, "terminal_speed_m_s": u_term, "late_speed_m_s": u_late,
         "late_acceleration_over_g_sin_alpha": accel, "early_acceleration_over_g_sin_alpha": early_accel,
@@ -203,14 +195,17 @@ def study_runs():
     return runs
 
 
-def sliding_drop(out_dir, quick=False, plot=True, runs=None):
+def sliding_drop(out_dir, quick=False, plot=True, runs=None, run=run_one):
+    """Every drop of `runs` [(dx, volume mL, inclination deg, t_end s, physics overrides)]
+    (default: study_runs(), QUICK_RUNS in the quick run); `run` is one (run_one). The finished
+    drops are kept in DIR/sliding-drop.partial.json (report.Resumable)."""
     if runs is None:
         runs = [(*r, {}) for r in QUICK_RUNS] if quick else study_runs()
     saved = report.Resumable(out_dir, "sliding-drop", lambda r: _key(r["dx"], r["volume_ml"], r["inclination_deg"],
                                                                        r["t_end_s"], r["physics_overrides"]),
                              enabled=not quick)
     saved.run_missing(
-        runs, lambda item: _key(*item), run_one,
+        runs, lambda item: _key(*item), run,
         lambda dx, vol, inc, t_end, overrides: f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm"
         + (f", {overrides}" if overrides else ""),
         lambda r: (
@@ -247,9 +242,9 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
     }
 
     def figure(path):
-        import matplotlib.pyplot as plt
+        from matplotlib.ticker import NullFormatter
 
-        fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.4))
+        fig, (a, b, c) = report.panels(3, (15, 4.4))
         # (a) Every model on the 0.05 mL vertical drop at 0.5 mm.
         for r in rows:
             if (r["dx"], r["volume_ml"], r["inclination_deg"]) != (5e-4, 0.05, 90.0):
@@ -278,7 +273,7 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
         report.label(b, "Bo sin(alpha)", "late speed [m/s]",
                      "speed against Bo sin(alpha)\n(o 0.5 mm, s 0.25 mm; filled: terminal)")
         c.axhspan(LAB_SPEED_BAND[0] / LAB_SPEED_BAND[1], 1.0, color="tab:green", alpha=0.3)
-        c.xaxis.set_minor_formatter(plt.NullFormatter())
+        c.xaxis.set_minor_formatter(NullFormatter())
         report.label(c, "wall time [s]", "late speed / lab's upper bound",
                      "against run time (mL / deg)", legend=False)
         report.save_figure(fig, path)
@@ -288,7 +283,7 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None):
         print(f"candidate {name}: pass = {cand['pass']}, "
               f"{cand['vertical_in_lab_band']}/{cand['vertical_runs']} vertical drops in the lab's band, "
               f"speed-Bo correlation {cand['speed_bond_correlation']}")
-    return report.conclude(out_dir, "sliding-drop", rep, figure if plot else None, saved,
+    return report.conclude(out_dir, rep, figure, plot, saved,
                            ["dx", "volume_ml", "inclination_deg", "model", "terminal", "late_speed_m_s",
                             "late_acceleration_over_g_sin_alpha", "final_largest_body_fraction", "max_mach", "steps",
                             "wall_s"],

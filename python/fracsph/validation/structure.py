@@ -21,13 +21,11 @@ Pass, at every resolution: Q6 under Q6_BAR and the lattice memory under MEMORY_B
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import Domain, Physics, Simulation, geometry
-from ..errors import SimulationError
 from ..materials import calibrated
 from ..provenance import core_build
 from . import report
@@ -114,21 +112,15 @@ def run_one(dx, steps, seed=1):
         history["q6"].append(q6(p, box, BOND_OVER_DX * dx)[0])
         history["lattice_memory"].append(lattice_memory(p, start, dx))
 
-    t0 = time.perf_counter()
-    status, message = "ran", ""
     sample(sim)
-    try:
-        sim.run(steps=steps, callback=sample, every=max(1, steps // SAMPLES))
-    except SimulationError as err:
-        status, message = "stopped", str(err)
-    wall = time.perf_counter() - t0
+    ended = report.run_guarded(lambda: sim.run(steps=steps, callback=sample, every=max(1, steps // SAMPLES)))
     p = sim.fluid.position[np.argsort(sim.fluid.id)]
     r, g = rdf(p, box, dx)
     k = int(np.argmax(g))
     q, bonds = q6(p, box, BOND_OVER_DX * dx)
     return {
-        "dx": dx, "cells": CELLS, "steps": sim.step, "status": status, "message": message,
-        "fluid_particles": len(p), "wall_s": wall, "c0_m_s": kw["c0"], "h_over_dx": kw.get("h_over_dx"),
+        "dx": dx, "cells": CELLS, "steps": sim.step, "status": ended.status, "message": ended.message,
+        "fluid_particles": len(p), "wall_s": ended.wall_s, "c0_m_s": kw["c0"], "h_over_dx": kw.get("h_over_dx"),
         "q6": q, "bonds": bonds, "q6_isotropic_scale": 1.0 / math.sqrt(max(bonds, 1)),
         "lattice_memory": lattice_memory(p, start, dx), "rdf_peak": float(g[k]), "rdf_peak_r_over_dx": float(r[k]),
         "rdf": {"r_over_dx": r.tolist(), "g": g.tolist()}, "history": history,
@@ -136,11 +128,14 @@ def run_one(dx, steps, seed=1):
     }
 
 
-def liquid_structure(out_dir, quick=False, plot=True):
+def liquid_structure(out_dir, quick=False, plot=True, run=run_one):
+    """The cube at every spacing of RESOLUTIONS for STEPS, and at 0.5 mm for LONG_STEPS (0.5 mm for
+    QUICK_STEPS in the quick run); `run` is one cube (run_one). The finished cubes are kept in
+    DIR/liquid-structure.partial.json (report.Resumable)."""
     # The long run at 0.5 mm says whether the order that returns after the melt keeps growing.
     todo = [(5e-4, QUICK_STEPS)] if quick else [(dx, STEPS) for dx in RESOLUTIONS] + [(5e-4, LONG_STEPS)]
-    saved = report.Resumable(out_dir, "liquid-structure", lambda r: (r["dx"], r["steps"]), enabled=not quick)
-    runs = saved.run_missing(todo, tuple, run_one, lambda dx, steps: f"dx = {dx * 1e3:g} mm, {steps} steps", lambda r: (
+    saved = report.Resumable(out_dir, "liquid-structure", report.fields("dx", "steps"), enabled=not quick)
+    runs = saved.run_missing(todo, tuple, run, lambda dx, steps: f"dx = {dx * 1e3:g} mm, {steps} steps", lambda r: (
         f"Q6 {r['q6']:.3f} (lattice 0.354, isotropic ~{r['q6_isotropic_scale']:.3f}), lattice memory "
         f"{r['lattice_memory']:.2f}, g(r) peak {r['rdf_peak']:.2f} at {r['rdf_peak_r_over_dx']:.2f} dx, "
         f"{r['wall_s']:.0f} s"))
@@ -152,7 +147,7 @@ def liquid_structure(out_dir, quick=False, plot=True):
            "runs": runs, "quick": quick, "pass": passed}
 
     def figure(path):
-        fig, (a, b) = report.two_panels()
+        fig, (a, b) = report.panels()
         for r in runs:
             a.plot(r["rdf"]["r_over_dx"][1:], r["rdf"]["g"][1:], label=f"dx {r['dx'] * 1e3:g} mm, step {r['steps']}")
         for x in (1.0, math.sqrt(2.0), math.sqrt(3.0), 2.0):
@@ -167,6 +162,6 @@ def liquid_structure(out_dir, quick=False, plot=True):
         report.label(b, "step", "order (dotted: simple cubic Q6)", "does the water forget its lattice?")
         report.save_figure(fig, path)
 
-    return report.conclude(out_dir, "liquid-structure", rep, figure if plot else None, saved,
+    return report.conclude(out_dir, rep, figure, plot, saved,
                            ["dx", "steps", "fluid_particles", "q6", "lattice_memory", "rdf_peak", "rdf_peak_r_over_dx",
                             "wall_s"])

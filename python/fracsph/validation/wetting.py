@@ -17,11 +17,10 @@ from __future__ import annotations
 
 from ..measurements.contact_angles import FREE_STEPS, RADIUS, run_ratio
 from ..measurements.free_drops import LOW_RES
-from ..protocols import DAMP_TIME, MU_RING, MU_STATICS, RING_TIME
+from ..protocols import DAMP_TIME, MU_RING, MU_STATICS, QUICK_DAMP_TIME, QUICK_RING_TIME, RING_TIME
 from . import report
 
 RATIOS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
-QUICK_RING, QUICK_DAMP = 0.05, 0.03     # CI runs: the schedule's shape, not a settled drop
 THETA_TARGET = 65.0
 
 
@@ -34,13 +33,15 @@ def ratio_for_angle(runs, theta=THETA_TARGET):
     return None
 
 
-def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
+def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS, run=run_ratio):
+    """A drop at each s_sf / s_ff of `ratios` (0.3 in the quick run); `run` settles and measures
+    one (contact_angles.run_ratio)."""
     ratios = (0.3,) if quick else ratios
-    ring, damp = (QUICK_RING, QUICK_DAMP) if quick else (RING_TIME, DAMP_TIME)
+    ring, damp = (QUICK_RING_TIME, QUICK_DAMP_TIME) if quick else (RING_TIME, DAMP_TIME)
     free = 100 if quick else FREE_STEPS
     runs = []
     for q in ratios:
-        r = run_ratio(q, ring_time=ring, damp_time=damp, free_steps=free, dump_directory=out_dir)
+        r = run(q, ring_time=ring, damp_time=damp, free_steps=free, dump_directory=out_dir)
         runs.append(r)
         report.progress("contact-angle", f"s_sf/s_ff = {q:g}", r, lambda r: (
             f"theta = {r['theta_deg']:.1f} +- {r['theta_std_deg']:.1f} deg, {r['fluid_particles']} fluid particles, "
@@ -57,18 +58,13 @@ def contact_angle(out_dir, quick=False, plot=True, ratios=RATIOS):
     print(f"theta falls monotonically with s_sf/s_ff: {monotone}; s_sf/s_ff for {THETA_TARGET:g} deg: {q65}")
 
     def figure(path):
-        import matplotlib.pyplot as plt
-
-        fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+        fig, (a, b) = report.panels(2, (10, 4))
         a.plot([r["ratio_s_sf_over_s_ff"] for r in ran], thetas, "o-")
         a.axhline(THETA_TARGET, color="k", lw=0.8)
-        a.set_xlabel("s_sf / s_ff")
-        a.set_ylabel("contact angle [deg]")
-        a.set_title("spherical-cap angle of small sessile drops")
+        report.label(a, "s_sf / s_ff", "contact angle [deg]", "spherical-cap angle of small sessile drops", legend=False)
         b.plot([r["wall_s"] for r in ran], [r["theta_std_deg"] for r in ran], "o")
-        b.set_xlabel("wall time [s]")
-        b.set_ylabel("angle fluctuation [deg]")
+        report.label(b, "wall time [s]", "angle fluctuation [deg]", legend=False)
         report.save_figure(fig, path)
 
-    report.write(out_dir, "contact-angle", rep, figure if plot else None)
-    return rep
+    return report.conclude(out_dir, rep, figure, plot, columns=["ratio_s_sf_over_s_ff", "theta_deg", "theta_std_deg",
+                                                                "error_rel", "steps", "wall_s"])

@@ -1,0 +1,135 @@
+"""The quick runs of the validation cases in motion (channel flows, a sliding drop, a collapsing
+column, an impact, a capillary wave, the liquid's structure), through the same code as the full
+study."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+import fracsph
+from fracsph import validation
+from fracsph import geometry
+
+
+def test_poiseuille_coarse(tmp_path):
+    rep = validation.run("poiseuille", tmp_path, quick=True, plot=False)
+    run = rep["runs"][0]
+    assert run["n_across"] == 10
+    assert run["error_linf"] < 0.08            # measured 0.035 at 10 across (0.0059 at 40)
+    assert max(run["error_linf_at"].values()) < 0.08
+    saved = json.load(open(tmp_path / "poiseuille.json"))
+    assert saved["runs"][0]["steps"] == run["steps"] and "pass" in saved
+
+
+def test_couette_coarse(tmp_path):
+    rep = validation.run("couette", tmp_path, quick=True, plot=False)
+    assert rep["runs"][0]["error_linf"] < 0.05  # measured 0.0097 at 10 across (0.0028 at 40)
+
+
+def test_sliding_drop_quick_measures_a_drop_sliding_down_a_vertical_plate(tmp_path):
+    """0.05 mL on the vertical periodic plate at 0.5 mm for 0.15 s: the row's figures are there
+    and consistent (the drop moves down the slope, no faster than free sliding allows, and the
+    fastest particle is at least as fast as the mean)."""
+    rep = validation.run("sliding-drop", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["steps"] > 1000
+    h = r["history"]
+    assert np.all(np.diff(h["t"]) > 0) and len(h["t"]) == len(h["u"]) == len(h["length_mm"])
+    assert 0 < r["late_speed_m_s"] < 9.81 * 0.15 * 1.05          # at most free sliding
+    assert 0 < r["early_acceleration_over_g_sin_alpha"] < 1.05
+    assert r["max_mach"] >= max(h["u"]) / fracsph.calibrated("water-pmma", dx=5e-4)["c0"]
+    assert set(rep["figures"]) == {"vertical_runs", "vertical_in_lab_band", "terminal_runs", "speed_bond_correlation"}
+    assert json.load(open(tmp_path / "sliding-drop.json"))["case"] == "sliding-drop"
+
+
+def test_dam_break_quick_tracks_the_surge_front_against_both_references(tmp_path):
+    """a/dx = 10 (1600 particles): the front starts at the column's face, runs out along the
+    floor, and is compared with Martin & Moyce and with Koshizuka & Oka at their points with
+    T in 1.5 .. 3 (measured in the quick run: 8-16 % ahead of both)."""
+    rep = validation.run("dam-break", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["a_over_dx"] == 10
+    T, Z = np.array(r["history"]["T"]), np.array(r["history"]["Z"])
+    assert Z[0] == pytest.approx(1.0) and T[-1] == pytest.approx(3.2, rel=1e-6)   # the face at x = a
+    assert np.all(np.diff(Z) > -0.05) and 2.5 < Z[-1] < 5.0
+    assert set(r["errors"]) == {"martin_moyce", "koshizuka_oka"}
+    assert len(r["errors"]["martin_moyce"]["T"]) == 2 and len(r["errors"]["koshizuka_oka"]["T"]) == 4
+    assert r["error_linf"] == max(abs(e) for v in r["errors"].values() for e in v["error_rel"])
+    assert 0 <= r["max_paired_fraction"] <= 1 and 0.05 < r["max_mach"] < 0.5
+
+
+def test_dam_break_candidates_reach_the_engine_and_are_named_in_their_rows():
+    """The full study's candidates (no floor, artificial stress) at a/dx = 10: each row names its
+    model and physics, and the artificial stress changes the run (the verdict's floor-0 model
+    and each candidate are different physics)."""
+    from fracsph.validation import dambreak
+
+    rows = {name: dambreak.run_one(10, (name, over), t_end=1.0) for name, over in dambreak.CANDIDATES[:2]}
+    for name, over in dambreak.CANDIDATES[:2]:
+        assert rows[name]["model"] == name and rows[name]["physics_overrides"] == over
+        assert rows[name]["status"] == "ran"
+    plain, stressed = (rows[n]["history"]["Z"] for n, _ in dambreak.CANDIDATES[:2])
+    assert plain != stressed
+
+
+def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_path):
+    """A 0.1 mL drop at 1 m/s onto the plate at 0.5 mm, with the shipped c0 = 1.5 m/s: the impact
+    throws particles faster than c0 (measured: over Mach 1 from step 30, Mach 1.5 at step 80), so the default
+    watches stop it as guard `mach`; with the guard off the drop spreads and recoils, and its
+    maximum spread is compared with Laan et al. 2014 (measured: 3.10 D_0 against 3.17)."""
+    rep = validation.run("impact", tmp_path, quick=True, plot=False)
+    guarded, free = sorted(rep["runs"], key=lambda r: not r["guarded"])
+    assert guarded["guarded"] and guarded["status"] == "stopped" and "kind=mach" in guarded["message"]
+    assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))       # the dump is in the case's folder
+    assert not rep["pass"]                                   # a stop is a failure report, not a pass
+    assert free["status"] == "ran" and not free["reached_edge"]
+    assert free["laan"] == pytest.approx(3.166, abs=0.01) and free["clanet"] == pytest.approx(2.690, abs=0.01)
+    assert 1.5 < free["spread_max"] < 8 and free["spread_final"] <= free["spread_max"]
+    assert free["error_rel"] == pytest.approx(free["spread_max"] / free["laan"] - 1)
+
+
+def test_capillary_wave_quick_fits_a_damped_cosine_to_the_surface_amplitude(tmp_path):
+    """A standing wave of 20 spacings on a 10-spacing film at 0.5 mm for two periods of theory:
+    the amplitude starts at the imposed 1 dx and falls, and the fit and the theory are in the
+    row (measured in the quick run: strongly overdamped, decay 24 x 2 nu k^2)."""
+    from fracsph.validation import capillary
+
+    rep = validation.run("capillary-wave", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["wavelength_dx"] == 20
+    a = r["history"]["amplitude_dx"]
+    assert a[0] == pytest.approx(1.0, abs=0.15) and abs(a[-1]) < a[0]
+    omega, gamma = capillary.theory(r["sigma_n_m"], 930.0, 1e-3, r["k_per_m"], 10 * 5e-4)
+    assert r["omega_theory"] == pytest.approx(omega) and r["gamma_viscous"] == pytest.approx(gamma)
+    assert r["fit_rms_dx"] < 0.5 and r["gamma_ratio"] > 0
+
+
+def test_liquid_structure_diagnostics_tell_a_lattice_from_a_gas():
+    """Q6 is 0.354 on the simple cubic lattice (Steinhardt et al. 1983) and ~1/sqrt(bonds) for
+    uniform random points; the lattice memory is 1 and ~0.065 (the volume share of spheres of a
+    quarter spacing); g(r) of random points is 1."""
+    from fracsph.validation import structure
+
+    box = np.array([12.0] * 3)
+    lattice = geometry.lattice_block((0, 0, 0), tuple(box), 1.0)
+    q, bonds = structure.q6(lattice, box, 1.3)
+    assert q == pytest.approx(math.sqrt(2) / 4, abs=1e-12) and bonds == 3 * len(lattice)
+    assert structure.lattice_memory(lattice + 0.1, lattice, 1.0) == 1.0
+    gas = np.random.default_rng(0).uniform(0, 12, (len(lattice), 3))
+    assert structure.q6(gas, box, 1.3)[0] < 0.03
+    assert structure.lattice_memory(gas, lattice, 1.0) == pytest.approx(4 / 3 * math.pi / 64, abs=0.02)
+    r, g = structure.rdf(gas, box, 1.0)
+    assert np.all(g >= 0) and np.mean(g[10:]) == pytest.approx(1.0, abs=0.05)
+
+
+def test_liquid_structure_quick_the_calibrated_water_melts_its_start_lattice(tmp_path):
+    """A periodic cube of the calibrated water at 0.5 mm, 1000 steps from a jittered lattice:
+    the order of the start is gone (measured: Q6 0.34 -> 0.031, lattice memory 1 -> 0.05) and
+    g(r) peaks near one spacing."""
+    rep = validation.run("liquid-structure", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["steps"] == 1000 and r["fluid_particles"] == 12 ** 3
+    assert r["history"]["q6"][0] > 0.3 and r["history"]["lattice_memory"][0] == 1.0
+    assert r["q6"] < 0.1 and r["lattice_memory"] < 0.2 and rep["pass"]
+    assert 0.9 < r["rdf_peak_r_over_dx"] < 1.3 and r["rdf_peak"] > 1
