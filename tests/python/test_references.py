@@ -8,8 +8,9 @@ from fracsph import geometry
 
 
 def test_cap_angle_formula():
-    from fracsph import references
     import numpy as np
+
+    from fracsph import references
 
     # A hemisphere of radius 1: height 1, volume 2 pi / 3 -> 90 deg; a cap of angle 60 deg.
     assert references.cap_angle_deg(1.0, 2 * np.pi / 3) == pytest.approx(90.0, abs=1e-9)
@@ -89,7 +90,8 @@ def test_young_laplace_drop_reproduces_the_reference_table():
     from fracsph import references
     from fracsph.measurements import sessile_drops
 
-    rows = [r for r in references.reference_table() if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
+    rows = [r for r in references.reference_table()
+            if r["volume_mL"] in (0.005, 0.1, 2.0) and r["theta_deg"] in (45.0, 65.0, 90.0)]
     assert len(rows) == 27
     for r in rows:
         height, base, _ = references.young_laplace_drop(r["volume_mL"] * 1e-6, r["theta_deg"], r["rho_kg_m3"], r["sigma_N_m"])

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 import fracsph
-from fracsph import validation
-from fracsph import geometry
+from fracsph import geometry, validation
 
 
 def test_poiseuille_coarse(tmp_path):

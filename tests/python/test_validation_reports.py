@@ -20,6 +20,7 @@ def test_sessile_size_dependence_fit_recovers_a_line_tension():
     Young-Laplace base radius at each angle) give back theta_inf and tau; a drop lower than
     three spacings is left out of the fit."""
     import numpy as np
+
     from fracsph import references
     from fracsph.validation import sessile
 

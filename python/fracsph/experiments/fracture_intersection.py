@@ -12,7 +12,6 @@ from __future__ import annotations
 import glob
 import os
 
-
 from .. import Output, analysis, flowmodes, parallel, pictures, scenes
 from ..validation import report
 
@@ -59,7 +58,8 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
         output=Output(directory=run_dir, every_time=frames_every, scale_every=min(0.05, frames_every),
                       quiet=not root, progress_interval_s=10.0))
     ended = report.run_guarded(lambda: sim.run(t_end=p["t_end"]))
-    row = {"flow_rate_ml_min": p["flow_rate_ml_min"], "dx": p["dx"], "seed": seed, "ranks": 1 if comm is None else comm.Get_size(),
+    row = {"flow_rate_ml_min": p["flow_rate_ml_min"], "dx": p["dx"], "seed": seed,
+           "ranks": 1 if comm is None else comm.Get_size(),
            "upper_height_m": p["upper_height"], "lower_height_m": p["lower_height"], "width_m": p["width"],
            "aperture_m": 2.5e-3, "fracture_depth_m": p["fracture_depth"], "fracture_back": info.fracture_back,
            "wall_particles": info.total_wall_particles, "physics_overrides": overrides,

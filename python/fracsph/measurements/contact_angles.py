@@ -76,7 +76,8 @@ def run_ratio(ratio, dx=LOW_RES["dx"], ring_time=RING_TIME, damp_time=DAMP_TIME,
         row.update(status="ran", particles=sim.engine.n_fluid + sim.engine.n_walls, fluid_particles=sim.engine.n_fluid,
                    steps=sim.engine.step_count, theta_deg=float(np.mean(second_half(angles))),
                    theta_std_deg=float(np.std(second_half(angles))), height_m=height,
-                   bond_pair_estimate=bond, error_rel=float(np.mean(second_half(cap_err))), nn_min_dx=nn["min"] / dx, nn_p01_dx=nn["p01"] / dx,
+                   bond_pair_estimate=bond, error_rel=float(np.mean(second_half(cap_err))),
+                   nn_min_dx=nn["min"] / dx, nn_p01_dx=nn["p01"] / dx,
                    bounce_backs=sim.engine.bounce_backs)
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=0)

@@ -22,7 +22,8 @@ import numpy as np
 from .. import analysis, geometry
 from ..config import Domain, Output, Physics
 from ..errors import CaseError, SimulationError
-from ..materials import calibrated, entry as calibration_entry
+from ..materials import calibrated
+from ..materials import entry as calibration_entry
 from ..protocols import DAMP_TIME, MU_RING, RING_TIME, second_half, settle
 from ..provenance import core_build
 from ..references import G, reference_height, reference_table, young_laplace_angle, young_laplace_points

@@ -23,7 +23,8 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from .. import Domain, Physics, Simulation, geometry
-from ..materials import calibrated, entry as calibration_entry
+from ..materials import calibrated
+from ..materials import entry as calibration_entry
 from ..provenance import core_build
 from . import report
 
@@ -129,7 +130,8 @@ def capillary_wave(out_dir, quick=False, plot=True, run=run_one):
             a.plot(t * r["omega_theory"] / (2 * math.pi),
                    r["amplitude_dx"] * np.exp(-r["gamma_viscous"] * t) * np.cos(r["omega_theory"] * t), ":",
                    color=line.get_color(), lw=0.9)
-        report.label(a, "t / T (theory's period)", "amplitude / dx (dotted: linear theory)", "a standing capillary wave on a film")
+        report.label(a, "t / T (theory's period)", "amplitude / dx (dotted: linear theory)",
+                     "a standing capillary wave on a film")
         for r in runs:
             tag = f"dx {r['dx'] * 1e3:g} mm, h {r['h_over_dx']:g} dx"
             b.loglog(r["wall_s"], abs(r["omega_ratio"] - 1.0), "o", label=f"omega, {tag}")
@@ -139,5 +141,5 @@ def capillary_wave(out_dir, quick=False, plot=True, run=run_one):
         report.save_figure(fig, path)
 
     return report.conclude(out_dir, rep, figure, plot, saved,
-                           ["dx", "calibration", "wavelength_dx", "fluid_particles", "omega_ratio", "gamma_ratio", "fit_rms_dx", "steps",
-                            "wall_s"])
+                           ["dx", "calibration", "wavelength_dx", "fluid_particles", "omega_ratio", "gamma_ratio",
+                            "fit_rms_dx", "steps", "wall_s"])

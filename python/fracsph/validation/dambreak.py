@@ -121,7 +121,8 @@ def run_one(a_over_dx, model=MODEL, t_end=T_END):
                           "error_rel": ((z_sim - Z[inside]) / Z[inside]).tolist()}
     worst = max((abs(x) for v in errors.values() for x in v["error_rel"]), default=float("nan"))
     return {
-        "a_over_dx": a_over_dx, "model": model[0], "physics_overrides": dict(model[1]), "dx": dx, "a_m": a, "c0_m_s": sim.physics.get("c0"),
+        "a_over_dx": a_over_dx, "model": model[0], "physics_overrides": dict(model[1]), "dx": dx, "a_m": a,
+        "c0_m_s": sim.physics.get("c0"),
         "status": ended.status, "message": ended.message, "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls,
         "steps": e.step_count, "wall_s": ended.wall_s,
         "error_linf": worst, "errors": errors, "max_paired_fraction": max(history["paired"]),

@@ -26,8 +26,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..measurements.hydrostatic_columns import (C0_FACTOR, COHESIVE_WIDTH_CELLS, G, H, INSIDE_TOL_DX, MU, RHO, STEPS,
-                                                run_cohesive, run_one)
+from ..measurements.hydrostatic_columns import (
+    C0_FACTOR,
+    COHESIVE_WIDTH_CELLS,
+    INSIDE_TOL_DX,
+    MU,
+    RHO,
+    STEPS,
+    G,
+    H,
+    run_cohesive,
+    run_one,
+)
 from . import report
 
 BAR = 0.02

@@ -37,10 +37,11 @@ import threading
 import numpy as np
 
 from .. import get_threads, parallel, protocols, set_threads
-from ..materials import calibrated, entry as calibration_entry
 from ..errors import CaseError
+from ..materials import calibrated
+from ..materials import entry as calibration_entry
 from ..measurements.sessile_drops import CALIBRATION, FREE_STEPS, drop_identity, drop_label, run_drop
-from ..references import G, RHO_TABLE, SIGMA_TABLE, reference_height, reference_table, young_laplace_drop
+from ..references import RHO_TABLE, SIGMA_TABLE, G, reference_height, reference_table, young_laplace_drop
 from . import report
 
 VOLUMES_ML = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)

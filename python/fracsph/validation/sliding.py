@@ -44,7 +44,8 @@ import math
 import numpy as np
 
 from .. import Domain, Neighbors, Physics, Simulation, flowmodes, geometry
-from ..materials import calibrated, entry as calibration_entry
+from ..materials import calibrated
+from ..materials import entry as calibration_entry
 from ..provenance import core_build
 from . import report
 
@@ -130,7 +131,10 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
 
     ended = report.run_guarded(lambda: sim.run(t_end=t_end, callback=sample, every=SAMPLE_STEPS))
     e = sim.engine
-    u_term, accel, u_late = terminal(samples["t"], samples["u"], g_along) if len(samples["t"]) > 3 else (None, float("nan"), float("nan"))
+    if len(samples["t"]) > 3:
+        u_term, accel, u_late = terminal(samples["t"], samples["u"], g_along)
+    else:
+        u_term, accel, u_late = None, float("nan"), float("nan")
     # The early acceleration (first fifth of the run) against free sliding.
     t, u = np.asarray(samples["t"]), np.asarray(samples["u"])
     early = t <= t[0] + 0.2 * (t[-1] - t[0]) if len(t) else t
