@@ -40,6 +40,7 @@ import datetime
 import math
 import time
 
+from .config import DEFAULT_H_OVER_DX
 from .errors import CaseError, SimulationError
 from .measurements.contact_angles import run_ratio
 from .measurements.films import measure_film
@@ -61,7 +62,7 @@ def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
     return low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff, s_sf=s_sf)
 
 
-def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=3.42, profile="literal_core", c0=1.5, rho0=930.0,
+def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, profile="literal_core", c0=1.5, rho0=930.0,
               rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_ring_time=None, drop_damp_time=None,
               drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05, s_ff_guess=None, ratio_guess=None,
               max_iterations=6, log=print):

@@ -20,7 +20,7 @@ import sys
 
 from . import _fracsph, calibration, materials, parallel, validation
 from .bench import BENCHMARKS
-from .config import schema
+from .config import DEFAULT_H_OVER_DX, schema
 from .errors import CaseError, SimulationError
 from .experiments import EXPERIMENTS
 
@@ -172,7 +172,7 @@ def main(argv=None):
     c.add_argument("--sigma", type=float, default=0.07, help="target surface tension [N/m]")
     c.add_argument("--theta", type=float, default=65.0, help="target contact angle [deg]")
     c.add_argument("--dx", type=float, default=5e-4, help="lattice spacing [m]")
-    c.add_argument("--h-over-dx", type=float, default=3.42)
+    c.add_argument("--h-over-dx", type=float, default=DEFAULT_H_OVER_DX)
     c.add_argument("--pair-force", default="literal_core")
     c.add_argument("--c0", type=float, default=1.5, help="speed of sound [m/s]")
     c.add_argument("--rho0", type=float, default=930.0, help="fluid reference density [kg/m^3]")

@@ -19,6 +19,8 @@ from . import _fracsph
 from .errors import CaseError
 
 _SCHEMA = json.loads(_fracsph.case_schema())
+# The kernel support h/dx a scene gets when it names none (the schema's default, 40^(1/3)).
+DEFAULT_H_OVER_DX = _SCHEMA["physics"]["h_over_dx"]["default"]
 
 
 def schema() -> dict:

@@ -26,7 +26,7 @@ import numpy as np
 from . import geometry
 from .errors import CaseError
 
-G = 9.81
+G = 9.81   # standard gravity [m/s^2]: the one value every scene and reference of fracsph uses
 RHO_TABLE, SIGMA_TABLE = 930.0, 0.07     # the reference table's liquid (sessile_drop_heights.csv)
 
 

@@ -23,9 +23,8 @@ from . import geometry
 from .config import Domain, Physics
 from .errors import CaseError
 from .materials import calibrated
+from .references import G
 from .simulation import Simulation
-
-GRAVITY = 9.81
 
 
 @dataclass
@@ -109,7 +108,7 @@ def _spacer(center_xy, diameter, z0, z1, dx, layers):
 
 def _physics(dx, calibration, c0, physics_overrides=None):
     kw = dict(calibrated(calibration, dx=dx))
-    kw["body_force"] = (0.0, 0.0, -GRAVITY)
+    kw["body_force"] = (0.0, 0.0, -G)
     if c0 is not None:
         kw["c0"] = float(c0)
     kw.update(physics_overrides or {})

@@ -178,3 +178,22 @@ def test_the_function_import_checker_tells_the_package_from_other_libraries():
               "    import fracsph.geometry\n"
               "class C:\n    def g(self):\n        from fracsph import config\n")
     assert [line for line, _ in _fracsph_imports_in_functions(source)] == [6, 7, 10]
+
+
+def _numbers_in_code(value):
+    """The modules with a literal `value` in their code (not in docstrings or comments), once per use."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and type(node.value) is float and node.value == value:
+                found.append(_module_name(path))
+    return sorted(found)
+
+
+def test_gravity_and_the_default_kernel_support_are_written_once():
+    # g lives in fracsph.references (G), the default h/dx in the schema (config.DEFAULT_H_OVER_DX).
+    # Three other 3.42s are facts of their own, each a named constant: the reference film the
+    # calibration scales from, the dam break's model, and the LAMMPS tank's support.
+    assert _numbers_in_code(9.81) == ["fracsph.references"]
+    assert _numbers_in_code(3.42) == ["fracsph.bench.tank", "fracsph.calibration", "fracsph.validation.dambreak"]
+

@@ -23,24 +23,29 @@ import numpy as np
 
 from .. import Domain, Output, Physics, Simulation, Time, parallel, set_threads
 from ..errors import CaseError
+from ..references import G
 from .results import write_json
 
 VARIANTS = ("plain", "cohesion", "idle_walls")
 
 
-def build(cells=40, h_over_dx=3.42, variant="plain"):
+# The support of the LAMMPS side of the comparison (bench/lammps/tank_rest.lmp).
+TANK_H_OVER_DX = 3.42
+
+
+def build(cells=40, h_over_dx=TANK_H_OVER_DX, variant="plain"):
     """The tank; variant "cohesion" adds the literal pair force (range 2h, s_ff = 3e-5 N, fluid at
     rest in no equilibrium: a cost measurement only), "idle_walls" adds a wall block with ten times
     the tank's wall particles far from any fluid (it must cost nothing per step)."""
     dx = 0.005
     height = cells * dx
-    c0 = 10.0 * np.sqrt(9.81 * height)
+    c0 = 10.0 * np.sqrt(G * height)
     h = h_over_dx * dx
     w = cells * dx
     extra = {"pair_force": "literal", "s_ff": 3.0e-5} if variant == "cohesion" else {}
     idle_depth = 30 * dx if variant == "idle_walls" else 0.0
     sim = Simulation(
-        physics=Physics(dx=dx, h_over_dx=h_over_dx, rho0=1000.0, c0=c0, mu=1.0e-3, body_force=(0, 0, -9.81),
+        physics=Physics(dx=dx, h_over_dx=h_over_dx, rho0=1000.0, c0=c0, mu=1.0e-3, body_force=(0, 0, -G),
                         **extra),
         domain=Domain(lower=(0, 0, -4 * dx - idle_depth - 10 * dx), upper=(w, w, height + 10 * dx),
                       periodic=(True, True, False)),
@@ -119,7 +124,7 @@ def tank(args):
               f"imbalance {r['imbalance']:.3f}, communication {r['communication_s']:.2f} s "
               f"({100 * r['communication_fraction']:.1f} %), phases "
               + ", ".join(f"{name} {v:.2f} s" for name, v in ph.items()), flush=True)
-    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": 3.42, "runs": runs}
+    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": TANK_H_OVER_DX, "runs": runs}
     plain = {r["threads"]: r for r in runs if r["variant"] == "plain" and r["ranks"] == 1}
     for r in runs:
         if r["variant"] != "plain" and r["ranks"] == 1 and r["threads"] in plain:

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from .. import analysis
-from ..config import Domain, Output, Physics
+from ..config import DEFAULT_H_OVER_DX, Domain, Output, Physics
 from ..errors import CaseError
 from ..materials import calibrated
 from ..protocols import in_second_half
@@ -61,7 +61,7 @@ def measure_film(physics, steps=2000, lateral=10, thickness=16):
     a = eq["spacing"]
     w = lateral * a
     t = thickness * a
-    margin = 12 * dx * float(physics.get("h_over_dx") or 3.42)
+    margin = 12 * dx * float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX)
     sim = Simulation(physics=physics,
                      domain=Domain(lower=(0, 0, -margin), upper=(w, w, t + margin), periodic=(True, True, False)),
                      output=Output(quiet=True))

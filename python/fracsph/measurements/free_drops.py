@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from .. import analysis
-from ..config import Domain, Output, Physics
+from ..config import DEFAULT_H_OVER_DX, Domain, Output, Physics
 from ..protocols import second_half
 from ..simulation import Simulation
 
@@ -46,7 +46,7 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     closed (fluid that reaches it stops the run)."""
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
-    h = float(physics.get("h_over_dx") or 3.42) * float(physics.get("dx"))
+    h = float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX) * float(physics.get("dx"))
     half = radius + margin_h * h
     lower = [-half, -half, -half]
     upper = [half, half, half]

@@ -32,14 +32,14 @@ import time
 import numpy as np
 
 from .. import analysis
-from ..config import Domain, Neighbors, Output, Physics
+from ..config import DEFAULT_H_OVER_DX, Domain, Neighbors, Output, Physics
 from ..errors import CaseError
 from ..materials import calibrated
 from ..protocols import in_second_half
+from ..references import G
 from ..simulation import Simulation
 
 H = 4.0e-3
-G = 9.81
 RHO = 1000.0
 MU = 1.0e-3
 STEPS = 10000
@@ -81,7 +81,7 @@ def run_one(n_layers, steps=STEPS, width_cells=6):
         neighbors=Neighbors(), output=Output(quiet=True))
     sim.add_fluid_points(hydrostatic_lattice(n_layers, dx, width_cells, c0))
     sim.add_wall_plate(axis="z", at=0.0, facing=+1)
-    row = _measure(sim, dx, w, steps, weight_per_area=RHO * G * H, rho_g=RHO * G, fit_margin=3.42 * dx,
+    row = _measure(sim, dx, w, steps, weight_per_area=RHO * G * H, rho_g=RHO * G, fit_margin=DEFAULT_H_OVER_DX * dx,
                    mechanical=False)
     row["n_layers"] = n_layers
     return row
@@ -126,7 +126,7 @@ def run_cohesive(n_layers=40, steps=STEPS, width_cells=COHESIVE_WIDTH_CELLS, cal
     if relax_steps:
         sim.relax(steps=int(relax_steps))
     row = _measure(sim, dx, w, steps, weight_per_area=weight, rho_g=rho_eq * G,
-                   fit_margin=2 * float(kw.get("h_over_dx", 3.42)) * dx, mechanical=True)
+                   fit_margin=2 * float(kw.get("h_over_dx", DEFAULT_H_OVER_DX)) * dx, mechanical=True)
     row.update(n_layers=n_layers, model=f"calibrated {calibration}", equilibrium_density=rho_eq,
                measured_steps=int(steps), relax_steps=int(relax_steps), jitter=float(jitter), seed=int(seed))
     return row

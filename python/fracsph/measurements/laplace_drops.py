@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from .. import analysis
-from ..config import Domain, Output
+from ..config import DEFAULT_H_OVER_DX, Domain, Output
 from ..protocols import in_second_half, settle
 from ..simulation import Simulation
 from . import films
@@ -42,7 +42,7 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
         eq = analysis.equilibrium_density(physics, pressure_pa=2 * sigma_start / (radius_cells * free["spacing"]))
     a = eq["spacing"]
     radius = radius_cells * a
-    box = 2 * radius + 8 * float(physics.get("h_over_dx") or 3.42) * p["dx"]    # 4 kernel supports each side
+    box = 2 * radius + 8 * float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX) * p["dx"]    # 4 kernel supports each side
     sim = Simulation(physics=physics, domain=Domain(lower=(0, 0, 0), upper=(box,) * 3, periodic=(False,) * 3),
                      output=Output(quiet=True))
     sim.add_fluid_sphere(center=(box / 2,) * 3, radius=radius, spacing=a)
@@ -77,7 +77,7 @@ def run_one(set_name, radius_cells, profile="literal", s_factor=1.0, steps=400, 
             "radius_m": r_eff, "dx": p["dx"], "particles": e.n_fluid, "steps": e.step_count, "wall_s": wall,
             "settle_steps": settle_steps, "ring_time_s": ring_time, "damp_time_s": damp_time,
             "mu": float(physics.get("mu")), "s_ff": float(physics.get("s_ff")),
-            "h_over_dx": float(physics.get("h_over_dx") or 3.42), "steps_asked": steps,
+            "h_over_dx": float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX), "steps_asked": steps,
             "pressure_inside_pa": p_in, "sigma_of_radius_n_m": 0.5 * p_in * r_eff,
             "core_compression": rho_core / free["density"] - 1.0, "start_density": eq["density"],
             # The core pressure every `chunk` steps over the averaged second half: whether it settled.

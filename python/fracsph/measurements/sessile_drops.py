@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from .. import analysis, geometry
-from ..config import Domain, Output, Physics
+from ..config import DEFAULT_H_OVER_DX, Domain, Output, Physics
 from ..errors import CaseError, SimulationError
 from ..materials import calibrated
 from ..materials import entry as calibration_entry
@@ -102,7 +102,7 @@ def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps
             pts, h0, base0 = young_laplace_points(volume, start, a, g=G, quarter=quarter)
         else:
             pts, h0, base0 = geometry.lattice_cap(volume, start, a, quarter=quarter)
-        h = float(kw.get("h_over_dx", 3.42)) * dx
+        h = float(kw.get("h_over_dx", DEFAULT_H_OVER_DX)) * dx
         # A whole number of spacings: the plate's lattice, (k + 1/2) dx from the box's side, is
         # then symmetric about the axis, and the quarter drop's plate and its images are it.
         half = np.ceil((max(3.0 * base0, base0 + 12 * dx) + 4 * h) / dx) * dx
@@ -197,7 +197,7 @@ def drop_identity(volume_ml, dx, kw, start_theta, start_shape, ring_time, damp_t
     """What makes a finished drop reusable, as run_drop records it in its row: the drop, the
     physics it ran with (Physics keywords `kw`), its start, its schedule and its symmetry."""
     return {"volume_ml": volume_ml, "dx": dx, "s_ff": kw["s_ff"], "s_sf": kw["s_sf"],
-            "h_over_dx": kw.get("h_over_dx", 3.42), "start_shape": start_shape, "start_theta_deg": start_theta,
+            "h_over_dx": kw.get("h_over_dx", DEFAULT_H_OVER_DX), "start_shape": start_shape, "start_theta_deg": start_theta,
             "ring_time_s": ring_time, "damp_time_s": damp_time, "free_steps_asked": free_steps, "symmetry": symmetry}
 
 

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from .. import Domain, Output, Physics, Simulation
+from ..config import DEFAULT_H_OVER_DX
 from . import report
 
 L = 1.0e-3
@@ -102,7 +103,7 @@ def _study(kind, out_dir, quick, plot, resolutions=(10, 20, 40), run=run_one):
         "setup": {"L_m": L, "nu_m2_s": NU, "rho_kg_m3": RHO, "v_max_m_s": VMAX,
                   "body_force_m_s2": F if kind == "poiseuille" else 0.0,
                   "top_plate_velocity_m_s": V0 if kind == "couette" else 0.0,
-                  "periodic_width_dx": 6, "c0_m_s": C0, "h_over_dx": 3.42, "times_s": list(TIMES)},
+                  "periodic_width_dx": 6, "c0_m_s": C0, "h_over_dx": DEFAULT_H_OVER_DX, "times_s": list(TIMES)},
         "bars": {"steady_linf": STEADY_BAR, "transient_linf": FIRST_BAR,
                  "note": "errors relative to v_max; bars apply to the finest resolution"},
         "runs": runs,

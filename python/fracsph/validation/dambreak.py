@@ -35,9 +35,13 @@ import numpy as np
 
 from .. import Domain, Physics, Simulation, flowmodes
 from ..provenance import core_build
+from ..references import G
 from . import report
 
-G = 9.81
+# The paper's kernel support for the collapse without a pair force (this case's model, whatever
+# the schema's default becomes).
+H_OVER_DX = 3.42
+
 COLUMN_WIDTH = 2.25 * 0.0254          # a [m], Martin & Moyce's larger column
 DEPTH_DX = 8                          # spacings of the periodic depth
 TANK_LENGTH = 5.0                     # in a: the floor reaches 5 a (an outflow face beyond)
@@ -74,7 +78,7 @@ def build(a_over_dx, overrides=MODEL[1]):
     a = COLUMN_WIDTH
     dx = a / a_over_dx
     c0 = 10.0 * math.sqrt(2.0 * G * a)
-    physics = Physics(dx=dx, rho0=1000.0, c0=c0, mu=1e-3, h_over_dx=3.42, body_force=(0.0, 0.0, -G),
+    physics = Physics(dx=dx, rho0=1000.0, c0=c0, mu=1e-3, h_over_dx=H_OVER_DX, body_force=(0.0, 0.0, -G),
                       **overrides)
     depth = DEPTH_DX * dx
     layers = 3
@@ -172,7 +176,7 @@ def dam_break(out_dir, quick=False, plot=True, resolutions=None, run=run_one):
                                              for r in rows}}
     rep = {
         "case": "dam-break",
-        "setup": {"a_m": COLUMN_WIDTH, "column": "a wide, 2 a tall", "depth_dx": DEPTH_DX, "h_over_dx": 3.42,
+        "setup": {"a_m": COLUMN_WIDTH, "column": "a wide, 2 a tall", "depth_dx": DEPTH_DX, "h_over_dx": H_OVER_DX,
                   "c0": "10 sqrt(2 g a)", "model": MODEL[0], "physics_overrides": MODEL[1], "mu_pa_s": 1e-3,
                   "time_window_T": list(TIME_WINDOW)},
         "bars": {"front_rel": FRONT_BAR, "paired_fraction": PAIRING_BAR, "note": "at the finest resolution"},

@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import Domain, Output, Physics, Simulation, _fracsph, calibrated, parallel
 from ..errors import CaseError
+from ..references import G
 from . import report
 
 STEPS = 100
@@ -36,7 +37,7 @@ RADIUS = 2.5e-3
 def build(out_dir):
     """The sliding-drop scene, written as OUT/decomposition-case.json (+ .h5); returns its path."""
     physics = calibrated("water-pmma", dx=DX)
-    physics["body_force"] = (0.0, 0.0, -9.81)
+    physics["body_force"] = (0.0, 0.0, -G)
     sim = Simulation(
         physics=Physics(**physics),
         domain=Domain(lower=(-2e-3, -6e-3, -12e-3), upper=(8e-3, 6e-3, 12e-3), periodic=(False, False, False)),

@@ -35,6 +35,7 @@ from .. import Neighbors, Physics, Time
 from ..errors import CaseError, SimulationError
 from ..materials import calibrated
 from ..measurements.free_drops import free_drop, low_res_physics, observe
+from ..references import G
 from . import report
 
 # (profile, s_ff factor on the printed low-res value): every profile at the printed strength, and
@@ -182,7 +183,7 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
             sim, eq = drop(physics, radius)
         elif name == "0.1 mL drop thrown at a wall at 1 m/s":
             radius = (3 * 1e-7 / (4 * np.pi)) ** (1 / 3)
-            physics = stability_physics(dx, strength, body_force=(0.0, 0.0, -9.81))
+            physics = stability_physics(dx, strength, body_force=(0.0, 0.0, -G))
             # The splash spreads to several drop diameters: a wide box (empty space costs nothing),
             # whose faces are outflow faces: spray that reaches one leaves and is counted (closed
             # faces stopped the run at step 507, a left-domain guard, when the first spray got there).

@@ -29,10 +29,10 @@ from scipy.ndimage import median_filter
 from .. import Domain, Neighbors, Output, Physics, Simulation, flowmodes
 from ..materials import calibrated
 from ..provenance import core_build
+from ..references import G
 from . import report
 
 CALIBRATION = "water-pmma"
-G = 9.81
 SIGMA = 0.072
 RHO = 998.0
 MU = 1.0e-3

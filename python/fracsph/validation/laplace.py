@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..config import DEFAULT_H_OVER_DX
 from ..measurements import films, laplace_drops
 from ..protocols import MU_STATICS
 from . import report
@@ -87,7 +88,7 @@ def measure_set(set_name, radii, steps, film_steps, profile="literal_core", s_fa
     kept = kept or report.Resumable(".", "laplace", _resume_key, enabled=False)
     p, physics = films.physics_for(set_name, profile, s_factor, **overrides)
     common = {"set": set_name, "profile": profile, "s_factor": s_factor, "s_ff": float(physics.get("s_ff")),
-              "h_over_dx": float(physics.get("h_over_dx") or 3.42)}
+              "h_over_dx": float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX)}
     film_key = dict(common, kind="film", steps_asked=film_steps, mu=FILM_MU)
     kb = kept.get(_resume_key(film_key))
     if kb is None:

@@ -37,6 +37,7 @@ import threading
 import numpy as np
 
 from .. import get_threads, parallel, protocols, set_threads
+from ..config import DEFAULT_H_OVER_DX
 from ..errors import CaseError
 from ..materials import calibrated
 from ..materials import entry as calibration_entry
@@ -130,7 +131,7 @@ def drop_cost(volume_ml, dx, schedule_time, symmetry="none"):
     schedule_time c0 / h (the acoustic dt limit is a fixed fraction of h / c0). The 2 mL drop
     at 0.25 mm is about half of the sweep: every other drop together costs 1.02 times as much."""
     kw = calibrated(CALIBRATION, dx=dx)
-    h = float(kw.get("h_over_dx", 3.42)) * dx
+    h = float(kw.get("h_over_dx", DEFAULT_H_OVER_DX)) * dx
     share = 0.25 if symmetry == "quarter" else 1.0
     return share * volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
 

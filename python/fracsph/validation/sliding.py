@@ -47,10 +47,10 @@ from .. import Domain, Neighbors, Physics, Simulation, flowmodes, geometry
 from ..materials import calibrated
 from ..materials import entry as calibration_entry
 from ..provenance import core_build
+from ..references import G
 from . import report
 
 CALIBRATION = "water-pmma"
-G = 9.81
 SIGMA = 0.072                 # N/m, water at 20 C (the Bond number's)
 RHO = 998.0                   # kg/m^3
 LAB_SPEED_BAND = (0.025, 0.05)        # m/s, from the paper's first arrival (module docstring)
