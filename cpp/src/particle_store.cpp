@@ -39,11 +39,8 @@ void PS::pack(std::size_t i, const ImageMap& image, std::vector<double>& out) co
   for (const auto& f : real_fields())
     for (int c = 0; c < f.components; ++c) {
       const double v = (this->*f.comp[c])[i];
-      out.push_back(f.components == 3 ? image.sign[c] * v : v);  // vectors reflect with the image
+      out.push_back(f.mapped(image, c, v));
     }
-  // position is the first field
-  const std::size_t base = out.size() - packed_size() + 2;
-  for (int c = 0; c < 3; ++c) out[base + c] += image.shift[c];
   double idbits;
   static_assert(sizeof(double) == sizeof(std::uint64_t), "ids travel as the bits of a double");
   std::memcpy(&idbits, &id[i], sizeof idbits);
@@ -147,11 +144,8 @@ void PS::add_ghost(std::uint32_t source, const ImageMap& image) {
   for (const auto& f : real_fields())
     for (int c = 0; c < f.components; ++c) {
       const double v = (this->*f.comp[c])[source];
-      (this->*f.comp[c])[g] = f.components == 3 ? image.sign[c] * v : v;
+      (this->*f.comp[c])[g] = f.mapped(image, c, v);
     }
-  x[g] += image.shift[0];
-  y[g] += image.shift[1];
-  z[g] += image.shift[2];
   id[g] = id[source];
   kind[g] = kind[source];
   // A ghost of a ghost (corner images) points at the original owner with the composed map.

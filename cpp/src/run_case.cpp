@@ -2,7 +2,6 @@
 #include "fracsph/app/run_case.hpp"
 
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <stdexcept>
@@ -85,12 +84,11 @@ int run_case_file(const RunRequest& r, std::shared_ptr<Communicator> comm) {
     engine = std::make_unique<Engine>(run_case, init, comm);
   }
 
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   const double walltime = r.walltime_s;
   engine->set_stop_request([&signals, t0, walltime]() -> std::string {
     if (const int sig = signals.received()) return sig == SIGINT ? "SIGINT (Ctrl-C)" : "SIGTERM";
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (elapsed >= walltime) return "wall-time limit " + fmt("%.6g", walltime) + " s reached";
+    if (seconds_since(t0) >= walltime) return "wall-time limit " + fmt("%.6g", walltime) + " s reached";
     return "";
   });
   engine->run();
