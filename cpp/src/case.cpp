@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "fracsph/core/errors.hpp"
 #include "case_schema.hpp"
@@ -16,8 +18,35 @@ using namespace schema_table;
 const std::vector<std::string> kTopKeys = {"format",    "version", "physics", "domain",   "time",
                                            "neighbors", "output",  "inlets",  "particles"};
 
+/// How deep `v` nests (a scalar: 0), without recursion: a value nested 1e5 deep must not
+/// overflow the stack of the code that reports it.
+std::size_t nesting_depth(const Json& v) {
+  std::size_t deepest = 0;
+  std::vector<std::pair<const Json*, std::size_t>> todo{{&v, 0}};
+  while (!todo.empty()) {
+    const auto [node, depth] = todo.back();
+    todo.pop_back();
+    if (!node->is_structured()) continue;
+    deepest = std::max(deepest, depth + 1);
+    for (const Json& child : *node) todo.emplace_back(&child, depth + 1);
+  }
+  return deepest;
+}
+
+/// A value as an error message shows it: its JSON, cut to 120 characters; a value nested more
+/// than kShownDepth deep by its depth alone (dump() recurses once per level).
+std::string shown(const Json& v) {
+  constexpr std::size_t kShownDepth = 16, kShownLength = 120;
+  const std::size_t depth = nesting_depth(v);
+  if (depth > kShownDepth)
+    return std::string(v.is_array() ? "[" : "{") + "... nested " + std::to_string(depth) + " deep";
+  std::string text = v.dump(-1, ' ', true);  // ASCII (\u escapes): a cut never splits a character
+  if (text.size() > kShownLength) text = text.substr(0, kShownLength) + "...";
+  return text;
+}
+
 [[noreturn]] void fail(const std::string& key, const Json& value, const std::string& allowed, const std::string& why) {
-  std::string v = value.dump();
+  std::string v = shown(value);
   throw CaseError(key, v, allowed, "case key '" + key + "' = " + v + ": " + why + " (allowed: " + allowed + ")");
 }
 
@@ -92,7 +121,7 @@ Json complete_section(const SectionSpec& spec, const Json& given) {
   for (auto it = given.begin(); it != given.end(); ++it) {
     if (std::find(names.begin(), names.end(), it.key()) == names.end()) {
       std::string hint = did_you_mean(it.key(), names);
-      throw CaseError(std::string(spec.name) + "." + it.key(), it.value().dump(), "",
+      throw CaseError(std::string(spec.name) + "." + it.key(), shown(it.value()), "",
                       "unknown case key '" + std::string(spec.name) + "." + it.key() + "'" +
                           (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
     }
@@ -202,11 +231,13 @@ static std::vector<InletParams> parse_inlets(const Json& document, double dx, Js
 }
 
 Case parse_case(const Json& document) {
-  if (!document.is_object()) throw CaseError("", document.dump(), "", "a case must be a JSON object");
+  if (!document.is_object())
+    throw CaseError("case", shown(document), "a JSON object",
+                    std::string("a case must be a JSON object, not ") + document.type_name());
   for (auto it = document.begin(); it != document.end(); ++it) {
     if (std::find(kTopKeys.begin(), kTopKeys.end(), it.key()) == kTopKeys.end()) {
       std::string hint = did_you_mean(it.key(), kTopKeys);
-      throw CaseError(it.key(), it.value().dump(), "",
+      throw CaseError(it.key(), shown(it.value()), "",
                       "unknown case key '" + it.key() + "'" + (hint.empty() ? "" : "; did you mean '" + hint + "'?"));
     }
   }
@@ -319,6 +350,7 @@ Case parse_case(const Json& document) {
   const Json& n = full["neighbors"];
   c.neighbors.skin_over_h = n["skin_over_h"];
   c.neighbors.sort_every = n["sort_every"];
+  c.neighbors.reproducible = n["reproducible"];
   c.neighbors.rebalance_threshold = n["rebalance_threshold"];
   c.neighbors.watch_every_steps = n["watch_every_steps"].get<std::int64_t>();
   c.neighbors.collapse_distance_over_dx = n["collapse_distance_over_dx"];
@@ -349,10 +381,6 @@ Case parse_case(const Json& document) {
   c.output.checkpoint_keep = o["checkpoint_keep"].get<int>();
   if (o.contains("scale_every")) c.output.scale_every = o["scale_every"].get<double>();
   c.output.scale_resolution_ml = o["scale_resolution_ml"];
-  if (c.output.checkpoint_every_steps && c.output.directory.empty())
-    throw CaseError("output.checkpoint_every_steps", std::to_string(*c.output.checkpoint_every_steps),
-                    "an output.directory to write into",
-                    "output.checkpoint_every_steps needs output.directory: checkpoints go to OUT/checkpoints");
   c.output.quiet = o["quiet"];
   c.inlets = parse_inlets(document, c.physics.dx, full);
   c.source = full;

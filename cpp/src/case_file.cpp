@@ -18,9 +18,12 @@ std::pair<Case, InitialParticles> load_case(const std::string& json_path) {
   Json doc;
   try {
     doc = Json::parse(in);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // a syntax error, or a number beyond a double (1e999)
     throw CaseError("case", "\"" + json_path + "\"", "valid JSON", json_path + ": not valid JSON: " + e.what());
   }
+  if (!doc.is_object())
+    throw CaseError("case", "\"" + json_path + "\"", "a JSON object",
+                    json_path + ": a case must be a JSON object, not " + doc.type_name());
   Case c = parse_case(doc);
   if (c.particles_file.empty())
     throw CaseError("particles", "", "an HDF5 file name",

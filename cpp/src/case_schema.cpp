@@ -104,6 +104,9 @@ const std::vector<SectionSpec>& schema() {
            {"skin_over_h", KeyType::number, false, 0.2, 0, 1, true, false, "1", "Verlet skin / h"},
            {"sort_every", KeyType::integer, false, 1, 0, 1e9, false, false, "1",
             "re-sort by cell every N list rebuilds (0: never)"},
+           {"reproducible", KeyType::boolean, false, false, -inf, inf, true, true, "",
+            "bitwise-identical results on any rank and thread count: every particle sums its own neighbours in "
+            "the order of their ids (full lists; about 1.5-2 times the pair work of the default half lists)"},
            {"rebalance_threshold", KeyType::number, false, 1.10, 1, inf, false, true, "1",
             "MPI: re-cut the domain (RCB) at a list rebuild when max/mean rank work exceeds this"},
            {"watch_every_steps", KeyType::integer, false, 10, 1, 1e9, false, false, "1",

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "fracsph/core/engine.hpp"
 #include "fracsph/core/errors.hpp"
@@ -198,24 +199,33 @@ InitialParticles read_particles(const std::string& path) {
   h5::File f = h5::File::open_read(path);
   InitialParticles p;
   std::size_t rows = 0, cols = 0;
-  auto expect = [&](const char* name, std::size_t want_cols) {
+  // A dataset that cannot be read (missing, of another type, declaring more rows than can be
+  // held) is refused under its own key.
+  auto read = [&](const char* name, auto&& get) {
+    try {
+      return get(std::string("/particles/") + name);
+    } catch (const std::exception& e) {  // HDF5's errors, and no memory for what it declares
+      throw CaseError(std::string("particles.") + name, path, "a readable dataset /particles/" + std::string(name),
+                      e.what());
+    }
+  };
+  auto read_double = [&](const char* name, std::size_t want_cols) {
+    auto v = read(name, [&](const std::string& n) { return f.read_double(n, rows, cols); });
     if (cols != want_cols)
       throw CaseError(std::string("particles.") + name, std::to_string(cols), std::to_string(want_cols),
                       path + ": /particles/" + name + " has " + std::to_string(cols) + " columns, expected " +
                           std::to_string(want_cols));
+    return v;
   };
-  p.position = f.read_double("/particles/position", rows, cols);
-  expect("position", 3);
-  p.velocity = f.read_double("/particles/velocity", rows, cols);
-  expect("velocity", 3);
-  p.mass = f.read_double("/particles/mass", rows, cols);
-  p.density = f.read_double("/particles/density", rows, cols);
-  p.id = f.read_u64("/particles/id");
-  p.kind = f.read_u8("/particles/kind");
+  p.position = read_double("position", 3);
+  p.velocity = read_double("velocity", 3);
+  p.mass = read_double("mass", 1);
+  p.density = read_double("density", 1);
+  p.id = read("id", [&](const std::string& n) { return f.read_u64(n); });
+  p.kind = read("kind", [&](const std::string& n) { return f.read_u8(n); });
   if (f.has("/particles/normal")) {
-    p.normal = f.read_double("/particles/normal", rows, cols);
-    expect("normal", 3);
-    p.depth = f.read_double("/particles/depth", rows, cols);
+    p.normal = read_double("normal", 3);
+    p.depth = read_double("depth", 1);
   }
   return p;
 }

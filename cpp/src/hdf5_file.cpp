@@ -61,6 +61,14 @@ std::vector<T> read_dataset(hid_t file, const std::string& path, const std::stri
   if (nd < 1 || nd > 2) fail("dataset " + name + " must be 1-D or 2-D", path);
   hsize_t dims[2] = {0, 1};
   H5Sget_simple_extent_dims(space.id, dims, nullptr);
+  // Checked before allocating: a chunked dataset may declare 2^59 rows and store none, and
+  // rows x cols may wrap. Particle indices are 32-bit (neighbour lists), so no file holds more.
+  constexpr hsize_t kMaxRows = 0xFFFFFFFFu, kMaxCols = 64;
+  if (dims[0] > kMaxRows || dims[1] > kMaxCols)
+    fail("dataset " + name + " declares " + std::to_string(dims[0]) + " rows x " + std::to_string(dims[1]) +
+             " columns: more than fracsph reads (at most " + std::to_string(kMaxRows) + " rows of at most " +
+             std::to_string(kMaxCols) + " columns)",
+         path);
   rows = dims[0];
   cols = nd == 2 ? dims[1] : 1;
   std::vector<T> out(rows * cols);

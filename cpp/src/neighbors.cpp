@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <omp.h>
 
 #include "fracsph/neighbors/cell_grid.hpp"
@@ -52,6 +54,7 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
   const int nthreads = omp_get_max_threads();
   // Free the previous list first: keeping it alive while building doubles the peak memory.
   out.index = std::vector<std::uint32_t>();
+  out.full = out.canonical = false;
   std::vector<std::vector<std::uint32_t>> local(nthreads);
   std::vector<std::uint32_t> count(n_src, 0);
   const auto& order = grid.order();
@@ -132,6 +135,32 @@ void build_half_list(const ParticleStore& s, const CellGrid& grid, double cutoff
   build_list<true>(
       n_owned, s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
       [n_owned](std::uint32_t i, std::uint32_t j) { return j >= n_owned || j > i; }, out);
+}
+
+void build_full_list(const ParticleStore& s, const CellGrid& grid, double cutoff, NeighborList& out) {
+  build_list<false>(
+      s.n_owned(), s.x.data(), s.y.data(), s.z.data(), s, grid, cutoff,
+      [](std::uint32_t i, std::uint32_t j) { return j != i; }, out);
+  sort_rows_canonically(out, s);
+  out.full = true;
+}
+
+void sort_rows_canonically(NeighborList& list, const ParticleStore& t) {
+  // Ids are unique per store except among periodic and mirror images of one particle, whose
+  // positions differ: (id, x, y, z) orders every row alike on every rank. Positions are those
+  // of the build, the same on every rank (an image is x + shift, computed one way). A particle
+  // exactly on a mirror plane shares its position with its image, which has the velocity
+  // mirrored: the velocity breaks that tie.
+  const auto key = [&t](std::uint32_t a) {
+    return std::make_tuple(t.id[a], t.x[a], t.y[a], t.z[a], t.vx[a], t.vy[a], t.vz[a]);
+  };
+  const auto before = [&key](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); };
+  const auto rows = static_cast<std::int64_t>(list.n_sources());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < rows; ++i)
+    std::sort(list.index.begin() + list.offset[static_cast<std::size_t>(i)],
+              list.index.begin() + list.offset[static_cast<std::size_t>(i) + 1], before);
+  list.canonical = true;
 }
 
 void build_cross_list(const ParticleStore& src, std::size_t n_src, std::size_t src_owned, const ParticleStore& dst,

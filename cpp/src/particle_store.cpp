@@ -160,8 +160,8 @@ void PS::add_ghost(std::uint32_t source, const ImageMap& image) {
   ghost_map.push_back(total);
 }
 
-void PS::update_force_factors() {
-  for (std::size_t i = 0; i < n_owned_; ++i) {
+void PS::update_force_factors(bool ghosts_too) {
+  for (std::size_t i = 0; i < (ghosts_too ? size() : n_owned_); ++i) {
     inv_rho[i] = 1.0 / rho[i];
     p_over_rho2[i] = p[i] * inv_rho[i] * inv_rho[i];
   }

@@ -74,6 +74,7 @@ int run_case_file(const RunRequest& r, std::shared_ptr<Communicator> comm) {
     doc["time"]["t_end"] = r.t_end;
   }
   const Case run_case = parse_case(doc);
+  Engine::validate_duration(run_case.time);  // before the engine opens the output folder
   std::unique_ptr<Engine> engine;
   if (!r.restart.empty()) {
     std::vector<std::string> notes;

@@ -166,7 +166,8 @@ def main(argv=None):
     b.add_argument("--steps", type=int, default=100)
     b.add_argument("--cells", type=int, default=40, help="fluid cells per side")
     b.add_argument("--variants", default="plain",
-                   help="tank variants, comma separated: plain, cohesion, idle_walls")
+                   help="tank variants, comma separated: plain, cohesion, idle_walls; plain_reproducible and "
+                        "cohesion_reproducible run them in reproducible mode (neighbors.reproducible)")
     b.set_defaults(func=_bench)
     c = sub.add_parser("calibrate", help="find s_ff and s_sf for a surface tension and contact angle by simulation")
     c.add_argument("--sigma", type=float, default=0.07, help="target surface tension [N/m]")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 
 from .errors import CaseError
 
@@ -47,6 +48,17 @@ def rank(comm) -> int:
 def barrier(comm) -> None:
     if comm is not None:
         comm.Barrier()
+
+
+def run_executable() -> str:
+    """The path of the C++ front end, fracsph-run: installed next to this Python's executable by
+    `pip install .`, else the first on PATH."""
+    here = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
+    found = here if os.access(here, os.X_OK) else shutil.which("fracsph-run")
+    if found is None:
+        raise CaseError("fracsph-run was not found next to this Python or on PATH (pip install . installs it)",
+                        key="fracsph-run", value=here, allowed="an installed fracsph-run")
+    return found
 
 
 def launch(ranks, command, threads=1):

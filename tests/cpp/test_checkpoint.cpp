@@ -145,9 +145,11 @@ TEST_CASE("checkpoints are kept two at a time, and a damaged one is refused and 
 }
 
 TEST_CASE("checkpoints need an output folder", "[checkpoint][case]") {
+  // The case alone is fine (a front end's -o may give the folder); an engine without one is not.
   Json j = test::basic_case(5e-4, 3e-3, true);
   j["output"]["checkpoint_every_steps"] = 10;
-  REQUIRE_THROWS_AS(parse_case(j), CaseError);
+  const Case c = parse_case(j);
+  REQUIRE_THROWS_WITH(Engine(c, test::scene_particles(5e-4, 6)), Catch::Contains("output.checkpoint_every_steps"));
 }
 
 TEST_CASE("a restart keeps the count of fluid that left through outflow faces", "[checkpoint][outflow]") {

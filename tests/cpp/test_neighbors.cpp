@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <array>
+#include <map>
 #include <cmath>
 #include <random>
 #include <set>
@@ -95,6 +97,66 @@ TEST_CASE("cell-list half list matches brute force, with periodic wraps and part
           REQUIRE(owned_pairs.insert({std::min<std::uint32_t>(i, j), std::max<std::uint32_t>(i, j)}).second);
       }
   }
+}
+
+TEST_CASE("reproducible mode: a full canonical list gives every particle the same rows whatever the store order",
+          "[neighbors]") {
+  // The rows as (id, x, y, z) sequences, per source id: what a pass sums, in its order.
+  using Row = std::vector<std::array<double, 4>>;
+  auto rows_by_id = [](const ParticleStore& s, const NeighborList& list) {
+    std::map<std::uint64_t, Row> out;
+    for (std::size_t i = 0; i < list.n_sources(); ++i) {
+      Row& row = out[s.id[i]];
+      for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
+        const std::uint32_t j = list.index[k];
+        row.push_back({static_cast<double>(s.id[j]), s.x[j], s.y[j], s.z[j]});
+      }
+    }
+    return out;
+  };
+  DomainParams d;
+  d.lower = {0, 0, 0};
+  d.upper = {4.0, 3.0, 1.5};  // z shorter than 2 cutoffs: a row holds two images of one particle
+  d.periodic = {true, false, true};
+  const double rc = 1.0;
+  auto make = [&](unsigned shuffle_seed) {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<std::array<double, 3>> pts(250);
+    for (auto& p : pts) p = {u(rng) * 4.0, u(rng) * 3.0, u(rng) * 1.5};
+    std::vector<std::uint64_t> order(pts.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::shuffle(order.begin(), order.end(), std::mt19937_64(shuffle_seed));
+    ParticleStore s;
+    for (std::uint64_t id : order) s.add(pts[id], {0, 0, 0}, 1, 1, id, Kind::fluid);
+    build_image_ghosts(s, d, rc);
+    return s;
+  };
+  const ParticleStore a = make(1), b = make(2);
+  CellGrid ga, gb;
+  ga.build(a.x.data(), a.y.data(), a.z.data(), a.size(), rc, d.lower);
+  gb.build(b.x.data(), b.y.data(), b.z.data(), b.size(), rc, d.lower);
+  NeighborList la, lb, half;
+  build_full_list(a, ga, rc, la);
+  build_full_list(b, gb, rc, lb);
+  build_half_list(a, ga, rc, half);
+  REQUIRE(la.full);
+  REQUIRE(la.canonical);
+  REQUIRE_FALSE(half.full);
+  // Twice the half list's owned pairs, once its ghost pairs: the same relation, seen from both sides.
+  std::size_t owned_pairs = 0, ghost_pairs = 0;
+  for (std::uint32_t j : half.index) (j < a.n_owned() ? owned_pairs : ghost_pairs) += 1;
+  REQUIRE(la.pairs() == 2 * owned_pairs + ghost_pairs);
+  const auto ra = rows_by_id(a, la), rb = rows_by_id(b, lb);
+  REQUIRE(ra.size() == 250);
+  REQUIRE(ra == rb);  // bitwise: ids, image positions and their order
+  bool two_images = false;
+  for (const auto& [id, row] : ra)
+    for (std::size_t k = 1; k < row.size(); ++k) {
+      REQUIRE(row[k - 1][0] <= row[k][0]);
+      two_images = two_images || row[k - 1][0] == row[k][0];
+    }
+  REQUIRE(two_images);  // the tie-break by position was exercised
 }
 
 TEST_CASE("a periodic box shorter than the cutoff gets several images", "[neighbors]") {

@@ -224,3 +224,31 @@ def test_a_callback_interval_below_one_step_is_refused(make_channel, every):
     with pytest.raises(CaseError) as e:
         sim.run(steps=5, callback=lambda s: None, every=every)
     assert e.value.key == "every" and sim.step == 0
+
+
+def test_a_guard_on_a_non_finite_value_is_a_simulation_error_with_that_value(tmp_path, monkeypatch):
+    """A particle of mass 1e300 (finite and > 0, so accepted) makes accelerations overflow: the
+    guard's value is inf or NaN, which JSON cannot carry. The report crosses ranks as bits, so
+    Python gets a SimulationError holding the non-finite value (it once got a RuntimeError from
+    the JSON parser: 'type must be number, but is null') and fracsph-run exits 3."""
+    import math
+    import os
+    import subprocess
+    import sys
+
+    import h5py
+
+    monkeypatch.chdir(tmp_path)  # the guard's dump goes to the working folder
+    sim = fracsph.Simulation(physics=fracsph.Physics(**OK), domain=domain(), output=fracsph.Output(quiet=True))
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(1e-3, 1e-3, 1e-3))
+    path = sim.write_case(tmp_path / "c.json", steps=50)
+    with h5py.File(tmp_path / "c.h5", "r+") as f:
+        f["particles/mass"][0] = 1e300
+    case_json, particles = fracsph._fracsph.load_case(str(path))
+    with pytest.raises(fracsph.SimulationError) as e:
+        fracsph._fracsph.Engine(case_json, **particles, comm=None)  # the first density pass overflows
+    assert e.value.report["kind"] == "nonfinite" and not math.isfinite(e.value.report["value"])
+    exe = os.path.join(os.path.dirname(sys.executable), "fracsph-run")
+    r = subprocess.run([exe, str(path), "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 3, r.stderr
+    assert sum(text.startswith("FRACSPH-ERROR ") for text in r.stderr.splitlines()) == 1

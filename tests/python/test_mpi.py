@@ -236,6 +236,25 @@ def test_validate_decomposition_quick_writes_its_report(tmp_path):
         validation.run("poiseuille", tmp_path, quick=True, plot=False, ranks=[2])
 
 
+def test_validate_reproducibility_quick_is_bitwise_on_two_ranks_and_two_threads(tmp_path):
+    """Reproducible mode (neighbors.reproducible): the small fracture scene with an inlet, outflow
+    faces, walls, cohesion and adhesion gives bitwise the same frames on 1 rank x 2 threads and
+    2 ranks as on 1 x 1; the default mode's 2-rank run is reported beside it (it parts)."""
+    from fracsph import validation
+
+    rep = validation.run("reproducibility", tmp_path, quick=True, plot=False, ranks=[2])
+    assert rep["pass"], rep["runs"]
+    layouts = {(r["mode"], r["ranks"], r["threads"]): r for r in rep["runs"]}
+    assert set(layouts) == {("reproducible", 1, 1), ("reproducible", 1, 2), ("reproducible", 2, 1),
+                            ("default", 1, 1), ("default", 2, 1)}
+    for k in (("reproducible", 1, 2), ("reproducible", 2, 1)):
+        assert layouts[k]["bitwise"] and layouts[k]["max_position_deviation_dx"] == 0.0
+        assert len(layouts[k]["deviation_by_step"]) == rep["steps"] // rep["frame_every_steps"] + 1  # every frame
+    assert layouts[("reproducible", 1, 1)]["fluid"] > 250  # the drop and what the inlet let in
+    assert rep["cost_ratio_reproducible_over_default"] > 0
+    assert (tmp_path / "reproducibility.json").exists()
+
+
 def test_guard_and_bad_input_on_four_ranks_stop_every_rank_with_one_report(tmp_path):
     import json
 

@@ -76,3 +76,25 @@ def test_a_bad_wall_time_is_refused_before_the_case_is_read(tmp_path):
     # The case file does not exist: the wall-time check comes first, and names --walltime.
     with pytest.raises(fracsph.CaseError, match="--walltime"):
         fracsph._fracsph.run_case_file(str(tmp_path / "absent.json"), walltime_s=0.0)
+
+
+def test_the_options_change_the_case_before_it_is_judged(tmp_path):
+    """A case with a checkpoint interval and no output folder is refused alone (checkpoints need
+    a folder) but runs with -o, in both front ends: the options are applied to the document
+    before it is validated; and --steps replaces the case's duration."""
+    import json
+
+    case = small_case(tmp_path, steps=30)
+    doc = json.load(open(case))
+    doc["output"].update(directory="", checkpoint_every_steps=10)
+    json.dump(doc, open(case, "w"))
+    r = subprocess.run([EXE, case, "-q"], env=ENV, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "output.checkpoint_every_steps" in r.stderr
+    for name, command in (("exe", [EXE]), ("python", [FRACSPH, "run"])):
+        out = tmp_path / name
+        r = subprocess.run(command + [case, "-o", str(out), "-q", "--steps", "20"], env=ENV, capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 0, (name, r.stderr)
+        assert sorted(p.name for p in (out / "checkpoints").glob("*.h5")) == [
+            "checkpoint_000000000010.h5", "checkpoint_000000000020.h5"]
+        assert last_frame_state(out)[0] == "frame_000002.h5"  # frames at steps 0, 10, 20: the run stopped at 20

@@ -58,7 +58,7 @@ double Decomposition::measure_work(std::initializer_list<const NeighborList*> sa
   auto tally = [&](const NeighborList* l, bool same) {
     for (std::size_t i = 0; i < std::min(nf, l->n_sources()); ++i) {
       work_weight_[i] += l->offset[i + 1] - l->offset[i];
-      if (same)
+      if (same && !l->full)  // a full list holds the pair in both members' rows already
         for (std::uint32_t k = l->offset[i]; k < l->offset[i + 1]; ++k)
           if (l->index[k] < nf) work_weight_[l->index[k]] += 1.0;
     }

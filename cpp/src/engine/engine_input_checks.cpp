@@ -1,16 +1,23 @@
 // The input checks of an engine: initial particle arrays, overlaps, fluid inside walls. Each
 // refuses the case with a CaseError that names the key, the value and the allowed range.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
 #include <unordered_set>
+#include <vector>
 
 #include "fracsph/core/engine.hpp"
 
 namespace fracsph {
 
 void Engine::validate_initial(const InitialParticles& init, bool restart) const {
-  const std::size_t n = init.size();
+  // The particle count is what most arrays say, so that the one array of another length is the
+  // one named (a short mass array must not make every other array "too long").
+  std::vector<std::size_t> counts{init.position.size() / 3, init.velocity.size() / 3, init.mass.size(),
+                                  init.density.size(),      init.id.size(),           init.kind.size()};
+  std::nth_element(counts.begin(), counts.begin() + 3, counts.end());
+  const std::size_t n = counts[3];
   auto need = [&](const char* name, std::size_t got, std::size_t want) {
     if (got != want)
       throw CaseError(std::string("particles.") + name, std::to_string(got), std::to_string(want),
@@ -19,6 +26,7 @@ void Engine::validate_initial(const InitialParticles& init, bool restart) const 
   };
   need("position", init.position.size(), 3 * n);
   need("velocity", init.velocity.size(), 3 * n);
+  need("mass", init.mass.size(), n);
   need("density", init.density.size(), n);
   need("id", init.id.size(), n);
   need("kind", init.kind.size(), n);
@@ -41,6 +49,11 @@ void Engine::validate_initial(const InitialParticles& init, bool restart) const 
     if (!ids.insert(init.id[i]).second) bad("id", i, static_cast<double>(init.id[i]), "unique ids");
     if (!(std::isfinite(init.mass[i]) && init.mass[i] > 0)) bad("mass", i, init.mass[i], "finite, > 0");
     if (!(std::isfinite(init.density[i]) && init.density[i] > 0)) bad("density", i, init.density[i], "finite, > 0");
+    if (!init.normal.empty()) {
+      for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(init.normal[3 * i + a])) bad("normal", i, init.normal[3 * i + a], "finite");
+      if (!(std::isfinite(init.depth[i]) && init.depth[i] >= 0)) bad("depth", i, init.depth[i], "finite, >= 0");
+    }
     for (int a = 0; a < 3; ++a) {
       const double x = init.position[3 * i + a];
       if (!std::isfinite(x)) bad("position", i, x, "finite");

@@ -14,6 +14,12 @@ void Engine::validate_walltime(double walltime_s) {
   if (!(walltime_s > 0.0)) throw CaseError("--walltime", fmt("%g", walltime_s), "> 0 s", "--walltime must be > 0 s");
 }
 
+void Engine::validate_duration(const TimeParams& time) {
+  if (!time.steps && !time.t_end)
+    throw CaseError("time.t_end", "", "time.t_end or time.steps",
+                    "the case says neither time.t_end nor time.steps: how long should it run?");
+}
+
 bool Engine::stop_requested() {
   if (!stop_request_) return false;  // set on every rank alike by the front end, or on none
   std::string reason = stop_request_();
@@ -69,8 +75,7 @@ void Engine::run() {
   else if (s_.run_case.time.t_end)
     run_until(*s_.run_case.time.t_end);
   else
-    throw CaseError("time.t_end", "", "time.t_end or time.steps",
-                    "the case says neither time.t_end nor time.steps: how long should it run?");
+    validate_duration(s_.run_case.time);
   output_.progress(true);
   finish_output();
 }

@@ -90,6 +90,12 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   // sends one) and a share of the fluid, which the first list rebuild moves to its owner.
   const auto& ph = s_.physics();
   const auto& domain = s_.domain();
+  // Checked here, not where the case file is read: a front end's -o gives the folder afterwards.
+  const auto& output = s_.run_case.output;
+  if (output.checkpoint_every_steps && output.directory.empty())
+    throw CaseError("output.checkpoint_every_steps", std::to_string(*output.checkpoint_every_steps),
+                    "an output.directory to write into",
+                    "output.checkpoint_every_steps needs output.directory: checkpoints go to OUT/checkpoints");
   validate_initial(init, restore != nullptr);
   s_.kernel = WendlandC2(ph.h());
   const double floor = ph.pressure_floor.value_or(-std::numeric_limits<double>::infinity());
@@ -109,6 +115,14 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
     watches_.set_capillary_speed_scale(std::sqrt(std::max(pair_force_estimates()[0], 0.0) / (ph.rho0 * ph.dx)));
   }
   s_.ghost_cutoff = std::max(s_.cutoff, s_.pf_cutoff);
+  // A wall's density sums the fluid within h of it, and the wall may be h away from this rank's
+  // fluid: on many ranks the ghosts must reach 2h (+ skin), not h, or a wall at a rank boundary
+  // would miss fluid on the far side. (One rank needs no more: its walls see all fluid; but in
+  // reproducible mode every wall image sums its own neighbours, which lie up to 2h outside.)
+  const bool any_walls = std::any_of(init.kind.begin(), init.kind.end(),
+                                     [](std::uint8_t k) { return k == static_cast<std::uint8_t>(Kind::wall); });
+  if ((s_.comm->size() > 1 || s_.run_case.neighbors.reproducible) && any_walls && ph.walls_in_density)
+    s_.ghost_cutoff = std::max(s_.ghost_cutoff, s_.kernel.h + s_.cutoff);
   for (int a = 0; a < 3; ++a) {
     // Images of images (x + 2L, ...) are not made: an axis mirrored at both faces must be at
     // least the ghost reach long, or particles near one plane would miss the far plane's images.
@@ -165,11 +179,6 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
         .add(pos, vel, init.mass[i], init.density[i], init.id[i], static_cast<Kind>(init.kind[i]), normal, depth);
   }
   s_.next_id = init.size() ? max_id + 1 : 0;
-  // A wall's density sums the fluid within h of it, and the wall may be h away from this rank's
-  // fluid: on many ranks the ghosts must reach 2h (+ skin), not h, or a wall at a rank boundary
-  // would miss fluid on the far side. (One rank needs no more: its walls see all fluid.)
-  if (ranks > 1 && s_.walls.n_owned() > 0 && ph.walls_in_density)
-    s_.ghost_cutoff = std::max(s_.ghost_cutoff, s_.kernel.h + s_.cutoff);
 
   lists_.setup_walls();
   inlets_.setup();  // its sites against the domain and the walls

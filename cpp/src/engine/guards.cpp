@@ -1,6 +1,8 @@
 #include "fracsph/engine/guards.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -13,6 +15,18 @@ void Guards::stop_if_any(const GuardReport* mine, std::size_t fluid_index) const
   const Communicator& comm = *s_.comm;
   const int who = comm.first_rank_with(mine != nullptr);
   if (who < 0) return;
+  // The report travels as JSON; its doubles as their bits, since JSON has no NaN or inf and a
+  // guard's value is often one of them.
+  auto bits = [](double v) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  };
+  auto from_bits = [](std::uint64_t b) {
+    double v;
+    std::memcpy(&v, &b, sizeof v);
+    return v;
+  };
   std::string text;
   if (comm.rank() == who) {
     GuardReport report = *mine;
@@ -20,17 +34,17 @@ void Guards::stop_if_any(const GuardReport* mine, std::size_t fluid_index) const
     text = Json{{"kind", report.kind},
                 {"rank", report.rank},
                 {"step", report.step},
-                {"time", report.time},
+                {"time_bits", bits(report.time)},
                 {"particle_id", report.particle_id},
                 {"field", report.field},
-                {"value", report.value},
+                {"value_bits", bits(report.value)},
                 {"detail", report.detail}}
                .dump();
   }
   comm.broadcast(text, who);
   const Json j = Json::parse(text);
-  throw SimulationError(
-      GuardReport{j["kind"], j["rank"], j["step"], j["time"], j["particle_id"], j["field"], j["value"], j["detail"]});
+  throw SimulationError(GuardReport{j["kind"], j["rank"], j["step"], from_bits(j["time_bits"]), j["particle_id"],
+                                    j["field"], from_bits(j["value_bits"]), j["detail"]});
 }
 
 void Guards::write_guard_dump_for(GuardReport& report, std::size_t fluid_index) const {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "fracsph/core/errors.hpp"
 
@@ -223,7 +225,10 @@ bool Inlets::emit(double t_new) {
   ScopedTimer timer(s_.times.inlets);
   const double t_old = s_.time, dx = s_.physics().dx, m = particle_mass_;
   const double rho0 = s_.physics().rho0;
-  bool entered = false;
+  // Every inlet's spacing check reads the store as it was before this emission (the lists of the
+  // last build), and the particles let in by earlier inlets are checked by hand: the store is
+  // changed only after the last inlet.
+  std::vector<std::pair<P3, std::size_t>> entering;  // position, inlet
   for (std::size_t k = 0; k < params_.size(); ++k) {
     const InletParams& in = params_[k];
     InletState& st = state_[k];
@@ -244,10 +249,12 @@ bool Inlets::emit(double t_new) {
       ++used;
       if (-near[c] < reach * reach) continue;  // fluid (or a wall) too close
       bool clear = true;                       // and the particles let in this step
-      for (const P3& q : taken) {
+      auto away = [&](const P3& q) {
         const double rx = cand[c][0] - q[0], ry = cand[c][1] - q[1], rz = cand[c][2] - q[2];
-        clear = clear && rx * rx + ry * ry + rz * rz >= reach * reach;
-      }
+        return rx * rx + ry * ry + rz * rz >= reach * reach;
+      };
+      for (const P3& q : taken) clear = clear && away(q);
+      for (const auto& e : entering) clear = clear && away(e.first);
       if (clear) taken.push_back(cand[c]);
     }
     if (in.kind == InletParams::Kind::tube) {
@@ -258,21 +265,22 @@ bool Inlets::emit(double t_new) {
       st.draws += static_cast<std::int64_t>(cand.size());
     }
     if (static_cast<std::int64_t>(taken.size()) < wanted) ++st.blocked_steps;
-    if (taken.empty()) continue;
-    const P3 v{speed_[k] * in.direction[0], speed_[k] * in.direction[1], speed_[k] * in.direction[2]};
-    ParticleStore& f = s_.fluid;
-    f.clear_ghosts();  // owned particles are appended; the lists are rebuilt after the emission
-    for (const P3& p : taken) {
-      const std::uint64_t id = s_.next_id++;
-      if (decomposition_.partition().locate(p) != s_.rank()) continue;
-      f.add(p, v, m, rho0, id, Kind::fluid);
-      f.vex.back() = v[0], f.vey.back() = v[1], f.vez.back() = v[2];
-      f.ax.back() = f.ay.back() = f.az.back() = 0.0;
-    }
+    for (const P3& p : taken) entering.emplace_back(p, k);
     st.emitted += static_cast<std::int64_t>(taken.size());
-    entered = true;
   }
-  return entered;
+  if (entering.empty()) return false;
+  ParticleStore& f = s_.fluid;
+  f.clear_ghosts();  // owned particles are appended; the lists are rebuilt after the emission
+  for (const auto& [p, k] : entering) {
+    const std::uint64_t id = s_.next_id++;  // in inlet order, then emission order: on every rank alike
+    if (decomposition_.partition().locate(p) != s_.rank()) continue;
+    const InletParams& in = params_[k];
+    const P3 v{speed_[k] * in.direction[0], speed_[k] * in.direction[1], speed_[k] * in.direction[2]};
+    f.add(p, v, m, rho0, id, Kind::fluid);
+    f.vex.back() = v[0], f.vey.back() = v[1], f.vez.back() = v[2];
+    f.ax.back() = f.ay.back() = f.az.back() = 0.0;
+  }
+  return true;
 }
 
 void Inlets::drive() {

@@ -58,18 +58,24 @@ void InteractionLists::build() {
   ParticleStore& fluid = s_.fluid;
   const ParticleStore& walls = s_.walls;
   const auto& lower = s_.domain().lower;
+  const bool canonical = reproducible();
+  // Reproducible mode: each owned particle lists all its neighbours, in canonical order.
+  const auto same_store_list = canonical ? build_full_list : build_half_list;
   fluid_grid_.build(fluid.x.data(), fluid.y.data(), fluid.z.data(), fluid.size(), s_.cutoff, lower);
-  build_half_list(fluid, fluid_grid_, s_.cutoff, ff);
+  same_store_list(fluid, fluid_grid_, s_.cutoff, ff);
   if (s_.cohesion) {
     fluid_pf_grid_.build(fluid.x.data(), fluid.y.data(), fluid.z.data(), fluid.size(), s_.pf_cutoff, lower);
-    build_half_list(fluid, fluid_pf_grid_, s_.pf_cutoff, ff_pf);
+    same_store_list(fluid, fluid_pf_grid_, s_.pf_cutoff, ff_pf);
   }
 
-  // Fluid-wall lists against all walls, then compacted onto the walls they touch.
+  // Fluid-wall lists against all walls, then compacted onto the walls they touch. The SPH list's
+  // sources include the ghosts (their pairs with owned walls add to the walls' density), except
+  // in reproducible mode, where each wall sums its own row of wf instead.
   NeighborList full, full_pf;
   std::vector<char> wall_owned(walls.size(), 0);
   std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls.n_owned()), 1);
-  build_cross_list(fluid, fluid.size(), fluid.n_owned(), walls, wall_owned, wall_grid_, s_.cutoff, full);
+  build_cross_list(fluid, canonical ? fluid.n_owned() : fluid.size(), fluid.n_owned(), walls, wall_owned, wall_grid_,
+                   s_.cutoff, full);
   if (s_.cohesion && s_.physics().s_sf > 0.0)
     build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_pf_grid_, s_.pf_cutoff, full_pf);
   std::vector<std::int64_t> compact(walls.size(), -1);
@@ -106,6 +112,16 @@ void InteractionLists::build() {
   fw_pf.offset = std::move(full_pf.offset);
   fw_pf.index = std::move(full_pf.index);
   for (auto& j : fw_pf.index) j = static_cast<std::uint32_t>(compact[j]);
+  wf = NeighborList{};
+  if (canonical) {
+    sort_rows_canonically(fw, active);
+    sort_rows_canonically(fw_pf, active);
+    // Every active wall, images included, sums the fluid around itself (an image's neighbours
+    // may be held by this rank where its original's are not); the ghosts reach 2h + skin.
+    const std::vector<char> no_fluid_owned(fluid.size(), 0);  // unused: every source is owned
+    build_cross_list(active, active.size(), active.size(), fluid, no_fluid_owned, fluid_grid_, s_.cutoff, wf);
+    sort_rows_canonically(wf, fluid);
+  }
 
   // The pair force's 1/m (PairForceEvaluator): the stores change only here, with the lists. A
   // scene without cohesion does not need them.
@@ -138,7 +154,7 @@ void InteractionLists::build() {
 }
 
 std::size_t InteractionLists::bytes() const {
-  return ff.bytes() + fw.bytes() +
+  return ff.bytes() + fw.bytes() + ff_pf.bytes() + fw_pf.bytes() + wf.bytes() +
          (x_at_build.capacity() * 3 + wall_base_density_.capacity() + active_base_density.capacity()) * sizeof(double);
 }
 

@@ -21,22 +21,33 @@ void SphPasses::density() {
   acc_rho_fluid_.reset(nf, threads);
   pair_pass<1>(lists_.ff, nf, {fluid.x.data(), fluid.y.data(), fluid.z.data()},
                {fluid.x.data(), fluid.y.data(), fluid.z.data()}, kernel.h, ff, nf, nf, acc_rho_fluid_, acc_rho_fluid_);
+  // Reproducible mode: the fluid sums its own fluid-wall row, and every active wall (images
+  // included: no forward from the original) its own row of the wall-fluid list.
+  const bool own_rows = lists_.reproducible();
+  const std::size_t walls_summed = own_rows ? active.size() : na;
   if (walls_in && lists_.fw.pairs() > 0) {
-    DensitySummation fw{kernel, fluid.m.data(), active.m.data()};
-    acc_rho_wall_.reset(na, threads);
-    pair_pass<1>(lists_.fw, fluid.size(), {fluid.x.data(), fluid.y.data(), fluid.z.data()},
-                 {active.x.data(), active.y.data(), active.z.data()}, kernel.h, fw, nf, na, acc_rho_fluid_,
-                 acc_rho_wall_);
+    const PairPositions fp{fluid.x.data(), fluid.y.data(), fluid.z.data()};
+    const PairPositions ap{active.x.data(), active.y.data(), active.z.data()};
+    const DensitySummation fw{kernel, fluid.m.data(), active.m.data()};
+    acc_rho_wall_.reset(walls_summed, threads);
+    if (own_rows) {
+      acc_rho_unused_.reset(0, threads);
+      pair_pass<1>(lists_.fw, nf, fp, ap, kernel.h, fw, nf, 0, acc_rho_fluid_, acc_rho_unused_);
+      const DensitySummation wf{kernel, active.m.data(), fluid.m.data()};
+      pair_pass<1>(lists_.wf, active.size(), ap, fp, kernel.h, wf, active.size(), 0, acc_rho_wall_, acc_rho_unused_);
+    } else {
+      pair_pass<1>(lists_.fw, fluid.size(), fp, ap, kernel.h, fw, nf, na, acc_rho_fluid_, acc_rho_wall_);
+    }
     double* wall_out[1] = {active.rho.data()};
-    acc_rho_wall_.reduce_into(wall_out, na);
+    acc_rho_wall_.reduce_into(wall_out, walls_summed);
   }
   double* fluid_out[1] = {fluid.rho.data()};
   acc_rho_fluid_.reduce_into(fluid_out, nf);
   for (std::size_t i = 0; i < nf; ++i) fluid.p[i] = s_.eos_fluid.pressure(fluid.rho[i]);
-  for (std::size_t k = 0; k < na; ++k) active.p[k] = s_.eos_wall.pressure(active.rho[k]);
+  for (std::size_t k = 0; k < walls_summed; ++k) active.p[k] = s_.eos_wall.pressure(active.rho[k]);
   fluid.update_force_factors();
-  active.update_force_factors();
-  active.forward(ParticleStore::kForwardDensity);
+  active.update_force_factors(own_rows);
+  if (!own_rows) active.forward(ParticleStore::kForwardDensity);
 }
 
 namespace {

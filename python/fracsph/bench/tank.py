@@ -21,12 +21,14 @@ import time
 
 import numpy as np
 
-from .. import Domain, Output, Physics, Simulation, Time, parallel, set_threads
+from .. import Domain, Neighbors, Output, Physics, Simulation, Time, parallel, set_threads
 from ..errors import CaseError
 from ..references import G
 from .results import write_json
 
-VARIANTS = ("plain", "cohesion", "idle_walls")
+VARIANTS = ("plain", "cohesion", "idle_walls", "plain_reproducible", "cohesion_reproducible")
+#: The suffix of a variant run in reproducible mode (neighbors.reproducible): its cost row.
+REPRODUCIBLE = "_reproducible"
 
 
 # The support of the LAMMPS side of the comparison (bench/lammps/tank_rest.lmp).
@@ -36,7 +38,10 @@ TANK_H_OVER_DX = 3.42
 def build(cells=40, h_over_dx=TANK_H_OVER_DX, variant="plain"):
     """The tank; variant "cohesion" adds the literal pair force (range 2h, s_ff = 3e-5 N, fluid at
     rest in no equilibrium: a cost measurement only), "idle_walls" adds a wall block with ten times
-    the tank's wall particles far from any fluid (it must cost nothing per step)."""
+    the tank's wall particles far from any fluid (it must cost nothing per step); a variant ending
+    in "_reproducible" is its base variant in reproducible mode (neighbors.reproducible)."""
+    reproducible = variant.endswith(REPRODUCIBLE)
+    variant = variant.removesuffix(REPRODUCIBLE)
     dx = 0.005
     height = cells * dx
     c0 = 10.0 * np.sqrt(G * height)
@@ -49,7 +54,7 @@ def build(cells=40, h_over_dx=TANK_H_OVER_DX, variant="plain"):
                         **extra),
         domain=Domain(lower=(0, 0, -4 * dx - idle_depth - 10 * dx), upper=(w, w, height + 10 * dx),
                       periodic=(True, True, False)),
-        time=Time(dt=0.1 * h / c0), output=Output(quiet=True))
+        time=Time(dt=0.1 * h / c0), neighbors=Neighbors(reproducible=reproducible), output=Output(quiet=True))
     sim.add_fluid_block(lower=(0, 0, 0), upper=(w, w, height))
     sim.add_wall_plate(axis="z", at=0.0, facing=+1)
     if variant == "idle_walls":
@@ -104,7 +109,7 @@ def tank(args):
                             value=v, allowed=", ".join(VARIANTS))
     runs = []
     for variant, t, k in [(v, t, k) for v in variants for t in threads for k in (ranks or [None])]:
-        steps = args.steps if variant != "cohesion" else max(5, args.steps // 10)
+        steps = args.steps if not variant.startswith("cohesion") else max(5, args.steps // 10)
         code = ("import json,sys; from fracsph import parallel; from fracsph.bench.tank import _worker; "
                 f"r = _worker({t}, {steps}, {args.cells}, '{variant}'); "
                 "parallel.rank(parallel.world()) == 0 and print('RESULT'+json.dumps(r))")
@@ -131,6 +136,13 @@ def tank(args):
             r["fluid_throughput_vs_plain"] = r["fluid_particle_steps_per_s"] / plain[r["threads"]]["fluid_particle_steps_per_s"]
             print(f"tank {r['variant']} / plain at {r['threads']} thread(s): "
                   f"{r['fluid_throughput_vs_plain']:.3f} of the plain fluid throughput")
+    default_mode = {(r["variant"], r["threads"], r["ranks"]): r for r in runs}
+    for r in runs:
+        base = default_mode.get((r["variant"].removesuffix(REPRODUCIBLE), r["threads"], r["ranks"]))
+        if r["variant"].endswith(REPRODUCIBLE) and base:
+            r["throughput_vs_default_mode"] = r["particle_steps_per_s"] / base["particle_steps_per_s"]
+            print(f"tank {r['variant']} / {base['variant']} at {r['ranks']} rank(s) x {r['threads']} thread(s): "
+                  f"{r['throughput_vs_default_mode']:.3f} of the default mode's throughput")
     if ranks:
         one = {(r["variant"], r["threads"]): r for r in runs if r["ranks"] == 1}
         for r in runs:

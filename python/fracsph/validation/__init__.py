@@ -17,6 +17,7 @@ from . import (
     impact,
     laplace,
     pairforce_map,
+    reproducibility,
     sessile,
     slab,
     sliding,
@@ -41,9 +42,10 @@ CASES = {
     "sliding-drop": sliding.sliding_drop,
     "liquid-structure": structure.liquid_structure,
     "decomposition": decomposition.decomposition,
+    "reproducibility": reproducibility.reproducibility,
 }
 #: Cases that take a list of rank counts (--ranks).
-TAKES_RANKS = {"decomposition"}
+TAKES_RANKS = {"decomposition", "reproducibility"}
 #: Cases whose runs can go side by side in separate processes (--workers).
 TAKES_WORKERS = {"sessile"}
 #: Cases that can run a quarter of an axisymmetric scene with two mirror planes (--symmetry).

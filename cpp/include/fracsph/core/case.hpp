@@ -125,6 +125,9 @@ struct TimeParams {
 struct NeighborParams {
   double skin_over_h = 0.2;  ///< Verlet skin / h; list rebuilt when a particle moved skin/2
   int sort_every = 1;        ///< re-sort particles by cell every N list rebuilds (0: never)
+  /// Reproducible mode: full neighbour lists in canonical (id) order, each particle summing its
+  /// own pairs, so a run is bitwise the same on any rank and thread count (neighbor_list.hpp).
+  bool reproducible = false;
   /// Domain decomposition (MPI): at a list rebuild, the RCB cuts are recomputed when the work of
   /// the busiest rank exceeds this many times the mean (fluid plus walls within reach of fluid).
   double rebalance_threshold = 1.10;

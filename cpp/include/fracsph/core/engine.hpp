@@ -122,6 +122,9 @@ public:
   /// A wall-time limit must be > 0 s (+infinity: none): CaseError otherwise. Front ends call it
   /// before any work.
   static void validate_walltime(double walltime_s);
+  /// The one check that a case says how long to run (time.t_end or time.steps), for run() and
+  /// for the front ends before anything is written.
+  static void validate_duration(const TimeParams& time);
   const std::string& stop_reason() const { return stop_reason_; }
   /// Writes the last frame (unless the latest is at this step) and the final index.
   void finish_output();

@@ -27,10 +27,15 @@ public:
   void sort_by_cell();
   /// Builds grids and lists over the owned fluid and its ghosts, compacts the walls within
   /// reach into SimState::active, records positions at build (for the skin test) and counts the
-  /// build in SimState::rebuilds.
+  /// build in SimState::rebuilds. Reproducible mode: full, canonical fluid-fluid lists, canonical
+  /// fluid-wall lists from the owned fluid only, and the wall-fluid list wf.
   void build();
 
   NeighborList ff, fw, ff_pf, fw_pf;  ///< fluid-fluid and fluid-wall: SPH (h) and pair force
+  /// Reproducible mode only: active walls (all, images included) to fluid (owned and ghosts)
+  /// within h + skin, canonical; the walls' density is summed over it (a wall's own row).
+  NeighborList wf;
+  bool reproducible() const { return s_.run_case.neighbors.reproducible; }
   std::vector<double> x_at_build, y_at_build, z_at_build;
   std::vector<double> active_base_density;              ///< wall-wall density part (frozen) of active walls
   std::vector<double> fluid_inv_mass, active_inv_mass;  ///< 1/m of fluid and active, set with the lists
@@ -66,7 +71,9 @@ private:
 };
 
 /// Serial walk over the listed pairs of owned sources of `a` within `cutoff`, for analyses and
-/// checks outside the time step: f(i, j, rx, ry, rz, r2). (Time-step passes use pair_pass.)
+/// checks outside the time step: f(i, j, rx, ry, rz, r2). (Time-step passes use pair_pass.) A
+/// full list is walked as a half list (a pair of two owned particles once, j > i), so a caller
+/// that adds into an owned j as well sees each pair once in either mode.
 template <class F>
 void for_each_listed_pair(const NeighborList& list, const ParticleStore& a, const ParticleStore& b, double cutoff,
                           F&& f) {
@@ -74,6 +81,7 @@ void for_each_listed_pair(const NeighborList& list, const ParticleStore& a, cons
   for (std::size_t i = 0; i < a.n_owned(); ++i)
     for (std::uint32_t k = list.offset[i]; k < list.offset[i + 1]; ++k) {
       const std::uint32_t j = list.index[k];
+      if (list.full && j < a.n_owned() && j < i) continue;
       const double rx = a.x[i] - b.x[j], ry = a.y[i] - b.y[j], rz = a.z[i] - b.z[j];
       const double r2 = rx * rx + ry * ry + rz * rz;
       if (r2 < rc2) f(i, j, rx, ry, rz, r2);

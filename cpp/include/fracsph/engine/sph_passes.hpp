@@ -65,7 +65,7 @@ public:
 private:
   SimState& s_;
   const InteractionLists& lists_;
-  PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_;
+  PairAccumulator<1> acc_rho_fluid_, acc_rho_wall_, acc_rho_unused_;
   PairAccumulator<3> acc_force_fluid_, acc_force_wall_;
   PairAccumulator<4> acc_proximity_, acc_proximity_unused_;
   PairAccumulator<3> acc_colour_;

@@ -107,8 +107,8 @@ public:
   void clear_ghosts();
   /// Appends a ghost copy of local particle `source` mapped by `image`.
   void add_ghost(std::uint32_t source, const ImageMap& image);
-  /// Sets inv_rho and p_over_rho2 of the owned particles from rho and p.
-  void update_force_factors();
+  /// Sets inv_rho and p_over_rho2 of the owned particles (and the ghosts too) from rho and p.
+  void update_force_factors(bool ghosts_too = false);
   /// Owner -> local ghost copy, through each ghost's map, of every field with `flag`
   /// (kForwardKinematics or kForwardDensity). Remote ghosts are the Halo's (by message).
   void forward(unsigned flag);

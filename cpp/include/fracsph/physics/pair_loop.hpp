@@ -7,11 +7,16 @@
 // writes the pair's contribution to i and to j (D doubles each). The driver sums out_i into i
 // and out_j into j, but only into owned members (see neighbor_list.hpp). Each pair is evaluated
 // once (half lists) and the reaction is applied to j, so an antisymmetric term conserves
-// momentum to round-off by construction.
+// momentum to round-off by construction. (A full list, below, evaluates each pair from both
+// sides: momentum is then conserved to the round-off of the two evaluations.)
 //
 // Threads: the source loop is split statically; every thread adds into its own buffer and the
 // buffers are summed in thread order, so a run with the same thread count is bitwise
 // reproducible (no atomics).
+//
+// Reproducible mode (neighbors.reproducible): a full list (neighbor_list.hpp) gets no reactions,
+// so each particle's sum is its own row's, and a canonical row is first cut to its pairs within
+// range; every sum then runs over the same pairs in the same order on any rank and thread count.
 //
 // Vectorisation: a source's list is taken in chunks of kPairChunk. For each chunk the evaluator
 // runs over every listed pair, in range or not (the list reaches cutoff + skin), into local
@@ -87,6 +92,14 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
   const int threads = omp_get_max_threads();
   const std::uint32_t* off = list.offset.data();
   const std::uint32_t* idx = list.index.data();
+  const bool reactions = !list.full, canonical = list.canonical;
+  // A canonical row is cut into a per-thread buffer allocated here (nothing inside the parallel
+  // region may throw).
+  std::uint32_t longest_row = 0;
+  if (canonical)
+    for (std::size_t i = 0; i < n_sources; ++i) longest_row = std::max(longest_row, off[i + 1] - off[i]);
+  std::vector<std::vector<std::uint32_t>> cut_rows(canonical ? static_cast<std::size_t>(threads) : 0,
+                                                   std::vector<std::uint32_t>(longest_row));
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
@@ -96,14 +109,31 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
     double* bi = acc_i.thread_buffer(t);
     double* bj = acc_j.thread_buffer(t);
     double out_i[D][kPairChunk], out_j[D][kPairChunk];
+    std::uint32_t* in_range = canonical ? cut_rows[static_cast<std::size_t>(t)].data() : nullptr;
 #pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < static_cast<std::int64_t>(n_sources); ++ii) {
       const auto i = static_cast<std::uint32_t>(ii);
       const double xi = si.x[i], yi = si.y[i], zi = si.z[i];
+      const std::uint32_t* pairs = idx + off[i];
+      std::uint32_t n_pairs = off[i + 1] - off[i];
+      if (canonical) {
+        // Reproducible mode: the sum runs over the pairs within range only, so a pair's place in
+        // its chunk (vector body or remainder) depends on the neighbourhood alone, not on which
+        // particles beyond the cutoff the list also holds (they differ with the list's age and
+        // with the ranks' ghost regions). A NaN r2 keeps its pair, as below.
+        std::uint32_t kept = 0;
+        for (std::uint32_t k = 0; k < n_pairs; ++k) {
+          const std::uint32_t j = pairs[k];
+          const double rx = xi - sj.x[j], ry = yi - sj.y[j], rz = zi - sj.z[j];
+          if (!(rx * rx + ry * ry + rz * rz >= rc2)) in_range[kept++] = j;
+        }
+        pairs = in_range;
+        n_pairs = kept;
+      }
       double sum[D] = {};
-      for (std::uint32_t begin = off[i]; begin < off[i + 1]; begin += kPairChunk) {
-        const std::uint32_t n = std::min(kPairChunk, off[i + 1] - begin);
-        const std::uint32_t* row = idx + begin;
+      for (std::uint32_t begin = 0; begin < n_pairs; begin += kPairChunk) {
+        const std::uint32_t n = std::min(kPairChunk, n_pairs - begin);
+        const std::uint32_t* row = pairs + begin;
         for (std::uint32_t k = 0; k < n; ++k) {  // vectorised: no branch, no scatter
           const std::uint32_t j = row[k];
           const double rx = xi - sj.x[j], ry = yi - sj.y[j], rz = zi - sj.z[j];
@@ -123,7 +153,7 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
         for (std::uint32_t k = 0; k < n; ++k) {
           for (int c = 0; c < D; ++c) sum[c] += out_i[c][k];
           const std::uint32_t j = row[k];
-          if (j < j_owned)
+          if (reactions && j < j_owned)
             for (int c = 0; c < D; ++c) bj[j * D + c] += out_j[c][k];
         }
       }
