@@ -3,7 +3,7 @@
 again and resumed, whose last frames must be bitwise the same.
 
     python scripts/soak.py --out DIR [--steps 100000] [--kills 10] [--seed 0] [--ranks 2]
-                           [--other-ranks 1,3] [--checkpoint-every 2000]
+                           [--other-ranks 1,3] [--checkpoint-every 2000] [--reuse-reference]
 
 The scene is the main job's (fracsph.scenes.fracture_intersection at its defaults: dx = 0.5 mm,
 a 5 cm block over a 2.5 mm fracture and a 2 cm block, a tube inlet at 2 mL/min, outflow faces),
@@ -12,7 +12,7 @@ and a frame every twentieth of the run. It runs through fracsph-run under mpirun
 
 1. uninterrupted, on --ranks ranks: the reference;
 2. the soak: started on --ranks ranks and, --kills times, stopped after a random wall time
-   (uniform over the reference's wall time / --kills x [0.3, 1.7]) by SIGKILL to every process
+   (the reference's wall time x the fraction of steps left / (kills left + 1) x U[0.3, 1]) by SIGKILL to every process
    of the job or by SIGTERM to every rank (as a batch system ends a job: each rank writes a
    checkpoint at the end of its step and exits 0), each chosen at random (seeded), then resumed
    with `--restart latest` (from scratch when no checkpoint was written yet), on --ranks ranks
@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import glob
+import json
 import os
 import random
 import shutil
@@ -113,23 +114,38 @@ def main(argv=None):
     ap.add_argument("--other-ranks", default="1,3")
     ap.add_argument("--checkpoint-every", type=int, default=2000)
     ap.add_argument("--dx", type=float, default=5e-4)
+    ap.add_argument("--reuse-reference", action="store_true",
+                    help="take the uninterrupted run from an earlier call in the same --out (same steps, ranks, "
+                         "checkpoint interval and dx) instead of running it again")
     args = ap.parse_args(argv)
     if args.steps < 1 or args.kills < 0 or args.ranks < 1 or args.checkpoint_every < 1:
         ap.error("--steps, --ranks and --checkpoint-every must be >= 1, --kills >= 0")
     others = [int(k) for k in args.other_ranks.split(",") if k.strip()]
     rng = random.Random(args.seed)
     case, _ = build(args.out, args.steps, args.checkpoint_every, args.dx)
-    for folder in ("full", "soak"):  # never resume from an earlier soak's checkpoints
-        shutil.rmtree(os.path.join(args.out, folder), ignore_errors=True)
+    shutil.rmtree(os.path.join(args.out, "soak"), ignore_errors=True)  # never resume an earlier soak
 
     full = os.path.join(args.out, "full")
-    t0 = time.perf_counter()
-    p = start(case, full, args.ranks, restart=False)
-    _, err = p.communicate()
-    reference_wall = time.perf_counter() - t0
-    if p.returncode != 0:
-        sys.exit(f"soak: the uninterrupted run failed (exit {p.returncode}):\n{err[-3000:]}")
-    print(f"soak: uninterrupted run on {args.ranks} ranks: {args.steps} steps in {reference_wall:.0f} s", flush=True)
+    reference_file = os.path.join(full, "reference.json")
+    reference = {"steps": args.steps, "ranks": args.ranks, "checkpoint_every": args.checkpoint_every, "dx": args.dx}
+    kept = None
+    if args.reuse_reference and os.path.exists(reference_file):
+        with open(reference_file) as f:
+            kept = json.load(f)
+    if kept is not None and all(kept.get(k) == v for k, v in reference.items()):
+        reference_wall = kept["wall_s"]
+        print(f"soak: reusing the uninterrupted run in {full} ({reference_wall:.0f} s)", flush=True)
+    else:
+        shutil.rmtree(full, ignore_errors=True)
+        t0 = time.perf_counter()
+        p = start(case, full, args.ranks, restart=False)
+        _, err = p.communicate()
+        reference_wall = time.perf_counter() - t0
+        if p.returncode != 0:
+            sys.exit(f"soak: the uninterrupted run failed (exit {p.returncode}):\n{err[-3000:]}")
+        with open(reference_file, "w") as f:
+            json.dump({**reference, "wall_s": reference_wall}, f)
+        print(f"soak: uninterrupted run on {args.ranks} ranks: {args.steps} steps in {reference_wall:.0f} s", flush=True)
 
     soak = os.path.join(args.out, "soak")
     attempts, kills_left, ranks, soak_wall = [], args.kills, args.ranks, 0.0
@@ -140,7 +156,11 @@ def main(argv=None):
         p = start(case, soak, ranks, restart)
         fault = None
         if kills_left > 0:
-            delay = rng.uniform(0.3, 1.7) * reference_wall / max(1, args.kills)
+            # Spread the kills left over the steps left: the run's cost per step grows as the
+            # inlet fills the scene, so the remaining fraction of the steps underestimates the
+            # time left and each kill lands before the end.
+            left = 1.0 - from_step / args.steps
+            delay = rng.uniform(0.3, 1.0) * reference_wall * left / (kills_left + 1)
             fault = rng.choice(["SIGKILL", "SIGTERM"])
             try:
                 p.wait(timeout=delay)

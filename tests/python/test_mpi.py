@@ -96,6 +96,29 @@ def test_executable_and_cli_on_several_ranks_match_one_rank_in_the_same_layout(t
         sorted(p.name for p in (tmp_path / "r1" / "frames").iterdir())
 
 
+def test_walls_at_a_periodic_face_sum_their_own_fluid_on_every_rank(tmp_path):
+    """Fluid filling a periodic axis over a plate, cut into 3 ranks along it: the rank at the
+    periodic face holds the far face's fluid only as images, so an image wall there must sum its
+    own neighbours rather than take its original's density (which this rank sums without that
+    fluid). Before each wall summed its own row, 5 steps of dt = 1e-5 s put the 3-rank run
+    4.3e-9 dx from the 1-rank one; round-off leaves the positions equal to < 1e-12 dx."""
+    n = 6
+    sim = fracsph.Simulation(
+        physics=fracsph.Physics(dx=DX, rho0=1000.0, c0=1.5, s_ff=8e-6, s_sf=4e-6, body_force=(2.0, 0, -9.81)),
+        domain=fracsph.Domain(lower=(0, 0, -4 * DX), upper=(4 * n * DX, n * DX, 4 * n * DX),
+                              periodic=(True, True, False)),
+        time=fracsph.Time(dt=1e-5), output=fracsph.Output(every_steps=5, quiet=True), comm=None)
+    sim.add_fluid_block(lower=(0, 0, 0), upper=(4 * n * DX, n * DX, n * DX), velocity=(0.05, 0, 0))
+    sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+    case = sim.write_case(tmp_path / "case.json", steps=5)
+    run([EXE, case, "-o", str(tmp_path / "r1"), "-q"])
+    run(mpirun(3, [EXE, case, "-o", str(tmp_path / "r3"), "-q"]))
+    one, _, _ = last_frame(tmp_path / "r1")
+    three, _, _ = last_frame(tmp_path / "r3")
+    assert np.array_equal(one["id"], three["id"])
+    assert np.abs(one["position"] - three["position"]).max() / DX < 1e-12
+
+
 def drop_script_on_one_and_three_ranks(tmp_path, domain, fluid):
     """Writes a Python script of a cohesive, wetting drop on a plate (100 steps; `domain`: its
     fracsph.Domain(...) source, `fluid`: the lines that add its fluid to `sim`), runs it on one

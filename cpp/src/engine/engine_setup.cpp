@@ -117,11 +117,14 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   s_.ghost_cutoff = std::max(s_.cutoff, s_.pf_cutoff);
   // A wall's density sums the fluid within h of it, and the wall may be h away from this rank's
   // fluid: on many ranks the ghosts must reach 2h (+ skin), not h, or a wall at a rank boundary
-  // would miss fluid on the far side. (One rank needs no more: its walls see all fluid; but in
-  // reproducible mode every wall image sums its own neighbours, which lie up to 2h outside.)
+  // would miss fluid on the far side; so must they where walls have periodic or mirror images,
+  // each of which sums its own neighbours, up to 2h beyond the domain's face.
   const bool any_walls = std::any_of(init.kind.begin(), init.kind.end(),
                                      [](std::uint8_t k) { return k == static_cast<std::uint8_t>(Kind::wall); });
-  if ((s_.comm->size() > 1 || s_.run_case.neighbors.reproducible) && any_walls && ph.walls_in_density)
+  bool images = false;
+  for (int a = 0; a < 3; ++a)
+    images = images || domain.periodic[a] || domain.symmetry_lower[a] || domain.symmetry_upper[a];
+  if ((s_.comm->size() > 1 || images) && any_walls && ph.walls_in_density)
     s_.ghost_cutoff = std::max(s_.ghost_cutoff, s_.kernel.h + s_.cutoff);
   for (int a = 0; a < 3; ++a) {
     // Images of images (x + 2L, ...) are not made: an axis mirrored at both faces must be at

@@ -68,14 +68,12 @@ void InteractionLists::build() {
     same_store_list(fluid, fluid_pf_grid_, s_.pf_cutoff, ff_pf);
   }
 
-  // Fluid-wall lists against all walls, then compacted onto the walls they touch. The SPH list's
-  // sources include the ghosts (their pairs with owned walls add to the walls' density), except
-  // in reproducible mode, where each wall sums its own row of wf instead.
+  // Fluid-wall lists from the owned fluid against all walls, then compacted onto the walls they
+  // touch. (The walls' density is each wall's own sum over wf, below.)
   NeighborList full, full_pf;
   std::vector<char> wall_owned(walls.size(), 0);
   std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls.n_owned()), 1);
-  build_cross_list(fluid, canonical ? fluid.n_owned() : fluid.size(), fluid.n_owned(), walls, wall_owned, wall_grid_,
-                   s_.cutoff, full);
+  build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_grid_, s_.cutoff, full);
   if (s_.cohesion && s_.physics().s_sf > 0.0)
     build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_pf_grid_, s_.pf_cutoff, full_pf);
   std::vector<std::int64_t> compact(walls.size(), -1);
@@ -112,14 +110,15 @@ void InteractionLists::build() {
   fw_pf.offset = std::move(full_pf.offset);
   fw_pf.index = std::move(full_pf.index);
   for (auto& j : fw_pf.index) j = static_cast<std::uint32_t>(compact[j]);
-  wf = NeighborList{};
+  // Every active wall, images included, sums the fluid around itself: an image's neighbours may be
+  // held by this rank where its original's are not (a rank at a periodic face holds the far
+  // face's fluid as images only), so an image cannot take its original's density. The ghosts
+  // reach 2h + skin wherever walls have images or there are several ranks (engine_setup.cpp).
+  const std::vector<char> no_fluid_owned(fluid.size(), 0);  // unused: every source is owned
+  build_cross_list(active, active.size(), active.size(), fluid, no_fluid_owned, fluid_grid_, s_.cutoff, wf);
   if (canonical) {
     sort_rows_canonically(fw, active);
     sort_rows_canonically(fw_pf, active);
-    // Every active wall, images included, sums the fluid around itself (an image's neighbours
-    // may be held by this rank where its original's are not); the ghosts reach 2h + skin.
-    const std::vector<char> no_fluid_owned(fluid.size(), 0);  // unused: every source is owned
-    build_cross_list(active, active.size(), active.size(), fluid, no_fluid_owned, fluid_grid_, s_.cutoff, wf);
     sort_rows_canonically(wf, fluid);
   }
 

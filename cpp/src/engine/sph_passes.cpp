@@ -12,7 +12,7 @@ void SphPasses::density() {
   ParticleStore &fluid = s_.fluid, &active = s_.active;
   const WendlandC2& kernel = s_.kernel;
   const int threads = omp_get_max_threads();
-  const std::size_t nf = fluid.n_owned(), na = active.n_owned();
+  const std::size_t nf = fluid.n_owned();
   const bool walls_in = s_.physics().walls_in_density;
   for (std::size_t i = 0; i < nf; ++i) fluid.rho[i] = fluid.m[i] * kernel.w_at_zero();
   for (std::size_t k = 0; k < active.size(); ++k) active.rho[k] = lists_.active_base_density[k];
@@ -21,33 +21,26 @@ void SphPasses::density() {
   acc_rho_fluid_.reset(nf, threads);
   pair_pass<1>(lists_.ff, nf, {fluid.x.data(), fluid.y.data(), fluid.z.data()},
                {fluid.x.data(), fluid.y.data(), fluid.z.data()}, kernel.h, ff, nf, nf, acc_rho_fluid_, acc_rho_fluid_);
-  // Reproducible mode: the fluid sums its own fluid-wall row, and every active wall (images
-  // included: no forward from the original) its own row of the wall-fluid list.
-  const bool own_rows = lists_.reproducible();
-  const std::size_t walls_summed = own_rows ? active.size() : na;
+  // The fluid sums its fluid-wall row; every active wall, images included (no forward from the
+  // original: interaction_lists.cpp), its own row of the wall-fluid list.
   if (walls_in && lists_.fw.pairs() > 0) {
     const PairPositions fp{fluid.x.data(), fluid.y.data(), fluid.z.data()};
     const PairPositions ap{active.x.data(), active.y.data(), active.z.data()};
-    const DensitySummation fw{kernel, fluid.m.data(), active.m.data()};
-    acc_rho_wall_.reset(walls_summed, threads);
-    if (own_rows) {
-      acc_rho_unused_.reset(0, threads);
-      pair_pass<1>(lists_.fw, nf, fp, ap, kernel.h, fw, nf, 0, acc_rho_fluid_, acc_rho_unused_);
-      const DensitySummation wf{kernel, active.m.data(), fluid.m.data()};
-      pair_pass<1>(lists_.wf, active.size(), ap, fp, kernel.h, wf, active.size(), 0, acc_rho_wall_, acc_rho_unused_);
-    } else {
-      pair_pass<1>(lists_.fw, fluid.size(), fp, ap, kernel.h, fw, nf, na, acc_rho_fluid_, acc_rho_wall_);
-    }
+    acc_rho_unused_.reset(0, threads);
+    pair_pass<1>(lists_.fw, nf, fp, ap, kernel.h, DensitySummation{kernel, fluid.m.data(), active.m.data()}, nf, 0,
+                 acc_rho_fluid_, acc_rho_unused_);
+    acc_rho_wall_.reset(active.size(), threads);
+    pair_pass<1>(lists_.wf, active.size(), ap, fp, kernel.h, DensitySummation{kernel, active.m.data(), fluid.m.data()},
+                 active.size(), 0, acc_rho_wall_, acc_rho_unused_);
     double* wall_out[1] = {active.rho.data()};
-    acc_rho_wall_.reduce_into(wall_out, walls_summed);
+    acc_rho_wall_.reduce_into(wall_out, active.size());
   }
   double* fluid_out[1] = {fluid.rho.data()};
   acc_rho_fluid_.reduce_into(fluid_out, nf);
   for (std::size_t i = 0; i < nf; ++i) fluid.p[i] = s_.eos_fluid.pressure(fluid.rho[i]);
-  for (std::size_t k = 0; k < walls_summed; ++k) active.p[k] = s_.eos_wall.pressure(active.rho[k]);
+  for (std::size_t k = 0; k < active.size(); ++k) active.p[k] = s_.eos_wall.pressure(active.rho[k]);
   fluid.update_force_factors();
-  active.update_force_factors(own_rows);
-  if (!own_rows) active.forward(ParticleStore::kForwardDensity);
+  active.update_force_factors(true);
 }
 
 namespace {

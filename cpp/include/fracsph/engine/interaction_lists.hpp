@@ -27,13 +27,13 @@ public:
   void sort_by_cell();
   /// Builds grids and lists over the owned fluid and its ghosts, compacts the walls within
   /// reach into SimState::active, records positions at build (for the skin test) and counts the
-  /// build in SimState::rebuilds. Reproducible mode: full, canonical fluid-fluid lists, canonical
-  /// fluid-wall lists from the owned fluid only, and the wall-fluid list wf.
+  /// build in SimState::rebuilds. Reproducible mode: full, canonical fluid-fluid lists, and
+  /// canonical fluid-wall and wall-fluid rows.
   void build();
 
   NeighborList ff, fw, ff_pf, fw_pf;  ///< fluid-fluid and fluid-wall: SPH (h) and pair force
-  /// Reproducible mode only: active walls (all, images included) to fluid (owned and ghosts)
-  /// within h + skin, canonical; the walls' density is summed over it (a wall's own row).
+  /// Active walls (all, images included) to fluid (owned and ghosts) within h + skin: each wall
+  /// sums its density over its own row (canonical in reproducible mode).
   NeighborList wf;
   bool reproducible() const { return s_.run_case.neighbors.reproducible; }
   std::vector<double> x_at_build, y_at_build, z_at_build;
