@@ -21,8 +21,8 @@ and a frame every twentieth of the run. It runs through fracsph-run under mpirun
    bitwise), and the last frame's mass balance (injected - in the scene - left through the
    outflow faces) in particle masses.
 
-Pass: the soak's last frame (and every frame) is bitwise the reference's and its mass balance
-closes to one particle mass. Writes DIR/soak.json and DIR/soak.png (the report's shape is the
+Pass: all --kills faults were delivered, the soak's last frame (and every frame) is bitwise the
+reference's, and its mass balance closes to one particle mass. Writes DIR/soak.json and DIR/soak.png (the report's shape is the
 validation cases': fracsph.validation.report); the committed copy is docs/validation/soak/.
 Run it with the Python that has fracsph installed (`. .venv/bin/activate`). Measured figures
 and the command that made them are in the committed report.
@@ -40,11 +40,10 @@ import subprocess
 import sys
 import time
 
-import h5py
 import numpy as np
 
 from fracsph import Neighbors, Output, parallel, scenes
-from fracsph.validation import report
+from fracsph.validation import report, reproducibility
 
 
 def build(out_dir, steps, checkpoint_every, dx):
@@ -59,16 +58,7 @@ def build(out_dir, steps, checkpoint_every, dx):
 
 def frames(out):
     """{step: (ids, positions, velocities, attrs)} of the fluid of every frame in out/frames."""
-    got = {}
-    for path in sorted(glob.glob(os.path.join(out, "frames", "frame_*.h5"))):
-        with h5py.File(path, "r") as h:
-            p = h["particles"]
-            fluid = p["kind"][...] == 0
-            ids = p["id"][...][fluid]
-            order = np.argsort(ids)
-            got[int(h.attrs["step"])] = (ids[order], p["position"][...][fluid][order], p["velocity"][...][fluid][order],
-                                         dict(h.attrs))
-    return got
+    return {f[0]: f[1:] for f in reproducibility.fluid_frames(out)}
 
 
 def newest_checkpoint_step(out):
@@ -194,7 +184,8 @@ def main(argv=None):
         a, b = ref[step], got[step]
         same_ids = np.array_equal(a[0], b[0])
         compared.append({"step": step, "ids_equal": bool(same_ids),
-                         "bitwise": bool(same_ids and np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])),
+                         "bitwise": bool(same_ids and reproducibility.bitwise_equal(a[1], b[1])
+                                         and reproducibility.bitwise_equal(a[2], b[2])),
                          "max_position_deviation_dx": float(np.abs(a[1] - b[1]).max() / args.dx)
                          if same_ids and len(a[0]) else (0.0 if same_ids else float("inf"))})
     last = got[max(got)][3]
@@ -202,10 +193,12 @@ def main(argv=None):
     particle_mass = float(last["fluid_mass_kg"]) / max(1, fluid)
     balance = abs(float(last["mass_balance_error_kg"])) / particle_mass
     final_bitwise = bool(compared) and compared[-1]["step"] == args.steps and compared[-1]["bitwise"]
-    ok = final_bitwise and all(c["bitwise"] for c in compared) and balance <= 1.0
+    faults = sum(a["fault"] is not None for a in attempts)
+    # All --kills faults delivered: a run that ends before its last kill is a shorter soak.
+    ok = final_bitwise and all(c["bitwise"] for c in compared) and balance <= 1.0 and faults == args.kills
     rep = {"case": "soak", "command": "python scripts/soak.py " + " ".join(argv if argv is not None else sys.argv[1:]),
            "scene": "the main job's fracture intersection (scenes.fracture_intersection defaults), reproducible mode",
-           "steps": args.steps, "kills": args.kills, "seed": args.seed, "ranks": args.ranks,
+           "steps": args.steps, "kills": args.kills, "faults_delivered": faults, "seed": args.seed, "ranks": args.ranks,
            "other_ranks": others, "checkpoint_every_steps": args.checkpoint_every, "dx": args.dx,
            "reference_wall_s": reference_wall, "soak_wall_s": soak_wall, "fluid_at_end": fluid,
            "injected_mass_kg": float(last.get("inlet_injected_mass_kg", 0.0)),

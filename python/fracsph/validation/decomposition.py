@@ -25,7 +25,6 @@ import time
 import numpy as np
 
 from .. import Domain, Output, Physics, Simulation, _fracsph, calibrated, parallel
-from ..errors import CaseError
 from ..references import G
 from . import report
 
@@ -89,12 +88,7 @@ def _run_on(ranks, case, npz, steps):
 
 
 def decomposition(out_dir, quick=False, plot=True, ranks=None):
-    if not _fracsph.built_with_mpi:
-        raise CaseError("this fracsph was built without MPI (FRACSPH_WITH_MPI=OFF)", key="validate",
-                        value="decomposition", allowed="a build with MPI")
-    counts = sorted(set(ranks or ([1, 2] if quick else [1, 2, 3, 4])) | {1})
-    if counts[0] < 1:
-        raise CaseError(f"--ranks {ranks}: rank counts must be >= 1", key="ranks", value=str(ranks), allowed=">= 1")
+    counts = report.rank_counts("decomposition", ranks, quick)
     case = build(out_dir)
     results, runs = {}, []
     for k in counts:

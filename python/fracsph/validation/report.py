@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from .. import __version__, get_threads, parallel
-from ..errors import SimulationError
+from .. import __version__, _fracsph, get_threads, parallel
+from ..errors import CaseError, SimulationError
 from ..provenance import core_build
 
 
@@ -97,6 +97,18 @@ def write(out_dir, name, report, figure=None):
         figure(png + ".tmp.png")
         os.replace(png + ".tmp.png", png)
     return path
+
+
+def rank_counts(case, ranks, quick):
+    """The rank counts of a case that takes --ranks: `ranks` (default 1,2 quick, else 1-4), one
+    rank always among them (the reference), sorted. Refuses a build without MPI and counts < 1."""
+    if not _fracsph.built_with_mpi:
+        raise CaseError("this fracsph was built without MPI (FRACSPH_WITH_MPI=OFF)", key="validate", value=case,
+                        allowed="a build with MPI")
+    counts = sorted(set(ranks or ([1, 2] if quick else [1, 2, 3, 4])) | {1})
+    if counts[0] < 1:
+        raise CaseError(f"--ranks {ranks}: rank counts must be >= 1", key="ranks", value=str(ranks), allowed=">= 1")
+    return counts
 
 
 def fields(*names):

@@ -32,8 +32,7 @@ import time
 import h5py
 import numpy as np
 
-from .. import Neighbors, Output, _fracsph, parallel, scenes
-from ..errors import CaseError
+from .. import Neighbors, Output, parallel, scenes
 from . import report
 
 DX = 5e-4
@@ -76,7 +75,7 @@ def build(out_dir, steps, reproducible):
     return path
 
 
-def _frames(out):
+def fluid_frames(out):
     """The fluid of every frame in out/frames, sorted by id: [(step, id, position, velocity, attrs)]."""
     frames = []
     for path in sorted(glob.glob(os.path.join(out, "frames", "frame_*.h5"))):
@@ -101,7 +100,7 @@ def run_case(case, out, ranks, threads):
     if r.returncode != 0:
         raise RuntimeError(f"reproducibility run on {ranks} rank(s) x {threads} thread(s) failed "
                            f"(exit {r.returncode}):\n{r.stderr[-3000:]}")
-    return _frames(out), wall
+    return fluid_frames(out), wall
 
 
 def bitwise_equal(a, b):
@@ -143,12 +142,7 @@ def growth_per_1000_steps(rows):
 
 
 def reproducibility(out_dir, quick=False, plot=True, ranks=None):
-    if not _fracsph.built_with_mpi:
-        raise CaseError("this fracsph was built without MPI (FRACSPH_WITH_MPI=OFF)", key="validate",
-                        value="reproducibility", allowed="a build with MPI")
-    counts = sorted(set(ranks or ([1, 2] if quick else [1, 2, 3, 4])) | {1})
-    if counts[0] < 1:
-        raise CaseError(f"--ranks {ranks}: rank counts must be >= 1", key="ranks", value=str(ranks), allowed=">= 1")
+    counts = report.rank_counts("reproducibility", ranks, quick)
     steps = QUICK_STEPS if quick else STEPS
     layouts = [(1, 2)] + [(k, t) for k in counts[1:] for t in ((1,) if quick else (1, 2))]
     cases = {mode: build(out_dir, steps, mode == "reproducible") for mode in ("reproducible", "default")}
