@@ -47,11 +47,11 @@ from fracsph.validation import report, reproducibility
 
 
 def build(out_dir, steps, checkpoint_every, dx):
-    sim, info = scenes.fracture_intersection(dx=dx, output=Output(quiet=True))
-    sim.neighbors = Neighbors(reproducible=True)
     # The case names a folder (a checkpoint interval needs one); each run's -o replaces it.
-    sim.output = Output(directory=os.path.join(out_dir, "soak"), quiet=True, every_steps=max(1, steps // 20),
-                        checkpoint_every_steps=checkpoint_every, checkpoint_keep=2)
+    output = Output(directory=os.path.join(out_dir, "soak"), quiet=True, every_steps=max(1, steps // 20),
+                    checkpoint_every_steps=checkpoint_every, checkpoint_keep=2)
+    sim, info = scenes.fracture_intersection(dx=dx, output=output)
+    sim.neighbors = Neighbors(reproducible=True)
     os.makedirs(out_dir, exist_ok=True)
     return sim.write_case(os.path.join(out_dir, "soak-case.json"), steps=steps), info
 

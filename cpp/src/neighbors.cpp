@@ -117,7 +117,11 @@ void build_list(std::size_t n_src, const double* sx, const double* sy, const dou
     }
   }
   out.offset.assign(n_src + 1, 0);
-  for (std::size_t i = 0; i < n_src; ++i) out.offset[i + 1] = out.offset[i] + count[i];
+  out.longest_row = 0;
+  for (std::size_t i = 0; i < n_src; ++i) {
+    out.offset[i + 1] = out.offset[i] + count[i];
+    out.longest_row = std::max(out.longest_row, count[i]);
+  }
   // A static schedule hands thread t the t-th contiguous block of sources, so the thread buffers
   // concatenated in thread order are the list: move the first, append the others and free each.
   out.index = std::move(local[0]);

@@ -104,11 +104,9 @@ void InteractionLists::build() {
     active.z.back() = walls.z[j];
     active_base_density.push_back(wall_base_density_[j]);
   }
-  fw.offset = std::move(full.offset);
-  fw.index = std::move(full.index);
+  fw = std::move(full);  // the whole list (offsets, longest row), its targets renumbered onto `active`
   for (auto& j : fw.index) j = static_cast<std::uint32_t>(compact[j]);
-  fw_pf.offset = std::move(full_pf.offset);
-  fw_pf.index = std::move(full_pf.index);
+  fw_pf = std::move(full_pf);
   for (auto& j : fw_pf.index) j = static_cast<std::uint32_t>(compact[j]);
   // Every active wall, images included, sums the fluid around itself: an image's neighbours may be
   // held by this rank where its original's are not (a rank at a periodic face holds the far

@@ -47,7 +47,8 @@ FRAME_EVERY = 100
 def build(out_dir, steps, reproducible):
     """The case (JSON + HDF5) in out_dir; returns its path."""
     sim, info = scenes.fracture_intersection(dx=DX, flow_rate_ml_min=2.0, upper_height=6e-3, lower_height=2e-3,
-                                             width=8e-3, fracture_depth=4e-3, output=Output(quiet=True))
+                                             width=8e-3, fracture_depth=4e-3,
+                                             output=Output(quiet=True, every_steps=FRAME_EVERY))
     sim.neighbors = Neighbors(reproducible=reproducible)
     # A jittered lattice drop on the face (an exact lattice under cohesion sits on an unstable
     # symmetric state, validation/decomposition.py), centred under the tube.
@@ -64,15 +65,7 @@ def build(out_dir, steps, reproducible):
     sim.add_fluid_points(centre + (blob + rng.uniform(-0.05, 0.05, blob.shape)) * DX, velocity=(BLOB_SPEED, 0.0, 0.0))
     os.makedirs(out_dir, exist_ok=True)
     mode = "reproducible" if reproducible else "default"
-    path = sim.write_case(os.path.join(out_dir, f"reproducibility-{mode}.json"), steps=steps)
-    with open(path) as f:
-        doc = json.load(f)
-    doc["output"]["every_steps"] = FRAME_EVERY
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(doc, f, indent=1)
-    os.replace(tmp, path)
-    return path
+    return sim.write_case(os.path.join(out_dir, f"reproducibility-{mode}.json"), steps=steps)
 
 
 def fluid_frames(out):

@@ -29,6 +29,7 @@ struct NeighborList {
   /// Rows sorted by (target id, x, y, z); a pass sums a row's pairs within range in that order
   /// and nothing else (pair_pass), whatever else the row holds.
   bool canonical = false;
+  std::uint32_t longest_row = 0;  ///< the most pairs of one source (set at the build)
   std::size_t n_sources() const { return offset.size() - 1; }
   std::size_t pairs() const { return index.size(); }
   std::size_t bytes() const { return (offset.capacity() + index.capacity()) * sizeof(std::uint32_t); }

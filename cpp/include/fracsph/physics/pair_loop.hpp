@@ -95,11 +95,8 @@ void pair_pass(const NeighborList& list, std::size_t n_sources, PairPositions si
   const bool reactions = !list.full, canonical = list.canonical;
   // A canonical row is cut into a per-thread buffer allocated here (nothing inside the parallel
   // region may throw).
-  std::uint32_t longest_row = 0;
-  if (canonical)
-    for (std::size_t i = 0; i < n_sources; ++i) longest_row = std::max(longest_row, off[i + 1] - off[i]);
   std::vector<std::vector<std::uint32_t>> cut_rows(canonical ? static_cast<std::size_t>(threads) : 0,
-                                                   std::vector<std::uint32_t>(longest_row));
+                                                   std::vector<std::uint32_t>(list.longest_row));
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
