@@ -111,8 +111,13 @@ InitialParticles to_initial(py::array_t<double, py::array::c_style | py::array::
                             py::array_t<double, py::array::c_style | py::array::forcecast> density,
                             py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast> id,
                             py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> kind,
-                            py::object normal, py::object depth) {
+                            py::object normal, py::object depth, py::object s_sf) {
   InitialParticles p;
+  if (!s_sf.is_none()) {
+    auto s = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(s_sf);
+    if (!s) throw std::invalid_argument("s_sf must be a float array");
+    p.s_sf.assign(s.data(), s.data() + s.size());
+  }
   if (!normal.is_none()) {
     auto n = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(normal);
     auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(depth);
@@ -147,6 +152,7 @@ py::dict initial_to_dict(const InitialParticles& p) {
     d["normal"] = arr2(p.normal);
     d["depth"] = py::array_t<double>(static_cast<py::ssize_t>(n), p.depth.data());
   }
+  if (!p.s_sf.empty()) d["s_sf"] = py::array_t<double>(static_cast<py::ssize_t>(n), p.s_sf.data());
   return d;
 }
 
@@ -194,12 +200,13 @@ PYBIND11_MODULE(_fracsph, m) {
       "save_case",
       [](const std::string& path, const std::string& json, py::array_t<double> position, py::array_t<double> velocity,
          py::array_t<double> mass, py::array_t<double> density, py::array_t<std::uint64_t> id,
-         py::array_t<std::uint8_t> kind, py::object normal, py::object depth) {
-        save_case(path, Json::parse(json), to_initial(position, velocity, mass, density, id, kind, normal, depth));
+         py::array_t<std::uint8_t> kind, py::object normal, py::object depth, py::object s_sf) {
+        save_case(path, Json::parse(json),
+                  to_initial(position, velocity, mass, density, id, kind, normal, depth, s_sf));
       },
       py::arg("path"), py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"),
-      py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(),
-      py::arg("depth") = py::none());
+      py::arg("density"), py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(), py::arg("depth") = py::none(),
+      py::arg("s_sf") = py::none());
   m.def("load_case", [](const std::string& path) {
     auto [c, init] = load_case(path);
     return py::make_tuple(c.source.dump(), initial_to_dict(init));
@@ -264,16 +271,17 @@ PYBIND11_MODULE(_fracsph, m) {
   py::class_<Engine>(m, "Engine")
       .def(py::init([](const std::string& json, py::array_t<double> position, py::array_t<double> velocity,
                        py::array_t<double> mass, py::array_t<double> density, py::array_t<std::uint64_t> id,
-                       py::array_t<std::uint8_t> kind, py::object normal, py::object depth, py::object comm) {
+                       py::array_t<std::uint8_t> kind, py::object normal, py::object depth, py::object s_sf,
+                       py::object comm) {
              Case c = parse_case(Json::parse(json));
-             auto init = to_initial(position, velocity, mass, density, id, kind, normal, depth);
+             auto init = to_initial(position, velocity, mass, density, id, kind, normal, depth, s_sf);
              auto cm = communicator_of(comm);
              py::gil_scoped_release release;
              return std::make_unique<Engine>(std::move(c), init, cm);
            }),
            py::arg("case_json"), py::arg("position"), py::arg("velocity"), py::arg("mass"), py::arg("density"),
            py::arg("id"), py::arg("kind"), py::arg("normal") = py::none(), py::arg("depth") = py::none(),
-           py::arg("comm") = py::none(),
+           py::arg("s_sf") = py::none(), py::arg("comm") = py::none(),
            "comm: an mpi4py communicator (every rank passes all particles; each keeps its share), or None")
       .def("step", &Engine::step, py::call_guard<py::gil_scoped_release>())
       .def(

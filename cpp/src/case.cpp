@@ -223,6 +223,12 @@ static std::vector<InletParams> parse_inlets(const Json& document, double dx, Js
       const auto& a1 = in.edge1;
       if (!(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2] > 0.0))
         fail(name + ".edge1", e["edge1"], "a non-zero vector", "an area or line source needs an extent");
+      // Its positions are seeded random draws over the parallelogram already: a jitter of them
+      // would add nothing, and a key that does nothing must not look as if it did.
+      if (in.position_jitter_over_dx != 0.0)
+        fail(name + ".position_jitter_over_dx", e["position_jitter_over_dx"], "0 for an area source",
+             "an area source draws its positions at random from its seed; position jitter moves a tube's lattice "
+             "sites (vary the seed for another draw)");
     }
     full["inlets"].push_back(e);
     inlets.push_back(in);

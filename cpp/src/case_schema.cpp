@@ -207,7 +207,8 @@ const SectionSpec& inlet_spec() {
           {"rate_noise_time", KeyType::number, false, 0.1, 0, inf, true, true, "s",
            "correlation time of the rate noise"},
           {"position_jitter_over_dx", KeyType::number, false, 0.0, 0, 0.25, false, false, "1",
-           "tube: random in-plane offset of each emitted particle, up to this many dx along each axis"},
+           "tube: random in-plane offset of each emitted particle, up to this many dx along each axis (an area "
+           "source refuses it: its positions are random draws already)"},
           {"min_spacing_over_dx", KeyType::number, false, 0.8, 0, 1, true, false, "1",
            "a particle is emitted only where no fluid (and, for an area source, no wall) is closer than this many dx"},
       }};

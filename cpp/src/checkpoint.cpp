@@ -113,6 +113,7 @@ InitialParticles Checkpoint::particles_at_build() const {
   p.density = field("density").values;
   p.normal = field("normal").values;
   p.depth = field("depth").values;
+  p.s_sf = field("s_sf").values;
   p.id = id;
   p.kind = kind;
   return p;

@@ -77,7 +77,7 @@ void FrameWriter::write_walls(const ParticleStore& walls) {
   n_walls_ = walls.n_owned();
   h5::write_atomically((fs::path(dir_) / "walls.h5").string(), [&](h5::File& f) {
     f.group("/particles");
-    write_store(f, walls);
+    write_store(f, walls, "/particles", nullptr, ParticleStore::kOutput | ParticleStore::kWallOutput);
     common_attributes(f, case_json_);
     f.attribute("/", "h_over_dx", h_over_dx_);
   });
@@ -124,7 +124,8 @@ void FrameWriter::write_index() {
   // XDMF 3: a static walls grid and a temporal collection of point clouds (Polyvertex).
   std::ostringstream x;
   x.precision(17);
-  auto grid = [&](const std::string& name, const std::string& file, std::size_t n, const double* time) {
+  auto grid = [&](const std::string& name, const std::string& file, std::size_t n, const double* time,
+                  bool walls = false) {
     x << "      <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n";
     if (time) x << "        <Time Value=\"" << *time << "\"/>\n";
     x << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
@@ -136,7 +137,8 @@ void FrameWriter::write_index() {
       x << "        <Attribute Name=\"" << v << "\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\""
         << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << v
         << "</DataItem></Attribute>\n";
-    const char* sca[] = {"density", "pressure", "mass"};
+    std::vector<const char*> sca = {"density", "pressure", "mass"};
+    if (walls) sca.push_back("s_sf");  // each wall's own adhesion: a coated wall shows apart
     for (const char* s : sca)
       x << "        <Attribute Name=\"" << s << "\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\""
         << n << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file << ":/particles/" << s
@@ -148,7 +150,7 @@ void FrameWriter::write_index() {
   x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n";
   if (n_walls_ > 0) {
     x << "    <Grid Name=\"walls\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
-    grid("walls", "walls.h5", n_walls_, nullptr);
+    grid("walls", "walls.h5", n_walls_, nullptr, true);
     x << "    </Grid>\n";
   }
   x << "    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
@@ -171,6 +173,7 @@ void write_particles(const std::string& path, const InitialParticles& p, const s
       f.write("/particles/normal", p.normal, n, 3);
       f.write("/particles/depth", p.depth, n, 1);
     }
+    if (!p.s_sf.empty()) f.write("/particles/s_sf", p.s_sf, n, 1);
     common_attributes(f, case_json);
   });
 }
@@ -227,6 +230,7 @@ InitialParticles read_particles(const std::string& path) {
     p.normal = read_double("normal", 3);
     p.depth = read_double("depth", 1);
   }
+  if (f.has("/particles/s_sf")) p.s_sf = read_double("s_sf", 1);
   return p;
 }
 

@@ -22,6 +22,8 @@ const std::vector<PS::RealField>& PS::real_fields() {
       {"mass", 1, {&PS::m, nullptr, nullptr}, kOutput | kCheckpoint},
       {"normal", 3, {&PS::nx, &PS::ny, &PS::nz}, kCheckpoint},
       {"depth", 1, {&PS::depth, nullptr, nullptr}, kCheckpoint},
+      // A wall's own adhesion (a coating: the lab's hydrophobic grill beside the PMMA blocks).
+      {"s_sf", 1, {&PS::s_sf, nullptr, nullptr}, kCheckpoint | kWallOutput},
   };
   return fields;
 }
@@ -73,7 +75,7 @@ void PS::resize(std::size_t n) {
 }
 
 void PS::add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass, double density,
-             std::uint64_t pid, Kind k, const std::array<double, 3>& normal, double wall_depth) {
+             std::uint64_t pid, Kind k, const std::array<double, 3>& normal, double wall_depth, double wall_s_sf) {
   if (n_ghost() != 0) throw std::logic_error("ParticleStore::add with ghosts present");
   const std::size_t i = size();
   resize(i + 1);
@@ -91,6 +93,7 @@ void PS::add(const std::array<double, 3>& pos, const std::array<double, 3>& vel,
   ny[i] = normal[1];
   nz[i] = normal[2];
   depth[i] = wall_depth;
+  s_sf[i] = wall_s_sf;
   id[i] = pid;
   kind[i] = static_cast<std::uint8_t>(k);
   n_owned_ = i + 1;

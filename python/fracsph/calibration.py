@@ -22,6 +22,11 @@ reading, so both are measured and fitted:
    theta falls with q = s_sf/s_ff; cos(theta) is close to linear in q (measured slope about 1 at
    the low-res set), so a secant in (q, cos theta) from q = 0.3, until theta is within 2 degrees.
 
+A coating (the same water on another solid: the lab's hydrophobic grill) keeps a stored
+calibration's s_ff and fits s_sf alone to its angle (`calibrate_coating`):
+
+    fracsph calibrate --coating-of water-pmma --theta 110 --dx 5e-4 --store water-grill
+
 The result can be stored under a name and recalled in a script:
 
     fracsph calibrate --sigma 0.07 --theta 65 --dx 5e-4 --store water-pmma
@@ -42,11 +47,13 @@ import time
 
 from .config import DEFAULT_H_OVER_DX
 from .errors import CaseError, SimulationError
+from .materials import entry
 from .measurements.contact_angles import run_ratio
 from .measurements.films import measure_film
 from .measurements.free_drops import low_res_physics
 from .measurements.sessile_drops import run_drop
 from .protocols import DAMP_TIME, RING_TIME
+from .provenance import core_build
 from .references import young_laplace_angle
 
 # literal_core at the printed low-res set (s_ff = 3e-5 N, dx = 0.5 mm, c0 = 1.5 m/s): Kirkwood-Buff
@@ -127,32 +134,10 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     sigma_ok = abs(sigma_measured - sigma) <= sigma_tol * sigma
 
     # 2. s_sf -> theta
-    target_cos = math.cos(math.radians(theta))
-    q = 0.3 if ratio_guess is None else float(ratio_guess)
-    qpts = []
-    drop = None
-    for it in range(max_iterations):
-        drop = _theta_drop(theta_drop, q, s_ff, dx, theta, theta_volume_ml, drop_ring_time, drop_damp_time, drop_free,
-                           dict(h_over_dx=h_over_dx, pair_force=profile, c0=c0, rho0=rho0, rho_wall=rho_wall, mu=1e-3))
-        if drop["status"] != "ran" or drop["theta_deg"] is None:
-            raise CaseError(f"calibrate: the {theta_drop} drop at s_sf/s_ff = {q:.3f} gave no angle: "
-                            f"{drop.get('message') or 'its height is no Young-Laplace drop of its volume'}",
-                            key="s_sf", value=repr(q * s_ff), allowed="a drop that holds")
-        got = drop["theta_deg"]
-        history["theta"].append({"ratio": q, "s_sf": q * s_ff, "theta_deg": got, "theta_std_deg": drop["theta_std_deg"],
-                                 "nn_p01_dx": drop["nn_p01_dx"], "wall_s": drop["wall_s"], "drop": theta_drop})
-        log(f"fracsph calibrate: s_sf/s_ff = {q:.4f} -> theta = {got:.1f} +- {drop['theta_std_deg']:.1f} deg "
-            f"(target {theta:g}, {theta_drop} drop), drop p01 {drop['nn_p01_dx']:.2f} dx, {drop['wall_s']:.1f} s")
-        qpts.append((q, math.cos(math.radians(got))))
-        if abs(got - theta) <= theta_tol_deg:
-            break
-        if len(qpts) >= 2 and qpts[-1][1] != qpts[-2][1]:
-            (q0, c0_), (q1, c1) = qpts[-2], qpts[-1]
-            q = q1 + (target_cos - c1) * (q1 - q0) / (c1 - c0_)
-        else:
-            q = q + (target_cos - qpts[-1][1]) / 1.0       # measured d cos(theta) / dq ~ 1
-        q = min(max(q, 0.01), 3.0)
-    ratio = qpts[-1][0]
+    ratio, history["theta"], drop = _fit_wetting(
+        theta, s_ff, dx, theta_drop, theta_volume_ml, drop_ring_time, drop_damp_time, drop_free,
+        dict(h_over_dx=h_over_dx, pair_force=profile, c0=c0, rho0=rho0, rho_wall=rho_wall, mu=1e-3),
+        0.3 if ratio_guess is None else float(ratio_guess), max_iterations, theta_tol_deg, log)
     theta_measured = history["theta"][-1]["theta_deg"]
     theta_ok = abs(theta_measured - theta) <= theta_tol_deg
     result = {
@@ -165,9 +150,78 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
                     "rho_wall": rho_wall, "mu": 1e-3},
         "theta_drop": theta_drop if theta_drop == "zero-gravity" else f"sessile {theta_volume_ml:g} mL",
         "evaluations": history, "wall_s": time.perf_counter() - t_start,
-        "date": datetime.date.today().isoformat(),
+        "date": datetime.date.today().isoformat(), "core_build": core_build(),
     }
     return result
+
+
+def calibrate_coating(*, base, theta, dx, theta_tol_deg=2.0, theta_volume_ml=None, drop_ring_time=None,
+                      drop_damp_time=None, drop_free=500, ratio_guess=None, max_iterations=6, log=print):
+    """The same water on another solid (a coating: the lab's hydrophobic grill, theta ~110 deg):
+    the stored calibration `base` at `dx` [m] keeps its s_ff, kernel, EOS and surface tension, and
+    s_sf alone is fitted to the contact angle `theta` [deg] on the drop `base` measured its angle
+    on (a sessile drop of the same volume, or the zero-gravity drop), by the secant of calibrate's
+    step 2. The first guess moves base's s_sf/s_ff by the change in cos(theta) (slope about 1).
+    Returns a result of calibrate's shape (its film figures are base's, and `coating_of` names
+    base), to store under the coating's name."""
+    if not (0.0 < theta < 180.0):
+        raise CaseError(f"calibrate_coating: theta = {theta!r} deg; allowed (0, 180)", key="theta",
+                        value=repr(theta), allowed="(0, 180) deg")
+    ref = entry(base, dx=dx)
+    kind = "zero-gravity" if ref.get("theta_drop", "zero-gravity") == "zero-gravity" else "sessile"
+    if theta_volume_ml is None:
+        theta_volume_ml = float(ref["theta_drop"].split()[1]) if kind == "sessile" else 0.05
+    t_start = time.perf_counter()
+    q0 = (ref["ratio_s_sf_over_s_ff"] + math.cos(math.radians(theta)) - math.cos(math.radians(ref["theta_target"]))
+          if ratio_guess is None else float(ratio_guess))
+    ratio, evaluations, drop = _fit_wetting(
+        theta, ref["s_ff"], dx, kind, theta_volume_ml, RING_TIME if drop_ring_time is None else drop_ring_time,
+        DAMP_TIME if drop_damp_time is None else drop_damp_time, drop_free, dict(ref["physics"]),
+        min(max(q0, 0.01), 3.0), max_iterations, theta_tol_deg, log)
+    theta_measured = evaluations[-1]["theta_deg"]
+    result = {k: ref[k] for k in ("s_ff", "sigma_target", "sigma_measured", "sigma_within_tolerance", "film_p01_dx",
+                                  "physics")}
+    result.update({
+        "s_sf": ratio * ref["s_ff"], "ratio_s_sf_over_s_ff": ratio, "theta_target": theta,
+        "theta_measured": theta_measured, "theta_within_tolerance": bool(abs(theta_measured - theta) <= theta_tol_deg),
+        "tolerances": {"sigma_rel": ref["tolerances"]["sigma_rel"], "theta_deg": theta_tol_deg},
+        "drop_p01_dx": drop["nn_p01_dx"], "coating_of": base,
+        "theta_drop": kind if kind == "zero-gravity" else f"sessile {theta_volume_ml:g} mL",
+        "evaluations": {"sigma": [], "theta": evaluations}, "wall_s": time.perf_counter() - t_start,
+        "date": datetime.date.today().isoformat(), "core_build": core_build(),
+        "command": f"fracsph calibrate --coating-of {base} --theta {theta:g} --dx {dx:g}",
+    })
+    return result
+
+
+def _fit_wetting(theta, s_ff, dx, theta_drop, theta_volume_ml, ring, damp, free, physics, q, max_iterations,
+                 theta_tol_deg, log):
+    """Step 2 of calibrate: the secant in (s_sf/s_ff, cos theta) from `q` until the drop's angle
+    is within `theta_tol_deg` of `theta` [deg]. Returns (ratio, evaluations, the last drop's row)."""
+    target_cos = math.cos(math.radians(theta))
+    qpts, evaluations = [], []
+    drop = None
+    for it in range(max_iterations):
+        drop = _theta_drop(theta_drop, q, s_ff, dx, theta, theta_volume_ml, ring, damp, free, physics)
+        if drop["status"] != "ran" or drop["theta_deg"] is None:
+            raise CaseError(f"calibrate: the {theta_drop} drop at s_sf/s_ff = {q:.3f} gave no angle: "
+                            f"{drop.get('message') or 'its height is no Young-Laplace drop of its volume'}",
+                            key="s_sf", value=repr(q * s_ff), allowed="a drop that holds")
+        got = drop["theta_deg"]
+        evaluations.append({"ratio": q, "s_sf": q * s_ff, "theta_deg": got, "theta_std_deg": drop["theta_std_deg"],
+                                 "nn_p01_dx": drop["nn_p01_dx"], "wall_s": drop["wall_s"], "drop": theta_drop})
+        log(f"fracsph calibrate: s_sf/s_ff = {q:.4f} -> theta = {got:.1f} +- {drop['theta_std_deg']:.1f} deg "
+            f"(target {theta:g}, {theta_drop} drop), drop p01 {drop['nn_p01_dx']:.2f} dx, {drop['wall_s']:.1f} s")
+        qpts.append((q, math.cos(math.radians(got))))
+        if abs(got - theta) <= theta_tol_deg:
+            break
+        if len(qpts) >= 2 and qpts[-1][1] != qpts[-2][1]:
+            (q0, c0_), (q1, c1) = qpts[-2], qpts[-1]
+            q = q1 + (target_cos - c1) * (q1 - q0) / (c1 - c0_)
+        else:
+            q = q + (target_cos - qpts[-1][1]) / 1.0       # measured d cos(theta) / dq ~ 1
+        q = min(max(q, 0.01), 3.0)
+    return qpts[-1][0], evaluations, drop
 
 
 def _theta_drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):

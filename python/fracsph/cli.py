@@ -53,7 +53,8 @@ def _experiment(args):
                         key="experiment", value=args.name, allowed=", ".join(sorted(EXPERIMENTS)))
     rep = EXPERIMENTS[args.name](args.out, quick=args.quick, flow_rate_ml_min=args.flow_rate, dx=args.dx,
                                  height=args.height, t_end=args.t_end, seed=args.seed, plot=not args.no_plot,
-                                 physics_overrides=_physics_overrides(args.physics), fracture_depth=args.fracture_depth)
+                                 physics_overrides=_physics_overrides(args.physics), fracture_depth=args.fracture_depth,
+                                 grill=args.grill)
     return 0 if rep["pass"] else 4
 
 
@@ -87,13 +88,30 @@ def _bench(args):
 
 
 def _calibrate(args):
-    res = calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
+    if args.coating_of:
+        res = calibration.calibrate_coating(base=args.coating_of, theta=args.theta, dx=args.dx,
+                                            theta_volume_ml=args.theta_volume, drop_ring_time=args.drop_ring_time,
+                                            drop_damp_time=args.drop_damp_time, drop_free=args.drop_free,
+                                            ratio_guess=args.ratio_guess, max_iterations=args.max_iterations)
+        args.sigma = res["sigma_target"]
+        args.pair_force = res["physics"]["pair_force"]
+    else:
+        res = _calibrate_water(args)
+    return _report_calibration(args, res)
+
+
+def _calibrate_water(args):
+    return calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
                                 profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
                                 film_steps=args.film_steps, drop_ring_time=args.drop_ring_time,
                                 drop_damp_time=args.drop_damp_time, drop_free=args.drop_free,
-                                theta_drop=args.theta_drop, theta_volume_ml=args.theta_volume,
+                                theta_drop=args.theta_drop,
+                                theta_volume_ml=0.05 if args.theta_volume is None else args.theta_volume,
                                 s_ff_guess=args.s_ff_guess, ratio_guess=args.ratio_guess,
                                 max_iterations=args.max_iterations)
+
+
+def _report_calibration(args, res):
     print(f"fracsph calibrate: dx = {args.dx:g} m, {args.pair_force}: s_ff = {res['s_ff']:.5e} N, "
           f"s_sf = {res['s_sf']:.5e} N (s_sf/s_ff = {res['ratio_s_sf_over_s_ff']:.4f}); measured sigma = "
           f"{res['sigma_measured']:.4f} N/m (target {args.sigma:g}), theta = {res['theta_measured']:.1f} deg "
@@ -152,6 +170,10 @@ def main(argv=None):
     x.add_argument("--fracture-depth", type=float,
                    help="how far the horizontal fracture reaches into the blocks before its outflow face [m] "
                         "(default 0.01; the lab's reaches 0.2)")
+    x.add_argument("--grill", action="store_true",
+                   help="stand the blocks on the lab's hydrophobic grill (fracsph.scenes.Grill: 2 mm bars coated "
+                        "with the water-grill calibration, theta 110 deg, one under the face's foot, 5 mm above "
+                        "the scale)")
     x.add_argument("--seed", type=int, default=0)
     x.add_argument("--physics", action="append", metavar="KEY=VALUE",
                    help="a physics key in place of the calibration's (a candidate model, e.g. "
@@ -187,7 +209,12 @@ def main(argv=None):
     c.add_argument("--theta-drop", choices=("zero-gravity", "sessile"), default="zero-gravity",
                    help="the drop theta is measured on: a 6-spacing drop without gravity (spherical cap), or a "
                         "sessile drop of --theta-volume mL under gravity (Young-Laplace angle of its apex height)")
-    c.add_argument("--theta-volume", type=float, default=0.05, help="volume of the sessile theta drop [mL]")
+    c.add_argument("--theta-volume", type=float, default=None,
+                   help="volume of the sessile theta drop [mL] (0.05; with --coating-of, the base's)")
+    c.add_argument("--coating-of", metavar="NAME", default=None,
+                   help="a coating: keep the stored calibration NAME's water (s_ff, kernel, EOS) and fit s_sf alone "
+                        "to --theta, on the drop NAME measured its angle on (e.g. the lab's hydrophobic grill: "
+                        "--coating-of water-pmma --theta 110 --store water-grill)")
     c.add_argument("--s-ff-guess", type=float, default=None,
                    help="first s_ff to try [N] (default: scaled from a reference film), e.g. a neighbouring calibration's")
     c.add_argument("--ratio-guess", type=float, default=None, help="first s_sf/s_ff to try (default 0.3)")

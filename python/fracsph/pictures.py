@@ -1,12 +1,14 @@
 """Pictures people would rather look at than read (issue 20 s5): the front view of a fracture
-face as the lab photographs it (Figs. 5, 8) and the digital scale against time (Fig. 7).
+face as the lab photographs it (Figs. 5, 8), a short movie of it over a run's frames, and the
+digital scale against time (Fig. 7).
 
     from fracsph import analysis, pictures
     frame = analysis.read_frame("OUT/frames/frame_000010.h5")
     pictures.front_view(frame["position"], dx=5e-4, path="front.png", inlet=(y, z), fracture=(z_f, z_r))
     pictures.scale_plot(sim.scale, rho0=930.0, path="scale.png")
+    pictures.movie([analysis.read_frame(p) for p in paths], "run.gif", dx=5e-4, inlet=(y, z))
 
-Both write PNG atomically (a temporary file renamed into place). matplotlib is needed (the
+They write PNG (GIF) atomically (a temporary file renamed into place). matplotlib is needed (the
 package's `plot` extra); without it they raise ImportError naming it.
 """
 from __future__ import annotations
@@ -49,10 +51,30 @@ def _save(fig, path):
     os.replace(tmp, path)
 
 
+def _face_axes(ax, *, inlet, fracture, title, grill=None):
+    """The front view's marks: the fracture band, the grill's bars (their bottom and top heights
+    [m]), the inlet, axes in mm, the title and legend."""
+    if fracture is not None:
+        ax.axhspan(fracture[0] * 1e3, fracture[1] * 1e3, color="0.6", alpha=0.5, label="horizontal fracture")
+    if grill is not None:
+        ax.axhspan(grill[0] * 1e3, grill[1] * 1e3, color="darkorange", alpha=0.35, label="grill bar (hydrophobic)")
+    if inlet is not None:
+        ax.plot([inlet[0] * 1e3], [inlet[1] * 1e3], "v", color="crimson", label="tube inlet")
+    ax.set_xlabel("across the face [mm]")
+    ax.set_ylabel("height [mm]")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title, fontsize=9)
+    if fracture is not None or inlet is not None or grill is not None:
+        # Below the axes: inside, it hid the water at the blocks' foot.
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7, ncol=2, frameon=False)
+
+
 def front_view(positions, *, dx, path, face_x=0.0, lateral_range=None, vertical_range=None, inlet=None,
-               fracture=None, title=None):
+               fracture=None, title=None, grill=None):
     """A PNG of the face seen from the front: water coloured by its thickness [mm], the inlet
-    (lateral, vertical) [m] marked, the fracture (floor, roof) heights [m] drawn as a band."""
+    (lateral, vertical) [m] marked, the fracture (floor, roof) and the grill's bars (bottom, top)
+    heights [m] drawn as bands."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -65,20 +87,78 @@ def front_view(positions, *, dx, path, face_x=0.0, lateral_range=None, vertical_
     im = ax.pcolormesh(ey * 1e3, ez * 1e3, shown, cmap="Blues", vmin=0.0,
                        vmax=max(np.nanmax(shown) if np.isfinite(shown).any() else 1.0, 0.5))
     fig.colorbar(im, ax=ax, label="water thickness on the face [mm]")
-    if fracture is not None:
-        ax.axhspan(fracture[0] * 1e3, fracture[1] * 1e3, color="0.6", alpha=0.5, label="horizontal fracture")
-    if inlet is not None:
-        ax.plot([inlet[0] * 1e3], [inlet[1] * 1e3], "v", color="crimson", label="tube inlet")
-    ax.set_xlabel("across the face [mm]")
-    ax.set_ylabel("height [mm]")
-    ax.set_aspect("equal")
-    if title:
-        ax.set_title(title, fontsize=9)
-    if fracture is not None or inlet is not None:
-        ax.legend(loc="lower right", fontsize=7)
+    _face_axes(ax, inlet=inlet, fracture=fracture, title=title, grill=grill)
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+    return path
+
+
+def _time_and_positions(frame):
+    """(time [s], fluid positions) of a (time, positions) pair or an analysis.read_frame dict."""
+    if isinstance(frame, dict):
+        pos = np.asarray(frame["position"], float).reshape(-1, 3)
+        if "kind" in frame:
+            pos = pos[np.asarray(frame["kind"]) == 0]
+        return float(frame["attrs"]["time"]), pos
+    t, pos = frame
+    return float(t), np.asarray(pos, float).reshape(-1, 3)
+
+
+def movie(frames, path, *, dx, face_x=0.0, lateral_range=None, vertical_range=None, inlet=None, fracture=None,
+          title=None, max_frames=60, fps=8, dpi=60, grill=None):
+    """An animated GIF of the front view (front_view's picture, its colour scale fixed over the
+    movie) over `frames`: (time [s], positions (N, 3) [m]) pairs or analysis.read_frame dicts,
+    in time order, each titled with its time. At most `max_frames` of them, taken evenly (first
+    and last included), `fps` a second, at `dpi` (60: about 190 x 290 pixels; tens of kB a
+    frame at most). Written atomically (PATH.tmp.gif renamed into place). Needs matplotlib
+    and Pillow (matplotlib's own dependency); without them it raises ImportError."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import PIL  # noqa: F401  (PillowWriter's; named here so that its absence is an ImportError)
+    from matplotlib.animation import PillowWriter
+
+    frames = list(frames)
+    if not frames:
+        raise CaseError("movie: no frames", key="frames", value="[]", allowed="one frame or more")
+    if not (int(max_frames) >= 1):
+        raise CaseError(f"max_frames = {max_frames!r}: must be >= 1", key="max_frames", value=repr(max_frames),
+                        allowed="1, 2, ...")
+    keep = np.unique(np.round(np.linspace(0, len(frames) - 1, min(len(frames), int(max_frames)))).astype(int))
+    shots = [_time_and_positions(frames[k]) for k in keep]
+    front = np.concatenate([p[p[:, 0] < face_x] for _, p in shots])
+
+    def span(axis, given):
+        if given is not None:
+            return given
+        return (float(front[:, axis].min()), float(front[:, axis].max())) if len(front) else (0.0, dx)
+
+    lr, vr = span(1, lateral_range), span(2, vertical_range)
+    maps = [face_thickness(p, dx=dx, face_x=face_x, lateral_range=lr, vertical_range=vr) for _, p in shots]
+    ey, ez = maps[0][1], maps[0][2]
+    vmax = max(max(float(m[0].max()) for m in maps) * 1e3, 0.5)
+    fig, ax = plt.subplots(figsize=(3.2, 4.8))
+    shown = lambda thick: np.where(thick > 0, thick * 1e3, np.nan)
+    mesh = ax.pcolormesh(ey * 1e3, ez * 1e3, shown(maps[0][0]), cmap="Blues", vmin=0.0, vmax=vmax)
+    fig.colorbar(mesh, ax=ax, label="water thickness on the face [mm]")
+    label = (lambda t: f"{title}, t = {t:.2f} s") if title else (lambda t: f"t = {t:.2f} s")
+    _face_axes(ax, inlet=inlet, fracture=fracture, title=label(shots[0][0]), grill=grill)
+    fig.tight_layout()
+    tmp = f"{path}.tmp.gif"
+    try:
+        writer = PillowWriter(fps=fps)
+        with writer.saving(fig, tmp, dpi):
+            for (t, _), (thick, _, _) in zip(shots, maps):
+                mesh.set_array(shown(thick).ravel())
+                ax.set_title(label(t), fontsize=9)
+                writer.grab_frame()
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
     return path
 
 

@@ -11,6 +11,10 @@ Only surfaces fluid can reach get wall particles (three layers behind each): the
 up to the cut `fracture_depth`, the fracture's floor and roof (and optional spacers). Block
 interiors get none. The tube's outer wall touches the face, so the water makes a capillary
 connection to it as it leaves the tube, as in the lab.
+
+An optional grill (`Grill`) carries the blocks above the scale, as in the lab: bars coated to be
+hydrophobic (their own s_sf, from a coating calibration such as `water-grill`, theta 110 deg), so
+that water drips through it. Its wall particles carry that s_sf (walls.h5's `s_sf` column).
 """
 from __future__ import annotations
 
@@ -27,6 +31,23 @@ from .references import G
 from .simulation import Simulation
 
 
+@dataclass(frozen=True)
+class Grill:
+    """The lab's grill under the blocks (issue 20 s2): bars of square section `bar` [m] running along
+    the face (y, across the periodic strip), one every `cell` [m] along x (the lab's 5 cm cells),
+    one of them centred `offset` [m] from the face (negative: in front of it; 0: under the lower
+    block's front edge), their undersides `drop` [m] above the scale, coated with the stored
+    calibration `coating` (its s_sf; `water-grill`: theta 110 deg on the water-pmma water). The
+    strip is narrower than a cell, so the bars across it (along x) are left out. All lengths are
+    whole numbers of dx, and a bar's faces lie on lattice planes. The bar's size and the drop are
+    not the lab's (not reported): 2 mm and 5 mm are this scene's choice."""
+    bar: float = 2e-3
+    cell: float = 0.05
+    offset: float = 0.0
+    drop: float = 5e-3
+    coating: str = "water-grill"
+
+
 @dataclass
 class SceneInfo:
     """What a scene is made of: its wall particles by part, the inlet's emission centre, and the
@@ -37,6 +58,8 @@ class SceneInfo:
     fracture_roof_z: float | None = None
     fracture_depth: float | None = None
     fracture_back: str | None = None
+    grill_top_z: float | None = None       # where the blocks stand on the grill (None: on the scale, z = 0)
+    grill_s_sf: float | None = None        # the grill's own s_sf [N]
 
     @property
     def total_wall_particles(self) -> int:
@@ -106,6 +129,39 @@ def _spacer(center_xy, diameter, z0, z1, dx, layers):
     return pts, normals, r - rho
 
 
+def _grill_bars(grill, dx, x_lo, x_hi, W, layers):
+    """Wall sites of the grill's bars within [x_lo, x_hi): each bar's four faces (its top only in
+    front of the face x = 0: behind it the block stands on the bar)."""
+    n_bar = _spacings("grill.bar", grill.bar, dx, 2)
+    n_drop = _spacings("grill.drop", grill.drop, dx, layers + 1)
+    n_cell = _spacings("grill.cell", grill.cell, dx, n_bar + 2)
+    edge = grill.offset - 0.5 * grill.bar
+    if abs(edge / dx - round(edge / dx)) > 1e-6:
+        raise CaseError(f"grill.offset = {grill.offset!r}: a bar's faces must lie on lattice planes (offset - bar/2 "
+                        f"= {edge:g} m must be a whole number of dx = {dx:g} m)", key="grill.offset",
+                        value=repr(grill.offset), allowed="k dx + bar / 2")
+    z0, z1 = n_drop * dx, (n_drop + n_bar) * dx
+    k_lo = math.floor((x_lo - grill.offset) / (n_cell * dx)) - 1
+    k_hi = math.ceil((x_hi - grill.offset) / (n_cell * dx)) + 1
+    patches = []
+    for k in range(k_lo, k_hi + 1):
+        a = round(edge / dx) * dx + k * n_cell * dx
+        b = a + n_bar * dx
+        if b <= x_lo or a >= x_hi:
+            continue
+        patches += [(2, z0, -1, (a, 0.0, z0), (b, W, z0)),                   # underside
+                    (0, a, -1, (a, 0.0, z0), (a, W, z1)),                    # side facing -x
+                    (0, b, +1, (b, 0.0, z0), (b, W, z1))]                    # side facing +x
+        if a < 0.0:
+            patches.append((2, z1, +1, (a, 0.0, z1), (min(b, 0.0), W, z1)))  # top, in front of the block
+    if not patches:
+        raise CaseError(f"grill: no bar lies in the scene's x range [{x_lo:g}, {x_hi:g}) m", key="grill.offset",
+                        value=repr(grill.offset), allowed="a bar within the scene")
+    pts, normals, depth = _skin(patches, dx, layers)
+    keep = (pts[:, 0] >= x_lo) & (pts[:, 0] < x_hi)
+    return pts[keep], normals[keep], depth[keep], z1
+
+
 def _physics(dx, calibration, c0, physics_overrides=None):
     kw = dict(calibrated(calibration, dx=dx))
     kw["body_force"] = (0.0, 0.0, -G)
@@ -118,7 +174,8 @@ def _physics(dx, calibration, c0, physics_overrides=None):
 def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, lower_height=0.02, aperture=2.5e-3,
                           width=0.02, fracture_depth=0.01, fracture_back="outflow", spacers=(), spacer_diameter=5e-3,
                           inner_diameter=1.5e-3, calibration="water-pmma", c0=None, seed=0, rate_noise=0.0,
-                          rate_noise_time=0.1, position_jitter=0.0, output=None, wall_layers=3, physics_overrides=None):
+                          rate_noise_time=0.1, position_jitter=0.0, output=None, wall_layers=3, physics_overrides=None,
+                          grill=None):
     """Two blocks stacked with a horizontal fracture of `aperture` [m] (the lab's 2.5 mm spacers):
     the upper block `upper_height` tall above the fracture, the lower `lower_height` below it,
     their front face at x = 0; a tube inlet at the upper block's top edge, against the face,
@@ -127,7 +184,8 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     into the lab's 20 cm of fracture) or a wall ("closed": it fills). `spacers`: (x, y) centres
     [m] of cylinders of `spacer_diameter` across the fracture. Lengths must be whole numbers of
     dx. `physics_overrides`: Physics keywords that replace the calibration's (e.g. a candidate
-    wall_viscosity). Returns (Simulation, SceneInfo)."""
+    wall_viscosity). `grill`: a Grill the blocks stand on (None: they stand on the scale).
+    Returns (Simulation, SceneInfo)."""
     if fracture_back not in ("outflow", "closed"):
         raise CaseError(f"fracture_back = {fracture_back!r}: must be 'outflow' or 'closed'", key="fracture_back",
                         value=repr(fracture_back), allowed="outflow, closed")
@@ -139,8 +197,17 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     if not (isinstance(inner_diameter, (int, float)) and inner_diameter >= 2 * dx):
         raise CaseError(f"inner_diameter = {inner_diameter!r}: the tube's bore must be at least 2 dx = {2 * dx:g} m",
                         key="inner_diameter", value=repr(inner_diameter), allowed=f">= {2 * dx:g} m")
+    if grill is not None and not isinstance(grill, Grill):
+        raise CaseError(f"grill = {grill!r}: must be a fracsph.scenes.Grill or None", key="grill", value=repr(grill),
+                        allowed="Grill(...), None")
+    if grill is not None and not n_low:
+        raise CaseError("a grill needs the lower block (lower_height > 0): it carries the blocks", key="grill",
+                        value=repr(grill), allowed="None")
     r = 0.5 * float(inner_diameter)
-    z_f, z_r = n_low * dx, (n_low + n_ap) * dx          # fracture floor and roof
+    # The blocks stand on the grill's bars, or on the scale (z = 0).
+    z_base = (_spacings("grill.drop", grill.drop, dx, wall_layers + 1)
+              + _spacings("grill.bar", grill.bar, dx, 2)) * dx if grill is not None else 0.0
+    z_f, z_r = z_base + n_low * dx, z_base + (n_low + n_ap) * dx          # fracture floor and roof
     z_top = z_r + n_up * dx
     axis_x = -(r + (wall_layers + 0.5) * dx)            # the tube's outer wall touches the face
     tube_length = 4 * dx
@@ -156,13 +223,21 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     patches = [(0, 0.0, -1, (0.0, 0.0, z_r), (0.0, W, z_top)),                      # upper block's front
                (2, z_top, +1, (0.0, 0.0, z_top), (x_hi, W, z_top))]                 # its top (water climbs)
     if n_low:
-        patches += [(0, 0.0, -1, (0.0, 0.0, 0.0), (0.0, W, z_f)),                   # lower block's front
+        patches += [(0, 0.0, -1, (0.0, 0.0, z_base), (0.0, W, z_f)),                # lower block's front
                     (2, z_f, +1, (0.0, 0.0, z_f), (x_hi, W, z_f)),                  # fracture floor
                     (2, z_r, -1, (0.0, 0.0, z_r), (x_hi, W, z_r))]                  # fracture roof
+    if grill is not None:
+        patches.append((2, z_base, -1, (0.0, 0.0, z_base), (x_hi, W, z_base)))      # lower block's underside
     pts, normals, depth = _skin(patches, dx, wall_layers)
     inside = pts[:, 0] < x_hi
     sim.add_wall_points(pts[inside], normals=normals[inside], depth=depth[inside])
     info.wall_particles["faces"] = int(inside.sum())
+    if grill is not None:
+        grill_s_sf = float(calibrated(grill.coating, dx=dx)["s_sf"])
+        bars = _grill_bars(grill, dx, x_lo, x_hi, W, wall_layers)
+        sim.add_wall_points(bars[0], normals=bars[1], depth=bars[2], s_sf=grill_s_sf)
+        info.wall_particles["grill"] = len(bars[0])
+        info.grill_top_z, info.grill_s_sf = z_base, grill_s_sf
     if n_low and fracture_back == "closed":
         # A wall across the gap at the cut, its surface wall_layers dx before the domain's end.
         back = geometry.wall_plate("x", x_hi - wall_layers * dx, -1, (0, 0, z_f), (0, W, z_r), dx, wall_layers)

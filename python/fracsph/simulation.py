@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from typing import Callable, Optional
 
 import numpy as np
@@ -81,6 +82,7 @@ class Simulation:
         self._periodic = list(domain.get("periodic"))
         self._lower, self._upper = lower, upper
         self._pos, self._vel, self._kind, self._normal, self._depth = [], [], [], [], []
+        self._s_sf = []   # per batch of walls: its own s_sf [N], or None (physics.s_sf)
         self._inlets = []
         self._engine = None
         self.comm = comm if comm is not None else parallel.world()
@@ -88,10 +90,14 @@ class Simulation:
         self.walls = ParticleView(self, WALL)
 
     # ---- composition -------------------------------------------------------------------
-    def _add(self, points, kind, velocity, normals=None, depth=None):
+    def _add(self, points, kind, velocity, normals=None, depth=None, s_sf=None):
         if self._engine is not None:
             raise CaseError("particles can only be added before the first run", key="particles",
                             value="", allowed="before run()")
+        if s_sf is not None and not (isinstance(s_sf, numbers.Real) and not isinstance(s_sf, bool)
+                                     and math.isfinite(s_sf) and s_sf >= 0):
+            raise CaseError(f"s_sf = {s_sf!r}: a wall's own solid-fluid pair-force strength must be a finite "
+                            f"number >= 0 (N)", key="s_sf", value=repr(s_sf), allowed="[0, inf) N")
         v = geometry._vec3("velocity", velocity)
         pts = np.asarray(points, float).reshape(-1, 3)
         if not np.all(np.isfinite(pts)):
@@ -102,6 +108,7 @@ class Simulation:
         self._kind.append(np.full(len(pts), kind, np.uint8))
         self._normal.append(np.zeros((len(pts), 3)) if normals is None else np.asarray(normals, float))
         self._depth.append(np.zeros(len(pts)) if depth is None else np.asarray(depth, float))
+        self._s_sf.append(None if s_sf is None else float(s_sf))
         return len(pts)
 
     def _spacing(self, spacing):
@@ -154,21 +161,23 @@ class Simulation:
         return self._add(geometry.lattice_block(lower, upper, self.dx), WALL, velocity)
 
     def add_wall_plate(self, *, axis, at, facing, layers=3, lower=None, upper=None,
-                       velocity=(0.0, 0.0, 0.0)) -> int:
+                       velocity=(0.0, 0.0, 0.0), s_sf=None) -> int:
         """A flat wall whose surface is the plane `axis` = `at` [m], fluid on the `facing` side
-        (+1 or -1), `layers` thick; spans the domain in the other axes unless lower/upper say."""
+        (+1 or -1), `layers` thick; spans the domain in the other axes unless lower/upper say.
+        `s_sf` [N]: this wall's own adhesion (a coating), in place of physics.s_sf."""
         if facing not in (1, -1):
             raise CaseError(f"facing = {facing!r}: must be +1 or -1", key="facing", value=repr(facing),
                             allowed="+1, -1")
         lo = self._lower if lower is None else lower
         hi = self._upper if upper is None else upper
         pts, normals, depth = geometry.wall_plate(axis, float(at), facing, lo, hi, self.dx, layers)
-        return self._add(pts, WALL, velocity, normals, depth)
+        return self._add(pts, WALL, velocity, normals, depth, s_sf)
 
-    def add_wall_points(self, points, *, normals, depth) -> int:
+    def add_wall_points(self, points, *, normals, depth, s_sf=None) -> int:
         """Wall particles at `points` (N x 3) [m] with their surface normals into the fluid (unit)
         and their depths behind the surface [m] (the no-slip extrapolation's): for shapes built
-        elsewhere (fracsph.scenes). Returns the count."""
+        elsewhere (fracsph.scenes). `s_sf` [N]: their own adhesion (a coating, e.g. a hydrophobic
+        grill), in place of physics.s_sf. Returns the count."""
         pts = np.asarray(points, float).reshape(-1, 3)
         n = np.asarray(normals, float).reshape(-1, 3)
         d = np.asarray(depth, float).reshape(-1)
@@ -181,7 +190,7 @@ class Simulation:
         if np.any(~np.isfinite(d)) or np.any(d < 0):
             raise CaseError("add_wall_points: depths must be finite and >= 0 (m)", key="depth", value="negative",
                             allowed="[0, inf) m")
-        return self._add(pts, WALL, (0.0, 0.0, 0.0), n, d)
+        return self._add(pts, WALL, (0.0, 0.0, 0.0), n, d, s_sf)
 
     def add_wall_box(self, *, lower, upper, layers=3, open_sides=("+z",)) -> int:
         """A container of `layers` wall layers around the inner box [lower, upper) [m]."""
@@ -280,7 +289,7 @@ class Simulation:
 
     def particles(self) -> dict:
         """The initial particles as arrays (position, velocity, mass, density, id, kind, normal,
-        depth)."""
+        depth, and s_sf [N] per particle where some wall has its own)."""
         cat = lambda parts, empty: np.concatenate(parts) if parts else empty
         pos = cat(self._pos, np.zeros((0, 3)))
         vel = cat(self._vel, np.zeros((0, 3)))
@@ -292,8 +301,13 @@ class Simulation:
         rho = np.where(kind == WALL, rho_w, rho0).astype(float)
         mass = rho * self.dx ** 3
         ids = np.arange(len(kind), dtype=np.uint64)
-        return {"position": pos, "velocity": vel, "mass": mass, "density": rho, "id": ids, "kind": kind,
-                "normal": normal, "depth": depth}
+        out = {"position": pos, "velocity": vel, "mass": mass, "density": rho, "id": ids, "kind": kind,
+               "normal": normal, "depth": depth}
+        if any(s is not None for s in self._s_sf):
+            default = float(self.physics.get("s_sf"))
+            out["s_sf"] = np.concatenate([np.full(len(k), default if s is None else s) * (k == WALL)
+                                          for k, s in zip(self._kind, self._s_sf)])
+        return out
 
     def case(self, *, t_end=None, steps=None) -> dict:
         """The case document (the JSON of write_case), validated and with defaults filled in."""

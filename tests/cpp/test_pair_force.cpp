@@ -263,3 +263,68 @@ TEST_CASE("the one-mass pair force gives the general evaluator's accelerations t
     REQUIRE(worst <= 1e-14 * scale);
   }
 }
+
+TEST_CASE("a wall's own s_sf (a coating) scales the pair force of its pairs alone", "[pairforce][pairloop]") {
+  // Fluid against walls of two coatings: each pair's force is s_j F(r) / r, with s_j the wall's
+  // own strength; a brute-force sum over every pair is the reference, and where every wall has
+  // the one s the per-wall evaluator gives the scalar evaluator's accelerations.
+  const double h = 1e-3, skin = 0.2e-3;
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ParticleStore fluid, walls;
+  for (std::uint64_t id = 0; id < 200; ++id)
+    fluid.add({u(rng) * 5 * h, u(rng) * 5 * h, u(rng) * 5 * h}, {0, 0, 0}, 1e-9, 930.0, id, Kind::fluid);
+  std::vector<double> coated(300), uniform(300, 4e-5);
+  for (std::uint64_t id = 0; id < 300; ++id) {
+    walls.add({u(rng) * 5 * h, u(rng) * 5 * h, -u(rng) * 1.5 * h}, {0, 0, 0}, 1e-9, 1000.0, 1000 + id, Kind::wall);
+    coated[id] = id % 2 ? 4e-5 : 0.5e-5;  // PMMA-like and grill-like walls, interleaved
+  }
+  std::vector<double> inv_mf(fluid.size(), 1e9), inv_mw(walls.size(), 1e9);
+  const auto prof = PairForceProfile::named("literal_core", h);
+  const double range = prof.range();
+  CellGrid grid;
+  grid.build(walls.x.data(), walls.y.data(), walls.z.data(), walls.size(), range + skin, {0, 0, -2 * h});
+  NeighborList list;
+  build_cross_list(fluid, fluid.size(), fluid.size(), walls, std::vector<char>(walls.size(), 1), grid, range + skin,
+                   list);
+  REQUIRE(list.pairs() > 1000);
+  auto accelerations = [&](double s, const double* target_s) {
+    PairAccumulator<3> acc_f, acc_w;
+    acc_f.reset(fluid.size(), omp_get_max_threads());
+    acc_w.reset(0, omp_get_max_threads());
+    const PairPositions pf{fluid.x.data(), fluid.y.data(), fluid.z.data()};
+    const PairPositions pw{walls.x.data(), walls.y.data(), walls.z.data()};
+    for_pair_force(
+        prof, s, inv_mf.data(), inv_mw.data(),
+        [&](const auto& ev) { pair_pass<3>(list, fluid.size(), pf, pw, range, ev, fluid.size(), 0, acc_f, acc_w); },
+        0.0, target_s);
+    std::vector<double> a(3 * fluid.size(), 0.0);
+    double* out[3] = {a.data(), a.data() + fluid.size(), a.data() + 2 * fluid.size()};
+    acc_f.reduce_into(out, fluid.size());
+    return a;
+  };
+  const auto scalar = accelerations(4e-5, nullptr);
+  const auto per_wall_uniform = accelerations(4e-5, uniform.data());
+  const auto per_wall_coated = accelerations(4e-5, coated.data());
+  double scale = 0.0, diff_uniform = 0.0, diff_coated = 0.0, coated_changed = 0.0;
+  for (std::size_t i = 0; i < fluid.size(); ++i) {
+    double ref[3] = {0, 0, 0};
+    for (std::size_t j = 0; j < walls.size(); ++j) {
+      const double r[3] = {fluid.x[i] - walls.x[j], fluid.y[i] - walls.y[j], fluid.z[i] - walls.z[j]};
+      const double d = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+      if (d >= range || d == 0.0) continue;
+      for (int c = 0; c < 3; ++c) ref[c] += coated[j] * prof.value(d) / d * r[c] * 1e9;
+    }
+    for (int c = 0; c < 3; ++c) {
+      const std::size_t k = c * fluid.size() + i;
+      scale = std::max(scale, std::abs(scalar[k]));
+      diff_uniform = std::max(diff_uniform, std::abs(per_wall_uniform[k] - scalar[k]));
+      diff_coated = std::max(diff_coated, std::abs(per_wall_coated[k] - ref[c]));
+      coated_changed = std::max(coated_changed, std::abs(per_wall_coated[k] - scalar[k]));
+    }
+  }
+  REQUIRE(scale > 0.0);
+  CHECK(diff_uniform <= 1e-14 * scale);
+  CHECK(diff_coated <= 1e-11 * scale);
+  CHECK(coated_changed > 0.1 * scale);  // the coating matters: not the uniform answer
+}

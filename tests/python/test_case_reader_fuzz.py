@@ -351,6 +351,10 @@ BAD_INPUTS = [
     Bad("inlet-stops-before-it-starts", "inlets[0].start = 1 s, stop = 0.5 s", "inlets[0].stop",
         both(setting("inlets.0.start", 1.0), setting("inlets.0.stop", 0.5))),
     Bad("unknown-inlet-kind", 'inlets[0].kind = "hose"', "inlets[0].kind", setting("inlets.0.kind", "hose")),
+    Bad("jitter-on-an-area-source", "an area source with position_jitter_over_dx = 0.1 (its positions are random "
+        "draws already)", "inlets[0].position_jitter_over_dx",
+        both(setting("inlets.0.kind", "area"), setting("inlets.0.edge1", [0.0, 4 * DX, 0.0]),
+             setting("inlets.0.position_jitter_over_dx", 0.1))),
     Bad("inlet-outside-the-domain", "inlets[0].center 1 m above the domain", "inlets[0].center",
         setting("inlets.0.center.2", 1.0), names="inlets[0]"),
     # huge values
@@ -437,6 +441,11 @@ BAD_INPUTS = [
     Bad("negative-density", "a wall particle's density is -1000", "particles.density", set_value("density", -1e3)),
     Bad("nan-wall-normal", "a wall particle's normal is NaN", "particles.normal", set_value("normal", np.nan, 1, 0)),
     Bad("infinite-wall-depth", "a wall particle's depth is inf", "particles.depth", set_value("depth", np.inf)),
+    Bad("negative-wall-s_sf", "a wall particle's own s_sf is -1e-5 N", "particles.s_sf",
+        editing_particles(lambda a: a.__setitem__("s_sf", np.where(np.arange(len(a["kind"])) == first(a, 1), -1e-5,
+                                                                   np.zeros(len(a["kind"])))))),
+    Bad("short-s_sf", "the walls' own s_sf has one entry fewer than the particles", "particles.s_sf",
+        editing_particles(lambda a: a.__setitem__("s_sf", np.zeros(len(a["kind"]) - 1)))),
     Bad("duplicate-id", "two particles share an id", "particles.id",
         editing_particles(lambda a: a["id"].__setitem__(7, a["id"][3]))),
     Bad("kind-2", "a particle of kind 2 (0 fluid, 1 wall)", "particles.kind", set_value("kind", 2, 0)),

@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+import fracsph
 from fracsph import cli
 
 
@@ -24,6 +25,28 @@ def test_quick_fracture_intersection_writes_its_report_and_pictures(tmp_path):
     assert run["outflow"][0][0] == 0.0 and len(run["outflow"]) > 3
     assert (tmp_path / "fracture-intersection.png").exists()
     assert (tmp_path / "fracture-intersection-end.png").exists()
+    # The bodies followed over the frames and the run's summary; the movie of the front view.
+    summary = run["flow_summary"]
+    assert summary["frames"] == len(run["mode_history"]) > 3
+    assert sum(summary["mode_time_s"].values()) == pytest.approx(run["simulated_s"], rel=1e-6)
+    assert isinstance(run["droplets"], list) and len(run["droplets"]) <= summary["tracks"] >= 1
+    everything = json.load(open(tmp_path / summary["all_tracks_file"]))
+    assert len(everything["tracks"]) == summary["tracks"]
+    assert all(d["volume_ml"] is None or d["volume_ml"] > 0 for d in run["droplets"])
+    from PIL import Image
+
+    with Image.open(tmp_path / "fracture-intersection.gif") as gif:
+        assert gif.n_frames == len(run["mode_history"])
+
+
+def test_the_grill_reaches_the_scene_and_names_the_run(tmp_path):
+    rc = cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path), "--quick", "--no-plot", "--grill",
+                   "--t-end", "0.05"])
+    assert rc == 0
+    (run,) = json.load(open(tmp_path / "fracture-intersection.json"))["runs"]
+    assert run["grill"]["coating"] == "water-grill" and run["grill"]["wall_particles"] > 0
+    assert 0 < run["grill"]["s_sf_N"] < 0.5 * fracsph.calibrated("water-pmma", dx=run["dx"])["s_sf"]
+    assert list(tmp_path.glob("run-*-grill/frames"))
 
 
 def test_a_candidate_model_reaches_the_engine_and_is_named_in_the_row(tmp_path):

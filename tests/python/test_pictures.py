@@ -35,3 +35,23 @@ def test_front_view_and_scale_plot_write_pngs(tmp_path):
     assert not list(tmp_path.glob("*.tmp.png"))
     with pytest.raises(CaseError):
         pictures.scale_plot({k: v[:0] for k, v in scale.items()}, rho0=1000.0, path=str(tmp_path / "x.png"))
+
+
+def test_movie_writes_a_gif_with_one_picture_per_frame_and_no_temporary_file(tmp_path):
+    pytest.importorskip("matplotlib")
+    image = pytest.importorskip("PIL.Image")
+    rng = np.random.default_rng(2)
+    drop = rng.normal([-1e-3, 5e-3, 0.0], 5e-4, size=(200, 3))
+    frames = [(0.1 * k, drop + [0, 0, 0.015 - 4e-3 * k]) for k in range(5)]
+    view = dict(dx=DX, lateral_range=(0, 0.01), vertical_range=(0, 0.02), inlet=(5e-3, 0.018), fracture=(0.005, 0.0075))
+    path = pictures.movie(frames[:3], str(tmp_path / "run.gif"), title="test", **view)
+    with image.open(path) as gif:
+        assert gif.format == "GIF" and gif.n_frames == 3
+    # Five frames, at most three: the first, the middle and the last.
+    pictures.movie(frames, str(tmp_path / "five.gif"), max_frames=3, **view)
+    with image.open(tmp_path / "five.gif") as gif:
+        assert gif.n_frames == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["five.gif", "run.gif"]
+    assert (tmp_path / "run.gif").stat().st_size < 200_000
+    with pytest.raises(CaseError):
+        pictures.movie([], str(tmp_path / "none.gif"), dx=DX)

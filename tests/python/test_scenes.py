@@ -97,3 +97,45 @@ def test_the_vertical_plate_is_the_block_without_a_fracture():
     below_top = face & (pos[:, 2] < top - 3 * DX)
     assert pos[below_top, 0].max() < 3 * DX                       # the face's three layers
     assert pos[face, 0].max() < sim.domain.get("upper")[0]        # the top strip, to the box's back
+
+
+def test_the_blocks_stand_on_a_hydrophobic_grill_whose_bars_carry_their_own_s_sf():
+    grill = scenes.Grill()
+    plain, plain_info = scenes.fracture_intersection(dx=DX, output=fracsph.Output(quiet=True))
+    sim, info = scenes.fracture_intersection(dx=DX, output=fracsph.Output(quiet=True), grill=grill)
+    lift = grill.drop + grill.bar
+    assert info.grill_top_z == pytest.approx(lift)
+    # The blocks are raised by the grill, the fracture with them.
+    assert info.fracture_floor_z == pytest.approx(plain_info.fracture_floor_z + lift)
+    assert info.inlet_center[2] == pytest.approx(plain_info.inlet_center[2] + lift)
+    p = sim.particles()
+    wall = p["kind"] == 1
+    s = p["s_sf"][wall]
+    coat = fracsph.calibrated(grill.coating, dx=DX)["s_sf"]
+    pmma = fracsph.calibrated("water-pmma", dx=DX)["s_sf"]
+    assert coat < 0.5 * pmma              # hydrophobic: it adheres less than PMMA
+    on_bar = s == coat
+    assert on_bar.sum() == info.wall_particles["grill"] > 0
+    assert np.all(s[~on_bar] == pmma)
+    assert np.all(p["s_sf"][~wall] == 0.0)
+    # The bar under the front edge: between the drop and the blocks' foot, centred on x = 0,
+    # one bar's width wide, and every site once.
+    bar = p["position"][wall][on_bar]
+    assert bar[:, 2].min() > grill.drop and bar[:, 2].max() < lift
+    assert bar[:, 0].min() > -0.5 * grill.bar and bar[:, 0].max() < 0.5 * grill.bar
+    assert len(np.unique(np.rint(p["position"][wall] / (0.01 * DX)).astype(np.int64), axis=0)) == wall.sum()
+    # Without a grill no wall has its own s_sf: the case carries none.
+    assert "s_sf" not in plain.particles()
+
+
+@pytest.mark.parametrize("grill, key", [
+    (dict(offset=0.2e-3), "grill.offset"),
+    (dict(bar=0.7e-3), "grill.bar"),
+    (dict(drop=1e-3), "grill.drop"),
+    (dict(offset=0.025), "grill.offset"),     # no bar within the scene
+    (dict(coating="no-such-coating"), "calibration"),
+])
+def test_bad_grills_are_refused_by_name(grill, key):
+    with pytest.raises(fracsph.CaseError) as err:
+        scenes.fracture_intersection(dx=DX, output=fracsph.Output(quiet=True), grill=scenes.Grill(**grill))
+    assert err.value.key == key

@@ -34,6 +34,7 @@ void Engine::validate_initial(const InitialParticles& init, bool restart) const 
     need("normal", init.normal.size(), 3 * n);
     need("depth", init.depth.size(), n);
   }
+  if (!init.s_sf.empty()) need("s_sf", init.s_sf.size(), n);
   const auto& d = s_.domain();
   auto bad = [&](const char* field, std::size_t i, double v, const char* allowed) {
     std::ostringstream o;
@@ -54,6 +55,8 @@ void Engine::validate_initial(const InitialParticles& init, bool restart) const 
         if (!std::isfinite(init.normal[3 * i + a])) bad("normal", i, init.normal[3 * i + a], "finite");
       if (!(std::isfinite(init.depth[i]) && init.depth[i] >= 0)) bad("depth", i, init.depth[i], "finite, >= 0");
     }
+    if (!init.s_sf.empty() && !(std::isfinite(init.s_sf[i]) && init.s_sf[i] >= 0))
+      bad("s_sf", i, init.s_sf[i], "finite, >= 0 N");
     for (int a = 0; a < 3; ++a) {
       const double x = init.position[3 * i + a];
       if (!std::isfinite(x)) bad("position", i, x, "finite");

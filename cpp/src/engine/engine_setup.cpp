@@ -22,10 +22,13 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   const auto& ph = s_.physics();
   if (s_.cohesion && s_.speaks()) {
     const auto est = pair_force_estimates();
+    char walls[96] = "";
+    if (!s_.uniform_wall_adhesion || s_.wall_s_sf != ph.s_sf)
+      std::snprintf(walls, sizeof walls, " (the walls' own: %.4g to %.4g N)", s_.wall_s_sf_min, s_.wall_s_sf_max);
     std::fprintf(stderr,
-                 "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N, range %.3g h: mean-field scale "
+                 "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N%s, range %.3g h: mean-field scale "
                  "sigma_pair = %.4g N/m, cohesive pressure = %.4g Pa (estimates; measure sigma)\n",
-                 ph.pair_force.c_str(), ph.s_ff, ph.s_sf, s_.pf_profile.range() / ph.h(), est[0], est[1]);
+                 ph.pair_force.c_str(), ph.s_ff, ph.s_sf, walls, s_.pf_profile.range() / ph.h(), est[0], est[1]);
   }
   warn_if_compressible();
   output_.open();
@@ -107,7 +110,29 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   s_.eos_wall = EosTait(ph.wall_rho0(), ph.c0, ph.gamma, ph.p0, std::max(floor, 0.0));
   s_.skin = s_.run_case.neighbors.skin_over_h * ph.h();
   s_.cutoff = ph.h() + s_.skin;
-  s_.cohesion = ph.has_pair_force();
+  // Walls may carry their own s_sf (a coating, e.g. the lab's hydrophobic grill); the pair force
+  // is on if the fluid coheres or any wall adheres.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    if (init.kind[i] != static_cast<std::uint8_t>(Kind::wall)) continue;
+    const double s = init.s_sf.empty() ? ph.s_sf : init.s_sf[i];
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  if (!(lo <= hi)) lo = hi = ph.s_sf;  // no walls
+  s_.wall_s_sf_min = lo;
+  s_.wall_s_sf_max = hi;
+  // One value on every wall (physics.s_sf, or a coat on all of them) runs the one-strength loop.
+  s_.uniform_wall_adhesion = lo == hi;
+  s_.wall_s_sf = lo == hi ? lo : ph.s_sf;
+  s_.wall_adhesion = hi > 0.0;
+  if (ph.pair_force == "none" && hi > 0.0 && !init.s_sf.empty()) {
+    std::ostringstream o;
+    o << "walls carry their own s_sf (up to " << hi << " N) but physics.pair_force is \"none\": there is no pair "
+      << "force for it to scale; choose a pair-force profile or leave the walls' s_sf out";
+    throw CaseError("particles.s_sf", std::to_string(hi), "0 with physics.pair_force = \"none\"", o.str());
+  }
+  s_.cohesion = ph.pair_force != "none" && (ph.s_ff > 0.0 || s_.wall_adhesion);
   if (s_.cohesion) {
     s_.pf_profile = PairForceProfile::from(ph);
     s_.pf_cutoff = s_.pf_profile.range() + s_.skin;
@@ -172,6 +197,7 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
       normal = {init.normal[3 * i], init.normal[3 * i + 1], init.normal[3 * i + 2]};
       depth = init.depth[i];
     }
+    const double adhesion = wall ? (init.s_sf.empty() ? ph.s_sf : init.s_sf[i]) : 0.0;
     max_id = std::max(max_id, init.id[i]);
     if (!wall && !(fluid_row >= first && fluid_row < last)) {
       ++fluid_row;
@@ -179,7 +205,8 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
     }
     fluid_row += !wall;
     (wall ? s_.walls : s_.fluid)
-        .add(pos, vel, init.mass[i], init.density[i], init.id[i], static_cast<Kind>(init.kind[i]), normal, depth);
+        .add(pos, vel, init.mass[i], init.density[i], init.id[i], static_cast<Kind>(init.kind[i]), normal, depth,
+             adhesion);
   }
   s_.next_id = init.size() ? max_id + 1 : 0;
 

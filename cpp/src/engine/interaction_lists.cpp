@@ -74,7 +74,7 @@ void InteractionLists::build() {
   std::vector<char> wall_owned(walls.size(), 0);
   std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls.n_owned()), 1);
   build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_grid_, s_.cutoff, full);
-  if (s_.cohesion && s_.physics().s_sf > 0.0)
+  if (s_.cohesion && s_.wall_adhesion)
     build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_pf_grid_, s_.pf_cutoff, full_pf);
   std::vector<std::int64_t> compact(walls.size(), -1);
   std::vector<char> used(walls.size(), 0);
@@ -90,7 +90,7 @@ void InteractionLists::build() {
     if (!used[j]) continue;
     compact[j] = static_cast<std::int64_t>(active.size());
     active.add({walls.x[j], walls.y[j], walls.z[j]}, {walls.vx[j], walls.vy[j], walls.vz[j]}, walls.m[j], walls.rho[j],
-               walls.id[j], Kind::wall, {walls.nx[j], walls.ny[j], walls.nz[j]}, walls.depth[j]);
+               walls.id[j], Kind::wall, {walls.nx[j], walls.ny[j], walls.nz[j]}, walls.depth[j], walls.s_sf[j]);
     active_base_density.push_back(wall_base_density_[j]);
   }
   for (std::size_t j = walls.n_owned(); j < walls.size(); ++j) {

@@ -105,9 +105,11 @@ std::string Watches::pairing_cause() const {
                          : std::string(", no pressure floor")) +
       (ph.artificial_stress > 0.0 ? ", artificial stress " + fmt("%.3g", ph.artificial_stress) : std::string()) +
       (ph.particle_shifting > 0.0 ? ", particle shifting " + fmt("%.3g", ph.particle_shifting) : std::string());
-  if (ph.has_pair_force())
-    return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) +
-           " N, s_sf = " + fmt("%.3g", ph.s_sf) + " N) and a " + eos +
+  if (s_.cohesion)
+    return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) + " N, s_sf = " +
+           (s_.uniform_wall_adhesion ? fmt("%.3g", s_.wall_s_sf)
+                                     : fmt("%.3g", s_.wall_s_sf_min) + " to " + fmt("%.3g", s_.wall_s_sf_max)) +
+           " N) and a " + eos +
            ": a pair force against a stiff EOS pairs the arrangement; lower physics.c0 or s_ff, or lengthen the "
            "kernel (physics.h_over_dx); fracsph validate stability and pair-force-map map the boundary (particle "
            "shifting is no cure here yet: docs/physics.md s5b).";

@@ -4,11 +4,15 @@ fracture, and what passes it lands on the digital scale under the lower block.
 
 Per run: the mass injected, on the scale, in the fracture and the balance's error; the first
 arrival on the scale; the bypass ratio (scale over injected) at the end; the flow mode and
-trails of the last frame and their history; the outflow against time. Pictures: the front view
-when the first droplet has left the tube, the front view at the end, and the scale against time.
+trails of the last frame and their history; the outflow against time; the bodies of water
+followed over the frames (`droplets`: volume, speed, detachment, merges, splits, the fracture
+reached, crossed or holding them) and the run's `flow_summary` (flowmodes.FlowTracker). Pictures:
+the front view when the first droplet has left the tube, the front view at the end, a GIF of the
+front view over the frames, and the scale against time.
 """
 from __future__ import annotations
 
+import dataclasses
 import glob
 import os
 
@@ -30,12 +34,12 @@ def _frames(out):
 
 
 def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_end=None, seed=0, plot=True,
-        physics_overrides=None, fracture_depth=None):
+        physics_overrides=None, fracture_depth=None, grill=False):
     """Runs the scene, analyses it and writes OUT/fracture-intersection.json and its PNGs.
     `physics_overrides`: {physics key: value} in place of the calibration's (a candidate model,
     e.g. {"contact_line_friction": 1.0}; the run's folder and row name it). `fracture_depth` [m]:
     how far the horizontal fracture reaches before its outflow face (the folder names it when it
-    is not the default)."""
+    is not the default). `grill`: the blocks stand on the lab's hydrophobic grill (scenes.Grill())."""
     p = dict(QUICK if quick else FULL)
     default_depth = p["fracture_depth"]
     for key, value in (("flow_rate_ml_min", flow_rate_ml_min), ("dx", dx), ("upper_height", height),
@@ -47,14 +51,14 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
     overrides = {k: float(v) for k, v in sorted((physics_overrides or {}).items())}
     run_dir = os.path.join(out_dir, f"run-q{p['flow_rate_ml_min']:g}-dx{p['dx']:g}-seed{seed}"
                            + ("" if p["fracture_depth"] == default_depth else f"-depth{p['fracture_depth']:g}")
-                           + "".join(f"-{k}{v:g}" for k, v in overrides.items()))
+                           + "".join(f"-{k}{v:g}" for k, v in overrides.items()) + ("-grill" if grill else ""))
     # Frames every 0.1 s (at most 20 over a short run): a droplet slides down a 5 cm face in
     # about a second, so coarser frames would miss the first one on the face.
     frames_every = min(0.1, p["t_end"] / 20.0)
     sim, info = scenes.fracture_intersection(
         dx=p["dx"], flow_rate_ml_min=p["flow_rate_ml_min"], upper_height=p["upper_height"],
         lower_height=p["lower_height"], width=p["width"], fracture_depth=p["fracture_depth"], seed=seed,
-        physics_overrides=overrides,
+        physics_overrides=overrides, grill=scenes.Grill() if grill else None,
         output=Output(directory=run_dir, every_time=frames_every, scale_every=min(0.05, frames_every),
                       quiet=not root, progress_interval_s=10.0))
     ended = report.run_guarded(lambda: sim.run(t_end=p["t_end"]))
@@ -63,6 +67,8 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
            "upper_height_m": p["upper_height"], "lower_height_m": p["lower_height"], "width_m": p["width"],
            "aperture_m": 2.5e-3, "fracture_depth_m": p["fracture_depth"], "fracture_back": info.fracture_back,
            "wall_particles": info.total_wall_particles, "physics_overrides": overrides,
+           "grill": None if not grill else {**dataclasses.asdict(scenes.Grill()), "s_sf_N": info.grill_s_sf,
+                                            "wall_particles": info.wall_particles["grill"]},
            "status": "ok" if ended.status == "ran" else ended.status,
            **({"message": ended.message} if ended.message else {}), "wall_s": ended.wall_s}
     row["simulated_s"] = sim.time
@@ -84,20 +90,35 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
         row["fracture_mass_kg"] = flowmodes.fracture_mass(pos, mass, floor_z=info.fracture_floor_z,
                                                           roof_z=info.fracture_roof_z)
         inlet_z = info.inlet_center[2]
-        state = flowmodes.classify(pos, dx=p["dx"], inlet_height=inlet_z, rivulet_length=0.5 * p["upper_height"])
+        period = (0.0, p["width"], 0.0)      # the strip is periodic across the face
+        state = flowmodes.classify(pos, dx=p["dx"], inlet_height=inlet_z, rivulet_length=0.5 * p["upper_height"],
+                                   period=period)
         row.update(mode=state.mode, trails=state.trails, components=len(state.components))
-        history, first_droplet = [], None
+        history, first_droplet, shots = [], None, []
+        tracker = flowmodes.FlowTracker(dx=p["dx"], rho0=float(sim.physics.get("rho0")), inlet_height=inlet_z,
+                                        rivulet_length=0.5 * p["upper_height"],
+                                        fracture=(info.fracture_floor_z, info.fracture_roof_z), period=period)
         for path in _frames(run_dir):
             f = analysis.read_frame(path)
-            s = flowmodes.classify(f["position"], dx=p["dx"], inlet_height=inlet_z,
-                                   rivulet_length=0.5 * p["upper_height"])
+            s = tracker.add_frame(f)      # classify's state, and the bodies followed by their ids
             t = float(f["attrs"]["time"])
             history.append([t, s.mode, s.trails])
+            if plot:
+                shots.append((t, f["position"]))
             detached = any(c.top < inlet_z - 3 * p["dx"] for c in s.components)
             if first_droplet is None and detached:
                 first_droplet = (t, f["position"])
         row["mode_history"] = history
         row["first_droplet_s"] = first_droplet[0] if first_droplet else None
+        # The report keeps the bodies its statistics are over (droplets of at least the tracker's
+        # min_droplet_ml, and rivulets) and their events; every body followed, residues and spray
+        # included, goes to the run's folder (flow-tracks.json), not into the report.
+        tracks, summary = tracker.tracks(), tracker.summary()
+        kept = {t["track"] for t in tracks if t["rivulet"] or t["max_volume_m3"] >= tracker.min_droplet_m3}
+        report.write(run_dir, "flow-tracks", {"tracks": tracks, "events": summary["events"]})
+        row["droplets"] = [t for t in tracks if t["track"] in kept]
+        row["flow_summary"] = {**summary, "events": [e for e in summary["events"] if e["track"] in kept],
+                               "all_tracks_file": os.path.relpath(os.path.join(run_dir, "flow-tracks.json"), out_dir)}
     ok = row["status"] == "ok" and abs(row["mass_balance_error_kg"]) < row["particle_mass_kg"]
     rep = {"experiment": NAME, "quick": quick, "pass": bool(ok), "runs": [row],
            "criterion": "the run reached t_end and the mass balance closed to one particle mass; the comparison "
@@ -106,7 +127,8 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
         try:
             z_hi = float(sim.domain.get("upper")[2])
             view = dict(dx=p["dx"], lateral_range=(0.0, p["width"]), vertical_range=(0.0, z_hi),
-                        inlet=info.inlet_center[1:], fracture=(info.fracture_floor_z, info.fracture_roof_z))
+                        inlet=info.inlet_center[1:], fracture=(info.fracture_floor_z, info.fracture_roof_z),
+                        grill=None if info.grill_top_z is None else (scenes.Grill().drop, info.grill_top_z))
             if first_droplet:
                 pictures.front_view(first_droplet[1], path=os.path.join(out_dir, f"{NAME}-first-droplet.png"),
                                     title=f"{p['flow_rate_ml_min']:g} mL/min, t = {first_droplet[0]:.2f} s", **view)
@@ -116,6 +138,9 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
                                 title=f"digital scale, {p['flow_rate_ml_min']:g} mL/min, first arrival "
                                       + (f"{row['first_arrival_s']:.2f} s" if row["first_arrival_s"] is not None
                                          else "none yet"))
+            if shots:
+                pictures.movie(shots, os.path.join(out_dir, f"{NAME}.gif"),
+                               title=f"{p['flow_rate_ml_min']:g} mL/min", **view)
         except ImportError:
             print("fracsph experiment: matplotlib not installed; no pictures (pip install matplotlib)")
     report.write(out_dir, NAME, rep)

@@ -73,7 +73,6 @@ struct PhysicsParams {
   std::optional<double> pair_force_A, pair_force_B, pair_force_h1, pair_force_h2;
   double s_ff = 0.0;  ///< fluid-fluid strength [N]
   double s_sf = 0.0;  ///< solid-fluid strength [N]
-  bool has_pair_force() const { return pair_force != "none" && (s_ff > 0.0 || s_sf > 0.0); }
 
   double h() const { return h_over_dx * dx; }
   double wall_rho0() const { return rho_wall > 0.0 ? rho_wall : rho0; }

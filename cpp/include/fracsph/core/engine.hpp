@@ -83,6 +83,8 @@ struct InitialParticles {
   std::vector<std::uint8_t> kind;  // N, Kind
   std::vector<double> normal;      // 3 N or empty: wall surface normal into the fluid
   std::vector<double> depth;       // N or empty: wall particle depth behind the surface [m]
+  std::vector<double> s_sf;        // N or empty: a wall particle's own solid-fluid pair-force
+                                   // strength [N] (a coating); empty: every wall has physics.s_sf
   std::size_t size() const { return mass.size(); }
 };
 

@@ -59,7 +59,7 @@ struct Checkpoint {
 };
 
 /// The layout version of the file; a checkpoint of another layout is refused by name.
-constexpr std::int64_t kCheckpointFormat = 2;
+constexpr std::int64_t kCheckpointFormat = 3;  // 3: the walls' own s_sf
 
 /// Writes `cp` to `path` atomically.
 void write_checkpoint_file(const std::string& path, const Checkpoint& cp);

@@ -48,7 +48,8 @@ public:
     kForwardDensity = 2u,     ///< refreshed on the ghosts after every density pass
     kOutput = 4u,             ///< written to output frames
     kCheckpoint = 8u,         ///< written to restart checkpoints and restored from them
-    kAllFields = 15u,
+    kWallOutput = 16u,        ///< written to the walls file (walls.h5), not to the fluid's frames
+    kAllFields = 31u,
   };
 
   struct RealField {
@@ -76,6 +77,7 @@ public:
   std::vector<double> m;              // mass [kg]
   std::vector<double> nx, ny, nz;     // wall surface normal, into the fluid (walls; 0 for fluid)
   std::vector<double> depth;          // wall particle's distance behind the wall surface [m]
+  std::vector<double> s_sf;           // wall particle's solid-fluid pair-force strength [N] (0 for fluid)
   std::vector<std::uint64_t> id;      // unique, never reused
   std::vector<std::uint8_t> kind;     // Kind
 
@@ -99,7 +101,8 @@ public:
 
   /// Appends an owned particle (ghosts must have been cleared).
   void add(const std::array<double, 3>& pos, const std::array<double, 3>& vel, double mass, double density,
-           std::uint64_t pid, Kind k, const std::array<double, 3>& normal = {0, 0, 0}, double wall_depth = 0.0);
+           std::uint64_t pid, Kind k, const std::array<double, 3>& normal = {0, 0, 0}, double wall_depth = 0.0,
+           double wall_s_sf = 0.0);
   /// Removes owned particles whose flag is set (order of the rest kept). Clears ghosts.
   void remove_if(const std::vector<char>& remove);
   /// Reorders owned particles: new[i] = old[order[i]]. Clears ghosts.

@@ -113,19 +113,22 @@ struct PairForceProfile {
 /// same formula as the general evaluator ((-f) c = -(f c) in IEEE arithmetic), but not always the
 /// same bits: GCC may contract the profile's multiply-adds into FMAs differently in the two loops
 /// (seen on an AVX2 + FMA machine; the engine therefore picks one evaluator for all ranks).
-template <bool kCosine, bool kOneMass = false>
+/// kTargetStrength: each target has its own s (s_j[j]: a wall's own s_sf, a coating) in place of s.
+template <bool kCosine, bool kOneMass = false, bool kTargetStrength = false>
 struct PairForceEvaluator {
   PairForceProfile profile;
   double s = 0.0;
   const double* inv_m_i;  // 1 / mass of the sources and of the targets (unused with kOneMass)
   const double* inv_m_j;
-  double inv_m = 0.0;  // kOneMass: the one 1 / mass
+  double inv_m = 0.0;           // kOneMass: the one 1 / mass
+  const double* s_j = nullptr;  // kTargetStrength: the targets' own s [N]
 
   void operator()(std::uint32_t i, std::uint32_t j, double rx, double ry, double rz, double r, double* out_i,
                   double* out_j) const {
     const double v = kCosine ? profile.cosine_value(r) : profile.polynomial_value(r);
     const double inv_r = r > 0.0 ? 1.0 / r : 0.0;  // coincident particles: no direction, no force
-    const double f = s * v * inv_r;                // F_ij / r: times r_ij gives F e_ij
+    const double s_ij = kTargetStrength ? s_j[j] : s;
+    const double f = s_ij * v * inv_r;  // F_ij / r: times r_ij gives F e_ij
     const double fx = f * rx, fy = f * ry, fz = f * rz;
     if constexpr (kOneMass) {
       out_i[0] = fx * inv_m;
@@ -147,11 +150,17 @@ struct PairForceEvaluator {
 };
 
 /// Calls fn(evaluator) with the evaluator of `profile`'s kind, for s, 1/m of sources and targets.
-/// `one_inv_mass` > 0 says every source and target has that 1/m (the kOneMass evaluator).
+/// `one_inv_mass` > 0 says every source and target has that 1/m (the kOneMass evaluator);
+/// `target_s`, if not null, gives each target its own s (the kTargetStrength evaluator).
 template <class Fn>
 void for_pair_force(const PairForceProfile& profile, double s, const double* inv_m_i, const double* inv_m_j, Fn&& fn,
-                    double one_inv_mass = 0.0) {
-  if (one_inv_mass > 0.0) {
+                    double one_inv_mass = 0.0, const double* target_s = nullptr) {
+  if (target_s != nullptr) {
+    if (profile.cosine)
+      fn(PairForceEvaluator<true, false, true>{profile, s, inv_m_i, inv_m_j, 0.0, target_s});
+    else
+      fn(PairForceEvaluator<false, false, true>{profile, s, inv_m_i, inv_m_j, 0.0, target_s});
+  } else if (one_inv_mass > 0.0) {
     if (profile.cosine)
       fn(PairForceEvaluator<true, true>{profile, s, inv_m_i, inv_m_j, one_inv_mass});
     else
