@@ -94,6 +94,42 @@ def front_view(positions, *, dx, path, face_x=0.0, lateral_range=None, vertical_
     return path
 
 
+def front_views(panels, *, dx, path, face_x=0.0, lateral_range=None, vertical_range=None, inlet=None, fracture=None,
+                title=None):
+    """One PNG of several front views side by side (the paper's Fig. 5: the regimes against flow
+    rate): `panels` is a list of (label, positions (N, 3) [m]); one colour scale of water
+    thickness [mm] for all of them; the inlet and the fracture marked as in front_view."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = list(panels)
+    if not panels:
+        raise CaseError("front_views: no panels", key="panels", value="[]", allowed="one panel or more")
+    maps = [face_thickness(p, dx=dx, face_x=face_x, lateral_range=lateral_range, vertical_range=vertical_range)
+            for _, p in panels]
+    vmax = max(max(float(m[0].max()) for m in maps) * 1e3, 0.5)
+    fig, axes = plt.subplots(1, len(panels), figsize=(1.9 * len(panels) + 1.2, 5.2), squeeze=False)
+    for ax, (label, _), (thick, ey, ez) in zip(axes[0], panels, maps):
+        mesh = ax.pcolormesh(ey * 1e3, ez * 1e3, np.where(thick > 0, thick * 1e3, np.nan), cmap="Blues", vmin=0.0,
+                             vmax=vmax)
+        if fracture is not None:
+            ax.axhspan(fracture[0] * 1e3, fracture[1] * 1e3, color="0.6", alpha=0.5)
+        if inlet is not None:
+            ax.plot([inlet[0] * 1e3], [inlet[1] * 1e3], "v", color="crimson")
+        ax.set_aspect("equal")
+        ax.set_title(label, fontsize=8)
+        ax.set_xlabel("across [mm]", fontsize=8)
+    axes[0][0].set_ylabel("height [mm]")
+    fig.colorbar(mesh, ax=list(axes[0]), label="water thickness on the face [mm]", shrink=0.8)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    _save(fig, path)
+    plt.close(fig)
+    return path
+
+
 def _time_and_positions(frame):
     """(time [s], fluid positions) of a (time, positions) pair or an analysis.read_frame dict."""
     if isinstance(frame, dict):

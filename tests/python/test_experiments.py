@@ -103,3 +103,27 @@ def test_the_fracture_benchmark_reports_every_phase(tmp_path):
     assert {"inlets", "ledger", "flow-mode analysis", "neighbors", "cohesion"} <= set(row["phase_fraction"])
     assert sum(row["phase_fraction"].values()) == pytest.approx(1.0, abs=0.05)
     assert row["fluid_particle_steps_per_s"] >= 0 and row["steps"] == 40
+
+
+def test_quick_flow_modes_finds_droplets_at_low_and_a_rivulet_at_high_flow_rates(tmp_path):
+    """fracsph experiment flow-modes --quick: a 1 cm plate, 1.5 and 4.5 mL/min for 0.3 s. The low
+    rate drips (a drop still at the tube), the high one runs down as a thread, so the transition
+    is the high rate; the regimes' picture and the mode plot are written; a second call in the
+    same folder resumes nothing (the quick run keeps no partial file) and the full case's
+    bad options are refused."""
+    rc = cli.main(["experiment", "flow-modes", "--out", str(tmp_path), "--quick"])
+    assert rc == 0
+    rep = json.load(open(tmp_path / "flow-modes.json"))
+    assert rep["pass"] and rep["core_build"] and rep["laboratory"]["transition_ml_min"] == 3.0
+    low, high = sorted(rep["runs"], key=lambda r: r["flow_rate_ml_min"])
+    assert (low["flow_rate_ml_min"], high["flow_rate_ml_min"]) == (1.5, 4.5)
+    assert low["mode"] == "droplet" and not low["rivulet_at_end"]
+    assert high["mode"] == "rivulet" and high["rivulet_at_end"]
+    assert 1.5e-3 <= high["rivulet_width_m"] <= 6e-3           # about the tube's 1.5 mm bore, wetted wider
+    assert rep["transition_ml_min"] == {"0.0005": 4.5}
+    for r in rep["runs"]:
+        assert sum(r["mode_time_s"].values()) == pytest.approx(r["simulated_s"], rel=1e-6)
+        assert r["mode_history"][-1][1] == r["mode"]
+    assert (tmp_path / "flow-modes-regimes.png").exists() and (tmp_path / "flow-modes.png").exists()
+    assert not (tmp_path / "flow-modes.partial.json").exists()
+    assert cli.main(["experiment", "flow-modes", "--out", str(tmp_path / "bad"), "--quick", "--grill"]) == 2
