@@ -430,6 +430,16 @@ class FlowTracker:
             out.append(row)
         return out
 
+    def history(self):
+        """[[time [s], mode, trails], ...]: the frames added so far, in order."""
+        return [[t, mode, trails] for t, mode, trails in self._history]
+
+    def kept(self, tracks=None):
+        """The numbers of the tracks a report keeps: rivulets and bodies of at least `min_droplet_ml`
+        (residues and spray left out). `tracks`: tracks() when already made."""
+        return {t["track"] for t in (self.tracks() if tracks is None else tracks)
+                if t["rivulet"] or t["max_volume_m3"] >= self.min_droplet_m3}
+
     def summary(self):
         """The run: "frames", "time_s" [first, last], "mode_time_s" (time in each mode, a frame's
         mode holding from midway after the previous frame to midway before the next),

@@ -23,7 +23,7 @@ Engine::Engine(Case c, const InitialParticles& init, std::shared_ptr<Communicato
   if (s_.cohesion && s_.speaks()) {
     const auto est = pair_force_estimates();
     char walls[96] = "";
-    if (!s_.uniform_wall_adhesion || s_.wall_s_sf != ph.s_sf)
+    if (!s_.uniform_wall_adhesion() || s_.wall_s_sf_min != ph.s_sf)
       std::snprintf(walls, sizeof walls, " (the walls' own: %.4g to %.4g N)", s_.wall_s_sf_min, s_.wall_s_sf_max);
     std::fprintf(stderr,
                  "fracsph: pair force '%s', s_ff = %.4g N, s_sf = %.4g N%s, range %.3g h: mean-field scale "
@@ -122,17 +122,13 @@ void Engine::setup(const InitialParticles& init, const RestartState* restore) {
   if (!(lo <= hi)) lo = hi = ph.s_sf;  // no walls
   s_.wall_s_sf_min = lo;
   s_.wall_s_sf_max = hi;
-  // One value on every wall (physics.s_sf, or a coat on all of them) runs the one-strength loop.
-  s_.uniform_wall_adhesion = lo == hi;
-  s_.wall_s_sf = lo == hi ? lo : ph.s_sf;
-  s_.wall_adhesion = hi > 0.0;
   if (ph.pair_force == "none" && hi > 0.0 && !init.s_sf.empty()) {
     std::ostringstream o;
     o << "walls carry their own s_sf (up to " << hi << " N) but physics.pair_force is \"none\": there is no pair "
       << "force for it to scale; choose a pair-force profile or leave the walls' s_sf out";
     throw CaseError("particles.s_sf", std::to_string(hi), "0 with physics.pair_force = \"none\"", o.str());
   }
-  s_.cohesion = ph.pair_force != "none" && (ph.s_ff > 0.0 || s_.wall_adhesion);
+  s_.cohesion = ph.pair_force != "none" && (ph.s_ff > 0.0 || s_.wall_adhesion());
   if (s_.cohesion) {
     s_.pf_profile = PairForceProfile::from(ph);
     s_.pf_cutoff = s_.pf_profile.range() + s_.skin;

@@ -74,7 +74,7 @@ void InteractionLists::build() {
   std::vector<char> wall_owned(walls.size(), 0);
   std::fill(wall_owned.begin(), wall_owned.begin() + static_cast<std::ptrdiff_t>(walls.n_owned()), 1);
   build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_grid_, s_.cutoff, full);
-  if (s_.cohesion && s_.wall_adhesion)
+  if (s_.cohesion && s_.wall_adhesion())
     build_cross_list(fluid, fluid.n_owned(), fluid.n_owned(), walls, wall_owned, wall_pf_grid_, s_.pf_cutoff, full_pf);
   std::vector<std::int64_t> compact(walls.size(), -1);
   std::vector<char> used(walls.size(), 0);

@@ -114,11 +114,11 @@ void SphPasses::forces() {
       with_cohesion_evaluator([&](const auto& ff) {
         pair_pass<3>(lists_.ff_pf, nf, fp, fp, range, ff, nf, nf, acc_force_fluid_, acc_force_fluid_);
       });
-    if (s_.wall_adhesion && lists_.fw_pf.pairs() > 0) {
+    if (s_.wall_adhesion() && lists_.fw_pf.pairs() > 0) {
       // One s_sf for every wall, or each wall's own (coated walls): a gather per pair.
-      const double* wall_s_sf = s_.uniform_wall_adhesion ? nullptr : active.s_sf.data();
+      const double* wall_s_sf = s_.uniform_wall_adhesion() ? nullptr : active.s_sf.data();
       for_pair_force(
-          s_.pf_profile, s_.wall_s_sf, lists_.fluid_inv_mass.data(), lists_.active_inv_mass.data(),
+          s_.pf_profile, s_.wall_s_sf_min, lists_.fluid_inv_mass.data(), lists_.active_inv_mass.data(),
           [&](const auto& sf) {
             pair_pass<3>(lists_.fw_pf, nf, fp, {active.x.data(), active.y.data(), active.z.data()}, range, sf, nf, 0,
                          acc_force_fluid_, acc_force_wall_);

@@ -107,8 +107,8 @@ std::string Watches::pairing_cause() const {
       (ph.particle_shifting > 0.0 ? ", particle shifting " + fmt("%.3g", ph.particle_shifting) : std::string());
   if (s_.cohesion)
     return "The scene has a pair force (" + ph.pair_force + ", s_ff = " + fmt("%.3g", ph.s_ff) + " N, s_sf = " +
-           (s_.uniform_wall_adhesion ? fmt("%.3g", s_.wall_s_sf)
-                                     : fmt("%.3g", s_.wall_s_sf_min) + " to " + fmt("%.3g", s_.wall_s_sf_max)) +
+           (s_.uniform_wall_adhesion() ? fmt("%.3g", s_.wall_s_sf_min)
+                                       : fmt("%.3g", s_.wall_s_sf_min) + " to " + fmt("%.3g", s_.wall_s_sf_max)) +
            " N) and a " + eos +
            ": a pair force against a stiff EOS pairs the arrangement; lower physics.c0 or s_ff, or lengthen the "
            "kernel (physics.h_over_dx); fracsph validate stability and pair-force-map map the boundary (particle "

@@ -64,15 +64,11 @@ def run_one(q, dx, height, width, t_end, seed, out_dir, physics_overrides=None):
     period = (0.0, width, 0.0)
     tracker = flowmodes.FlowTracker(dx=dx, rho0=float(sim.physics.get("rho0")), inlet_height=inlet_z,
                                     rivulet_length=0.5 * height, period=period)
-    history, last = [], None
+    state = None
     for path in sorted(glob.glob(os.path.join(run_dir, "frames", "frame_*.h5"))):
-        f = analysis.read_frame(path)
-        state = tracker.add_frame(f)
-        history.append([float(f["attrs"]["time"]), state.mode, state.trails])
-        last = (state, f["position"])
+        state = tracker.add_frame(analysis.read_frame(path))
     summary = tracker.summary()
-    kept = {t["track"] for t in tracker.tracks() if t["rivulet"] or t["max_volume_m3"] >= tracker.min_droplet_m3}
-    state = last[0] if last else None
+    kept = tracker.kept()
     rivulets = [c for c in state.components if c.rivulet] if state else []
     e = sim.engine
     return {
@@ -90,7 +86,7 @@ def run_one(q, dx, height, width, t_end, seed, out_dir, physics_overrides=None):
         "droplet_volume_ml": summary["droplet_volume_ml"], "droplet_speed_m_s": summary["droplet_speed_m_s"],
         "droplet_particle_speed_m_s": summary["droplet_particle_speed_m_s"],
         "events": [ev for ev in summary["events"] if ev["track"] in kept],
-        "mode_history": history, "core_build": core_build(),
+        "mode_history": tracker.history(), "core_build": core_build(),
     }
 
 

@@ -94,7 +94,7 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
         state = flowmodes.classify(pos, dx=p["dx"], inlet_height=inlet_z, rivulet_length=0.5 * p["upper_height"],
                                    period=period)
         row.update(mode=state.mode, trails=state.trails, components=len(state.components))
-        history, first_droplet, shots = [], None, []
+        first_droplet, shots = None, []
         tracker = flowmodes.FlowTracker(dx=p["dx"], rho0=float(sim.physics.get("rho0")), inlet_height=inlet_z,
                                         rivulet_length=0.5 * p["upper_height"],
                                         fracture=(info.fracture_floor_z, info.fracture_roof_z), period=period)
@@ -102,19 +102,18 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
             f = analysis.read_frame(path)
             s = tracker.add_frame(f)      # classify's state, and the bodies followed by their ids
             t = float(f["attrs"]["time"])
-            history.append([t, s.mode, s.trails])
             if plot:
                 shots.append((t, f["position"]))
             detached = any(c.top < inlet_z - 3 * p["dx"] for c in s.components)
             if first_droplet is None and detached:
                 first_droplet = (t, f["position"])
-        row["mode_history"] = history
+        row["mode_history"] = tracker.history()
         row["first_droplet_s"] = first_droplet[0] if first_droplet else None
         # The report keeps the bodies its statistics are over (droplets of at least the tracker's
         # min_droplet_ml, and rivulets) and their events; every body followed, residues and spray
         # included, goes to the run's folder (flow-tracks.json), not into the report.
         tracks, summary = tracker.tracks(), tracker.summary()
-        kept = {t["track"] for t in tracks if t["rivulet"] or t["max_volume_m3"] >= tracker.min_droplet_m3}
+        kept = tracker.kept(tracks)
         report.write(run_dir, "flow-tracks", {"tracks": tracks, "events": summary["events"]})
         row["droplets"] = [t for t in tracks if t["track"] in kept]
         row["flow_summary"] = {**summary, "events": [e for e in summary["events"] if e["track"] in kept],

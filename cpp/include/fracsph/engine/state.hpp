@@ -64,10 +64,11 @@ struct SimState {
   EosTait eos_fluid, eos_wall;
   double skin = 0, cutoff = 0;                  ///< Verlet skin and the SPH lists' cutoff h + skin
   bool cohesion = false;                        ///< a pair force is present (s_ff or some wall's s_sf > 0)
-  bool wall_adhesion = false;                   ///< some wall has s_sf > 0 (physics.s_sf, or a wall's own)
-  bool uniform_wall_adhesion = true;            ///< every wall has one s_sf, wall_s_sf (else each its own: coatings)
-  double wall_s_sf = 0;                         ///< that one s_sf [N] (physics.s_sf unless every wall has another)
-  double wall_s_sf_min = 0, wall_s_sf_max = 0;  ///< the walls' least and largest s_sf [N]
+  double wall_s_sf_min = 0, wall_s_sf_max = 0;  ///< the walls' least and largest s_sf [N] (physics.s_sf: no walls)
+  /// Some wall adheres (physics.s_sf, or a wall's own).
+  bool wall_adhesion() const { return wall_s_sf_max > 0.0; }
+  /// Every wall has one s_sf, wall_s_sf_min: the one-strength loop (else each its own: coatings).
+  bool uniform_wall_adhesion() const { return wall_s_sf_min == wall_s_sf_max; }
   PairForceProfile pf_profile;
   double pf_cutoff = 0;      ///< pair-force range + skin
   double ghost_cutoff = 0;   ///< the longest list cutoff (2h + skin with walls on many ranks)
