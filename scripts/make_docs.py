@@ -309,7 +309,8 @@ def warn_if_installed_registry_is_stale():
 
 # Order of the sections: the main job first, then as docs/validation/README.md's table; any other
 # report folder follows by name.
-CASE_ORDER = ["fracture-intersection", "fracture-intersection-contact-line-friction",
+CASE_ORDER = ["fracture-intersection", "fracture-intersection-ensemble", "fifteen-inlets",
+              "fracture-intersection-contact-line-friction",
               "fracture-intersection-20cm-contact-line-friction", "sliding-drop", "impact", "liquid-structure",
               "capillary-wave", "dam-break", "stability"]
 
@@ -334,6 +335,7 @@ def stopped_by(run):
 RUN_COLUMNS = {
     "fracture-intersection": [
         ("physics_overrides", "model", overrides), ("flow_rate_ml_min", "flow rate [mL/min]", 4, 1.0),
+        ("seed", "seed", 4, 1.0), ("rate_noise", "inlet rate noise", 3, 1.0),
         ("upper_height_m", "upper block [mm]", 4, 1e3), ("aperture_m", "aperture [mm]", 4, 1e3),
         ("fracture_depth_m", "fracture depth [mm]", 4, 1e3), ("dx", "dx [mm]", 4, 1e3),
         ("ranks", "ranks", 4, 1.0), ("simulated_s", "simulated [s]", 4, 1.0), ("steps", "steps", 4, 1.0),
@@ -343,9 +345,19 @@ RUN_COLUMNS = {
         ("mass_balance_error_kg", "mass balance error [kg]", 3, 1.0),
         ("first_droplet_s", "first detached droplet [s]", 4, 1.0),
         ("first_arrival_s", "first arrival on the scale [s]", 4, 1.0),
-        ("bypass_ratio", "bypass ratio (scale / injected)", 3, 1.0), ("mode", "flow mode", 4, 1.0),
+        ("bypass_ratio", "bypass ratio (scale / injected)", 3, 1.0),
+        ("late_bypass_ratio", "bypass ratio, last 40 %", 3, 1.0), ("mode", "flow mode", 4, 1.0),
         ("trails", "trails", 4, 1.0), ("components", "water bodies at the end", 4, 1.0),
         ("max_mach", "max Mach (against c0)", 3, 1.0), ("status", "status", 4, 1.0)],
+    "fifteen-inlets": [
+        ("inlet_kind", "inlet", 4, 1.0), ("seed", "seed", 4, 1.0), ("tubes", "tubes", 4, 1.0),
+        ("flow_rate_ml_min", "per tube [mL/min]", 4, 1.0), ("simulated_s", "simulated [s]", 4, 1.0),
+        ("steps", "steps", 4, 1.0), ("wall_s", "wall time [s]", 4, 1.0), ("injected_mass_kg", "injected [mg]", 4, 1e6),
+        ("outflow_mass_kg", "on the scale [mg]", 4, 1e6), ("fracture_mass_kg", "in the fracture [mg]", 4, 1e6),
+        ("fracture_capacity_kg", "fracture's capacity [mg]", 4, 1e6),
+        ("first_arrival_s", "first arrival [s]", 4, 1.0), ("fracture_fill_s", "fracture full [s]", 4, 1.0),
+        ("steady_state_s", "steady state [s]", 4, 1.0), ("bypass_ratio", "bypass ratio", 3, 1.0),
+        ("trails", "trails at the end", 4, 1.0), ("max_mach", "max Mach", 3, 1.0), ("status", "status", 4, 1.0)],
     "sliding-drop": [
         ("physics_overrides", "model", overrides), ("dx", "dx [mm]", 4, 1e3), ("volume_ml", "volume [mL]", 4, 1.0),
         ("inclination_deg", "inclination [deg]", 4, 1.0), ("bond_sin_alpha", "Bo sin(alpha)", 3, 1.0),
@@ -487,6 +499,29 @@ def report_section(folder, json_name, report):
         lines.append(f"Runs ({len(runs)}):")
         lines.append("")
         lines += runs_table(runs, RUN_COLUMNS.get(name) or generic_columns(runs))
+        lines.append("")
+
+    # Figures keyed by flow rate or inlet kind ({key: {mean, std, n, ...}}): a table each.
+    for key, value in report.items():
+        if key in ("candidates", "setup", "bars", "figures", "laboratory", "model") or not isinstance(value, dict):
+            continue
+        inner = [v for v in value.values() if isinstance(v, dict)]
+        if not inner or len(inner) != len(value):
+            continue
+        cols = []
+        for v in inner:
+            cols += [k for k, x in v.items() if is_scalar(x) and k not in cols]
+        if not cols:
+            continue
+        lines.append(f"`{key}`:")
+        lines.append("")
+        try:
+            [float(k) for k in value]
+            first = "flow rate [mL/min]"
+        except ValueError:
+            first = "of"
+        lines += table([first] + cols, [[fmt_text(k)] + [fmt_value(v.get(c), 4) for c in cols]
+                                        for k, v in value.items()])
         lines.append("")
 
     candidates = report.get("candidates")

@@ -22,7 +22,7 @@ from . import _fracsph, calibration, materials, parallel, validation
 from .bench import BENCHMARKS
 from .config import DEFAULT_H_OVER_DX, schema
 from .errors import CaseError, SimulationError
-from .experiments import EXPERIMENTS
+from .experiments import EXPERIMENT_FLOW_RATES, EXPERIMENTS
 
 
 def _run(args):
@@ -51,11 +51,33 @@ def _experiment(args):
     if args.name not in EXPERIMENTS:
         raise CaseError(f"unknown experiment '{args.name}'; known: {', '.join(sorted(EXPERIMENTS))}",
                         key="experiment", value=args.name, allowed=", ".join(sorted(EXPERIMENTS)))
-    rep = EXPERIMENTS[args.name](args.out, quick=args.quick, flow_rate_ml_min=args.flow_rate, dx=args.dx,
+    one, several = _flow_rates(args.flow_rate, EXPERIMENT_FLOW_RATES[args.name])
+    extra = {} if args.ensemble is None else {"ensemble": args.ensemble}
+    if extra and args.name == "flow-modes":
+        raise CaseError("--ensemble is fracture-intersection's and fifteen-inlets' (not flow-modes')", key="ensemble",
+                        value=str(args.ensemble), allowed="fracture-intersection, fifteen-inlets")
+    rep = EXPERIMENTS[args.name](args.out, quick=args.quick, flow_rate_ml_min=one, flow_rates=several, dx=args.dx,
                                  height=args.height, t_end=args.t_end, seed=args.seed, plot=not args.no_plot,
                                  physics_overrides=_physics_overrides(args.physics), fracture_depth=args.fracture_depth,
-                                 grill=args.grill)
+                                 grill=args.grill, **extra)
     return 0 if rep["pass"] else 4
+
+
+def _flow_rates(text, every):
+    """--flow-rate: one rate (mL/min), a comma-separated list, or "all" (the experiment's `every`):
+    (one, None) or (None, [rates])."""
+    if text is None:
+        return None, None
+    if text.strip() == "all":
+        return None, list(every)
+    try:
+        rates = [float(q) for q in text.split(",") if q.strip()]
+    except ValueError:
+        rates = []
+    if not rates or not all(0 < q < 1e3 for q in rates):
+        raise CaseError(f"--flow-rate {text}: a rate in mL/min, a comma-separated list of rates in (0, 1000), or all",
+                        key="flow_rate", value=text, allowed="Q, Q1,Q2,..., all")
+    return (rates[0], None) if len(rates) == 1 and "," not in text else (None, rates)
 
 
 def _physics_overrides(items):
@@ -160,13 +182,18 @@ def main(argv=None):
                         "default, a quarter of the cost), or whole ('none')")
     v.set_defaults(func=_validate)
     x = sub.add_parser("experiment", help="run one of the paper's experiments and write DIR/<name>.json and PNGs")
-    x.add_argument("name", help="fracture-intersection or flow-modes")
+    x.add_argument("name", help="fracture-intersection, flow-modes or fifteen-inlets")
     x.add_argument("--out", default="experiment-out")
     x.add_argument("--quick", action="store_true", help="a tiny version (a 1 cm block or plate for 0.3 s)")
-    x.add_argument("--flow-rate", type=float, help="mL/min (default 2.0)")
+    x.add_argument("--flow-rate", help="mL/min (default 2.0 for fracture-intersection, the paper's list for "
+                                        "flow-modes, 2.5 per tube for fifteen-inlets): one rate, a comma-separated "
+                                        "list, or all")
+    x.add_argument("--ensemble", type=int, default=None,
+                   help="fracture-intersection and fifteen-inlets: N >= 2 seeded members per flow rate or inlet "
+                        "kind (seeds 0..N-1, each with the inlet's noise), the figures as mean, std and n")
     x.add_argument("--dx", type=float, help="particle spacing [m] (default 5e-4)")
     x.add_argument("--height", type=float, help="upper block height [m] (default 0.05)")
-    x.add_argument("--t-end", type=float, help="simulated seconds of flow (default 10)")
+    x.add_argument("--t-end", type=float, help="simulated seconds of flow (default 10; flow-modes 4, fifteen-inlets 12)")
     x.add_argument("--fracture-depth", type=float,
                    help="how far the horizontal fracture reaches into the blocks before its outflow face [m] "
                         "(default 0.01; the lab's reaches 0.2)")
@@ -190,6 +217,10 @@ def main(argv=None):
     b.add_argument("--variants", default="plain",
                    help="tank variants, comma separated: plain, cohesion, idle_walls; plain_reproducible and "
                         "cohesion_reproducible run them in reproducible mode (neighbors.reproducible)")
+    b.add_argument("--h-over-dx", type=float, default=None,
+                   help="tank: the kernel's support h / dx (default 3.42, LAMMPS's side; the calibration's is 2.4)")
+    b.add_argument("--out", default=None, help="cost-model: the report's folder (default cost-model-out)")
+    b.add_argument("--quick", action="store_true", help="cost-model: a tiny version (CI)")
     b.set_defaults(func=_bench)
     c = sub.add_parser("calibrate", help="find s_ff and s_sf for a surface tension and contact angle by simulation")
     c.add_argument("--sigma", type=float, default=0.07, help="target surface tension [N/m]")

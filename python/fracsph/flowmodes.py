@@ -180,6 +180,7 @@ class _Track:
         self.speeds = []                # (dt, downward displacement) over its sliding intervals
         self.particle_speeds = []       # mass-weighted mean downward particle velocity, frames sliding
         self.detached_s = self.reached_s = self.entered_s = self.crossed_s = self.pulled_back_s = None
+        self.crossed_ids = self.returned_s = None    # its particles 2 dx below the floor; back above it
 
 
 class FlowTracker:
@@ -229,6 +230,11 @@ class FlowTracker:
         self._prev = None               # the last frame: sorted ids, their labels, positions, track per label
         self._history = []              # (t, mode, trails) per frame
         self._events = []
+        # The paper's Fig. 8 event at the particles: the ids seen below the fracture's floor (on
+        # the lower block's face), and those of them seen back above it later (pulled back up).
+        self._below_ids = np.zeros(0, np.int64)
+        self._returned_ids = np.zeros(0, np.int64)
+        self._returned = []             # per frame with new returns: t, particles, mass, the body they are in
 
     def add_frame(self, frame):
         """One frame as `analysis.read_frame` returns it (its "position", "id", "mass" and
@@ -332,16 +338,39 @@ class FlowTracker:
                     kids.setdefault(int(pred[j]), []).append(int(track_of[j]))
             for i in sorted(kids):
                 self._events.append({"t_s": t, "event": "split", "track": int(p_track[i]), "into": sorted(kids[i])})
+        def members(j):
+            """Component j's particle ids and heights."""
+            mine = labels == j
+            return ids[mine], pts[mine, up]
+
         for j in np.nonzero(followed)[0]:
             tr = self._tracks[track_of[j]]
-            self._observe(tr, t, j, st, comp_mass, down_v, inside)
+            self._observe(tr, t, j, st, comp_mass, down_v, inside, members)
             if cont[j] >= 0 and (tr.away[-1] or tr.away[-2]) and tr.sliding[-1] and tr.sliding[-2]:
                 tr.speeds.append((t - t_prev, -float(dz_shared[j])))
+        if self.fracture is not None and n:
+            self._watch_return(t, pts[:, up], ids, mass, lab, track_of)
         order = np.argsort(ids, kind="stable")
         self._prev = (ids[order], lab[order], pts[order], track_of)
         return state
 
-    def _observe(self, tr, t, j, st, comp_mass, down_v, inside):
+    def _watch_return(self, t, height, ids, mass, lab, track_of):
+        """Fluid that crossed the fracture's floor plane and came back (Kordilla et al. 2016 Fig. 8:
+        a merged drop starts to bypass the fracture and capillarity pulls it back). A particle is
+        below once it is 2 dx under the floor, back once it is 1 dx over it: the hysteresis keeps
+        a particle sitting at the lower block's edge from counting."""
+        floor = self.fracture[0]
+        below = ids[height < floor - 2.0 * self.dx]
+        back = (height > floor + self.dx) & np.isin(ids, self._below_ids) & ~np.isin(ids, self._returned_ids)
+        if back.any():
+            bodies = lab[back][lab[back] >= 0]
+            body = int(track_of[np.bincount(bodies).argmax()]) if len(bodies) else None
+            self._returned.append({"t_s": t, "particles": int(back.sum()), "mass_kg": float(mass[back].sum()),
+                                   "track": body})
+            self._returned_ids = np.union1d(self._returned_ids, ids[back])
+        self._below_ids = np.union1d(self._below_ids, below)
+
+    def _observe(self, tr, t, j, st, comp_mass, down_v, inside, members):
         top, bottom, rivulet = float(st["top"][j]), float(st["bottom"][j]), bool(st["rivulet"][j])
         at_inlet = top >= self.inlet_height - self.attach
         away = not rivulet and not at_inlet
@@ -374,6 +403,18 @@ class FlowTracker:
         if tr.reached_s is not None and tr.pulled_back_s is None and bottom >= roof + self.dx:
             tr.pulled_back_s = t
             self._events.append({"t_s": t, "event": "pulled_back", "track": tr.number})
+        if bottom < floor - 2.0 * self.dx and tr.crossed_ids is None:
+            body_ids, z = members(j)
+            tr.crossed_ids = np.sort(body_ids[z < floor - 2.0 * self.dx])
+        # Back wholly above the floor, and most of the particles it had 2 dx under the floor are
+        # back in it above floor + dx: the body started to bypass and was pulled back (Fig. 8).
+        # A body whose lower part snapped off and fell on keeps its upper part, not those.
+        if tr.crossed_ids is not None and tr.returned_s is None and bottom > floor + self.dx:
+            body_ids, z = members(j)
+            back = np.isin(tr.crossed_ids, body_ids[z > floor + self.dx]).sum()
+            if back >= 0.5 * len(tr.crossed_ids):
+                tr.returned_s = t
+                self._events.append({"t_s": t, "event": "returned_across_fracture", "track": tr.number})
 
     def _held(self, tr):
         """Reached the fracture and neither it nor what it merged into was seen below its floor."""
@@ -409,8 +450,10 @@ class FlowTracker:
         face, or "last frame"), and with a fracture "reached_fracture_s" (its bottom below the
         roof), "entered_fracture_s" (fluid of it behind the face between floor and roof),
         "crossed_fracture_s" (its bottom below the floor), "pulled_back_s" (back wholly above
-        roof + dx after reaching it) and "held" (reached, and neither it nor what it merged
-        into crossed)."""
+        roof + dx after reaching it), "returned_across_fracture_s" (its bottom 2 dx below the
+        floor, then wholly above floor + dx with most of the particles it had down there: the
+        paper's Fig. 8 event) and
+        "held" (reached, and neither it nor what it merged into crossed)."""
         last_t = self._history[-1][0] if self._history else None
         out = []
         for tr in self._tracks:
@@ -426,9 +469,19 @@ class FlowTracker:
                                                                        else "gone")}
             if self.fracture is not None:
                 row.update(reached_fracture_s=tr.reached_s, entered_fracture_s=tr.entered_s,
-                           crossed_fracture_s=tr.crossed_s, pulled_back_s=tr.pulled_back_s, held=self._held(tr))
+                           crossed_fracture_s=tr.crossed_s, pulled_back_s=tr.pulled_back_s,
+                           returned_across_fracture_s=tr.returned_s, held=self._held(tr))
             out.append(row)
         return out
+
+    def returned_fluid(self):
+        """The fluid that crossed the fracture's floor plane and came back above it (the paper's
+        Fig. 8 event, particle by particle): "particles", "mass_kg", "first_s" (None if none),
+        "returns" ([{"t_s", "particles", "mass_kg", "track"}, ...]: the frames where some came
+        back, and the body most of them were in)."""
+        r = self._returned
+        return {"particles": int(sum(e["particles"] for e in r)), "mass_kg": float(sum(e["mass_kg"] for e in r)),
+                "first_s": r[0]["t_s"] if r else None, "returns": list(r)}
 
     def history(self):
         """[[time [s], mode, trails], ...]: the frames added so far, in order."""
@@ -451,7 +504,8 @@ class FlowTracker:
         None), and with a fracture "first_reach_fracture_s", "first_enter_fracture_s",
         "first_cross_fracture_s" (of any body followed), "held_droplets", "crossing_droplets";
         "events" ({"t_s", "event", "track", ...} in time order: detach, merge ("from"), split
-        ("into"), reach_fracture, enter_fracture, cross_fracture, pulled_back). All as the frames
+        ("into"), reach_fracture, enter_fracture, cross_fracture, pulled_back,
+        returned_across_fracture), "returned_fluid" (returned_fluid()). All as the frames
         saw it: a body that crosses and leaves between two frames is not seen crossing (the
         scale's first arrival is the sure one)."""
         h = self._history
@@ -485,6 +539,7 @@ class FlowTracker:
                        first_enter_fracture_s=first("entered_fracture_s"),
                        first_cross_fracture_s=first("crossed_fracture_s"),
                        held_droplets=sum(r["held"] for r in drops),
-                       crossing_droplets=sum(r["crossed_fracture_s"] is not None for r in drops))
+                       crossing_droplets=sum(r["crossed_fracture_s"] is not None for r in drops),
+                       returned_fluid=self.returned_fluid())
         out["events"] = sorted(self._events, key=lambda e: e["t_s"])
         return out

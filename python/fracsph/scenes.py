@@ -50,8 +50,9 @@ class Grill:
 
 @dataclass
 class SceneInfo:
-    """What a scene is made of: its wall particles by part, the inlet's emission centre, and the
-    heights of the fracture (None on a plate)."""
+    """What a scene is made of: its wall particles by part, the inlet's emission centre (the
+    middle tube's, with several) and every inlet's, and the heights of the fracture (None on a
+    plate)."""
     wall_particles: dict = field(default_factory=dict)
     inlet_center: tuple = ()
     fracture_floor_z: float | None = None
@@ -60,6 +61,9 @@ class SceneInfo:
     fracture_back: str | None = None
     grill_top_z: float | None = None       # where the blocks stand on the grill (None: on the scale, z = 0)
     grill_s_sf: float | None = None        # the grill's own s_sf [N]
+    fracture_volume: float | None = None   # the fracture's open volume [m^3], face to back wall or cut
+    inlet: str = "tubes"                   # "tubes" (point-wise) or "diffuse" (the sponge)
+    inlet_centers: list = field(default_factory=list)   # every inlet's emission centre
 
     @property
     def total_wall_particles(self) -> int:
@@ -175,7 +179,7 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
                           width=0.02, fracture_depth=0.01, fracture_back="outflow", spacers=(), spacer_diameter=5e-3,
                           inner_diameter=1.5e-3, calibration="water-pmma", c0=None, seed=0, rate_noise=0.0,
                           rate_noise_time=0.1, position_jitter=0.0, output=None, wall_layers=3, physics_overrides=None,
-                          grill=None):
+                          grill=None, tubes=1, inlet="tubes", sponge_depth=1e-3):
     """Two blocks stacked with a horizontal fracture of `aperture` [m] (the lab's 2.5 mm spacers):
     the upper block `upper_height` tall above the fracture, the lower `lower_height` below it,
     their front face at x = 0; a tube inlet at the upper block's top edge, against the face,
@@ -185,6 +189,13 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     [m] of cylinders of `spacer_diameter` across the fracture. Lengths must be whole numbers of
     dx. `physics_overrides`: Physics keywords that replace the calibration's (e.g. a candidate
     wall_viscosity). `grill`: a Grill the blocks stand on (None: they stand on the scale).
+    `tubes`: that many tubes along the top edge, one in the middle of each 1/tubes of the width,
+    each delivering `flow_rate_ml_min` (the lab's 15 inlets, Fig. 4, as a periodic strip of
+    them); `inlet="diffuse"` puts the lab's sponge there instead: one area source against the
+    face across the whole width, `sponge_depth` [m] deep in front of it, delivering all the tubes'
+    flow (tubes x flow_rate_ml_min), the particles entering at the tubes' mouth height (1 mm
+    deep by default: within the wall's adhesion range, 2 h, so that what enters wets the face
+    rather than falling free as a lone particle does).
     Returns (Simulation, SceneInfo)."""
     if fracture_back not in ("outflow", "closed"):
         raise CaseError(f"fracture_back = {fracture_back!r}: must be 'outflow' or 'closed'", key="fracture_back",
@@ -197,6 +208,15 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
     if not (isinstance(inner_diameter, (int, float)) and inner_diameter >= 2 * dx):
         raise CaseError(f"inner_diameter = {inner_diameter!r}: the tube's bore must be at least 2 dx = {2 * dx:g} m",
                         key="inner_diameter", value=repr(inner_diameter), allowed=f">= {2 * dx:g} m")
+    if isinstance(tubes, bool) or not isinstance(tubes, int) or tubes < 1:
+        raise CaseError(f"tubes = {tubes!r}: the number of inlets along the top edge, an integer >= 1", key="tubes",
+                        value=repr(tubes), allowed="1, 2, ...")
+    if inlet not in ("tubes", "diffuse"):
+        raise CaseError(f"inlet = {inlet!r}: must be 'tubes' (point-wise) or 'diffuse' (the sponge)", key="inlet",
+                        value=repr(inlet), allowed="tubes, diffuse")
+    if inlet == "diffuse" and position_jitter:
+        raise CaseError("position_jitter is a tube's; the sponge's positions are random already",
+                        key="position_jitter", value=repr(position_jitter), allowed="0 with inlet='diffuse'")
     if grill is not None and not isinstance(grill, Grill):
         raise CaseError(f"grill = {grill!r}: must be a fracsph.scenes.Grill or None", key="grill", value=repr(grill),
                         allowed="Grill(...), None")
@@ -250,15 +270,45 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
         sp = _spacer(c, spacer_diameter, z_f, z_r, dx, wall_layers)
         sim.add_wall_points(sp[0], normals=sp[1], depth=sp[2])
         info.wall_particles[f"spacer {k}"] = len(sp[0])
-    tube = sim.add_tube_inlet(mouth=(axis_x, 0.5 * W, z_top - 2 * dx), direction=(0, 0, -1),
-                              flow_rate_ml_min=flow_rate_ml_min, inner_diameter=inner_diameter, length=tube_length,
-                              wall_layers=wall_layers, seed=seed, rate_noise=rate_noise,
-                              rate_noise_time=rate_noise_time, position_jitter=position_jitter)
-    info.wall_particles["tube"] = tube["wall_particles"]
-    info.inlet_center = tuple(float(v) for v in tube["center"])
+    outside = 2 * (r + wall_layers * dx)            # a tube's outer diameter (geometry.tube_wall)
+    if tubes * outside > W + 1e-12:
+        raise CaseError(f"tubes = {tubes}: {tubes} tubes of {outside:g} m outside do not fit side by side in the "
+                        f"width {W:g} m", key="tubes", value=repr(tubes), allowed=f"<= {int(W // outside)}")
+    if inlet == "tubes":
+        centers = []
+        for k in range(tubes):
+            # Each tube its own seed, so that the strip's inlets do not pulse in step.
+            tube = sim.add_tube_inlet(mouth=(axis_x, (k + 0.5) * W / tubes, z_top - 2 * dx), direction=(0, 0, -1),
+                                      flow_rate_ml_min=flow_rate_ml_min, inner_diameter=inner_diameter,
+                                      length=tube_length, wall_layers=wall_layers, seed=seed + 1000 * k,
+                                      rate_noise=rate_noise, rate_noise_time=rate_noise_time,
+                                      position_jitter=position_jitter)
+            info.wall_particles["tube" if tubes == 1 else f"tube {k}"] = tube["wall_particles"]
+            centers.append(tuple(float(v) for v in tube["center"]))
+        info.inlet_center, info.inlet_centers = centers[tubes // 2], centers
+    else:
+        n_sp = _spacings("sponge_depth", sponge_depth, dx, 1)
+        if n_sp * dx > -x_lo - dx:
+            raise CaseError(f"sponge_depth = {sponge_depth:g} m: the sponge must end inside the domain, at most "
+                            f"{-x_lo - dx:g} m in front of the face", key="sponge_depth", value=repr(sponge_depth),
+                            allowed=f"<= {-x_lo - dx:g} m")
+        # The sponge's particles enter against the face (the first fluid layer at x = -dx/2) and
+        # n_sp spacings in front of it, at the tubes' emission height.
+        z_in = z_top - 2 * dx
+        center = (-0.5 * n_sp * dx, 0.5 * W, z_in)
+        # Across the periodic width from dx/2 to W - dx/2 (a site on y = W would be y = 0's image).
+        sim.add_area_inlet(center=center, edge1=(0.0, W - dx, 0.0), edge2=(n_sp * dx - dx, 0.0, 0.0),
+                           direction=(0, 0, -1),
+                           flow_rate_ml_min=tubes * flow_rate_ml_min, seed=seed, rate_noise=rate_noise,
+                           rate_noise_time=rate_noise_time)
+        info.inlet_center, info.inlet_centers = center, [center]
+    info.inlet = inlet
     if n_low:
         info.fracture_floor_z, info.fracture_roof_z = z_f, z_r
         info.fracture_depth, info.fracture_back = x_hi, fracture_back
+        # Its open volume: face to the back wall's surface (closed) or to the cut (outflow).
+        reach = x_hi - wall_layers * dx if fracture_back == "closed" else x_hi
+        info.fracture_volume = reach * W * n_ap * dx
     return sim, info
 
 

@@ -89,6 +89,93 @@ def test_the_fracture_depth_reaches_the_scene_and_names_the_run(tmp_path, capsys
     assert not list((tmp_path / "bad").glob("run-*/frames/*.h5"))
 
 
+def test_a_quick_ensemble_gives_each_flow_rate_its_members_and_their_spread(tmp_path):
+    """--flow-rate Q1,Q2 --ensemble 2: two seeded members per rate, each with the inlet's noise
+    (so they differ), the bypass ratio and the first arrival per rate as mean, std and n at the
+    report's top level, the laboratory comparison and the Fig. 8 events; a single run's report
+    holds the same figures with n = 1."""
+    rc = cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path / "e"), "--quick", "--no-plot",
+                   "--flow-rate", "2,4.5", "--ensemble", "2", "--t-end", "0.1"])
+    rep = json.load(open(tmp_path / "e" / "fracture-intersection.json"))
+    assert rc == (0 if rep["pass"] else 4) and rep["quick"]
+    assert [(r["flow_rate_ml_min"], r["seed"]) for r in rep["runs"]] == [(2.0, 0), (2.0, 1), (4.5, 0), (4.5, 1)]
+    assert all(r["rate_noise"] == 0.05 and r["position_jitter_dx"] == 0.1 for r in rep["runs"])
+    a, b = rep["runs"][:2]
+    assert a["injected_mass_kg"] != b["injected_mass_kg"] or a["steps"] != b["steps"]     # the seeds differ
+    assert set(rep["bypass_ratio"]) == set(rep["first_arrival_s"]) == {"2", "4.5"}
+    for q in ("2", "4.5"):
+        ratios = [r["bypass_ratio"] for r in rep["runs"] if f"{r['flow_rate_ml_min']:g}" == q]
+        assert rep["bypass_ratio"][q]["n"] == 2
+        assert rep["bypass_ratio"][q]["mean"] == pytest.approx(sum(ratios) / 2)
+        assert rep["first_arrival_s"][q]["runs"] == 2
+    assert set(rep["comparison"]) == {"bypass_falls_with_flow_rate", "bypass_zero_from_3_ml_min",
+                                      "first_arrival_at_2_ml_min"}
+    assert rep["comparison"]["first_arrival_at_2_ml_min"]["met"] is None      # a 1 cm block is not the lab's 20 cm
+    assert isinstance(rep["fig8_events"], list)
+    assert all("returned_fluid" in r for r in rep["runs"])
+    one = cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path / "one"), "--quick", "--no-plot",
+                    "--t-end", "0.05"])
+    assert one == 0
+    single = json.load(open(tmp_path / "one" / "fracture-intersection.json"))
+    assert single["bypass_ratio"]["3"]["n"] == 1 and single["bypass_ratio"]["3"]["std"] is None
+    assert single["runs"][0]["rate_noise"] == 0.0          # the main job's inlet is steady
+
+
+@pytest.mark.parametrize("args, named", [(["--ensemble", "1"], "ensemble"), (["--ensemble", "3", "--seed", "2"], "seed"),
+                                         (["--flow-rate", "fast"], "--flow-rate"), (["--flow-rate", "2,-1"], "--flow-rate"),
+                                         (["--flow-rate", "0"], "--flow-rate")])
+def test_a_bad_ensemble_is_refused_before_anything_runs(tmp_path, capsys, args, named):
+    assert cli.main(["experiment", "fracture-intersection", "--out", str(tmp_path), "--quick", *args]) == 2
+    assert named in capsys.readouterr().err
+    assert not list(tmp_path.glob("run-*/frames/*.h5"))
+
+
+def test_flow_modes_takes_no_ensemble(tmp_path, capsys):
+    assert cli.main(["experiment", "flow-modes", "--out", str(tmp_path), "--quick", "--ensemble", "2"]) == 2
+    assert "--ensemble" in capsys.readouterr().err
+
+
+def test_quick_fifteen_inlets_runs_both_inlet_kinds_and_judges_the_laboratory_s_ordering(tmp_path):
+    """fifteen-inlets --quick: the point-wise strip of tubes and the sponge at the same total rate,
+    the fracture closed; per kind the first arrival, the fracture's fill time, the time to steady
+    state and the trails at the report's top level, and the four orderings of the laboratory."""
+    rc = cli.main(["experiment", "fifteen-inlets", "--out", str(tmp_path), "--quick", "--no-plot", "--t-end", "0.1"])
+    rep = json.load(open(tmp_path / "fifteen-inlets.json"))
+    assert rc == (0 if rep["pass"] else 4)
+    kinds = [r["inlet_kind"] for r in rep["runs"]]
+    assert kinds == ["point-wise", "diffuse"]
+    point, diffuse = rep["runs"]
+    assert point["tubes"] == 2 and point["inlet"] == "tubes" and diffuse["inlet"] == "diffuse"
+    assert point["injected_mass_kg"] == pytest.approx(diffuse["injected_mass_kg"], rel=0.05)   # the same total rate
+    # Face to the back wall's surface, 3 wall layers before the 5 mm cut.
+    assert point["fracture_capacity_kg"] == pytest.approx((0.005 - 3 * 5e-4) * 0.027 * 2.5e-3 * 930.0, rel=1e-6)
+    for key in ("first_arrival_s", "fracture_fill_s", "steady_state_s", "trails"):
+        assert set(rep[key]) == {"point-wise", "diffuse"}, key
+    assert set(rep["comparison"]) == {"point_wise_arrives_first", "diffuse_fills_the_fracture_faster",
+                                      "diffuse_reaches_steady_state_sooner", "point_wise_forms_more_trails"}
+    assert len(point["fracture_mass_history"]) == len(point["mode_history"])
+    assert cli.main(["experiment", "fifteen-inlets", "--out", str(tmp_path), "--quick", "--flow-rate", "2,3"]) == 2
+    assert cli.main(["experiment", "fifteen-inlets", "--out", str(tmp_path), "--quick", "--ensemble", "2",
+                     "--seed", "1"]) == 2
+
+
+def test_the_fill_and_steady_state_times_read_the_series():
+    from fracsph.experiments import fracture_intersection as fi
+
+    assert fi.fill_time([[0.0, 0.0], [1.0, 0.5], [2.0, 0.95]], 1.0) == 2.0
+    assert fi.fill_time([[0.0, 0.0], [1.0, 0.5]], 1.0) is None and fi.fill_time([[1.0, 9.0]], None) is None
+    t = [0.1 * k for k in range(60)]
+    fed = [1.0 * x for x in t]                                # 1 kg/s in
+    out = [0.0 if x < 2.0 else 1.0 * (x - 2.0) for x in t]    # nothing out until 2 s, then all of it
+    scale = {"time_s": t, "outflow_kg": out, "injected_kg": fed}
+    # All of the inflow from 2 s: steady from 2 s, to the definition's resolution (0.1 of the window).
+    assert fi.steady_state_time(scale) == pytest.approx(2.0, abs=0.1 + 1e-9)
+    assert fi.steady_state_time({**scale, "outflow_kg": [0.5 * x for x in out]}) is None
+    # A burst of 1 kg at 1 s, then nothing until 3 s: the burst's window does not make it steady.
+    burst = [0.0 if x < 1.0 else (1.0 if x < 3.0 else 1.0 + (x - 3.0)) for x in t]
+    assert fi.steady_state_time({**scale, "outflow_kg": burst}) == pytest.approx(3.0, abs=0.1 + 1e-9)
+
+
 def test_unknown_experiment_is_refused(tmp_path, capsys):
     assert cli.main(["experiment", "fifteen-tubes", "--out", str(tmp_path)]) == 2
     assert "fracture-intersection" in capsys.readouterr().err

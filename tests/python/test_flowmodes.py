@@ -168,6 +168,49 @@ def test_a_drop_that_passes_below_the_fracture_floor_crosses_and_one_that_stops_
         (0.3, "pulled_back", 1)]
 
 
+def test_a_drop_that_crosses_the_floor_and_is_pulled_back_is_the_fig8_event_and_one_that_falls_on_is_not():
+    """Kordilla et al. 2016 Fig. 8: a drop starts to bypass the fracture (below its floor) and is
+    pulled back into it. The drop that comes back gives the body's event and its particles in
+    returned_fluid; the drop that falls on gives neither, and a drop that only dips 1 dx under
+    the floor (inside the hysteresis) gives nothing either."""
+    a, b, c = (sphere((-1e-3, y, 0.0), 1e-3) for y in (0.0, 6e-3, 12e-3))
+    ia, ib, ic = np.arange(len(a)), np.arange(len(b)) + len(a), np.arange(len(c)) + len(a) + len(b)
+    floor = 0.005
+    tr = tracker(fracture=(floor, 0.0075))
+    # bottoms (centre - 1 mm): a to 2 mm under the floor and back to 1.5 mm above it; b falls on;
+    # c dips to 0.5 mm (1 dx) under the floor and comes back.
+    for t, za, zb, zc in [(0.0, 0.012, 0.012, 0.012), (0.1, 0.004, 0.004, 0.0055), (0.2, 0.0075, 0.0, 0.0075)]:
+        add(tr, t, [(ia, a + [0, 0, za]), (ib, b + [0, 0, zb]), (ic, c + [0, 0, zc])])
+    ra, rb, rc = tr.tracks()
+    assert ra["crossed_fracture_s"] == 0.1 and ra["returned_across_fracture_s"] == 0.2
+    assert rb["returned_across_fracture_s"] is None and rc["returned_across_fracture_s"] is None
+    s = tr.summary()
+    assert [e["track"] for e in s["events"] if e["event"] == "returned_across_fracture"] == [0]
+    back = s["returned_fluid"]
+    below = a[:, 2] + 0.004 < floor - 2 * DX        # a's particles that went 2 dx under the floor
+    came_back = below & (a[:, 2] + 0.0075 > floor + DX)
+    assert back["particles"] == came_back.sum() > 0 and back["first_s"] == 0.2
+    assert back["mass_kg"] == pytest.approx(came_back.sum() * M) and back["returns"][0]["track"] == 0
+
+
+def test_a_body_whose_lower_part_snaps_off_below_the_floor_is_not_pulled_back():
+    """A drop hanging across the floor's plane whose lower part snaps off and falls: the upper part
+    keeps the track and is wholly above the floor again, but the particles that were under the
+    floor are not back in it, so it is not the Fig. 8 event, and no particle came back."""
+    upper, lower = sphere((-2e-3, 0.0, 0.0), 1.5e-3), sphere((-2e-3, 0.0, 0.0), 1e-3)
+    iu, il = np.arange(len(upper)), np.arange(len(lower)) + len(upper)
+    tr = tracker(fracture=(0.005, 0.0075))
+    # Centres (upper, lower): joined above the fracture (surfaces 1 dx apart: one body); hanging
+    # across the floor's plane (upper's bottom 6 mm, lower's 3.5 mm: under floor - 2 dx); the lower
+    # part 3 mm further down, apart.
+    for t, zu, zl in [(0.0, 0.0175, 0.0145), (0.1, 0.0075, 0.0045), (0.2, 0.0075, 0.0015)]:
+        add(tr, t, [(iu, upper + [0, 0, zu]), (il, lower + [0, 0, zl])])
+    rows = tr.tracks()
+    assert rows[0]["crossed_fracture_s"] == 0.1 and rows[0]["returned_across_fracture_s"] is None
+    assert len(rows) == 2 and rows[1]["split_from"] == 0
+    assert tr.summary()["returned_fluid"]["particles"] == 0
+
+
 def test_the_tracker_gives_classify_s_state_and_refuses_time_going_back():
     pts = np.concatenate([cylinder(0.02, 0.012, 6e-4), sphere((-1e-3, 0.0, 0.002), 1e-3)])
     tr = flowmodes.FlowTracker(dx=DX, rho0=RHO0, inlet_height=0.02, rivulet_length=0.01)

@@ -66,11 +66,37 @@ def test_a_closed_fracture_back_and_a_spacer_are_walls():
     (dict(fracture_back="open"), "fracture_back"),
     (dict(inner_diameter=5e-4), "inner_diameter"),
     (dict(width=float("nan")), "width"),
+    (dict(tubes=0), "tubes"),
+    (dict(tubes=True), "tubes"),
+    (dict(tubes=5), "tubes"),                       # 5 tubes of 4.5 mm do not fit in 2 cm
+    (dict(inlet="diffuse", sponge_depth=0.02), "sponge_depth"),
+    (dict(inlet="sponge"), "inlet"),
+    (dict(inlet="diffuse", position_jitter=0.1), "position_jitter"),
+    (dict(inlet="diffuse", sponge_depth=3e-4), "sponge_depth"),
 ])
 def test_bad_scene_parameters_are_refused_by_name(kwargs, key):
     with pytest.raises(fracsph.CaseError) as err:
         scenes.fracture_intersection(dx=DX, output=fracsph.Output(quiet=True), **kwargs)
     assert err.value.key == key
+
+
+def test_a_strip_of_tubes_and_the_sponge_deliver_the_same_total_flow():
+    """tubes = 3: three tubes along the top edge, one in the middle of each third of the width,
+    each at the flow rate; inlet = "diffuse": one area source against the face across the whole
+    width at three times that rate, and no tube walls."""
+    out = fracsph.Output(quiet=True)
+    sim, info = scenes.fracture_intersection(dx=DX, tubes=3, flow_rate_ml_min=2.5, output=out)
+    ins = sim.inlets
+    assert [i["kind"] for i in ins] == ["tube"] * 3
+    assert [c[1] for c in info.inlet_centers] == pytest.approx([(k + 0.5) * 0.02 / 3 for k in range(3)], abs=0.6 * DX)
+    assert sum(i["flow_rate_ml_min"] for i in ins) == pytest.approx(7.5)
+    assert sum(1 for k in info.wall_particles if k.startswith("tube ")) == 3
+    sponge, s_info = scenes.fracture_intersection(dx=DX, tubes=3, flow_rate_ml_min=2.5, inlet="diffuse", output=out)
+    (area,) = sponge.inlets
+    assert area["kind"] == "area" and area["flow_rate_ml_min"] == pytest.approx(7.5)
+    assert s_info.inlet == "diffuse" and not any(k.startswith("tube") for k in s_info.wall_particles)
+    assert s_info.total_wall_particles == info.total_wall_particles - sum(
+        v for k, v in info.wall_particles.items() if k.startswith("tube"))
 
 
 def test_water_enters_the_fracture_scene_and_the_balance_closes(tmp_path):

@@ -63,10 +63,10 @@ def build(cells=40, h_over_dx=TANK_H_OVER_DX, variant="plain"):
     return sim
 
 
-def _worker(threads, steps, cells, variant="plain"):
+def _worker(threads, steps, cells, variant="plain", h_over_dx=TANK_H_OVER_DX):
     """One measurement in this process (on COMM_WORLD under mpirun); the figures on rank 0."""
     set_threads(threads)
-    sim = build(cells, variant=variant)
+    sim = build(cells, h_over_dx=h_over_dx, variant=variant)
     e = sim.engine
     e.run_steps(20)      # warm-up, as the LAMMPS input
     e.reset_phase_times()
@@ -78,6 +78,7 @@ def _worker(threads, steps, cells, variant="plain"):
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     phases, engine_bytes = e.phase_times(), e.bytes()
     neighbours = e.mean_neighbours()
+    ghosts = e.remote_ghosts
     if sim.comm is not None:
         from mpi4py import MPI
 
@@ -86,7 +87,9 @@ def _worker(threads, steps, cells, variant="plain"):
         wall = sim.comm.allreduce(wall, op=MPI.MAX)
         rss_mb = sim.comm.allreduce(rss_mb, op=MPI.MAX)
         engine_bytes = sim.comm.allreduce(engine_bytes, op=MPI.MAX)
+        ghosts = sim.comm.allreduce(ghosts, op=MPI.SUM)
     return {"variant": variant, "threads": threads, "ranks": e.ranks, "particles": n, "fluid_particles": e.fluid_count,
+            "h_over_dx": h_over_dx, "remote_ghosts": ghosts, "remote_ghosts_share": ghosts / n,
             "imbalance": e.imbalance_after_balance if e.ranks > 1 else 1.0, "rebalances": e.rebalances,
             "communication_s": phases.get("communication", 0.0),
             "communication_fraction": phases.get("communication", 0.0) / wall if wall > 0 else 0.0,
@@ -107,11 +110,15 @@ def tank(args):
         if v not in VARIANTS:
             raise CaseError(f"unknown tank variant '{v}'; known: {', '.join(VARIANTS)}", key="variants",
                             value=v, allowed=", ".join(VARIANTS))
+    h_over_dx = float(getattr(args, "h_over_dx", None) or TANK_H_OVER_DX)
+    if not (1.0 < h_over_dx < 6.0):
+        raise CaseError(f"--h-over-dx {h_over_dx!r}: must be in (1, 6) (LAMMPS's side: 3.42; the calibration: 2.4)",
+                        key="h_over_dx", value=repr(h_over_dx), allowed="(1, 6)")
     runs = []
     for variant, t, k in [(v, t, k) for v in variants for t in threads for k in (ranks or [None])]:
         steps = args.steps if not variant.startswith("cohesion") else max(5, args.steps // 10)
         code = ("import json,sys; from fracsph import parallel; from fracsph.bench.tank import _worker; "
-                f"r = _worker({t}, {steps}, {args.cells}, '{variant}'); "
+                f"r = _worker({t}, {steps}, {args.cells}, '{variant}', h_over_dx={h_over_dx}); "
                 "parallel.rank(parallel.world()) == 0 and print('RESULT'+json.dumps(r))")
         cmd, env = parallel.launch(k or 1, [sys.executable, "-c", code], threads=t)
         out = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -129,7 +136,7 @@ def tank(args):
               f"imbalance {r['imbalance']:.3f}, communication {r['communication_s']:.2f} s "
               f"({100 * r['communication_fraction']:.1f} %), phases "
               + ", ".join(f"{name} {v:.2f} s" for name, v in ph.items()), flush=True)
-    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": TANK_H_OVER_DX, "runs": runs}
+    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": h_over_dx, "runs": runs}
     plain = {r["threads"]: r for r in runs if r["variant"] == "plain" and r["ranks"] == 1}
     for r in runs:
         if r["variant"] != "plain" and r["ranks"] == 1 and r["threads"] in plain:

@@ -117,7 +117,7 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, dx=None, height=None, t_
                             else (QUICK_FLOW_RATES if quick else FLOW_RATES)))
     saved = report.Resumable(out_dir, NAME, lambda r: (r["flow_rate_ml_min"], r["dx"], r["seed"], r["plate_height_m"],
                                                        r["t_end_s"], tuple(sorted(r["physics_overrides"].items()))),
-                             enabled=not quick)
+                             enabled=not quick, program="fracsph experiment")
     todo = [(float(q), p["dx"], p["height"], p["width"], p["t_end"], seed) for q in rates]
     runs = saved.run_missing(
         todo, lambda item: (item[0], item[1], item[5], item[2], item[4], tuple(overrides.items())),   # the resume key

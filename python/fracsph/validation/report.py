@@ -38,11 +38,12 @@ def observed_order(runs, key="error_linf"):
     return float(np.polyfit(x, y, 1)[0])
 
 
-def progress(case, label, row, describe):
-    """Prints one line for a finished run of a validation case: `describe(row)` (its figures), or,
-    for a run whose status is "stopped", the message that stopped it."""
+def progress(case, label, row, describe, program="fracsph validate"):
+    """Prints one line for a finished run of a validation case (or of `program`'s, e.g. "fracsph
+    experiment"): `describe(row)` (its figures), or, for a run whose status is "stopped", the
+    message that stopped it."""
     text = f"stopped: {row['message']}" if row.get("status") == "stopped" else describe(row)
-    print(f"fracsph validate {case}: {label}: {text}", flush=True)
+    print(f"{program} {case}: {label}: {text}", flush=True)
 
 
 def stopped(row, err):
@@ -121,17 +122,17 @@ class Resumable:
     session that ends mid-way loses one run, not the case. A later call in the same DIR takes the
     runs done there whose key(row) matches and runs only the rest; `finish()` removes the file
     once the final report is written. Disabled (`enabled=False`, the quick runs), it keeps
-    nothing."""
+    nothing. `program` names the command in its progress lines ("fracsph experiment")."""
 
-    def __init__(self, out_dir, case, key, enabled=True):
-        self.out_dir, self.case, self.key, self.enabled = out_dir, case, key, enabled
+    def __init__(self, out_dir, case, key, enabled=True, program="fracsph validate"):
+        self.out_dir, self.case, self.key, self.enabled, self.program = out_dir, case, key, enabled, program
         self.path = os.path.join(out_dir, f"{case}.partial.json")
         self.done, self.runs = {}, []
         if enabled and os.path.exists(self.path):
             with open(self.path) as f:
                 for r in json.load(f)["runs"]:
                     self.done[key(r)] = r
-            print(f"fracsph validate {case}: resuming from {self.path}: {len(self.done)} runs already done", flush=True)
+            print(f"{program} {case}: resuming from {self.path}: {len(self.done)} runs already done", flush=True)
 
     def get(self, key):
         """The finished row with this key, or None; a row taken is kept in `runs`."""
@@ -155,7 +156,7 @@ class Resumable:
                 continue
             row = run(*item)
             self.add(row)
-            progress(self.case, label(*item), row, describe)
+            progress(self.case, label(*item), row, describe, self.program)
         return self.runs
 
     def finish(self):
