@@ -335,6 +335,22 @@ def compare(runs, bypass, arrival, upper_height):
     }
 
 
+def _scene_settings(base, ensemble, seed, **given):
+    """The scene's settings (`base` with the `given` ones that are not None, as floats), after
+    the ensemble's checks: N >= 2 members, seeds 0..N-1 (so no other seed with it)."""
+    if ensemble is not None and (isinstance(ensemble, bool) or not isinstance(ensemble, int) or ensemble < 2):
+        raise CaseError(f"ensemble = {ensemble!r}: the members per flow rate or inlet kind, an integer >= 2",
+                        key="ensemble", value=repr(ensemble), allowed="2, 3, ...")
+    if ensemble is not None and seed:
+        raise CaseError(f"seed = {seed!r} with an ensemble: its members are seeds 0..N-1", key="seed",
+                        value=repr(seed), allowed="0 (not given)")
+    p = dict(base)
+    for key, value in given.items():
+        if value is not None:
+            p[key] = float(value)
+    return p
+
+
 def run(out_dir, *, quick=False, flow_rate_ml_min=None, flow_rates=None, ensemble=None, dx=None, height=None,
         t_end=None, seed=0, plot=True, physics_overrides=None, fracture_depth=None, grill=False):
     """Runs the scene, analyses it and writes OUT/fracture-intersection.json and its PNGs.
@@ -345,25 +361,16 @@ def run(out_dir, *, quick=False, flow_rate_ml_min=None, flow_rates=None, ensembl
     e.g. {"contact_line_friction": 1.0}; the run's folder and row name it). `fracture_depth` [m]:
     how far the horizontal fracture reaches before its outflow face (the folder names it when it
     is not the default). `grill`: the blocks stand on the lab's hydrophobic grill (scenes.Grill())."""
-    if ensemble is not None and (isinstance(ensemble, bool) or not isinstance(ensemble, int) or ensemble < 2):
-        raise CaseError(f"ensemble = {ensemble!r}: the members per flow rate, an integer >= 2", key="ensemble",
-                        value=repr(ensemble), allowed="2, 3, ...")
     if flow_rates is not None and flow_rate_ml_min is not None:
         raise CaseError("give flow_rates or flow_rate_ml_min, not both", key="flow_rates", value=repr(flow_rates),
                         allowed="one of the two")
-    if ensemble is not None and seed:
-        raise CaseError(f"seed = {seed!r} with an ensemble: its members are seeds 0..N-1", key="seed",
-                        value=repr(seed), allowed="0 (not given)")
     for q in flow_rates or ():
         if not (isinstance(q, (int, float)) and not isinstance(q, bool) and 0 < q < 1e3):
             raise CaseError(f"flow rate {q!r}: must be a number in (0, 1000) mL/min", key="flow_rates",
                             value=repr(q), allowed="(0, 1000) mL/min")
-    p = dict(QUICK if quick else FULL)
-    default_depth = p["fracture_depth"]
-    for key, value in (("flow_rate_ml_min", flow_rate_ml_min), ("dx", dx), ("upper_height", height),
-                       ("t_end", t_end), ("fracture_depth", fracture_depth)):
-        if value is not None:
-            p[key] = float(value)
+    p = _scene_settings(QUICK if quick else FULL, ensemble, seed, flow_rate_ml_min=flow_rate_ml_min, dx=dx,
+                        upper_height=height, t_end=t_end, fracture_depth=fracture_depth)
+    default_depth = FULL["fracture_depth"] if not quick else QUICK["fracture_depth"]
     overrides = {k: float(v) for k, v in sorted((physics_overrides or {}).items())}
     single = flow_rates is None and ensemble is None
     rates = [p["flow_rate_ml_min"]] if flow_rates is None else [float(q) for q in flow_rates]
@@ -502,18 +509,9 @@ def fifteen_inlets(out_dir, *, quick=False, flow_rate_ml_min=None, flow_rates=No
     if flow_rates is not None:
         raise CaseError("fifteen-inlets runs one rate per tube (--flow-rate Q, default 2.5 mL/min)", key="flow_rates",
                         value=repr(flow_rates), allowed="one rate")
-    if ensemble is not None and (isinstance(ensemble, bool) or not isinstance(ensemble, int) or ensemble < 2):
-        raise CaseError(f"ensemble = {ensemble!r}: the members per inlet kind, an integer >= 2", key="ensemble",
-                        value=repr(ensemble), allowed="2, 3, ...")
-    if ensemble is not None and seed:
-        raise CaseError(f"seed = {seed!r} with an ensemble: its members are seeds 0..N-1", key="seed",
-                        value=repr(seed), allowed="0 (not given)")
-    p = dict(FIFTEEN_QUICK if quick else FIFTEEN)
+    p = _scene_settings(FIFTEEN_QUICK if quick else FIFTEEN, ensemble, seed, flow_rate_ml_min=flow_rate_ml_min,
+                        dx=dx, upper_height=height, t_end=t_end, fracture_depth=fracture_depth)
     default_depth = FULL["fracture_depth"]
-    for key, value in (("flow_rate_ml_min", flow_rate_ml_min), ("dx", dx), ("upper_height", height),
-                       ("t_end", t_end), ("fracture_depth", fracture_depth)):
-        if value is not None:
-            p[key] = float(value)
     overrides = {k: float(v) for k, v in sorted((physics_overrides or {}).items())}
     seeds = [seed] if ensemble is None else list(range(ensemble))
     root = parallel.rank(parallel.world()) == 0
