@@ -157,6 +157,53 @@ def bypass_ratio(scale):
     return np.divide(out, inj, out=np.zeros_like(out), where=inj > 0)
 
 
+def late_bypass_ratio(scale, share=0.4):
+    """The bypass ratio of the run's last `share` of time: the scale's gain over the mass injected
+    in that window (a least-squares slope of each). The laboratory's ratio is over 90 s, mostly
+    steady flow; a short run's whole-run ratio still carries the filling of the fracture, this
+    one less so. None when the window holds fewer than 3 rows or nothing was injected in it."""
+    t = np.asarray(scale["time_s"], float)
+    if len(t) < 3:
+        return None
+    late = t >= t[-1] - share * (t[-1] - t[0])
+    if late.sum() < 3:
+        return None
+    gain = np.polyfit(t[late], np.asarray(scale["outflow_kg"], float)[late], 1)[0]
+    fed = np.polyfit(t[late], np.asarray(scale["injected_kg"], float)[late], 1)[0]
+    return float(gain / fed) if fed > 0 else None
+
+
+def fill_time(history, capacity_kg, share=0.9):
+    """The first time [s] the fracture holds `share` of `capacity_kg` ([[t, kg], ...] per frame);
+    None if it never does or has no capacity (an outflow face at its back)."""
+    if not capacity_kg:
+        return None
+    return next((float(t) for t, m in history if m >= share * capacity_kg), None)
+
+
+def steady_state_time(scale, share=0.9, window_s=1.0):
+    """The time t [s] from which on every window [t', t' + window_s] (t' >= t) sees the scale gain
+    at least `share` of the mass injected over it: inflow = outflow for good, the paper's steady
+    state (a lone burst of drops does not make it). Resolved to (1 - share) window_s: a step from
+    nothing to all of the inflow at t0 reads t0 - (1 - share) window_s. None if the run ends
+    before a full window holds, or some later window fails."""
+    t = np.asarray(scale["time_s"], float)
+    out, fed = np.asarray(scale["outflow_kg"], float), np.asarray(scale["injected_kg"], float)
+    ends = np.searchsorted(t, t + window_s - 1e-9)
+    full = ends < len(t)
+    if not full.any():
+        return None
+    i = np.nonzero(full)[0]
+    j = ends[i]
+    holds = (fed[j] > fed[i]) & (out[j] - out[i] >= share * (fed[j] - fed[i]))
+    if not holds[-1]:
+        return None
+    # The first window of the last unbroken run of windows that hold, to the run's last full window.
+    failed = np.nonzero(~holds)[0]
+    first = 0 if len(failed) == 0 else failed[-1] + 1
+    return float(t[i[first]])
+
+
 def fracture_mass(positions, masses, *, floor_z, roof_z, face_x=0.0):
     """Fluid mass [kg] inside the horizontal fracture: behind the face (x > face_x) between its
     floor and roof heights (fracsph.scenes.SceneInfo)."""
@@ -235,6 +282,7 @@ class FlowTracker:
         self._below_ids = np.zeros(0, np.int64)
         self._returned_ids = np.zeros(0, np.int64)
         self._returned = []             # per frame with new returns: t, particles, mass, the body they are in
+        self._fracture_mass = []        # per frame (with a fracture): t, the fluid mass in the fracture [kg]
 
     def add_frame(self, frame):
         """One frame as `analysis.read_frame` returns it (its "position", "id", "mass" and
@@ -274,6 +322,9 @@ class FlowTracker:
         if self.fracture is not None and n:
             fin = (pts[:, 0] > self.face_x) & (pts[:, up] > self.fracture[0]) & (pts[:, up] < self.fracture[1])
             inside = np.bincount(labels, weights=fin.astype(float), minlength=count) > 0
+            self._fracture_mass.append([t, float(mass[fin].sum())])      # fracture_mass's sum, from the same mask
+        elif self.fracture is not None:
+            self._fracture_mass.append([t, 0.0])
         followed = st["particles"] >= self.min_particles
         lab = np.where(followed[labels], labels, -1) if n else labels
         track_of = np.full(count, -1)
@@ -482,6 +533,11 @@ class FlowTracker:
         r = self._returned
         return {"particles": int(sum(e["particles"] for e in r)), "mass_kg": float(sum(e["mass_kg"] for e in r)),
                 "first_s": r[0]["t_s"] if r else None, "returns": list(r)}
+
+    def fracture_mass_history(self):
+        """[[time [s], fluid mass inside the fracture [kg]], ...] per frame (fracture_mass of each
+        frame; empty without a fracture)."""
+        return [list(r) for r in self._fracture_mass]
 
     def history(self):
         """[[time [s], mode, trails], ...]: the frames added so far, in order."""

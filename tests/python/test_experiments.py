@@ -160,7 +160,7 @@ def test_quick_fifteen_inlets_runs_both_inlet_kinds_and_judges_the_laboratory_s_
 
 
 def test_the_fill_and_steady_state_times_read_the_series():
-    from fracsph.experiments import fracture_intersection as fi
+    from fracsph import flowmodes as fi
 
     assert fi.fill_time([[0.0, 0.0], [1.0, 0.5], [2.0, 0.95]], 1.0) == 2.0
     assert fi.fill_time([[0.0, 0.0], [1.0, 0.5]], 1.0) is None and fi.fill_time([[1.0, 9.0]], None) is None

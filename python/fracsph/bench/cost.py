@@ -26,18 +26,16 @@ docs/validation/cost-model/.
 """
 from __future__ import annotations
 
-import json
 import os
-import subprocess
-import sys
 import time
 
 import numpy as np
 
-from .. import Output, calibrated, parallel, scenes, set_threads
+from .. import Output, calibrated, scenes, set_threads
 from ..provenance import core_build
 from ..validation import report
 from .results import write_json
+from .tank import measure
 
 #: The scene runs: (label, dx [m], flow rate [mL/min], upper block [m], simulated seconds).
 SCENE_RUNS = (("1.5 mL/min", 5e-4, 1.5, 0.05, 2.0), ("3 mL/min", 5e-4, 3.0, 0.05, 2.0),
@@ -93,19 +91,6 @@ def scene_run(label, dx, q, height, t_end, threads):
             "wall_s_per_simulated_s": wall / sim.time}
 
 
-def _tank(threads, ranks, cells, h_over_dx, steps):
-    """The cohesive tank (bench.tank) in a fresh process (under mpirun for ranks > 1)."""
-    code = ("import json; from fracsph import parallel; from fracsph.bench.tank import _worker; "
-            f"r = _worker({threads}, {steps}, {cells}, 'cohesion', h_over_dx={h_over_dx}); "
-            "parallel.rank(parallel.world()) == 0 and print('RESULT' + json.dumps(r))")
-    cmd, env = parallel.launch(ranks, [sys.executable, "-c", code], threads=threads)
-    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if out.returncode != 0:
-        raise RuntimeError(f"cost-model tank worker failed: {out.stderr[-2000:]}")
-    line = [t for t in out.stdout.splitlines() if t.startswith("RESULT")][-1]
-    return json.loads(line[len("RESULT"):])
-
-
 def ghost_share(particles, ranks, depth):
     """Ghosts per owned particle of a rank's cube of particles / ranks lattice sites with a ghost
     shell `depth` spacings deep on every side (more than one rank)."""
@@ -151,8 +136,9 @@ def cost_model(args):
     flowing = [r["steps_over_start"] for r in runs if r["simulated_s"] >= 1.0] or [r["steps_over_start"] for r in runs]
     correction = float(np.mean(flowing))
     cells, steps = (12, 5) if quick else (30, 20)
-    tank = {"1 rank": _tank(1, 1, cells, h_over_dx, steps), "2 threads": _tank(2, 1, cells, h_over_dx, steps),
-            "2 ranks": _tank(1, 2, cells, h_over_dx, steps)}
+    tank = {"1 rank": measure("cohesion", 1, 1, steps, cells, h_over_dx),
+            "2 threads": measure("cohesion", 2, 1, steps, cells, h_over_dx),
+            "2 ranks": measure("cohesion", 1, 2, steps, cells, h_over_dx)}
     rate = tank["1 rank"]["particle_steps_per_s"]
     eff2 = tank["2 ranks"]["particle_steps_per_s"] / (2 * rate)
     # The measured ghosts at 2 ranks (remote_ghosts: other ranks' particles a rank holds) give

@@ -102,6 +102,20 @@ def _worker(threads, steps, cells, variant="plain", h_over_dx=TANK_H_OVER_DX):
             "bytes_per_particle_peak_rss": rss_mb * 1024 * 1024 / n}
 
 
+def measure(variant, threads, ranks, steps, cells, h_over_dx=TANK_H_OVER_DX):
+    """One tank measurement (_worker's row) in a fresh process, under mpirun for ranks > 1, so
+    that its peak memory is its own."""
+    code = ("import json; from fracsph import parallel; from fracsph.bench.tank import _worker; "
+            f"r = _worker({threads}, {steps}, {cells}, '{variant}', h_over_dx={h_over_dx}); "
+            "parallel.rank(parallel.world()) == 0 and print('RESULT' + json.dumps(r))")
+    cmd, env = parallel.launch(ranks, [sys.executable, "-c", code], threads=threads)
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        raise RuntimeError(f"bench worker failed: {out.stderr[-2000:]}")
+    line = [text for text in out.stdout.splitlines() if text.startswith("RESULT")][-1]
+    return json.loads(line[len("RESULT"):])
+
+
 def tank(args):
     ranks = [int(k) for k in str(args.ranks).split(",") if k] if getattr(args, "ranks", None) else None
     threads = [int(t) for t in str(args.threads or ("1" if ranks else "1,2")).split(",") if t]
@@ -117,15 +131,7 @@ def tank(args):
     runs = []
     for variant, t, k in [(v, t, k) for v in variants for t in threads for k in (ranks or [None])]:
         steps = args.steps if not variant.startswith("cohesion") else max(5, args.steps // 10)
-        code = ("import json,sys; from fracsph import parallel; from fracsph.bench.tank import _worker; "
-                f"r = _worker({t}, {steps}, {args.cells}, '{variant}', h_over_dx={h_over_dx}); "
-                "parallel.rank(parallel.world()) == 0 and print('RESULT'+json.dumps(r))")
-        cmd, env = parallel.launch(k or 1, [sys.executable, "-c", code], threads=t)
-        out = subprocess.run(cmd, capture_output=True, text=True, env=env)
-        if out.returncode != 0:
-            raise RuntimeError(f"bench worker failed: {out.stderr[-2000:]}")
-        line = [text for text in out.stdout.splitlines() if text.startswith("RESULT")][-1]
-        r = json.loads(line[len("RESULT"):])
+        r = measure(variant, t, k or 1, steps, args.cells, h_over_dx)
         runs.append(r)
         ph = r["phase_s"]
         where = f"{r['ranks']} rank(s) x {t} thread(s)" if k is not None else f"{t} thread(s)"

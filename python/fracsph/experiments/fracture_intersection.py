@@ -114,7 +114,7 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
                first_arrival_s=flowmodes.first_arrival(scale),
                outflow=[[float(t), float(m)] for t, m in zip(scale["time_s"], scale["outflow_kg"])])
     row["bypass_ratio"] = (row["outflow_mass_kg"] / row["injected_mass_kg"]) if row["injected_mass_kg"] > 0 else 0.0
-    row["late_bypass_ratio"] = late_bypass_ratio(scale)
+    row["late_bypass_ratio"] = flowmodes.late_bypass_ratio(scale)
     if root:
         pos, mass = everything["position"], everything["mass"]
         row["fluid_particles"] = int(len(pos))
@@ -125,7 +125,7 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
         state = flowmodes.classify(pos, dx=p["dx"], inlet_height=inlet_z, rivulet_length=0.5 * p["upper_height"],
                                    period=period)
         row.update(mode=state.mode, trails=state.trails, components=len(state.components))
-        first_droplet, shots, in_fracture = None, [], []
+        first_droplet, shots = None, []
         tracker = flowmodes.FlowTracker(dx=p["dx"], rho0=float(sim.physics.get("rho0")), inlet_height=inlet_z,
                                         rivulet_length=0.5 * p["upper_height"],
                                         fracture=(info.fracture_floor_z, info.fracture_roof_z), period=period)
@@ -133,18 +133,15 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
             f = analysis.read_frame(path)
             s = tracker.add_frame(f)      # classify's state, and the bodies followed by their ids
             t = float(f["attrs"]["time"])
-            fluid = np.asarray(f["kind"]) == 0 if "kind" in f else slice(None)
-            in_fracture.append([t, flowmodes.fracture_mass(np.asarray(f["position"])[fluid], np.asarray(f["mass"])[fluid],
-                                                           floor_z=info.fracture_floor_z, roof_z=info.fracture_roof_z)])
             if plot and movie:
                 shots.append((t, f["position"]))
             detached = any(c.top < inlet_z - 3 * p["dx"] for c in s.components)
             if first_droplet is None and detached:
                 first_droplet = (t, f["position"])
         row["mode_history"] = tracker.history()
-        row["fracture_mass_history"] = in_fracture
-        row["fracture_fill_s"] = fill_time(in_fracture, row["fracture_capacity_kg"])
-        row["steady_state_s"] = steady_state_time(scale)
+        row["fracture_mass_history"] = tracker.fracture_mass_history()
+        row["fracture_fill_s"] = flowmodes.fill_time(row["fracture_mass_history"], row["fracture_capacity_kg"], FILLED)
+        row["steady_state_s"] = flowmodes.steady_state_time(scale, STEADY, STEADY_WINDOW_S)
         row["first_droplet_s"] = first_droplet[0] if first_droplet else None
         # The report keeps the bodies its statistics are over (droplets of at least the tracker's
         # min_droplet_ml, and rivulets) and their events; every body followed, residues and spray
@@ -187,57 +184,10 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
     return row if comm is None else comm.bcast(row if root else None, root=0)
 
 
-def late_bypass_ratio(scale, share=0.4):
-    """The bypass ratio of the run's last `share` of time: the scale's gain over the mass injected
-    in that window (a least-squares slope of each). The laboratory's ratio is over 90 s, mostly
-    steady flow; a short run's whole-run ratio still carries the filling of the fracture, this
-    one less so. None when the window holds fewer than 3 rows or nothing was injected in it."""
-    t = np.asarray(scale["time_s"], float)
-    if len(t) < 3:
-        return None
-    late = t >= t[-1] - share * (t[-1] - t[0])
-    if late.sum() < 3:
-        return None
-    gain = np.polyfit(t[late], np.asarray(scale["outflow_kg"], float)[late], 1)[0]
-    fed = np.polyfit(t[late], np.asarray(scale["injected_kg"], float)[late], 1)[0]
-    return float(gain / fed) if fed > 0 else None
-
-
 #: The fracture is full when it holds this share of its capacity (depth x width x aperture x rho0).
 FILLED = 0.9
 #: Steady state: the scale gains at least this share of the injection rate over STEADY_WINDOW_S.
 STEADY, STEADY_WINDOW_S = 0.9, 1.0
-
-
-def fill_time(history, capacity_kg, share=FILLED):
-    """The first time [s] the fracture holds `share` of `capacity_kg` ([[t, kg], ...] per frame);
-    None if it never does or has no capacity (an outflow face at its back)."""
-    if not capacity_kg:
-        return None
-    return next((float(t) for t, m in history if m >= share * capacity_kg), None)
-
-
-def steady_state_time(scale, share=STEADY, window_s=STEADY_WINDOW_S):
-    """The time t [s] from which on every window [t', t' + window_s] (t' >= t) sees the scale gain
-    at least `share` of the mass injected over it: inflow = outflow for good, the paper's steady
-    state (a lone burst of drops does not make it). Resolved to (1 - share) window_s: a step from
-    nothing to all of the inflow at t0 reads t0 - (1 - share) window_s. None if the run ends
-    before a full window holds, or some later window fails."""
-    t = np.asarray(scale["time_s"], float)
-    out, fed = np.asarray(scale["outflow_kg"], float), np.asarray(scale["injected_kg"], float)
-    ends = np.searchsorted(t, t + window_s - 1e-9)
-    full = ends < len(t)
-    if not full.any():
-        return None
-    i = np.nonzero(full)[0]
-    j = ends[i]
-    holds = (fed[j] > fed[i]) & (out[j] - out[i] >= share * (fed[j] - fed[i]))
-    if not holds[-1]:
-        return None
-    # The first window of the last unbroken run of windows that hold, to the run's last full window.
-    failed = np.nonzero(~holds)[0]
-    first = 0 if len(failed) == 0 else failed[-1] + 1
-    return float(t[i[first]])
 
 
 def _valid(row):
