@@ -13,6 +13,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FracsphOptions)
 include(FracsphDependencies)
+include(FracsphArch)
 
 add_subdirectory(cpp)
 

@@ -3,17 +3,11 @@
 option(FRACSPH_WITH_MPI "Build the MPI communicator (domain decomposition; off: one rank only)" ON)
 option(FRACSPH_BUILD_PYTHON "Build the _fracsph pybind11 module" OFF)
 option(FRACSPH_BUILD_TESTS "Build the Catch2 tests" OFF)
-# On by default: fracsph is built from source on the machine that runs it (pip install .), and the
-# vectorised pair loops use the host's vector units: on this project's AVX-512 machine a cohesive
-# step (the 2 mL puddle, 1 thread) ran 2.3 times faster native than portable (5.0e5 against 2.2e5
-# fluid-steps/s; the pair-force pass 2.7 times). Turn it off to build a portable wheel.
-option(FRACSPH_NATIVE "Compile for the host CPU (-march=native); off for portable wheels" ON)
+# The architecture the code is compiled for (FRACSPH_ARCH: auto, portable, x86-64-v3, native) is
+# chosen in cmake/FracsphArch.cmake, after the dependencies (its probe needs OpenMP).
 option(FRACSPH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 
 set(FRACSPH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
-if(FRACSPH_NATIVE)
-  add_compile_options(-march=native)
-endif()
 # sqrt and the other math functions need not set errno (fracsph never reads it): with errno, a
 # sqrt is a possible call with a side effect and no pair loop can be vectorised. IEEE results
 # are unchanged (this is not -ffast-math).

@@ -47,3 +47,19 @@ if(DEFINED SKBUILD_SCRIPTS_DIR)
 else()
   install(TARGETS fracsph-run RUNTIME DESTINATION bin)
 endif()
+
+# The pair-loop probe (probe/pair_loop_probe.cpp) of the flags the core was built with and of the
+# portable ones: `fracsph bench tank` runs both side by side and says whether the chosen code is
+# the faster on the machine it runs on (cmake/FracsphArch.cmake chose it on the build machine).
+foreach(flavour chosen portable)
+  add_executable(fracsph-probe-${flavour} probe/pair_loop_probe.cpp)
+  target_include_directories(fracsph-probe-${flavour} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(fracsph-probe-${flavour} PRIVATE OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+  target_compile_options(fracsph-probe-${flavour} PRIVATE ${FRACSPH_WARNINGS})
+endforeach()
+# The portable probe: every compile option of the directory but the architecture's.
+get_target_property(_portable_options fracsph-probe-portable COMPILE_OPTIONS)
+if(FRACSPH_ARCH_FLAGS)
+  list(REMOVE_ITEM _portable_options ${FRACSPH_ARCH_FLAGS})
+endif()
+set_property(TARGET fracsph-probe-portable PROPERTY COMPILE_OPTIONS ${_portable_options})

@@ -65,20 +65,25 @@ REFERENCE_H_OVER_DX = 3.42
 DROP_CELLS = 6
 
 
-def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf):
-    return low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff, s_sf=s_sf)
+def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf, **extra):
+    return low_res_physics(dx, profile, h_over_dx=h_over_dx, c0=c0, rho0=rho0, rho_wall=rho_wall, s_ff=s_ff, s_sf=s_sf,
+                           **extra)
 
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, profile="literal_core", c0=1.5, rho0=930.0,
               rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_ring_time=None, drop_damp_time=None,
               drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05, s_ff_guess=None, ratio_guess=None,
-              max_iterations=6, log=print):
+              max_iterations=6, physics_extra=None, log=print):
     """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
     s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time.
 
     `s_ff_guess` [N] and `ratio_guess` (s_sf/s_ff) replace the first guesses (the Fowler scaling
     and 0.3), e.g. with a neighbouring resolution's calibration or an interrupted run's last
-    evaluations: at 0.25 mm a sessile theta drop costs about 10 min per evaluation."""
+    evaluations: at 0.25 mm a sessile theta drop costs about 10 min per evaluation.
+
+    `physics_extra` {key: number}: further Physics keys every film and drop of the fit runs with,
+    stored in the result's physics (a candidate model's water, e.g. particle_shifting or
+    contact_line_friction); the keys calibrate sets itself are refused."""
     drop_ring_time = RING_TIME if drop_ring_time is None else drop_ring_time
     drop_damp_time = DAMP_TIME if drop_damp_time is None else drop_damp_time
     if not (0.0 < theta < 180.0):
@@ -98,6 +103,16 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     if theta_drop == "sessile" and not (theta_volume_ml > 0.0):
         raise CaseError(f"calibrate: theta_volume_ml = {theta_volume_ml!r}; allowed > 0", key="theta_volume_ml",
                         value=repr(theta_volume_ml), allowed="> 0 mL")
+    extra = dict(physics_extra or {})
+    fixed = {"dx", "h_over_dx", "pair_force", "c0", "rho0", "rho_wall", "mu", "s_ff", "s_sf", "body_force"}
+    for key in extra:
+        if key in fixed:
+            raise CaseError(f"calibrate: physics_extra sets {key!r}, which calibrate sets itself (its own argument, or "
+                            f"the fit)", key=f"physics.{key}", value=repr(extra[key]),
+                            allowed="a physics key other than " + ", ".join(sorted(fixed)))
+    if extra and theta_drop != "sessile":
+        raise CaseError("calibrate: physics_extra needs theta_drop = 'sessile' (the zero-gravity drop runs the paper's "
+                        "low-res set)", key="theta_drop", value=theta_drop, allowed="sessile with physics_extra")
     t_start = time.perf_counter()
     history = {"sigma": [], "theta": []}
 
@@ -109,7 +124,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     pts = []
     film = None
     for it in range(max_iterations):
-        phys = _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s, 0.0)
+        phys = _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s, 0.0, **extra)
         try:
             film = measure_film(phys, steps=film_steps)
         except (CaseError, SimulationError) as err:
@@ -136,7 +151,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     # 2. s_sf -> theta
     ratio, history["theta"], drop = _fit_wetting(
         theta, s_ff, dx, theta_drop, theta_volume_ml, drop_ring_time, drop_damp_time, drop_free,
-        dict(h_over_dx=h_over_dx, pair_force=profile, c0=c0, rho0=rho0, rho_wall=rho_wall, mu=1e-3),
+        dict(h_over_dx=h_over_dx, pair_force=profile, c0=c0, rho0=rho0, rho_wall=rho_wall, mu=1e-3, **extra),
         0.3 if ratio_guess is None else float(ratio_guess), max_iterations, theta_tol_deg, log)
     theta_measured = history["theta"][-1]["theta_deg"]
     theta_ok = abs(theta_measured - theta) <= theta_tol_deg
@@ -147,7 +162,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
         "tolerances": {"sigma_rel": sigma_tol, "theta_deg": theta_tol_deg},
         "film_p01_dx": film["nn_p01_dx"] if film else None, "drop_p01_dx": drop["nn_p01_dx"] if drop else None,
         "physics": {"dx": dx, "h_over_dx": h_over_dx, "pair_force": profile, "c0": c0, "rho0": rho0,
-                    "rho_wall": rho_wall, "mu": 1e-3},
+                    "rho_wall": rho_wall, "mu": 1e-3, **extra},
         "theta_drop": theta_drop if theta_drop == "zero-gravity" else f"sessile {theta_volume_ml:g} mL",
         "evaluations": history, "wall_s": time.perf_counter() - t_start,
         "date": datetime.date.today().isoformat(), "core_build": core_build(),

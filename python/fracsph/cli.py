@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import sys
 
 from . import _fracsph, calibration, materials, parallel, validation
@@ -43,7 +44,7 @@ def _validate(args):
             raise CaseError(f"--ranks {args.ranks}: a comma-separated list of rank counts, e.g. 1,2,3,4",
                             key="ranks", value=args.ranks, allowed="1,2,...") from None
     rep = validation.run(args.name, args.out, quick=args.quick, plot=not args.no_plot, ranks=ranks,
-                         workers=args.workers, symmetry=args.symmetry)
+                         workers=args.workers, symmetry=args.symmetry, calibration=args.calibration)
     return 0 if rep["pass"] else 4
 
 
@@ -110,6 +111,9 @@ def _bench(args):
 
 
 def _calibrate(args):
+    if args.coating_of and args.physics:
+        raise CaseError("--physics with --coating-of: a coating keeps its base's water, model keys included",
+                        key="physics", value=",".join(args.physics), allowed="--physics without --coating-of")
     if args.coating_of:
         res = calibration.calibrate_coating(base=args.coating_of, theta=args.theta, dx=args.dx,
                                             theta_volume_ml=args.theta_volume, drop_ring_time=args.drop_ring_time,
@@ -130,10 +134,13 @@ def _calibrate_water(args):
                                 theta_drop=args.theta_drop,
                                 theta_volume_ml=0.05 if args.theta_volume is None else args.theta_volume,
                                 s_ff_guess=args.s_ff_guess, ratio_guess=args.ratio_guess,
-                                max_iterations=args.max_iterations)
+                                max_iterations=args.max_iterations, physics_extra=_physics_overrides(args.physics))
 
 
 def _report_calibration(args, res):
+    # What made the entry, for the registry's provenance (docs/calibration.md).
+    res.setdefault("command", "fracsph " + shlex.join(args.argv))
+    res.setdefault("fracsph_version", _fracsph.__version__)
     print(f"fracsph calibrate: dx = {args.dx:g} m, {args.pair_force}: s_ff = {res['s_ff']:.5e} N, "
           f"s_sf = {res['s_sf']:.5e} N (s_sf/s_ff = {res['ratio_s_sf_over_s_ff']:.4f}); measured sigma = "
           f"{res['sigma_measured']:.4f} N/m (target {args.sigma:g}), theta = {res['theta_measured']:.1f} deg "
@@ -180,6 +187,10 @@ def main(argv=None):
     v.add_argument("--symmetry", choices=("quarter", "none"), default=None,
                    help="'sessile': run each drop as a quarter with mirror planes at x = 0 and y = 0 (the "
                         "default, a quarter of the cost), or whole ('none')")
+    v.add_argument("--calibration", metavar="NAME", default=None,
+                   help="capillary-wave, impact, liquid-structure, sessile, sliding-drop, stability: judge the stored "
+                        "calibration NAME instead of the shipped water-pmma (a candidate model, e.g. one made by "
+                        "fracsph calibrate --physics particle_shifting=0.5 --store NAME)")
     v.set_defaults(func=_validate)
     x = sub.add_parser("experiment", help="run one of the paper's experiments and write DIR/<name>.json and PNGs")
     x.add_argument("name", help="fracture-intersection, flow-modes or fifteen-inlets")
@@ -252,8 +263,12 @@ def main(argv=None):
     c.add_argument("--max-iterations", type=int, default=6)
     c.add_argument("--json", help="write s_ff, s_sf, sigma_measured, theta_measured (and the rest) to FILE")
     c.add_argument("--store", metavar="NAME", help="store the result under NAME for fracsph.calibrated(NAME, dx=)")
+    c.add_argument("--physics", action="append", metavar="KEY=VALUE",
+                   help="a further physics key every film and drop of the fit runs with, stored with the result (a "
+                        "candidate model's water, e.g. particle_shifting=0.5); repeatable; needs --theta-drop sessile")
     c.set_defaults(func=_calibrate)
     args = p.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     # Under mpirun every rank raises the same error (the engine's checks are collective): rank 0
     # reports it.
     root = parallel.launched_ranks() <= 1 or parallel.rank(parallel.world()) == 0

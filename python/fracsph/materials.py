@@ -15,6 +15,10 @@ import os
 
 from .errors import CaseError
 
+#: The shipped calibration every scene, case and experiment uses unless told otherwise: water on
+#: PMMA (sigma 0.07 N/m, theta 65 deg), fitted at dx = 0.5, 0.25 and 0.1 mm (docs/calibration.md).
+DEFAULT_CALIBRATION = "water-pmma"
+
 
 def _builtin_path():
     return os.path.join(os.path.dirname(__file__), "calibrations.json")

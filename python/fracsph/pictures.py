@@ -51,43 +51,77 @@ def _save(fig, path):
     os.replace(tmp, path)
 
 
-def _face_axes(ax, *, inlet, fracture, title, grill=None):
+def _face_axes(ax, *, inlet, fracture, title, grill=None, legend=True):
     """The front view's marks: the fracture band, the grill's bars (their bottom and top heights
-    [m]), the inlet, axes in mm, the title and legend."""
+    [m]), the inlet (one (lateral, vertical) point [m] or a list of them: every tube), axes in
+    mm, the title and, with `legend`, the legend."""
     if fracture is not None:
         ax.axhspan(fracture[0] * 1e3, fracture[1] * 1e3, color="0.6", alpha=0.5, label="horizontal fracture")
     if grill is not None:
         ax.axhspan(grill[0] * 1e3, grill[1] * 1e3, color="darkorange", alpha=0.35, label="grill bar (hydrophobic)")
-    if inlet is not None:
-        ax.plot([inlet[0] * 1e3], [inlet[1] * 1e3], "v", color="crimson", label="tube inlet")
+    if inlet is not None and len(inlet):
+        points = np.atleast_2d(np.asarray(inlet, float)) * 1e3
+        ax.plot(points[:, 0], points[:, 1], "v", color="crimson", label="tube inlet" if len(points) == 1 else "tube inlets")
     ax.set_xlabel("across the face [mm]")
     ax.set_ylabel("height [mm]")
     ax.set_aspect("equal")
     if title:
         ax.set_title(title, fontsize=9)
-    if fracture is not None or inlet is not None or grill is not None:
+    if legend and (fracture is not None or inlet is not None or grill is not None):
         # Below the axes: inside, it hid the water at the blocks' foot.
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7, ncol=2, frameon=False)
+
+
+def _thickness_maps(position_sets, *, dx, face_x, lateral_range, vertical_range):
+    """face_thickness of each set of positions on one grid, and the largest thickness [mm] over
+    all of them (at least 0.5: one colour scale for every panel or movie frame)."""
+    maps = [face_thickness(p, dx=dx, face_x=face_x, lateral_range=lateral_range, vertical_range=vertical_range)
+            for p in position_sets]
+    return maps, max(max(float(m[0].max()) for m in maps) * 1e3, 0.5)
+
+
+def _shown(thick):
+    """A thickness map [m] as drawn: mm, and no colour where there is no water."""
+    return np.where(thick > 0, thick * 1e3, np.nan)
+
+
+def _face_figure(plt, ey, ez, *, panels=1, height=6.0, legend_room=0.9):
+    """A figure of `panels` front views of the face's extent (lateral edges ey, vertical ez [m])
+    side by side, each `height` inches tall with the face's own aspect (a wide strip gets a wide
+    figure, not a tall one with a long colour bar), plus room for the colour bar and the
+    legend below."""
+    aspect = float(ey[-1] - ey[0]) / max(float(ez[-1] - ez[0]), 1e-12)
+    panel_width = min(max(height * aspect, 1.4), 9.0)
+    fig, axes = plt.subplots(1, panels, figsize=(panels * (panel_width + 0.4) + 1.3, height + legend_room),
+                             squeeze=False)
+    return fig, axes[0]
+
+
+def _colour_bar(fig, mesh, ax):
+    """The thickness colour bar beside `ax` (or the last of several), as tall as the face."""
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    cax = make_axes_locatable(ax).append_axes("right", size=0.15, pad=0.1)
+    fig.colorbar(mesh, cax=cax, label="water thickness on the face [mm]")
 
 
 def front_view(positions, *, dx, path, face_x=0.0, lateral_range=None, vertical_range=None, inlet=None,
                fracture=None, title=None, grill=None):
     """A PNG of the face seen from the front: water coloured by its thickness [mm], the inlet
-    (lateral, vertical) [m] marked, the fracture (floor, roof) and the grill's bars (bottom, top)
-    heights [m] drawn as bands."""
+    (lateral, vertical) [m] marked (or a list of them: every tube), the fracture (floor, roof)
+    and the grill's bars (bottom, top) heights [m] drawn as bands."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    thick, ey, ez = face_thickness(positions, dx=dx, face_x=face_x, lateral_range=lateral_range,
-                                   vertical_range=vertical_range)
-    fig, ax = plt.subplots(figsize=(4.0, 6.0))
-    shown = np.where(thick > 0, thick * 1e3, np.nan)
-    im = ax.pcolormesh(ey * 1e3, ez * 1e3, shown, cmap="Blues", vmin=0.0,
-                       vmax=max(np.nanmax(shown) if np.isfinite(shown).any() else 1.0, 0.5))
-    fig.colorbar(im, ax=ax, label="water thickness on the face [mm]")
+    maps, vmax = _thickness_maps([positions], dx=dx, face_x=face_x, lateral_range=lateral_range,
+                                 vertical_range=vertical_range)
+    thick, ey, ez = maps[0]
+    fig, (ax,) = _face_figure(plt, ey, ez)
+    im = ax.pcolormesh(ey * 1e3, ez * 1e3, _shown(thick), cmap="Blues", vmin=0.0, vmax=vmax)
     _face_axes(ax, inlet=inlet, fracture=fracture, title=title, grill=grill)
+    _colour_bar(fig, im, ax)
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
@@ -107,24 +141,20 @@ def front_views(panels, *, dx, path, face_x=0.0, lateral_range=None, vertical_ra
     panels = list(panels)
     if not panels:
         raise CaseError("front_views: no panels", key="panels", value="[]", allowed="one panel or more")
-    maps = [face_thickness(p, dx=dx, face_x=face_x, lateral_range=lateral_range, vertical_range=vertical_range)
-            for _, p in panels]
-    vmax = max(max(float(m[0].max()) for m in maps) * 1e3, 0.5)
-    fig, axes = plt.subplots(1, len(panels), figsize=(1.9 * len(panels) + 1.2, 5.2), squeeze=False)
-    for ax, (label, _), (thick, ey, ez) in zip(axes[0], panels, maps):
-        mesh = ax.pcolormesh(ey * 1e3, ez * 1e3, np.where(thick > 0, thick * 1e3, np.nan), cmap="Blues", vmin=0.0,
-                             vmax=vmax)
-        if fracture is not None:
-            ax.axhspan(fracture[0] * 1e3, fracture[1] * 1e3, color="0.6", alpha=0.5)
-        if inlet is not None:
-            ax.plot([inlet[0] * 1e3], [inlet[1] * 1e3], "v", color="crimson")
-        ax.set_aspect("equal")
-        ax.set_title(label, fontsize=8)
+    maps, vmax = _thickness_maps([p for _, p in panels], dx=dx, face_x=face_x, lateral_range=lateral_range,
+                                 vertical_range=vertical_range)
+    fig, axes = _face_figure(plt, maps[0][1], maps[0][2], panels=len(panels), height=4.5, legend_room=0.5)
+    for k, (ax, (label, _), (thick, ey, ez)) in enumerate(zip(axes, panels, maps)):
+        mesh = ax.pcolormesh(ey * 1e3, ez * 1e3, _shown(thick), cmap="Blues", vmin=0.0, vmax=vmax)
+        _face_axes(ax, inlet=inlet, fracture=fracture, title=label, legend=False)
+        ax.title.set_fontsize(8)
         ax.set_xlabel("across [mm]", fontsize=8)
-    axes[0][0].set_ylabel("height [mm]")
-    fig.colorbar(mesh, ax=list(axes[0]), label="water thickness on the face [mm]", shrink=0.8)
+        if k:
+            ax.set_ylabel("")
+    _colour_bar(fig, mesh, axes[-1])
     if title:
         fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
     return path
@@ -146,8 +176,8 @@ def movie(frames, path, *, dx, face_x=0.0, lateral_range=None, vertical_range=No
     """An animated GIF of the front view (front_view's picture, its colour scale fixed over the
     movie) over `frames`: (time [s], positions (N, 3) [m]) pairs or analysis.read_frame dicts,
     in time order, each titled with its time. At most `max_frames` of them, taken evenly (first
-    and last included), `fps` a second, at `dpi` (60: about 190 x 290 pixels; tens of kB a
-    frame at most). Written atomically (PATH.tmp.gif renamed into place). Needs matplotlib
+    and last included), `fps` a second, at `dpi` (60: a few hundred pixels a side, the face's own
+    aspect; tens of kB a frame at most). Written atomically (PATH.tmp.gif renamed into place). Needs matplotlib
     and Pillow (matplotlib's own dependency); without them it raises ImportError."""
     import matplotlib
 
@@ -172,22 +202,20 @@ def movie(frames, path, *, dx, face_x=0.0, lateral_range=None, vertical_range=No
         return (float(front[:, axis].min()), float(front[:, axis].max())) if len(front) else (0.0, dx)
 
     lr, vr = span(1, lateral_range), span(2, vertical_range)
-    maps = [face_thickness(p, dx=dx, face_x=face_x, lateral_range=lr, vertical_range=vr) for _, p in shots]
+    maps, vmax = _thickness_maps([p for _, p in shots], dx=dx, face_x=face_x, lateral_range=lr, vertical_range=vr)
     ey, ez = maps[0][1], maps[0][2]
-    vmax = max(max(float(m[0].max()) for m in maps) * 1e3, 0.5)
-    fig, ax = plt.subplots(figsize=(3.2, 4.8))
-    shown = lambda thick: np.where(thick > 0, thick * 1e3, np.nan)
-    mesh = ax.pcolormesh(ey * 1e3, ez * 1e3, shown(maps[0][0]), cmap="Blues", vmin=0.0, vmax=vmax)
-    fig.colorbar(mesh, ax=ax, label="water thickness on the face [mm]")
+    fig, (ax,) = _face_figure(plt, ey, ez, height=4.8)
+    mesh = ax.pcolormesh(ey * 1e3, ez * 1e3, _shown(maps[0][0]), cmap="Blues", vmin=0.0, vmax=vmax)
     label = (lambda t: f"{title}, t = {t:.2f} s") if title else (lambda t: f"t = {t:.2f} s")
     _face_axes(ax, inlet=inlet, fracture=fracture, title=label(shots[0][0]), grill=grill)
+    _colour_bar(fig, mesh, ax)
     fig.tight_layout()
     tmp = f"{path}.tmp.gif"
     try:
         writer = PillowWriter(fps=fps)
         with writer.saving(fig, tmp, dpi):
             for (t, _), (thick, _, _) in zip(shots, maps):
-                mesh.set_array(shown(thick).ravel())
+                mesh.set_array(_shown(thick).ravel())
                 ax.set_title(label(t), fontsize=9)
                 writer.grab_frame()
         os.replace(tmp, path)

@@ -54,7 +54,6 @@ class SceneInfo:
     middle tube's, with several) and every inlet's, and the heights of the fracture (None on a
     plate)."""
     wall_particles: dict = field(default_factory=dict)
-    inlet_center: tuple = ()
     fracture_floor_z: float | None = None
     fracture_roof_z: float | None = None
     fracture_depth: float | None = None
@@ -64,6 +63,11 @@ class SceneInfo:
     fracture_volume: float | None = None   # the fracture's open volume [m^3], face to back wall or cut
     inlet: str = "tubes"                   # "tubes" (point-wise) or "diffuse" (the sponge)
     inlet_centers: list = field(default_factory=list)   # every inlet's emission centre
+
+    @property
+    def inlet_center(self) -> tuple:
+        """The middle inlet's emission centre (the one tube's, or the sponge's), () without one."""
+        return self.inlet_centers[len(self.inlet_centers) // 2] if self.inlet_centers else ()
 
     @property
     def total_wall_particles(self) -> int:
@@ -285,7 +289,7 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
                                       position_jitter=position_jitter)
             info.wall_particles["tube" if tubes == 1 else f"tube {k}"] = tube["wall_particles"]
             centers.append(tuple(float(v) for v in tube["center"]))
-        info.inlet_center, info.inlet_centers = centers[tubes // 2], centers
+        info.inlet_centers = centers
     else:
         n_sp = _spacings("sponge_depth", sponge_depth, dx, 1)
         if n_sp * dx > -x_lo - dx:
@@ -301,7 +305,7 @@ def fracture_intersection(*, dx=5e-4, flow_rate_ml_min=2.0, upper_height=0.05, l
                            direction=(0, 0, -1),
                            flow_rate_ml_min=tubes * flow_rate_ml_min, seed=seed, rate_noise=rate_noise,
                            rate_noise_time=rate_noise_time)
-        info.inlet_center, info.inlet_centers = center, [center]
+        info.inlet_centers = [center]
     info.inlet = inlet
     if n_low:
         info.fracture_floor_z, info.fracture_roof_z = z_f, z_r

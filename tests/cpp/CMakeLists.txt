@@ -40,3 +40,10 @@ if(FRACSPH_WITH_MPI)
       TIMEOUT 600 PROCESSORS ${ranks})
   endforeach()
 endif()
+
+# The pair-loop probes (cpp/probe/pair_loop_probe.cpp, cmake/FracsphArch.cmake) run, and exit 0
+# only when every pass measured a rate and every sum is finite; the chosen flags' and the portable
+# flags' sums are compared in tests/python/test_arch.py.
+foreach(flavour chosen portable)
+  add_test(NAME pair_loop_probe_${flavour} COMMAND fracsph-probe-${flavour} ${flavour} 0.01)
+endforeach()

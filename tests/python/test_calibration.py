@@ -89,3 +89,36 @@ def test_shipped_calibrations_are_complete_and_within_their_tolerances(tmp_path,
         for e in stored[name].values():
             assert abs(e["sigma_measured"] - 0.07) <= 0.03 * 0.07
             assert abs(e["theta_measured"] - 65.0) <= 2.0
+
+
+def test_calibrate_with_physics_extra_runs_every_evaluation_with_it_and_stores_it(monkeypatch):
+    """physics_extra (fracsph calibrate --physics KEY=VALUE): the film and the sessile theta drop
+    both run with the candidate's keys, and the result's physics carries them (so that
+    fracsph.calibrated gives them back); keys calibrate sets itself and the zero-gravity drop,
+    which runs the paper's low-res set, are refused."""
+    seen = []
+
+    def film(physics, steps):
+        seen.append(("film", physics.get("particle_shifting")))
+        return {"sigma_measured": 0.07, "sigma_std": 0.0, "nn_p01_dx": 0.9, "wall_s": 0.0}
+
+    def drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
+        seen.append(("drop", physics.get("particle_shifting")))
+        return {"status": "ran", "theta_deg": 65.0, "theta_std_deg": 0.0, "nn_p01_dx": 0.9, "wall_s": 0.0}
+
+    monkeypatch.setattr(calibration, "measure_film", film)
+    monkeypatch.setattr(calibration, "_theta_drop", drop)
+    res = calibration.calibrate(theta_drop="sessile", physics_extra={"particle_shifting": 0.5}, log=lambda *_: None)
+    assert seen == [("film", 0.5), ("drop", 0.5)]
+    assert res["physics"]["particle_shifting"] == 0.5
+    for bad, key in (({"c0": 3.0}, "physics.c0"), ({"s_sf": 1e-5}, "physics.s_sf")):
+        with pytest.raises(CaseError) as e:
+            calibration.calibrate(theta_drop="sessile", physics_extra=bad)
+        assert e.value.key == key
+    with pytest.raises(CaseError) as e:
+        calibration.calibrate(physics_extra={"particle_shifting": 0.5})
+    assert e.value.key == "theta_drop"
+    from fracsph.cli import main
+
+    assert main(["calibrate", "--theta-drop", "sessile", "--physics", "c0=3"]) == 2
+    assert main(["calibrate", "--coating-of", "water-pmma", "--physics", "particle_shifting=0.5"]) == 2

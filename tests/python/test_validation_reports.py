@@ -77,3 +77,56 @@ def test_reports_and_sessile_rows_name_the_core_build_that_made_them(tmp_path):
     assert rep["core_builds"] == sorted([mine, "0123456789abcdef"])
     saved = json.load(open(tmp_path / "sessile.json"))
     assert saved["core_build"] == mine and saved["core_builds"] == rep["core_builds"]
+
+
+def test_validate_judges_the_calibration_it_is_given(tmp_path, monkeypatch):
+    """fracsph validate NAME --calibration CAL: the case builds its water from CAL (a candidate's
+    stored model keys included), its rows and report name CAL, and a partial file of another
+    calibration is not resumed; an unknown name, or a case that judges no calibration, is
+    refused before anything runs."""
+    from fracsph import materials, validation
+    from fracsph.validation import structure
+
+    monkeypatch.setenv("FRACSPH_CALIBRATIONS", str(tmp_path / "reg.json"))
+    cand = dict(materials.entry("water-pmma", dx=5e-4))
+    cand["physics"] = {**cand["physics"], "particle_shifting": 0.5}
+    materials.store("candidate-water", cand)
+    built = []
+    real_physics = structure.Physics
+
+    def physics(**kw):
+        built.append(kw)
+        return real_physics(**kw)
+
+    monkeypatch.setattr(structure, "Physics", physics)
+    row = structure.run_one(5e-4, 20, calibration="candidate-water")
+    assert built[-1]["particle_shifting"] == 0.5 and row["calibration"] == "candidate-water"
+    # The Resumable's key holds the calibration: the shipped model's finished rows are not reused.
+    todo = [(dx, structure.STEPS) for dx in structure.RESOLUTIONS] + [(5e-4, structure.LONG_STEPS)]
+    out = tmp_path / "s"
+    out.mkdir()
+    shipped = [{**row, "calibration": "water-pmma", "dx": dx, "steps": steps} for dx, steps in todo]
+    (out / "liquid-structure.partial.json").write_text(json.dumps({"case": "liquid-structure", "runs": shipped}))
+    ran = []
+
+    def fake(dx, steps, calibration):
+        ran.append((dx, steps, calibration))
+        return {**row, "dx": dx, "steps": steps, "calibration": calibration}
+
+    rep = structure.liquid_structure(str(out), plot=False, calibration="candidate-water", run=fake)
+    assert ran == [(dx, steps, "candidate-water") for dx, steps in todo]
+    assert rep["setup"]["calibration"] == "candidate-water"
+    assert {r["calibration"] for r in rep["runs"]} == {"candidate-water"}
+    from fracsph import CaseError
+
+    with pytest.raises(CaseError) as e:
+        validation.run("liquid-structure", str(tmp_path / "x"), quick=True, calibration="no-such-water")
+    assert e.value.key == "calibration" and "candidate-water" in str(e.value)
+    with pytest.raises(CaseError) as e:
+        validation.run("poiseuille", str(tmp_path / "y"), quick=True, calibration="candidate-water")
+    assert e.value.key == "calibration"
+    # The full case also runs at 0.25 mm, where the candidate has no entry: refused up front.
+    with pytest.raises(CaseError, match="0.00025") as e:
+        validation.run("liquid-structure", str(tmp_path / "z"), calibration="candidate-water")
+    assert e.value.key == "calibration"
+    assert not any((tmp_path / d).exists() for d in ("x", "y", "z"))

@@ -61,22 +61,23 @@ def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path):
     """sessile keeps finished drops in sessile.partial.json; a second run in the same folder runs
     only the drops not there, and not a drop whose calibration changed since. (Stand-in drops:
     the bookkeeping, not the physics.)"""
+    from fracsph.materials import calibrated
+    from fracsph.measurements.sessile_drops import drop_identity
     from fracsph.validation import sessile
 
     calls, dirs = [], {}
 
-    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table, work_dir, symmetry):
+    def fake(volume_ml, dx, ring_time, damp_time, free_steps, table, work_dir, symmetry, name):
         calls.append(volume_ml)
         dirs.setdefault(volume_ml, set()).add(work_dir)
         if len(calls) == 2 and not getattr(fake, "resumed", False):
             raise KeyboardInterrupt              # the session ends during the second drop
-        e = sessile.calibration_entry(sessile.CALIBRATION, dx=dx)
-        return {"volume_ml": volume_ml, "dx": dx, "status": "ran", "theta_calibrated_deg": e["theta_measured"],
+        e = sessile.calibration_entry(name, dx=dx)
+        identity = drop_identity(volume_ml, dx, calibrated(name, dx=dx), e["theta_measured"], "young-laplace",
+                                 ring_time, damp_time, free_steps, symmetry)
+        return {"status": "ran", "theta_calibrated_deg": e["theta_measured"],
                 "height_m": 1e-3, "height_reference_m": 1e-3, "error_rel": 0.0, "theta_apparent_deg": 65.0,
-                "fluid_particles": 1, "particles": 1, "steps": 1, "wall_s": 0.0, "nn_p01_dx": 0.9,
-                "start_theta_deg": e["theta_measured"], "start_shape": "young-laplace", "s_ff": e["s_ff"],
-                "s_sf": e["s_sf"], "h_over_dx": e["physics"].get("h_over_dx", 3.42), "ring_time_s": ring_time,
-                "damp_time_s": damp_time, "free_steps_asked": free_steps, "symmetry": symmetry}
+                "fluid_particles": 1, "particles": 1, "steps": 1, "wall_s": 0.0, "nn_p01_dx": 0.9, **identity}
 
     vols = (0.005, 0.01, 0.02)
     with pytest.raises(KeyboardInterrupt):
@@ -92,7 +93,16 @@ def test_sessile_resumes_only_drops_of_the_same_calibration(tmp_path):
     assert all(os.path.dirname(next(iter(d))) == str(tmp_path / "drops") for d in dirs.values())
     assert not (tmp_path / "sessile.partial.json").exists()
     # A drop kept from another calibration (another s_sf) is run again.
+    s_sf = kept[0]["s_sf"]
     kept[0]["s_sf"] *= 1.1
+    with open(tmp_path / "sessile.partial.json", "w") as f:
+        json.dump({"case": "sessile", "partial": True, "runs": kept}, f)
+    calls.clear()
+    sessile.sessile(str(tmp_path), plot=False, volumes=vols, resolutions=(5e-4,), run=fake)
+    assert calls == list(vols)
+    # So is one of a model with the same s_ff and s_sf and another key (a candidate's shifting).
+    kept[0]["s_sf"] = s_sf
+    kept[0]["model"] += ", particle_shifting=0.5"
     with open(tmp_path / "sessile.partial.json", "w") as f:
         json.dump({"case": "sessile", "partial": True, "runs": kept}, f)
     calls.clear()

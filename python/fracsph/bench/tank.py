@@ -24,6 +24,7 @@ import numpy as np
 from .. import Domain, Neighbors, Output, Physics, Simulation, Time, parallel, set_threads
 from ..errors import CaseError
 from ..references import G
+from . import arch
 from .results import write_json
 
 VARIANTS = ("plain", "cohesion", "idle_walls", "plain_reproducible", "cohesion_reproducible")
@@ -128,6 +129,9 @@ def tank(args):
     if not (1.0 < h_over_dx < 6.0):
         raise CaseError(f"--h-over-dx {h_over_dx!r}: must be in (1, 6) (LAMMPS's side: 3.42; the calibration: 2.4)",
                         key="h_over_dx", value=repr(h_over_dx), allowed="(1, 6)")
+    # Which code runs, and the portable code's rate beside it (the same invocation, one thread).
+    code = arch.side_by_side()
+    print(f"tank: {arch.describe(code)}", flush=True)
     runs = []
     for variant, t, k in [(v, t, k) for v in variants for t in threads for k in (ranks or [None])]:
         steps = args.steps if not variant.startswith("cohesion") else max(5, args.steps // 10)
@@ -142,7 +146,7 @@ def tank(args):
               f"imbalance {r['imbalance']:.3f}, communication {r['communication_s']:.2f} s "
               f"({100 * r['communication_fraction']:.1f} %), phases "
               + ", ".join(f"{name} {v:.2f} s" for name, v in ph.items()), flush=True)
-    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": h_over_dx, "runs": runs}
+    result = {"benchmark": "tank", "cells": args.cells, "h_over_dx": h_over_dx, "arch": code, "runs": runs}
     plain = {r["threads"]: r for r in runs if r["variant"] == "plain" and r["ranks"] == 1}
     for r in runs:
         if r["variant"] != "plain" and r["ranks"] == 1 and r["threads"] in plain:
@@ -166,4 +170,5 @@ def tank(args):
                       f"{r['speedup_vs_one_rank']:.2f}x")
     if args.json:
         write_json(args.json, result)
+    arch.check(code)        # after the figures are written: a slow build is reported, not hidden
     return result

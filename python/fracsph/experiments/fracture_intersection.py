@@ -160,7 +160,7 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
         try:
             z_hi = float(sim.domain.get("upper")[2])
             view = dict(dx=p["dx"], lateral_range=(0.0, p["width"]), vertical_range=(0.0, z_hi),
-                        inlet=info.inlet_center[1:] if info.inlet == "tubes" else None,
+                        inlet=[c[1:] for c in info.inlet_centers] if info.inlet == "tubes" else None,
                         fracture=(info.fracture_floor_z, info.fracture_roof_z),
                         grill=None if info.grill_top_z is None else (scenes.Grill().drop, info.grill_top_z))
             if first_droplet:

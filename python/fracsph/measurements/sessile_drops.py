@@ -22,14 +22,14 @@ import numpy as np
 from .. import analysis, geometry
 from ..config import DEFAULT_H_OVER_DX, Domain, Output, Physics
 from ..errors import CaseError, SimulationError
-from ..materials import calibrated
+from ..materials import DEFAULT_CALIBRATION, calibrated
 from ..materials import entry as calibration_entry
 from ..protocols import DAMP_TIME, MU_RING, RING_TIME, second_half, settle
 from ..provenance import core_build
 from ..references import G, reference_height, reference_table, young_laplace_angle, young_laplace_points
 from ..simulation import Simulation
 
-CALIBRATION = "water-pmma"
+CALIBRATION = DEFAULT_CALIBRATION
 FREE_STEPS = 1000
 SYMMETRIES = ("none", "quarter")        # run_drop's symmetry: the whole drop, or a quarter and two mirror planes
 CHECKPOINT_EVERY = 500                  # steps between a drop's checkpoints (run_drop's work_dir)
@@ -193,12 +193,19 @@ class _DropClock:
         self.last = now
 
 
+#: Physics keys drop_identity records on their own (or, gravity, not at all).
+_IDENTITY_KEYS = {"dx", "s_ff", "s_sf", "h_over_dx", "body_force"}
+
+
 def drop_identity(volume_ml, dx, kw, start_theta, start_shape, ring_time, damp_time, free_steps, symmetry):
     """What makes a finished drop reusable, as run_drop records it in its row: the drop, the
     physics it ran with (Physics keywords `kw`), its start, its schedule and its symmetry."""
     return {"volume_ml": volume_ml, "dx": dx, "s_ff": kw["s_ff"], "s_sf": kw["s_sf"],
             "h_over_dx": kw.get("h_over_dx", DEFAULT_H_OVER_DX), "start_shape": start_shape, "start_theta_deg": start_theta,
-            "ring_time_s": ring_time, "damp_time_s": damp_time, "free_steps_asked": free_steps, "symmetry": symmetry}
+            "ring_time_s": ring_time, "damp_time_s": damp_time, "free_steps_asked": free_steps, "symmetry": symmetry,
+            # The model's other keys, as one string (a resume key is hashable): a calibration with
+            # particle shifting or contact-line friction is another water at the same s_ff and s_sf.
+            "model": ", ".join(f"{k}={kw[k]!r}" for k in sorted(kw) if k not in _IDENTITY_KEYS)}
 
 
 def drop_label(volume_ml, dx):

@@ -23,12 +23,12 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from .. import Domain, Physics, Simulation, geometry
-from ..materials import calibrated
+from ..materials import DEFAULT_CALIBRATION, calibrated
 from ..materials import entry as calibration_entry
 from ..provenance import core_build
 from . import report
 
-CALIBRATION = "water-pmma"
+CALIBRATION = DEFAULT_CALIBRATION
 DEPTH_DX = 8
 SAMPLE_STEPS = 20
 OMEGA_BAR = 0.05
@@ -99,22 +99,25 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods, calibration=CALI
     }
 
 
-def capillary_wave(out_dir, quick=False, plot=True, run=run_one):
-    """Every wave of RUNS and CANDIDATES (QUICK_RUNS in the quick run); `run` is one (run_one).
+def capillary_wave(out_dir, quick=False, plot=True, run=run_one, calibration=CALIBRATION):
+    """Every wave of RUNS and CANDIDATES (QUICK_RUNS in the quick run), RUNS and QUICK_RUNS of the
+    stored calibration `calibration`; `run` is one (run_one).
     The finished waves are kept in DIR/capillary-wave.partial.json (report.Resumable)."""
     saved = report.Resumable(out_dir, "capillary-wave", report.fields("dx", "wavelength_dx", "calibration"),
                              enabled=not quick)
+    judged = [(*r[:5], calibration) for r in (QUICK_RUNS if quick else RUNS)]
     runs = saved.run_missing(
-        QUICK_RUNS if quick else RUNS + CANDIDATES, lambda item: (item[0], item[1], item[5]), run,
+        judged if quick else judged + [c for c in CANDIDATES if c[5] != calibration],
+        lambda item: (item[0], item[1], item[5]), run,
         lambda dx, lam, d, a, periods, cal: f"lambda = {lam} dx, d = {d} dx at dx = {dx * 1e3:g} mm, {cal}",
         lambda r: (f"omega {r['omega_fit']:.1f} rad/s = {r['omega_ratio']:.3f} of theory, decay {r['gamma_fit']:.2f}/s = "
                    f"{r['gamma_ratio']:.1f} x 2 nu k^2, fit rms {r['fit_rms_dx']:.2f} dx, {r['steps']} steps, "
                    f"{r['wall_s']:.0f} s"))
-    finest = min((r for r in runs if r["calibration"] == CALIBRATION), key=lambda r: r["dx"])
+    finest = min((r for r in runs if r["calibration"] == calibration), key=lambda r: r["dx"])
     passed = bool(finest["status"] == "ran" and abs(finest["omega_ratio"] - 1.0) <= OMEGA_BAR
                   and abs(finest["gamma_ratio"] - 1.0) <= GAMMA_BAR)
     rep = {"case": "capillary-wave",
-           "setup": {"calibration": CALIBRATION, "gravity": 0.0, "depth_periodic_dx": DEPTH_DX,
+           "setup": {"calibration": calibration, "gravity": 0.0, "depth_periodic_dx": DEPTH_DX,
                      "theory": "omega^2 = sigma k^3 tanh(k d) / rho, gamma = 2 nu k^2",
                      "sigma": "the calibration's measured film tension"},
            "bars": {"omega_rel": OMEGA_BAR, "gamma_rel": GAMMA_BAR, "note": "at the finest resolution"},

@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import Neighbors, Physics, Time
 from ..errors import CaseError, SimulationError
-from ..materials import calibrated
+from ..materials import DEFAULT_CALIBRATION, calibrated
 from ..measurements.free_drops import free_drop, low_res_physics, observe
 from ..references import G
 from . import report
@@ -141,56 +141,63 @@ def _classify(row, ke_growth_bar=10.0):
     return "unstable" if (grew or collapsed) else "stable"
 
 
-def stability_physics(dx, strength="calibrated", s_scale=1.0, **overrides):
-    """The stability table's physics: the shipped water-pmma calibration at dx ("calibrated", what
-    users run) or the paper's printed low-res strength ("printed"), s_ff and s_sf times s_scale."""
+CALIBRATION = DEFAULT_CALIBRATION
+
+
+def stability_physics(dx, strength="calibrated", s_scale=1.0, calibration=CALIBRATION, **overrides):
+    """The stability table's physics: the stored calibration `calibration` at dx ("calibrated",
+    what users run; the shipped water-pmma by default) or the paper's printed low-res strength
+    ("printed"), s_ff and s_sf times s_scale."""
     if strength == "printed":
         return low_res_physics(dx, "literal_core", s_scale, **overrides)
-    kw = calibrated("water-pmma", dx=dx)
+    kw = calibrated(calibration, dx=dx)
     kw["s_ff"] *= s_scale
     kw["s_sf"] *= s_scale
     kw.update(overrides)
     return Physics(**kw)
 
 
-def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory="", overrides=None):
-    """One row of the stability table; `overrides`: physics keys of a candidate model over the
-    table's (the c0 rows only). The pairing watch stops a run whose arrangement collapses
-    (neighbors.collapse_action = "stop") and the agitation watch one whose arrangement boils
-    (agitation_action = "stop"), so either is reported as such, at the step it happens, instead
-    of a drop that ran to the end in pieces."""
+def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory="", overrides=None,
+                   calibration=CALIBRATION):
+    """One row of the stability table, of the stored calibration `calibration`; `overrides`:
+    physics keys of a candidate model over the table's (the c0 rows only). The pairing watch
+    stops a run whose arrangement collapses (neighbors.collapse_action = "stop") and the
+    agitation watch one whose arrangement boils (agitation_action = "stop"), so either is
+    reported as such, at the step it happens, instead of a drop that ran to the end in pieces."""
     drop = functools.partial(free_drop, dump_directory=dump_directory,
                              neighbors=Neighbors(collapse_action="stop", agitation_action="stop"))
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
     row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps,
+           "calibration": calibration if strength == "calibrated" else None,
            "physics_overrides": dict(overrides or {})}
+    physics_of = functools.partial(stability_physics, dx, strength, calibration=calibration)
     if overrides and not name.startswith("c0="):
         raise CaseError(f"stability case {name!r}: candidate physics apply to the c0 rows only", key="overrides",
                         value=repr(overrides), allowed="only with the c0=... rows")
     try:
         if name.startswith("c0="):
-            physics = stability_physics(dx, strength, c0=float(name[3:]), **(overrides or {}))
+            physics = physics_of(c0=float(name[3:]), **(overrides or {}))
             sim, eq = drop(physics, radius)
         elif name.startswith("dt="):
             factor = float(name[3:].rstrip("x"))
-            physics = stability_physics(dx, strength)
+            physics = physics_of()
             dt = factor * _stable_dt(physics, radius)
             row["dt_s"] = dt
             sim, eq = drop(physics, radius, time_section=Time(dt=dt))
         elif name == "sigma x 10":
-            physics = stability_physics(dx, strength, s_scale=10.0)
+            physics = physics_of(s_scale=10.0)
             sim, eq = drop(physics, radius)
         elif name == "0.1 mL drop thrown at a wall at 1 m/s":
             radius = (3 * 1e-7 / (4 * np.pi)) ** (1 / 3)
-            physics = stability_physics(dx, strength, body_force=(0.0, 0.0, -G))
+            physics = physics_of(body_force=(0.0, 0.0, -G))
             # The splash spreads to several drop diameters: a wide box (empty space costs nothing),
             # whose faces are outflow faces: spray that reaches one leaves and is counted (closed
             # faces stopped the run at step 507, a left-domain guard, when the first spray got there).
             sim, eq = drop(physics, radius, wall_below=0.5 * dx, velocity=(0.0, 0.0, -1.0), margin_h=30.0,
                            outflow=True)
         elif name == "drop overlapping a wall":
-            physics = stability_physics(dx, strength)
+            physics = physics_of()
             sim, eq = drop(physics, radius, wall_below=-0.5 * radius)
         else:
             raise ValueError(f"unknown stability case {name!r}")
@@ -225,9 +232,10 @@ STABILITY_CANDIDATES = (("pressure floor 0", {"pressure_floor": 0.0}),
 STABILITY_CANDIDATE_CASES = ("c0=4", "c0=10", "c0=20")
 
 
-def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stability_case):
+def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stability_case, calibration=CALIBRATION):
     """Every row of STABILITY_CASES, and the candidates on the stiff rows (two rows in the quick
-    run); `run` is one row (stability_case)."""
+    run), of the stored calibration `calibration` (fracsph validate stability --calibration NAME);
+    `run` is one row (stability_case)."""
     cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
     items = [(name, None, None) for name in cases]
@@ -238,7 +246,7 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stabil
     for name, model, overrides in items:
         # A candidate's guard dumps go to a folder of their own (dump names carry no model).
         dumps = out_dir if model is None else os.path.join(out_dir, "dumps-" + model.replace(" ", "-"))
-        r = run(name, steps, strength, dump_directory=dumps, overrides=overrides)
+        r = run(name, steps, strength, dump_directory=dumps, overrides=overrides, calibration=calibration)
         r["model"] = model or "table"
         runs.append(r)
         report.progress("stability", name + (f", {model}" if model else ""), r, lambda r: (
@@ -254,7 +262,8 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stabil
     passed = all(clear(r) for r in runs if r["model"] == "table")
     rep = {"case": "stability", "runs": runs, "quick": quick, "pass": bool(passed),
            "setup": {"radius_m": DROP_RADIUS, "radius_cells": STAB_CELLS, "steps": steps,
-                     "parameters": "water-pmma calibration at dx = 0.5 mm" if strength == "calibrated" else
+                     "calibration": calibration if strength == "calibrated" else None,
+                     "parameters": f"{calibration} calibration at dx = 0.5 mm" if strength == "calibrated" else
                      "printed low-res set"}}
 
     def figure(path):

@@ -27,12 +27,12 @@ import numpy as np
 from scipy.ndimage import median_filter
 
 from .. import Domain, Neighbors, Output, Physics, Simulation, flowmodes
-from ..materials import calibrated
+from ..materials import DEFAULT_CALIBRATION, calibrated
 from ..provenance import core_build
 from ..references import G
 from . import report
 
-CALIBRATION = "water-pmma"
+CALIBRATION = DEFAULT_CALIBRATION
 SIGMA = 0.072
 RHO = 998.0
 MU = 1.0e-3
@@ -63,11 +63,12 @@ def clanet(speed, d0=None):
     return 0.9 * (RHO * speed ** 2 * d0 / SIGMA) ** 0.25
 
 
-def build(dx, speed, guarded=True, dump_directory=""):
-    """The plate and the falling drop; guard dumps go to `dump_directory` (the case's folder)."""
+def build(dx, speed, guarded=True, dump_directory="", calibration=CALIBRATION):
+    """The plate and the falling drop of the stored calibration `calibration`; guard dumps go to
+    `dump_directory` (the case's folder)."""
     d0 = drop_diameter()
     half = 0.5 * math.ceil(3.0 * laan(speed) * d0 / dx) * dx        # the plate: 3 D_max(Laan) across
-    kw = {**calibrated(CALIBRATION, dx=dx), "body_force": (0.0, 0.0, -G)}
+    kw = {**calibrated(calibration, dx=dx), "body_force": (0.0, 0.0, -G)}
     sim = Simulation(physics=Physics(**kw),
                      domain=Domain(lower=(-half, -half, -3 * dx), upper=(half, half, 2.0 * d0 + 4 * dx),
                                    periodic=(True, True, False), outflow_upper=(False, False, True)),
@@ -91,8 +92,8 @@ def footprint(sim, dx):
     return 0.5 * (np.ptp(low[:, 0]) + np.ptp(low[:, 1])) + dx
 
 
-def run_one(dx, speed, guarded=True, dump_directory=""):
-    sim, d0 = build(dx, speed, guarded, dump_directory)
+def run_one(dx, speed, guarded=True, dump_directory="", calibration=CALIBRATION):
+    sim, d0 = build(dx, speed, guarded, dump_directory, calibration)
     t_end = DURATION_D0_OVER_U * d0 / speed
     history = {"t": [], "D_over_D0": []}
 
@@ -110,7 +111,8 @@ def run_one(dx, speed, guarded=True, dump_directory=""):
     k = int(np.argmax(smooth))
     ref = laan(speed, d0)
     return {
-        "dx": dx, "speed_m_s": speed, "guarded": guarded, "volume_ml": VOLUME_ML, "d0_m": d0, "d0_over_dx": d0 / dx,
+        "dx": dx, "speed_m_s": speed, "guarded": guarded, "calibration": calibration, "volume_ml": VOLUME_ML,
+        "d0_m": d0, "d0_over_dx": d0 / dx,
         "weber": RHO * speed ** 2 * d0 / SIGMA, "reynolds": RHO * speed * d0 / MU,
         "status": ended.status, "message": ended.message, "guard": ended.guard, "simulated_s": sim.time, "t_end_s": t_end,
         "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": ended.wall_s,
@@ -123,17 +125,20 @@ def run_one(dx, speed, guarded=True, dump_directory=""):
     }
 
 
-def impact(out_dir, quick=False, plot=True, run=run_one):
-    """Each speed of SPEEDS at each spacing of RESOLUTIONS (1 m/s at 0.5 mm in the quick run);
-    `run` is one drop (run_one). The finished drops are kept in DIR/impact.partial.json
+def impact(out_dir, quick=False, plot=True, run=run_one, calibration=CALIBRATION):
+    """Each speed of SPEEDS at each spacing of RESOLUTIONS (1 m/s at 0.5 mm in the quick run), of
+    the stored calibration `calibration`; `run` is one drop (run_one). The finished drops are kept in DIR/impact.partial.json
     (report.Resumable)."""
     # Each run twice: with the default watches (the verdict's), and with the Mach guard off, to
     # measure the spread of a run that has left the weakly compressible regime.
     todo = [(5e-4, 1.0, g) for g in (True, False)] if quick else \
         [(dx, u, g) for dx in RESOLUTIONS for u in SPEEDS for g in (True, False)]
-    saved = report.Resumable(out_dir, "impact", report.fields("dx", "speed_m_s", "guarded"), enabled=not quick)
+    # Rows kept before they named their calibration ran the shipped one.
+    saved = report.Resumable(out_dir, "impact", lambda r: (r.get("calibration", CALIBRATION), r["dx"], r["speed_m_s"],
+                                                           r["guarded"]), enabled=not quick)
     runs = saved.run_missing(
-        todo, tuple, lambda dx, u, guarded: run(dx, u, guarded, dump_directory=out_dir),
+        todo, lambda item: (calibration, *item),
+        lambda dx, u, guarded: run(dx, u, guarded, dump_directory=out_dir, calibration=calibration),
         lambda dx, u, guarded: f"{u:g} m/s at dx = {dx * 1e3:g} mm" + ("" if guarded else ", Mach guard off"),
         lambda r: (f"D_max/D_0 = {r['spread_max']:.2f} (Laan {r['laan']:.2f}, Clanet {r['clanet']:.2f}; "
                    f"{100 * r['error_rel']:+.1f} %), recoiled {r['recoiled']}, max Mach {r['max_mach']:.2f}, "
@@ -143,7 +148,7 @@ def impact(out_dir, quick=False, plot=True, run=run_one):
     passed = bool(all(r["status"] == "ran" and abs(r["error_rel"]) <= SPREAD_BAR for r in at_finest)
                   and {r["speed_m_s"] for r in at_finest} >= (set(SPEEDS) if not quick else {1.0}))
     rep = {"case": "impact",
-           "setup": {"calibration": CALIBRATION, "volume_ml": VOLUME_ML, "speeds_m_s": list(SPEEDS),
+           "setup": {"calibration": calibration, "volume_ml": VOLUME_ML, "speeds_m_s": list(SPEEDS),
                      "sigma_reference_n_m": SIGMA, "mu_reference_pa_s": MU,
                      "duration": f"{DURATION_D0_OVER_U} D0/U", "footprint": "fluid within one dx of the plate"},
            "bars": {"spread_rel_to_laan": SPREAD_BAR, "note": "at the finest resolution, both speeds, no guard"},

@@ -59,15 +59,32 @@ _resume_key = report.fields(*drop_identity(0, 0, {"s_ff": 0, "s_sf": 0}, 0, "", 
 
 def drop_dir(out_dir, key):
     """DIR/drops/<volume>ml-<dx>mm-<hash of the resume key>: one drop's frames and checkpoints.
-    The hash keeps a drop of another calibration or schedule from continuing this one's."""
-    digest = hashlib.sha1(repr(key).encode()).hexdigest()[:10]
+    The hash keeps a drop of another calibration or schedule from continuing this one's. A
+    folder named by the key without its last field, the model (the keys before it had none),
+    is the same drop's: an unfinished drop of an earlier version continues there."""
     volume_ml, dx = key[0], key[1]
-    return os.path.join(out_dir, "drops", f"{volume_ml:g}ml-{dx * 1e3:g}mm-{digest}")
+
+    def folder(k):
+        return os.path.join(out_dir, "drops", f"{volume_ml:g}ml-{dx * 1e3:g}mm-"
+                            + hashlib.sha1(repr(k).encode()).hexdigest()[:10])
+
+    current, earlier = folder(key), folder(key[:-1])
+    return earlier if not os.path.exists(current) and os.path.exists(earlier) else current
+
+
+def _row_key(row):
+    """A finished row's resume key; a row kept before drops recorded their model gets its
+    calibration's (the rest of the key still tells a changed calibration: s_ff, s_sf)."""
+    if "model" not in row and "s_ff" in row:
+        kw = calibrated(row.get("calibration") or CALIBRATION, dx=row["dx"])
+        row = {**row, "model": drop_identity(row["volume_ml"], row["dx"], kw, 0, "", 0, 0, 0, "")["model"]}
+    return _resume_key(row)
 
 
 def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RESOLUTIONS, workers=1,
-            symmetry="quarter", schedule=None, run=run_drop):
-    """Every drop of `volumes` [mL] at every spacing of `resolutions` [m], each settled on
+            symmetry="quarter", schedule=None, run=run_drop, calibration=CALIBRATION):
+    """Every drop of `volumes` [mL] at every spacing of `resolutions` [m] of the stored
+    calibration `calibration` (the shipped water-pmma by default), each settled on
     `schedule` (ring_time [s], damp_time [s], free_steps; default SCHEDULE, QUICK_SCHEDULE in the
     quick run) by `run` (sessile_drops.run_drop). The finished drops are kept in
     DIR/sessile.partial.json (report.Resumable): the 0.25 mm puddles take hours, and a later run
@@ -92,10 +109,10 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
                         key="workers", value=str(workers), allowed="1 under mpirun (each drop runs on every rank)")
     table = reference_table()
     ring, damp, free = schedule or (QUICK_SCHEDULE if quick else SCHEDULE)
-    kept = report.Resumable(out_dir, "sessile", _resume_key, enabled=not quick)
+    kept = report.Resumable(out_dir, "sessile", _row_key, enabled=not quick)
     todo = []
     for dx in resolutions:
-        kw, theta = calibrated(CALIBRATION, dx=dx), calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
+        kw, theta = calibrated(calibration, dx=dx), calibration_entry(calibration, dx=dx)["theta_measured"]
         for v in volumes:
             key = _resume_key(drop_identity(v, dx, kw, theta, "young-laplace", ring, damp, free, symmetry))
             if kept.get(key) is None:
@@ -112,25 +129,25 @@ def sessile(out_dir, quick=False, plot=True, volumes=VOLUMES_ML, resolutions=RES
             f"particles{' (a quarter drop)' if r.get('symmetry') == 'quarter' else ''}, {r['steps']} steps, "
             f"{r['wall_s']:.0f} s"))
 
-    drop_kw = {"ring_time": ring, "damp_time": damp, "free_steps": free, "symmetry": symmetry}
+    drop_kw = {"ring_time": ring, "damp_time": damp, "free_steps": free, "symmetry": symmetry, "name": calibration}
     if workers == 1 or len(todo) <= 1:
         for v, dx, work in todo:
             finished(v, dx, work, run(v, dx, table=table, work_dir=work, **drop_kw))
     else:
-        _run_in_workers(sorted(todo, key=lambda t: -drop_cost(t[0], t[1], ring + damp, symmetry)), workers, drop_kw,
-                        finished, run)
+        _run_in_workers(sorted(todo, key=lambda t: -drop_cost(t[0], t[1], ring + damp, symmetry, calibration)),
+                        workers, drop_kw, finished, run)
     runs = sorted(kept.runs, key=lambda r: (-r["dx"], r["volume_ml"]))
-    rep = write_report(out_dir, runs, quick=quick, plot=plot, table=table)
+    rep = write_report(out_dir, runs, quick=quick, plot=plot, table=table, calibration=calibration)
     kept.finish()
     return rep
 
 
-def drop_cost(volume_ml, dx, schedule_time, symmetry="none"):
+def drop_cost(volume_ml, dx, schedule_time, symmetry="none", calibration=CALIBRATION):
     """A number proportional to a drop's cost in fluid particle-steps, to order the work
     (sessile's workers): particles V / dx^3 (a quarter of them for a quarter drop) times steps
     schedule_time c0 / h (the acoustic dt limit is a fixed fraction of h / c0). The 2 mL drop
     at 0.25 mm is about half of the sweep: every other drop together costs 1.02 times as much."""
-    kw = calibrated(CALIBRATION, dx=dx)
+    kw = calibrated(calibration, dx=dx)
     h = float(kw.get("h_over_dx", DEFAULT_H_OVER_DX)) * dx
     share = 0.25 if symmetry == "quarter" else 1.0
     return share * volume_ml * 1e-6 / dx ** 3 * schedule_time * float(kw.get("c0", 1.5)) / h
@@ -211,7 +228,7 @@ def _run_in_workers(todo, workers, drop_kw, finished, run=run_drop):
         raise RuntimeError("fracsph validate sessile: " + "; ".join(failures))
 
 
-def write_report(out_dir, runs, quick=False, plot=True, table=None):
+def write_report(out_dir, runs, quick=False, plot=True, table=None, calibration=CALIBRATION):
     """Writes DIR/sessile.json and .png for `runs` (rows of run_drop, any volumes and
     resolutions); the bar applies to the finest resolution among them. Returns the report."""
     table = table or reference_table()
@@ -223,7 +240,7 @@ def write_report(out_dir, runs, quick=False, plot=True, table=None):
     # unfinished sweep): the bar is for every drop at the finest resolution.
     missing = sorted(set(volumes) - {r["volume_ml"] for r in fine})
     passed = bool(fine) and not missing and all(r["status"] == "ran" and r["error_rel"] <= BAR for r in fine)
-    rep = {"case": "sessile", "calibration": CALIBRATION, "bars": {"height_rel_at_finest": BAR},
+    rep = {"case": "sessile", "calibration": calibration, "bars": {"height_rel_at_finest": BAR},
            "setup": {"volumes_ml": volumes, "resolutions_m": resolutions, "ring_time_s": protocols.RING_TIME,
                      "damp_time_s": protocols.DAMP_TIME, "mu_ring_pa_s": protocols.MU_RING, "mu_pa_s": protocols.MU_STATICS,
                      "free_steps": FREE_STEPS, "gravity_m_s2": G,
@@ -293,11 +310,17 @@ def angle_against_size(runs, dx, min_height_dx=3.0):
 
 def merge(out_dir, paths, plot=True):
     """One report from the runs of several sessile.json files (drops run in separate jobs, the
-    large ones under mpirun, say); a drop in several files keeps its last row."""
+    large ones under mpirun, say) of one calibration; a drop in several files keeps its last
+    row. Files of different calibrations are refused: their drops are not one study."""
     rows = {}
     for path in paths:
         with open(path) as f:
             for r in json.load(f)["runs"]:
                 rows[(r["dx"], r["volume_ml"])] = r
-    return write_report(out_dir, [rows[k] for k in sorted(rows, key=lambda k: (-k[0], k[1]))], plot=plot)
+    names = sorted({r.get("calibration") or CALIBRATION for r in rows.values()})
+    if len(names) > 1:
+        raise CaseError(f"sessile merge: the files hold drops of {', '.join(names)}; merge one calibration's",
+                        key="calibration", value=", ".join(names), allowed="one calibration")
+    return write_report(out_dir, [rows[k] for k in sorted(rows, key=lambda k: (-k[0], k[1]))], plot=plot,
+                        calibration=names[0] if names else CALIBRATION)
 

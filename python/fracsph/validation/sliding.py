@@ -44,13 +44,13 @@ import math
 import numpy as np
 
 from .. import Domain, Neighbors, Physics, Simulation, flowmodes, geometry
-from ..materials import calibrated
+from ..materials import DEFAULT_CALIBRATION, calibrated
 from ..materials import entry as calibration_entry
 from ..provenance import core_build
 from ..references import G
 from . import report
 
-CALIBRATION = "water-pmma"
+CALIBRATION = DEFAULT_CALIBRATION
 SIGMA = 0.072                 # N/m, water at 20 C (the Bond number's)
 RHO = 998.0                   # kg/m^3
 LAB_SPEED_BAND = (0.025, 0.05)        # m/s, from the paper's first arrival (module docstring)
@@ -81,12 +81,13 @@ def bond_number(volume_ml):
     return RHO * G * (volume_ml * 1e-6) ** (2.0 / 3.0) / SIGMA
 
 
-def build(dx, volume_ml, inclination_deg, physics_overrides=None):
-    """The periodic inclined plate and the drop at rest; returns (Simulation, contact angle).
-    `physics_overrides`: Physics keywords that replace the calibration's (a candidate model)."""
+def build(dx, volume_ml, inclination_deg, physics_overrides=None, calibration=CALIBRATION):
+    """The periodic inclined plate and the drop at rest, of the stored calibration `calibration`;
+    returns (Simulation, contact angle). `physics_overrides`: Physics keywords that replace the
+    calibration's (a candidate model)."""
     a = math.radians(inclination_deg)
-    kw = {**calibrated(CALIBRATION, dx=dx), **(physics_overrides or {})}
-    theta = calibration_entry(CALIBRATION, dx=dx)["theta_measured"]
+    kw = {**calibrated(calibration, dx=dx), **(physics_overrides or {})}
+    theta = calibration_entry(calibration, dx=dx)["theta_measured"]
     kw["body_force"] = (G * math.sin(a), 0.0, -G * math.cos(a))
     domain = Domain(lower=(0.0, -PLATE_WIDTH / 2, -3 * dx), upper=(PLATE_LENGTH, PLATE_WIDTH / 2, HEADROOM),
                     periodic=(True, True, False))
@@ -111,8 +112,8 @@ def terminal(times, speeds, g_along):
     return (mean if abs(ratio) < TERMINAL_ACCELERATION else None), ratio, mean
 
 
-def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
-    sim, theta = build(dx, volume_ml, inclination_deg, physics_overrides)
+def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None, calibration=CALIBRATION):
+    sim, theta = build(dx, volume_ml, inclination_deg, physics_overrides, calibration)
     g_along = G * math.sin(math.radians(inclination_deg))
     samples = {"t": [], "u": [], "length_mm": [], "largest_body_fraction": []}
 
@@ -148,7 +149,7 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None):
     bo = bond_number(volume_ml)
     return {
         "dx": dx, "volume_ml": volume_ml, "inclination_deg": inclination_deg, "t_end_s": t_end,
-        "status": ended.status, "message": ended.message, "calibration": CALIBRATION, "theta_deg": theta,
+        "status": ended.status, "message": ended.message, "calibration": calibration, "theta_deg": theta,
         "fluid_particles": e.n_fluid, "particles": e.n_fluid + e.n_walls, "steps": e.step_count, "wall_s": ended.wall_s,
         "bond_sin_alpha": bo * math.sin(math.radians(inclination_deg)),
         "terminal": u_term is not None, "terminal_speed_m_s": u_term, "late_speed_m_s": u_late,
@@ -184,8 +185,8 @@ def verdict(runs):
                     "terminal_runs": len(term), "speed_bond_correlation": corr}
 
 
-def _key(dx, vol, inc, t_end, overrides):
-    return (dx, vol, inc, t_end, tuple(sorted(overrides.items())))
+def _key(calibration, dx, vol, inc, t_end, overrides):
+    return (calibration, dx, vol, inc, t_end, tuple(sorted(overrides.items())))
 
 
 def study_runs():
@@ -199,17 +200,21 @@ def study_runs():
     return runs
 
 
-def sliding_drop(out_dir, quick=False, plot=True, runs=None, run=run_one):
-    """Every drop of `runs` [(dx, volume mL, inclination deg, t_end s, physics overrides)]
-    (default: study_runs(), QUICK_RUNS in the quick run); `run` is one (run_one). The finished
-    drops are kept in DIR/sliding-drop.partial.json (report.Resumable)."""
+def sliding_drop(out_dir, quick=False, plot=True, runs=None, run=run_one, calibration=CALIBRATION):
+    """Every drop of `runs` [(dx, volume mL, inclination deg, t_end s, physics overrides)] of the
+    stored calibration `calibration` (default: study_runs() for the shipped one, RUNS alone for
+    another, QUICK_RUNS in the quick run); `run` is one (run_one). The finished drops are kept in
+    DIR/sliding-drop.partial.json (report.Resumable)."""
     if runs is None:
-        runs = [(*r, {}) for r in QUICK_RUNS] if quick else study_runs()
-    saved = report.Resumable(out_dir, "sliding-drop", lambda r: _key(r["dx"], r["volume_ml"], r["inclination_deg"],
+        runs = [(*r, {}) for r in (QUICK_RUNS if quick else RUNS)] if quick or calibration != CALIBRATION \
+            else study_runs()
+    saved = report.Resumable(out_dir, "sliding-drop", lambda r: _key(r.get("calibration", CALIBRATION), r["dx"],
+                                                                       r["volume_ml"], r["inclination_deg"],
                                                                        r["t_end_s"], r["physics_overrides"]),
                              enabled=not quick)
     saved.run_missing(
-        runs, lambda item: _key(*item), run,
+        runs, lambda item: _key(calibration, *item),
+        lambda *item: run(*item, calibration=calibration),
         lambda dx, vol, inc, t_end, overrides: f"{vol:g} mL at {inc:g} deg, dx = {dx * 1e3:g} mm"
         + (f", {overrides}" if overrides else ""),
         lambda r: (
@@ -235,7 +240,7 @@ def sliding_drop(out_dir, quick=False, plot=True, runs=None, run=run_one):
             for r in model_rows]}
     rep = {
         "case": "sliding-drop",
-        "setup": {"calibration": CALIBRATION, "plate_period_m": [PLATE_LENGTH, PLATE_WIDTH], "sample_steps": SAMPLE_STEPS,
+        "setup": {"calibration": calibration, "plate_period_m": [PLATE_LENGTH, PLATE_WIDTH], "sample_steps": SAMPLE_STEPS,
                   "terminal_acceleration_bar": TERMINAL_ACCELERATION, "lab_speed_band_m_s": list(LAB_SPEED_BAND),
                   "start": "spherical cap at the calibrated angle, at rest"},
         "figures": figures,

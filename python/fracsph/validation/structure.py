@@ -26,11 +26,11 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import Domain, Physics, Simulation, geometry
-from ..materials import calibrated
+from ..materials import DEFAULT_CALIBRATION, calibrated
 from ..provenance import core_build
 from . import report
 
-CALIBRATION = "water-pmma"
+CALIBRATION = DEFAULT_CALIBRATION
 CELLS = 12                    # lattice sites per side of the cube
 JITTER_DX = 0.05              # seeded uniform jitter of the start, in spacings
 STEPS = 10000
@@ -95,8 +95,8 @@ def rdf(positions, box, dx):
     return 0.5 * (edges[1:] + edges[:-1]) / dx, g
 
 
-def run_one(dx, steps, seed=1):
-    kw = dict(calibrated(CALIBRATION, dx=dx))
+def run_one(dx, steps, seed=1, calibration=CALIBRATION):
+    kw = dict(calibrated(calibration, dx=dx))
     side = CELLS * dx
     sim = Simulation(physics=Physics(**kw), domain=Domain(lower=(0, 0, 0), upper=(side, side, side),
                                                            periodic=(True, True, True)))
@@ -119,7 +119,7 @@ def run_one(dx, steps, seed=1):
     k = int(np.argmax(g))
     q, bonds = q6(p, box, BOND_OVER_DX * dx)
     return {
-        "dx": dx, "cells": CELLS, "steps": sim.step, "status": ended.status, "message": ended.message,
+        "dx": dx, "calibration": calibration, "cells": CELLS, "steps": sim.step, "status": ended.status, "message": ended.message,
         "fluid_particles": len(p), "wall_s": ended.wall_s, "c0_m_s": kw["c0"], "h_over_dx": kw.get("h_over_dx"),
         "q6": q, "bonds": bonds, "q6_isotropic_scale": 1.0 / math.sqrt(max(bonds, 1)),
         "lattice_memory": lattice_memory(p, start, dx), "rdf_peak": float(g[k]), "rdf_peak_r_over_dx": float(r[k]),
@@ -128,20 +128,25 @@ def run_one(dx, steps, seed=1):
     }
 
 
-def liquid_structure(out_dir, quick=False, plot=True, run=run_one):
-    """The cube at every spacing of RESOLUTIONS for STEPS, and at 0.5 mm for LONG_STEPS (0.5 mm for
-    QUICK_STEPS in the quick run); `run` is one cube (run_one). The finished cubes are kept in
+def liquid_structure(out_dir, quick=False, plot=True, run=run_one, calibration=CALIBRATION):
+    """The cube of the stored calibration `calibration` at every spacing of RESOLUTIONS for STEPS,
+    and at 0.5 mm for LONG_STEPS (0.5 mm for QUICK_STEPS in the quick run); `run` is one cube
+    (run_one). The finished cubes are kept in
     DIR/liquid-structure.partial.json (report.Resumable)."""
     # The long run at 0.5 mm says whether the order that returns after the melt keeps growing.
     todo = [(5e-4, QUICK_STEPS)] if quick else [(dx, STEPS) for dx in RESOLUTIONS] + [(5e-4, LONG_STEPS)]
-    saved = report.Resumable(out_dir, "liquid-structure", report.fields("dx", "steps"), enabled=not quick)
-    runs = saved.run_missing(todo, tuple, run, lambda dx, steps: f"dx = {dx * 1e3:g} mm, {steps} steps", lambda r: (
+    # Rows kept before they named their calibration ran the shipped one.
+    saved = report.Resumable(out_dir, "liquid-structure",
+                             lambda r: (r.get("calibration", CALIBRATION), r["dx"], r["steps"]), enabled=not quick)
+    runs = saved.run_missing(todo, lambda item: (calibration, *item),
+                             lambda dx, steps: run(dx, steps, calibration=calibration),
+                             lambda dx, steps: f"dx = {dx * 1e3:g} mm, {steps} steps", lambda r: (
         f"Q6 {r['q6']:.3f} (lattice 0.354, isotropic ~{r['q6_isotropic_scale']:.3f}), lattice memory "
         f"{r['lattice_memory']:.2f}, g(r) peak {r['rdf_peak']:.2f} at {r['rdf_peak_r_over_dx']:.2f} dx, "
         f"{r['wall_s']:.0f} s"))
     passed = bool(all(r["status"] == "ran" and r["q6"] < Q6_BAR and r["lattice_memory"] < MEMORY_BAR for r in runs))
     rep = {"case": "liquid-structure",
-           "setup": {"calibration": CALIBRATION, "cells": CELLS, "jitter_dx": JITTER_DX, "bond_over_dx": BOND_OVER_DX,
+           "setup": {"calibration": calibration, "cells": CELLS, "jitter_dx": JITTER_DX, "bond_over_dx": BOND_OVER_DX,
                      "start": "simple cubic lattice at rest, periodic, no gravity"},
            "bars": {"q6": Q6_BAR, "lattice_memory": MEMORY_BAR, "note": "every resolution"},
            "runs": runs, "quick": quick, "pass": passed}
