@@ -23,18 +23,14 @@
 set(FRACSPH_ARCH "auto" CACHE STRING "auto (the fastest on this machine's pair-loop probe), portable, x86-64-v3 or native")
 set_property(CACHE FRACSPH_ARCH PROPERTY STRINGS auto portable x86-64-v3 native)
 option(FRACSPH_ARCH_REPROBE "Measure the auto choice again instead of keeping the cached one" OFF)
-# The switch of earlier versions (ON: native, OFF: portable) applies where FRACSPH_ARCH is left at
-# auto, and is then forgotten: FRACSPH_ARCH holds the choice from here on.
+# The switch of earlier versions, then forgotten (FRACSPH_ARCH holds the choice from here on): OFF
+# asked for a portable build and still does where FRACSPH_ARCH is left at auto. ON was its default,
+# so every older build folder's cache holds it: it asks for nothing, and auto measures.
 if(DEFINED FRACSPH_NATIVE)
-  if(FRACSPH_ARCH STREQUAL "auto")
-    if(FRACSPH_NATIVE)
-      set(FRACSPH_ARCH native CACHE STRING "" FORCE)
-    else()
-      set(FRACSPH_ARCH portable CACHE STRING "" FORCE)
-    endif()
+  if(NOT FRACSPH_NATIVE AND FRACSPH_ARCH STREQUAL "auto")
+    set(FRACSPH_ARCH portable CACHE STRING "auto (the fastest on this machine's pair-loop probe), portable, x86-64-v3 or native" FORCE)
+    message(WARNING "fracsph: FRACSPH_NATIVE=OFF is now FRACSPH_ARCH=portable (auto, portable, x86-64-v3, native)")
   endif()
-  message(WARNING "fracsph: FRACSPH_NATIVE is replaced by FRACSPH_ARCH (auto, portable, x86-64-v3, native); "
-                  "building for '${FRACSPH_ARCH}'")
   unset(FRACSPH_NATIVE CACHE)
 endif()
 

@@ -537,7 +537,13 @@ def report_section(folder, json_name, report):
         lines += table(heads, rows)
         lines.append("")
 
-    for png in sorted(glob.glob(os.path.join(ROOT, VALIDATION_DIR, folder, "*.png"))):
+    pngs = sorted(glob.glob(os.path.join(ROOT, VALIDATION_DIR, folder, "*.png")))
+    reports_here = [p for p in glob.glob(os.path.join(ROOT, VALIDATION_DIR, folder, "*.json"))
+                    if not p.endswith(".partial.json")]
+    if len(reports_here) > 1:       # a folder of several reports: each shows its own figures
+        stem = os.path.splitext(json_name)[0]
+        pngs = [p for p in pngs if os.path.basename(p).startswith(stem)]
+    for png in pngs:
         base = os.path.basename(png)
         lines.append(f"![{folder}: {os.path.splitext(base)[0]}]({folder}/{base})")
         lines.append("")

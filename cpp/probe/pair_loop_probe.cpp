@@ -109,6 +109,22 @@ Timing time_pass(Pass&& pass, std::size_t pairs, double budget) {
   return t;
 }
 
+/// One pass of `eval` over `list` (pair_pass, as a step runs it), timed by time_pass; `sum` is
+/// the last pass's result summed over particles (|components|).
+template <int D, class Eval>
+Timing time_evaluator(const NeighborList& list, std::size_t n, PairPositions pos, double cutoff, const Eval& eval,
+                      PairAccumulator<D>& acc, double& sum, double budget) {
+  return time_pass(
+      [&] {
+        acc.reset(n, 1);
+        pair_pass<D>(list, n, pos, pos, cutoff, eval, n, n, acc, acc);
+        const double* b = acc.thread_buffer(0);
+        sum = 0.0;
+        for (std::size_t k = 0; k < n * D; ++k) sum += std::abs(b[k]);
+      },
+      list.pairs(), budget);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,45 +138,21 @@ int main(int argc, char** argv) {
   const NeighborList sph = half_list(c, kernel.h * (1.0 + kSkinOverH));
   const NeighborList cohesion = half_list(c, profile.range() + kSkinOverH * kernel.h);
   const PairPositions pos{c.x.data(), c.y.data(), c.z.data()};
-  PairAccumulator<1> acc1;
-  PairAccumulator<3> acc3;
   // Each pass's last result, summed over particles: read, so that no pass is optimised away, and
   // printed, so that two flag sets can be seen to compute the same sums (to round-off).
   double sums[3] = {};
-  auto keep = [n](auto& acc, int d, double& sum) {
-    const double* b = acc.thread_buffer(0);
-    sum = 0.0;
-    for (std::size_t k = 0; k < n * static_cast<std::size_t>(d); ++k) sum += std::abs(b[k]);
-  };
-
+  PairAccumulator<1> acc1;
+  PairAccumulator<3> acc3;
   const DensitySummation density{kernel, c.m.data(), c.m.data()};
-  const Timing t_density = time_pass(
-      [&] {
-        acc1.reset(n, 1);
-        pair_pass<1>(sph, n, pos, pos, kernel.h, density, n, n, acc1, acc1);
-        keep(acc1, 1, sums[0]);
-      },
-      sph.pairs(), budget);
+  const Timing t_density = time_evaluator(sph, n, pos, kernel.h, density, acc1, sums[0], budget);
   const PairSide side{c.vx.data(), c.vy.data(), c.vz.data(), c.inv_rho.data(), c.p_over_rho2.data(), c.m.data()};
   const PressureViscosity<true, true> force{kernel, side, side, 1e-3, 1e-3, 0.01 * kernel.h2};
-  const Timing t_force = time_pass(
-      [&] {
-        acc3.reset(n, 1);
-        pair_pass<3>(sph, n, pos, pos, kernel.h, force, n, n, acc3, acc3);
-        keep(acc3, 3, sums[1]);
-      },
-      sph.pairs(), budget);
+  const Timing t_force = time_evaluator(sph, n, pos, kernel.h, force, acc3, sums[1], budget);
   Timing t_cohesion;
   for_pair_force(
       profile, 5e-5, nullptr, nullptr,
       [&](const auto& ev) {
-        t_cohesion = time_pass(
-            [&] {
-              acc3.reset(n, 1);
-              pair_pass<3>(cohesion, n, pos, pos, profile.range(), ev, n, n, acc3, acc3);
-              keep(acc3, 3, sums[2]);
-            },
-            cohesion.pairs(), budget);
+        t_cohesion = time_evaluator(cohesion, n, pos, profile.range(), ev, acc3, sums[2], budget);
       },
       1.0 / c.m[0]);
   // A step runs each pass once: its pairs over the time of one of each.
