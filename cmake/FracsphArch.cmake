@@ -34,9 +34,9 @@ if(DEFINED FRACSPH_NATIVE)
   unset(FRACSPH_NATIVE CACHE)
 endif()
 
-# The flags every target is compiled with besides the architecture (cmake/FracsphOptions.cmake);
-# the probe is compiled with them too, so it times what the core will run.
-set(FRACSPH_PROBE_COMMON_FLAGS -O3 -DNDEBUG -fno-math-errno -fno-trapping-math)
+# The probe is compiled as the core is: the Release flags and every target's own
+# (FRACSPH_COMMON_FLAGS, cmake/FracsphOptions.cmake).
+set(FRACSPH_PROBE_COMMON_FLAGS -O3 -DNDEBUG ${FRACSPH_COMMON_FLAGS})
 set(FRACSPH_ARCH_CANDIDATES portable x86-64-v3 native)
 set(_flags_portable "")
 set(_flags_x86-64-v3 -march=x86-64-v3)

@@ -11,12 +11,15 @@ set(FRACSPH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 # sqrt and the other math functions need not set errno (fracsph never reads it): with errno, a
 # sqrt is a possible call with a side effect and no pair loop can be vectorised. IEEE results
 # are unchanged (this is not -ffast-math).
-add_compile_options(-fno-math-errno)
+set(FRACSPH_COMMON_FLAGS -fno-math-errno)
 # Floating-point operations do not trap (fracsph enables no FP exceptions; Clang's default). With
 # GCC's default -ftrapping-math a compare is an operation that may trap, so the out-of-range
 # select of the pair loop cannot be if-converted and the loop is not vectorised on AVX2.
 # Measured on the 2 mL puddle checkpoint (AVX2, one thread): see the commit that added it.
-add_compile_options(-fno-trapping-math)
+list(APPEND FRACSPH_COMMON_FLAGS -fno-trapping-math)
+# Every target's flags besides the architecture's (cmake/FracsphArch.cmake); the arch probe is
+# compiled with the same list, so it times what the core runs.
+add_compile_options(${FRACSPH_COMMON_FLAGS})
 if(FRACSPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

@@ -122,10 +122,7 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
                                                           roof_z=info.fracture_roof_z)
         inlet_z = info.inlet_center[2]
         period = (0.0, p["width"], 0.0)      # the strip is periodic across the face
-        state = flowmodes.classify(pos, dx=p["dx"], inlet_height=inlet_z, rivulet_length=0.5 * p["upper_height"],
-                                   period=period)
-        row.update(mode=state.mode, trails=state.trails, components=len(state.components))
-        first_droplet, shots = None, []
+        first_droplet, shots, last = None, [], (None, None)
         tracker = flowmodes.FlowTracker(dx=p["dx"], rho0=float(sim.physics.get("rho0")), inlet_height=inlet_z,
                                         rivulet_length=0.5 * p["upper_height"],
                                         fracture=(info.fracture_floor_z, info.fracture_roof_z), period=period)
@@ -138,6 +135,11 @@ def run_one(out_dir, p, seed, *, overrides, grill, default_depth, noise, picture
             detached = any(c.top < inlet_z - 3 * p["dx"] for c in s.components)
             if first_droplet is None and detached:
                 first_droplet = (t, f["position"])
+            last = (t, s)
+        # The end state: the last frame's, when it is the end (a run stopped early has none there).
+        state = last[1] if last[0] is not None and abs(last[0] - sim.time) < 1e-9 else flowmodes.classify(
+            pos, dx=p["dx"], inlet_height=inlet_z, rivulet_length=0.5 * p["upper_height"], period=period)
+        row.update(mode=state.mode, trails=state.trails, components=len(state.components))
         row["mode_history"] = tracker.history()
         row["fracture_mass_history"] = tracker.fracture_mass_history()
         row["fracture_fill_s"] = flowmodes.fill_time(row["fracture_mass_history"], row["fracture_capacity_kg"], FILLED)
