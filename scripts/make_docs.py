@@ -312,7 +312,7 @@ def warn_if_installed_registry_is_stale():
 CASE_ORDER = ["fracture-intersection", "fracture-intersection-ensemble", "fifteen-inlets",
               "fracture-intersection-contact-line-friction",
               "fracture-intersection-20cm-contact-line-friction", "sliding-drop", "impact", "liquid-structure",
-              "capillary-wave", "dam-break", "stability"]
+              "shear-wave", "capillary-wave", "dam-break", "stability"]
 
 
 def overrides(value):
@@ -382,6 +382,15 @@ RUN_COLUMNS = {
         ("rdf_peak", "g(r) peak", 3, 1.0), ("rdf_peak_r_over_dx", "at r [dx]", 3, 1.0),
         ("collapsed_fraction", "collapsed share", 3, 1.0), ("status", "status", 4, 1.0),
         ("wall_s", "wall [s]", 4, 1.0)],
+    "shear-wave": [
+        ("label", "run", 4, 1.0), ("calibration", "calibration", 4, 1.0), ("model", "model", 4, 1.0),
+        ("h_over_dx", "h/dx", 4, 1.0), ("dx", "dx [mm]", 4, 1e3), ("c0_m_s", "c0 [m/s]", 4, 1.0),
+        ("age_viscous_times", "aged [viscous times]", 3, 1.0), ("rest_vrms_m_s", "rest speed [mm/s]", 3, 1e3),
+        ("liquid", "liquid (no ringing)", 4, 1.0), ("crossings", "sign changes", 4, 1.0),
+        ("nu_ratio", "nu_eff/nu", 3, 1.0), ("shear_modulus_pa", "G [Pa]", 3, 1.0),
+        ("amplitude_end", "a/U at the end", 3, 1.0), ("theory_end", "theory", 3, 1.0),
+        ("jostling_over_u", "jostling [U]", 2, 1.0), ("steps", "steps", 4, 1.0), ("wall_s", "wall [s]", 4, 1.0),
+        ("status", "status", 4, 1.0)],
     "capillary-wave": [
         ("calibration", "calibration", 4, 1.0), ("h_over_dx", "h/dx", 4, 1.0), ("dx", "dx [mm]", 4, 1e3),
         ("sigma_n_m", "sigma [N/m]", 4, 1.0), ("k_per_m", "k [1/m]", 4, 1.0),

@@ -132,3 +132,36 @@ def test_liquid_structure_quick_the_calibrated_water_melts_its_start_lattice(tmp
     assert r["history"]["q6"][0] > 0.3 and r["history"]["lattice_memory"][0] == 1.0
     assert r["q6"] < 0.1 and r["lattice_memory"] < 0.2 and rep["pass"]
     assert 0.9 < r["rdf_peak_r_over_dx"] < 1.3 and r["rdf_peak"] > 1
+
+
+def test_shear_wave_fit_tells_a_newtonian_liquid_from_a_kelvin_voigt_solid():
+    """A wave that only decays gives nu_eff = gamma / k^2 and no modulus; one that rings gives
+    the Kelvin-Voigt nu_eff = 2 gamma / k^2 and G = rho (omega^2 + gamma^2) / k^2 (the fit
+    returns the parameters it was made from); noise near zero is not a sign change."""
+    from fracsph.validation import rheology
+
+    k, rho, nu = 785.0, 930.0, 1.0e-6
+    t = np.linspace(0.0, 0.75, 400)
+    liquid = rheology.fit_wave(t, np.exp(-nu * k * k * t), nu, k, rho)
+    assert liquid["crossings"] == 0 and liquid["fit"] == "exponential" and liquid["shear_modulus_pa"] == 0.0
+    assert liquid["nu_ratio"] == pytest.approx(1.0, rel=1e-6)
+    gamma, omega = 12.0, 120.0
+    solid = rheology.fit_wave(t, np.exp(-gamma * t) * np.cos(omega * t), nu, k, rho)
+    assert solid["crossings"] > 2 and solid["fit"] == "damped cosine"
+    assert solid["nu_eff"] == pytest.approx(2 * gamma / k ** 2, rel=1e-4)
+    assert solid["shear_modulus_pa"] == pytest.approx(rho * (omega ** 2 + gamma ** 2) / k ** 2, rel=1e-4)
+    assert rheology.crossings(np.array([1.0, 0.5, 0.01, -0.01, 0.02, 0.3]), 0.05) == 0
+
+
+def test_shear_wave_quick_imposes_the_wave_and_measures_it(tmp_path):
+    """A fresh 10^3 cube of the calibrated water at 0.5 mm, 300 steps of the wave: the mode
+    starts at U, the row carries the fit and the jostling. (Measured: the fresh water rings,
+    nu_eff 54 nu and G 7 Pa: the full case's finding.)"""
+    rep = validation.run("shear-wave", tmp_path, quick=True, plot=False)
+    r = rep["runs"][0]
+    assert r["status"] == "ran" and r["fluid_particles"] == 10 ** 3 and r["steps"] == 600
+    assert r["history"]["amplitude"][0] == pytest.approx(1.0, abs=0.05)
+    assert abs(r["history"]["amplitude"][-1]) < r["history"]["amplitude"][0]
+    assert r["fit"] in ("exponential", "damped cosine") and math.isfinite(r["nu_ratio"]) and r["nu_ratio"] > 0
+    assert r["jostling_over_u"] > 0 and math.isfinite(r["rest_vrms_m_s"])
+    assert rep["pass"] is False    # a quick run judges nothing

@@ -19,6 +19,7 @@ from . import (
     laplace,
     pairforce_map,
     reproducibility,
+    rheology,
     sessile,
     slab,
     sliding,
@@ -42,6 +43,7 @@ CASES = {
     "sessile": sessile.sessile,
     "sliding-drop": sliding.sliding_drop,
     "liquid-structure": structure.liquid_structure,
+    "shear-wave": rheology.shear_wave,
     "decomposition": decomposition.decomposition,
     "reproducibility": reproducibility.reproducibility,
 }
@@ -53,7 +55,8 @@ TAKES_WORKERS = {"sessile"}
 TAKES_SYMMETRY = {"sessile"}
 #: Cases that judge one stored calibration, the shipped water-pmma unless --calibration names
 #: another (a candidate model made by `fracsph calibrate --physics KEY=VALUE --store NAME`).
-TAKES_CALIBRATION = {"capillary-wave", "impact", "liquid-structure", "sessile", "sliding-drop", "stability"}
+TAKES_CALIBRATION = {"capillary-wave", "impact", "liquid-structure", "sessile", "shear-wave", "sliding-drop",
+                     "stability"}
 
 
 def calibration_spacings(name, quick=False):
@@ -63,6 +66,7 @@ def calibration_spacings(name, quick=False):
         "impact": [5e-4] if quick else list(impact.RESOLUTIONS),
         "liquid-structure": [5e-4] if quick else list(structure.RESOLUTIONS),
         "sessile": [5e-4] if quick else list(sessile.RESOLUTIONS),
+        "shear-wave": [5e-4] if quick else list(rheology.RESOLUTIONS),
         "sliding-drop": [r[0] for r in (sliding.QUICK_RUNS if quick else sliding.RUNS)],
         "stability": [drops.DROP_RADIUS / drops.STAB_CELLS],
     }
