@@ -165,3 +165,10 @@ def test_shear_wave_quick_imposes_the_wave_and_measures_it(tmp_path):
     assert r["fit"] in ("exponential", "damped cosine") and math.isfinite(r["nu_ratio"]) and r["nu_ratio"] > 0
     assert r["jostling_over_u"] > 0 and math.isfinite(r["rest_vrms_m_s"])
     assert rep["pass"] is False    # a quick run judges nothing
+
+
+def test_shear_wave_names_a_model_of_numbers_and_words():
+    from fracsph.validation import rheology
+
+    assert rheology.model_name({}) == "calibrated"
+    assert rheology.model_name({"pair_force": "literal", "c0": 5.0}) == "c0=5, pair_force=literal"

@@ -110,16 +110,20 @@ def fit_wave(t, a, nu, k, rho):
 
 
 def model_name(overrides):
-    return ", ".join(f"{k}={v:g}" for k, v in sorted(overrides.items())) or "calibrated"
+    """The physics overrides as text, "calibrated" when there are none."""
+    return ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}"
+                     for k, v in sorted(overrides.items())) or "calibrated"
 
 
 def run_one(dx, calibration=CALIBRATION, overrides=None, age=AGE_VISCOUS_TIMES, label="judged", quick=False,
-            seed=1):
+            seed=1, cells=None):
     """One shear wave (module docstring) in the water of `calibration` at `dx` with the physics
-    `overrides`, after `age` viscous times at rest; its row."""
+    `overrides`, after `age` viscous times at rest, in a cube of `cells` spacings (default CELLS;
+    QUICK_CELLS in the quick run: a smaller cube is a cheaper screen of candidates, at a shorter
+    wavelength); its row."""
     overrides = dict(overrides or {})
     kw = {**calibrated(calibration, dx=dx), "body_force": (0.0, 0.0, 0.0), **overrides}
-    cells = QUICK_CELLS if quick else CELLS
+    cells = cells or (QUICK_CELLS if quick else CELLS)
     side = cells * dx
     k = 2.0 * math.pi / side
     nu = kw["mu"] / kw["rho0"]
