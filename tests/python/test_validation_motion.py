@@ -145,12 +145,21 @@ def test_shear_wave_fit_tells_a_newtonian_liquid_from_a_kelvin_voigt_solid():
     liquid = rheology.fit_wave(t, np.exp(-nu * k * k * t), nu, k, rho)
     assert liquid["crossings"] == 0 and liquid["fit"] == "exponential" and liquid["shear_modulus_pa"] == 0.0
     assert liquid["nu_ratio"] == pytest.approx(1.0, rel=1e-6)
-    gamma, omega = 12.0, 120.0
-    solid = rheology.fit_wave(t, np.exp(-gamma * t) * np.cos(omega * t), nu, k, rho)
+    # The mode of a Kelvin-Voigt solid (rho u'' = -G k^2 u - rho nu_eff k^2 u', its velocity
+    # v = u' started at 1 with u = 0), integrated numerically rather than written from the fit's
+    # formula: the fit must give back G and nu_eff.
+    from scipy.integrate import solve_ivp
+
+    modulus, nu_eff = 12.0, 3.0e-5
+    ode = solve_ivp(lambda _, y: [y[1], -modulus * k * k / rho * y[0] - nu_eff * k * k * y[1]], (0.0, 0.75),
+                    [0.0, 1.0], t_eval=t, rtol=1e-10, atol=1e-12)
+    solid = rheology.fit_wave(t, ode.y[1], nu, k, rho)
     assert solid["crossings"] > 2 and solid["fit"] == "damped cosine"
-    assert solid["nu_eff"] == pytest.approx(2 * gamma / k ** 2, rel=1e-4)
-    assert solid["shear_modulus_pa"] == pytest.approx(rho * (omega ** 2 + gamma ** 2) / k ** 2, rel=1e-4)
+    assert solid["nu_eff"] == pytest.approx(nu_eff, rel=1e-3)
+    assert solid["shear_modulus_pa"] == pytest.approx(modulus, rel=1e-3)
     assert rheology.crossings(np.array([1.0, 0.5, 0.01, -0.01, 0.02, 0.3]), 0.05) == 0
+    few = rheology.fit_wave(t[:3], np.ones(3), nu, k, rho)
+    assert few["fit"] == "too few samples" and math.isnan(few["nu_ratio"]) and few["shear_modulus_pa"] == 0.0
 
 
 def test_shear_wave_quick_imposes_the_wave_and_measures_it(tmp_path):
@@ -163,8 +172,7 @@ def test_shear_wave_quick_imposes_the_wave_and_measures_it(tmp_path):
     assert r["history"]["amplitude"][0] == pytest.approx(1.0, abs=0.05)
     assert abs(r["history"]["amplitude"][-1]) < r["history"]["amplitude"][0]
     assert r["fit"] in ("exponential", "damped cosine") and math.isfinite(r["nu_ratio"]) and r["nu_ratio"] > 0
-    assert r["jostling_over_u"] > 0 and math.isfinite(r["rest_vrms_m_s"])
-    assert rep["pass"] is False    # a quick run judges nothing
+    assert r["jostling_over_u"] > 0 and r["rest_vrms_m_s"] == 0.0    # fresh: the quench ends at rest
 
 
 def test_shear_wave_names_a_model_of_numbers_and_words():

@@ -56,6 +56,7 @@ QUICK_STEPS = 300
 SAMPLE_STEPS = 20
 CROSSING_LEVEL = 0.05         # a sign change counts where |a| > this share of U on both sides
 NU_BAR = 0.20
+MIN_SAMPLES = 5               # fewer samples of the wave are not fitted
 RESOLUTIONS = (5e-4, 2.5e-4)
 #: Beside the judged water (not in the verdict), at 0.5 mm: (label, calibration or None for the
 #: judged one, physics overrides, age in viscous times).
@@ -85,18 +86,23 @@ def crossings(a, level):
 def fit_wave(t, a, nu, k, rho):
     """What the mode's history `a` / U at times `t` says: the fitted decay and ringing, the
     effective viscosity and shear modulus (module docstring)."""
-    n_cross = crossings(a, CROSSING_LEVEL)
+    n_cross = crossings(a, CROSSING_LEVEL) if len(t) else None
     gamma_viscous = nu * k * k
     out = {"crossings": n_cross, "gamma_fit": float("nan"), "omega_fit": 0.0, "nu_eff": float("nan"),
            "shear_modulus_pa": 0.0, "fit_rms": float("nan"), "fit": "none"}
+    if len(t) < MIN_SAMPLES:
+        out.update(fit="too few samples", nu_ratio=float("nan"))
+        return out
     try:
         if n_cross == 0:
             popt, _ = curve_fit(decaying, t, a, p0=(1.0, gamma_viscous), bounds=([0.0, 0.0], [3.0, 1e5]))
             out.update(gamma_fit=float(popt[1]), nu_eff=float(popt[1]) / k ** 2, fit="exponential",
                        fit_rms=float(np.sqrt(np.mean((decaying(t, *popt) - a) ** 2))))
         else:
-            # The ringing's period from the crossings as the first guess.
-            omega0 = math.pi * n_cross / max(t[-1], 1e-30)
+            # The ringing's period from the crossings as the first guess, over the time they were
+            # counted in (while |a| > CROSSING_LEVEL), not the whole run.
+            counted = t[np.abs(a) > CROSSING_LEVEL]
+            omega0 = math.pi * n_cross / max(counted[-1] - counted[0], 1e-30)
             popt, _ = curve_fit(ringing, t, a, p0=(1.0, omega0 / 4.0, omega0, 0.0),
                                 bounds=([0.0, 0.0, 0.0, -math.pi], [3.0, 1e5, 1e6, math.pi]), maxfev=20000)
             gamma, omega = float(popt[1]), float(popt[2])
@@ -162,7 +168,7 @@ def run_one(dx, calibration=CALIBRATION, overrides=None, age=AGE_VISCOUS_TIMES, 
             (lambda: sim.run(t_end=t_wave + RUN_VISCOUS_TIMES * viscous_time, callback=sample, every=SAMPLE_STEPS))
         ended = report.run_guarded(advance)
     t, a = np.array(history["t"]), np.array(history["amplitude"])
-    fit = fit_wave(t, a, nu, k, kw["rho0"]) if len(t) > 4 else {"fit": "too few samples", "nu_ratio": float("nan")}
+    fit = fit_wave(t, a, nu, k, kw["rho0"])
     e = sim.engine
     return {
         "label": label, "dx": dx, "calibration": calibration, "model": model_name(overrides),
@@ -173,7 +179,7 @@ def run_one(dx, calibration=CALIBRATION, overrides=None, age=AGE_VISCOUS_TIMES, 
         "jostling_over_u": float(np.mean(history["jostling"][1:])) if len(history["jostling"]) > 1 else float("nan"),
         "amplitude_end": float(a[-1]) if len(a) else float("nan"),
         "theory_end": float(math.exp(-nu * k * k * t[-1])) if len(t) else float("nan"),
-        **fit, "liquid": bool(fit.get("crossings", 1) == 0), "fluid_particles": e.n_fluid, "steps": e.step_count,
+        **fit, "liquid": fit["crossings"] == 0, "fluid_particles": e.n_fluid, "steps": e.step_count,
         "wall_s": prepared.wall_s + (ended.wall_s if ended is not prepared else 0.0), "history": history,
         "core_build": core_build(),
     }
