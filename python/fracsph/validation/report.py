@@ -112,6 +112,13 @@ def rank_counts(case, ranks, quick):
     return counts
 
 
+def model_name(overrides, unchanged="shipped"):
+    """A candidate model's name in a report: its physics overrides as KEY=VALUE, sorted (numbers
+    in %g, words as they are), or `unchanged` when there are none."""
+    return ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}"
+                     for k, v in sorted(overrides.items())) or unchanged
+
+
 def fields(*names):
     """The resume key of a row (Resumable): its values of `names` (None where it has none)."""
     return lambda row: tuple(row.get(n) for n in names)

@@ -116,9 +116,8 @@ def fit_wave(t, a, nu, k, rho):
 
 
 def model_name(overrides):
-    """The physics overrides as text, "calibrated" when there are none."""
-    return ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}"
-                     for k, v in sorted(overrides.items())) or "calibrated"
+    """The physics overrides as text, "calibrated" when there are none (report.model_name)."""
+    return report.model_name(overrides, unchanged="calibrated")
 
 
 def run_one(dx, calibration=CALIBRATION, overrides=None, age=AGE_VISCOUS_TIMES, label="judged", quick=False,

@@ -166,7 +166,7 @@ def run_one(dx, volume_ml, inclination_deg, t_end, physics_overrides=None, calib
 
 def candidate_name(overrides):
     """'shipped', or the overrides as KEY=VALUE (a candidate model's name in the report)."""
-    return ", ".join(f"{k}={v:g}" for k, v in sorted(overrides.items())) or "shipped"
+    return report.model_name(overrides)
 
 
 def verdict(runs):
