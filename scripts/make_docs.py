@@ -392,7 +392,8 @@ RUN_COLUMNS = {
         ("jostling_over_u", "jostling [U]", 2, 1.0), ("steps", "steps", 4, 1.0), ("wall_s", "wall [s]", 4, 1.0),
         ("status", "status", 4, 1.0)],
     "capillary-wave": [
-        ("calibration", "calibration", 4, 1.0), ("h_over_dx", "h/dx", 4, 1.0), ("dx", "dx [mm]", 4, 1e3),
+        ("calibration", "calibration", 4, 1.0), ("restoring", "restoring", 4, 1.0), ("h_over_dx", "h/dx", 4, 1.0),
+        ("dx", "dx [mm]", 4, 1e3), ("wavelength_dx", "lambda [dx]", 4, 1.0), ("steepness_ka", "k A", 2, 1.0),
         ("sigma_n_m", "sigma [N/m]", 4, 1.0), ("k_per_m", "k [1/m]", 4, 1.0),
         ("omega_theory", "omega theory [1/s]", 4, 1.0), ("omega_fit", "omega fit [1/s]", 4, 1.0),
         ("omega_ratio", "omega fit/theory", 3, 1.0), ("gamma_viscous", "decay viscous [1/s]", 3, 1.0),

@@ -88,20 +88,52 @@ def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_p
     assert free["error_rel"] == pytest.approx(free["spread_max"] / free["laan"] - 1)
 
 
-def test_capillary_wave_quick_fits_a_damped_cosine_to_the_surface_amplitude(tmp_path):
-    """A standing wave of 20 spacings on a 10-spacing film at 0.5 mm for two periods of theory:
-    the amplitude starts at the imposed 1 dx and falls, and the fit and the theory are in the
-    row (measured in the quick run: strongly overdamped, decay 24 x 2 nu k^2)."""
+def test_capillary_wave_quick_fits_a_damped_sine_to_the_imposed_mode_and_its_gravity_control(tmp_path):
+    """A standing wave of 20 spacings on a 10-spacing film at 0.5 mm for two periods of theory,
+    started flat with the linear mode's velocity: the amplitude starts at 0, rises to the order of
+    the imposed 0.5 dx and the fit follows it; the control (no pair force, gravity) runs the same
+    wave against omega^2 = g k tanh(k d) (measured in the quick run: 0.91 / 0.96 of the frequency,
+    decay 42 / 7 x 2 nu k^2)."""
     from fracsph.validation import capillary
 
     rep = validation.run("capillary-wave", tmp_path, quick=True, plot=False)
-    r = rep["runs"][0]
-    assert r["status"] == "ran" and r["wavelength_dx"] == 20
-    a = r["history"]["amplitude_dx"]
-    assert a[0] == pytest.approx(1.0, abs=0.15) and abs(a[-1]) < a[0]
-    omega, gamma = capillary.theory(r["sigma_n_m"], 930.0, 1e-3, r["k_per_m"], 10 * 5e-4)
-    assert r["omega_theory"] == pytest.approx(omega) and r["gamma_viscous"] == pytest.approx(gamma)
-    assert r["fit_rms_dx"] < 0.5 and r["gamma_ratio"] > 0
+    assert [r["restoring"] for r in rep["runs"]] == [capillary.CAPILLARY, capillary.GRAVITY_CONTROL]
+    wave, control = rep["runs"]
+    for r in rep["runs"]:
+        assert r["status"] == "ran" and r["wavelength_dx"] == 20 and r["steepness_ka"] == pytest.approx(math.pi / 20)
+        a = np.array(r["history"]["amplitude_dx"])
+        assert abs(a[0]) < 0.05 and 0.2 < np.max(np.abs(a)) < 1.0
+        assert r["fit_rms_dx"] < 0.1 and r["gamma_ratio"] > 0 and 0.5 < r["omega_ratio"] < 1.5
+    omega, gamma = capillary.theory(wave["sigma_n_m"], 930.0, 1e-3, wave["k_per_m"], 10 * 5e-4)
+    assert wave["omega_theory"] == pytest.approx(omega) and wave["gamma_viscous"] == pytest.approx(gamma)
+    assert control["sigma_n_m"] == 0.0 and control["omega_theory"] == pytest.approx(
+        math.sqrt(9.81 * control["k_per_m"] * math.tanh(control["k_per_m"] * 10 * 5e-4)))
+
+
+def test_the_capillary_waves_start_is_the_linear_mode_and_its_amplitude_the_mass_moment():
+    """The imposed velocity is divergence-free with no flow through the bottom, and the mass
+    moment gives back the cos(k x) amplitude of a film whose surface is d + A cos(k x)."""
+    from fracsph.validation import capillary
+
+    k, depth, amplitude, omega = 2 * math.pi / 0.01, 0.005, 2e-4, 100.0
+    p = np.random.default_rng(0).uniform((0, 0, 1e-5), (0.01, 0.004, depth), (200000, 3))
+    v = capillary.mode_velocity(p, amplitude, omega, k, depth)
+    eps = 1e-7
+    divergence = sum((capillary.mode_velocity(p + eps * e, amplitude, omega, k, depth)[:, a]
+                      - capillary.mode_velocity(p - eps * e, amplitude, omega, k, depth)[:, a]) / (2 * eps)
+                     for a, e in ((0, np.array([1.0, 0, 0])), (2, np.array([0, 0, 1.0]))))
+    scale = amplitude * omega * k * math.cosh(k * depth) / math.sinh(k * depth)
+    assert np.max(np.abs(v)) > 0.5 * amplitude * omega and np.allclose(divergence, 0.0, atol=1e-6 * scale)
+    assert np.allclose(capillary.mode_velocity(p * [1, 1, 0], amplitude, omega, k, depth)[:, 2], 0.0)
+    # The surface rises at amplitude * omega * cos(k x) at t = 0.
+    top = np.column_stack([np.linspace(0, 0.01, 50), np.zeros(50), np.full(50, depth)])
+    w_top = capillary.mode_velocity(top, amplitude, omega, k, depth)[:, 2]
+    assert np.allclose(w_top, amplitude * omega * np.cos(k * top[:, 0]))
+    fine = geometry.lattice_block((0, 0, 0), (0.01, 2e-5, depth + amplitude), 2e-5)
+    film = fine[fine[:, 2] < depth]
+    wavy = fine[fine[:, 2] < depth + amplitude * np.cos(k * fine[:, 0])]
+    assert abs(capillary.surface_amplitude(film, np.ones(len(film)), k)) < 0.01 * amplitude
+    assert capillary.surface_amplitude(wavy, np.ones(len(wavy)), k) == pytest.approx(amplitude, rel=0.03)
 
 
 def test_liquid_structure_diagnostics_tell_a_lattice_from_a_gas():
