@@ -501,6 +501,7 @@ PYBIND11_MODULE(_fracsph, m) {
              d["force"] = l[2];
              d["capillary"] = l[3];
              d["contact-line"] = l[4];
+             d["core"] = l[5];
              return d;
            })
       .def("set_quiet", &Engine::set_quiet)

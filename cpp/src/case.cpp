@@ -296,6 +296,13 @@ Case parse_case(const Json& document) {
   if (p.contains("pair_force_B")) c.physics.pair_force_B = p["pair_force_B"].get<double>();
   if (p.contains("pair_force_h1_over_h")) c.physics.pair_force_h1 = p["pair_force_h1_over_h"].get<double>();
   if (p.contains("pair_force_h2_over_h")) c.physics.pair_force_h2 = p["pair_force_h2_over_h"].get<double>();
+  c.physics.pair_force_core = p["pair_force_core"];
+  c.physics.pair_force_core_h = p["pair_force_core_over_h"];
+  if (c.physics.pair_force_core > 0.0 && (c.physics.pair_force == "cosine" || c.physics.pair_force == "none"))
+    throw CaseError(
+        "physics.pair_force_core", shown(p["pair_force_core"]),
+        "pair_force literal, literal_core, repulsive_core or attractive_only",
+        "the short core (pair_force_core) adds to the spline profiles, not to '" + c.physics.pair_force + "'");
   if ((c.physics.pair_force_A || c.physics.pair_force_B || c.physics.pair_force_h1 || c.physics.pair_force_h2) &&
       c.physics.pair_force == "cosine")
     throw CaseError("physics.pair_force_A", "", "pair_force literal, repulsive_core or attractive_only",

@@ -65,6 +65,11 @@ const std::vector<SectionSpec>& schema() {
            {"pair_force_B", KeyType::number, false, nullptr, 0, inf, false, true, "1", "override B"},
            {"pair_force_h1_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h1/h"},
            {"pair_force_h2_over_h", KeyType::number, false, nullptr, 0, 4, true, false, "1", "override h2/h"},
+           {"pair_force_core", KeyType::number, false, 0.0, 0, inf, false, true, "1",
+            "C of a short repulsive core added to the profile, F/s += C w(r/(a3 h)) (0: off; physics.md s3c)"},
+           {"pair_force_core_over_h", KeyType::number, false, 0.175, 0, 1, true, false, "1",
+            "a3, the short core's range over h (0.175 h = 0.6 dx at h = 3.42 dx: inside the shell of "
+            "nearest neighbours)"},
            {"s_ff", KeyType::number, false, 0.0, 0, inf, false, true, "N", "fluid-fluid pair-force strength"},
            {"s_sf", KeyType::number, false, 0.0, 0, inf, false, true, "N", "solid-fluid pair-force strength"},
            {"surface_tension_hint", KeyType::number, false, 0.0, 0, inf, false, true, "N/m",

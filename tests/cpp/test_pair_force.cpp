@@ -47,6 +47,34 @@ TEST_CASE("pair-force profiles: value at 0, sign, range (physics.md section 3)",
   REQUIRE(PairForceProfile::shape(1.0) == 0.0);
 }
 
+TEST_CASE("the short core adds C w(r / (a3 h)) inside a3 h and nothing beyond; every evaluator applies it",
+          "[pairforce]") {
+  const double h = 1e-3;
+  const auto lit = PairForceProfile::named("literal", h);
+  PairForceProfile cored = lit;
+  cored.c = 20.0;
+  cored.a3 = 0.175;
+  cored = cored.with_scales();
+  REQUIRE(!lit.has_core());
+  REQUIRE(cored.has_core());
+  REQUIRE(cored.range() == Approx(lit.range()));  // the core is shorter than the attraction
+  REQUIRE(cored.value(0.0) == Approx(20.0));
+  REQUIRE(cored.value(0.5 * 0.175 * h) == Approx(lit.value(0.5 * 0.175 * h) + 20.0 * 0.25));
+  for (double r : {0.175 * h, 0.3 * h, 1.5 * h}) REQUIRE(cored.value(r) == lit.value(r));
+  // Every kind of evaluator (one mass, two masses, a target's own s) gives F = s value(r).
+  const double inv_m[2] = {1.0 / 2e-9, 1.0 / 3e-9}, own_s[2] = {3e-5, 3e-5};
+  const double rx = 0.06 * h, ry = -0.02 * h, rz = 0.03 * h, r = std::sqrt(rx * rx + ry * ry + rz * rz);
+  for (int kind = 0; kind < 3; ++kind) {
+    double ai[3], aj[3];
+    const auto call = [&](const auto& f) { f(0, 1, rx, ry, rz, r, ai, aj); };
+    if (kind == 0) for_pair_force(cored, 3e-5, inv_m, inv_m, call, inv_m[0]);
+    if (kind == 1) for_pair_force(cored, 3e-5, inv_m, inv_m, call);
+    if (kind == 2) for_pair_force(cored, 0.0, inv_m, inv_m, call, 0.0, own_s);
+    REQUIRE(ai[0] / inv_m[0] == Approx(3e-5 * cored.value(r) * rx / r).epsilon(1e-12));
+    REQUIRE(ai[0] > 0.0);  // repulsive: pushes i away from j along r_ij = x_i - x_j
+  }
+}
+
 TEST_CASE("pair force divides by the receiving mass: exact action-reaction", "[pairforce][momentum]") {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.5, 2.0);
@@ -100,6 +128,27 @@ TEST_CASE("cohesive periodic box conserves momentum and the estimates match phys
     p1[2] += f.m[i] * f.vz[i];
   }
   for (int c = 0; c < 3; ++c) REQUIRE(std::abs(p1[c] - p0[c]) <= 1e-12 * scale);
+}
+
+TEST_CASE("the short core limits the time step to half its period over 2 pi; nothing without it",
+          "[pairforce][engine]") {
+  const double dx = 5e-4;
+  auto init = test::jittered_box(8, dx, 0.1, 0.0, 21);
+  Json j = test::basic_case(dx, 8 * dx, true);
+  j["physics"]["pair_force"] = "literal";
+  j["physics"]["s_ff"] = 3.0e-5;
+  Engine plain(parse_case(j), init);
+  REQUIRE(std::isinf(plain.dt_limits()[5]));
+  j["physics"]["pair_force_core"] = 200.0;
+  const Case cored = parse_case(j);
+  Engine e(cored, init);
+  const double m = e.fluid().m[0], h = cored.physics.h();
+  REQUIRE(e.dt_limits()[5] == Approx(0.5 / std::sqrt(4.0 * 200.0 * 3.0e-5 / (0.175 * h * m))).epsilon(1e-12));
+  j["physics"]["pair_force_core"] = 800.0;
+  Engine stiffer(parse_case(j), init);
+  REQUIRE(stiffer.dt_limits()[5] == Approx(0.5 * e.dt_limits()[5]).epsilon(1e-12));
+  j["physics"]["pair_force"] = "none";
+  REQUIRE_THROWS_AS(parse_case(j), CaseError);
 }
 
 TEST_CASE("a scene without cohesion builds no pair-force lists", "[pairforce]") {

@@ -387,6 +387,9 @@ BAD_INPUTS = [
         setting("neighbors.mach_warn", 2.0)),
     Bad("cosine-with-spline-override", 'physics.pair_force = "cosine" with pair_force_A', "physics.pair_force_A",
         both(setting("physics.pair_force", "cosine"), setting("physics.pair_force_A", 1.0)), names="pair_force_A"),
+    Bad("cosine-with-short-core", 'physics.pair_force = "cosine" with pair_force_core = 200', "physics.pair_force_core",
+        both(setting("physics.pair_force", "cosine"), setting("physics.pair_force_core", 200.0)),
+        names="pair_force_core"),
     # the file itself
     Bad("wrong-format", 'format = "fracsph-frame"', "format", setting("format", "fracsph-frame")),
     Bad("future-version", "version = 99", "version", setting("version", 99)),

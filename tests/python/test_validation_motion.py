@@ -90,24 +90,57 @@ def test_impact_quick_is_stopped_by_the_mach_guard_and_measured_without_it(tmp_p
 
 def test_capillary_wave_quick_fits_a_damped_sine_to_the_imposed_mode_and_its_gravity_control(tmp_path):
     """A standing wave of 20 spacings on a 10-spacing film at 0.5 mm for two periods of theory,
-    started flat with the linear mode's velocity: the amplitude starts at 0, rises to the order of
-    the imposed 0.5 dx and the fit follows it; the control (no pair force, gravity) runs the same
-    wave against omega^2 = g k tanh(k d) (measured in the quick run: 0.91 / 0.96 of the frequency,
-    decay 42 / 7 x 2 nu k^2)."""
+    started flat with the linear mode's velocity, less an un-kicked twin of the same film: the
+    twin is the same film to the bit at the kick (the wave starts at exactly 0), the wave rises to
+    the order of the imposed 0.5 dx and the fit follows it; the control (no pair force, gravity)
+    runs the same wave against omega^2 = g k tanh(k d) (measured in the quick run: restoring
+    frequency 1.1 / 1.0 of theory, decay about 40 / 7 x 2 nu k^2)."""
     from fracsph.validation import capillary
 
     rep = validation.run("capillary-wave", tmp_path, quick=True, plot=False)
     assert [r["restoring"] for r in rep["runs"]] == [capillary.CAPILLARY, capillary.GRAVITY_CONTROL]
     wave, control = rep["runs"]
     for r in rep["runs"]:
-        assert r["status"] == "ran" and r["wavelength_dx"] == 20 and r["steepness_ka"] == pytest.approx(math.pi / 20)
-        a = np.array(r["history"]["amplitude_dx"])
-        assert abs(a[0]) < 0.05 and 0.2 < np.max(np.abs(a)) < 1.0
-        assert r["fit_rms_dx"] < 0.1 and r["gamma_ratio"] > 0 and 0.5 < r["omega_ratio"] < 1.5
+        h = r["history"]
+        a = np.array(h["amplitude_dx"])
+        assert r["status"] == "ran" and len(a) >= capillary.MIN_FIT_SAMPLES
+        assert a[0] == 0.0 and h["kicked_dx"][0] == h["twin_dx"][0] == pytest.approx(r["amplitude_start_dx"])
+        assert np.allclose(a, np.array(h["kicked_dx"]) - np.array(h["twin_dx"]))
+        assert 0.2 < np.max(np.abs(a)) < 1.0 and r["fit_rms_dx"] < 0.15 * np.max(np.abs(a))
+        assert 0.5 < r["omega0_ratio"] < 1.5 and r["omega0_ratio"] >= r["omega_ratio"]
+        assert r["omega0_ratio"] == pytest.approx(math.hypot(r["omega_fit"], r["gamma_fit"]) / r["omega_theory"])
     omega, gamma = capillary.theory(wave["sigma_n_m"], 930.0, 1e-3, wave["k_per_m"], 10 * 5e-4)
     assert wave["omega_theory"] == pytest.approx(omega) and wave["gamma_viscous"] == pytest.approx(gamma)
     assert control["sigma_n_m"] == 0.0 and control["omega_theory"] == pytest.approx(
         math.sqrt(9.81 * control["k_per_m"] * math.tanh(control["k_per_m"] * 10 * 5e-4)))
+
+
+def test_capillary_wave_keeps_a_wave_and_its_control_apart_when_it_resumes(tmp_path):
+    """The full case keys its finished runs by restoring too: a second call in the same folder,
+    after a stop, reruns nothing that finished and runs what did not (stand-in runs)."""
+    from fracsph.validation import capillary
+
+    calls = []
+
+    def stand_in(dx, lam, depth, amp, periods, cal, restoring):
+        calls.append((dx, cal, restoring))
+        if len(calls) == 3 and stop["now"]:
+            raise KeyboardInterrupt
+        return {"dx": dx, "wavelength_dx": lam, "calibration": cal, "restoring": restoring, "status": "ran",
+                "omega_fit": 1.0, "omega_ratio": 1.0, "omega0_ratio": 1.0, "gamma_fit": 1.0, "gamma_ratio": 1.0,
+                "fit_rms_dx": 0.0, "amplitude_start_dx": 0.0, "steps": 1, "wall_s": 0.0, "fluid_particles": 1}
+
+    stop = {"now": True}
+    with pytest.raises(KeyboardInterrupt):
+        capillary.capillary_wave(tmp_path, plot=False, run=stand_in)
+    first = list(calls)
+    stop["now"] = False
+    rep = capillary.capillary_wave(tmp_path, plot=False, run=stand_in)
+    expected = len(capillary.RUNS) * 2 + len(capillary.CANDIDATES)
+    assert len(rep["runs"]) == expected and len(calls) == expected + 1
+    assert calls[len(first):] == first[2:] + calls[len(first) + 1:]  # the stopped one again, then the rest
+    assert {(r["dx"], r["restoring"]) for r in rep["runs"]} >= {(capillary.RUNS[0][0], capillary.CAPILLARY),
+                                                                (capillary.RUNS[0][0], capillary.GRAVITY_CONTROL)}
 
 
 def test_the_capillary_waves_start_is_the_linear_mode_and_its_amplitude_the_mass_moment():

@@ -134,6 +134,6 @@ void Engine::write_frame() { output_.write_frame(); }
 
 void Engine::finish_output() { output_.finish(); }
 
-std::array<double, 5> Engine::dt_limits() const { return dt_control_.limits(); }
+std::array<double, 6> Engine::dt_limits() const { return dt_control_.limits(); }
 
 }  // namespace fracsph

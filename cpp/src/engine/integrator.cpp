@@ -49,7 +49,7 @@ void VelocityVerlet::kick(double dt) {
   }
 }
 
-std::array<double, 5> TimeStepControl::limits() const {
+std::array<double, 6> TimeStepControl::limits() const {
   // physics.md section 5, with h_M = h/2 (the smoothing length of this compact-support kernel).
   const auto& ph = s_.physics();
   const auto& tc = s_.run_case.time;
@@ -64,12 +64,31 @@ std::array<double, 5> TimeStepControl::limits() const {
   const double inf = std::numeric_limits<double>::infinity();
   // Near a wall the Morris term carries (mu + wall_viscosity) / 2 in place of mu.
   const double nu = std::max(ph.mu, 0.5 * ph.fluid_wall_viscosity_sum()) / ph.rho0;
-  return {tc.cfl * h_m / (ph.c0 + vmax), nu > 0 ? tc.viscous_factor * h_m * h_m / nu : inf,
+  return {tc.cfl * h_m / (ph.c0 + vmax),
+          nu > 0 ? tc.viscous_factor * h_m * h_m / nu : inf,
           amax > 0 ? 0.25 * std::sqrt(h_m / amax) : inf,
           ph.surface_tension_hint > 0
               ? std::sqrt(ph.rho0 * ph.dx * ph.dx * ph.dx / (2.0 * 3.14159265358979323846 * ph.surface_tension_hint))
               : inf,
-          contact_line_limit()};
+          contact_line_limit(),
+          core_limit()};
+}
+
+double TimeStepControl::core_limit() const {
+  // The short core C w(r / (a3 h)) is steepest at r = a3 h / 3, slope 2 C s / (a3 h) (physics.md
+  // s3c): a pair inside it oscillates at omega^2 = 2 k / m, k = 2 C s / (a3 h). Velocity Verlet
+  // is stable below omega dt = 2 and accurate to a few % below 0.5. The limit holds always (not
+  // only while a pair is inside), since the pairs the core is for are the ones pressure pushes in.
+  const PairForceProfile& pf = s_.pf_profile;
+  if (!s_.cohesion || !pf.has_core()) return std::numeric_limits<double>::infinity();
+  const double s_max = std::max(s_.physics().s_ff, s_.wall_s_sf_max);
+  const ParticleStore& f = s_.fluid;
+  double m_min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < f.n_owned(); ++i) m_min = std::min(m_min, f.m[i]);
+  m_min = s_.comm->min(m_min);
+  if (!(s_max > 0.0) || !(m_min > 0.0) || !std::isfinite(m_min)) return std::numeric_limits<double>::infinity();
+  const double omega = std::sqrt(4.0 * pf.c * s_max / (pf.a3 * pf.h * m_min));
+  return 0.5 / omega;
 }
 
 double TimeStepControl::contact_line_limit() const {
@@ -81,7 +100,7 @@ double TimeStepControl::contact_line_limit() const {
 }
 
 double TimeStepControl::choose() {
-  static const char* names[5] = {"acoustic", "viscous", "force", "capillary", "contact-line"};
+  static const char* names[6] = {"acoustic", "viscous", "force", "capillary", "contact-line", "core"};
   const auto& tc = s_.run_case.time;
   if (tc.dt) {
     s_.dt = *tc.dt;

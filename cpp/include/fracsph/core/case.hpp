@@ -71,6 +71,9 @@ struct PhysicsParams {
   std::string pair_force = "literal_core";
   /// Overrides of the profile's A, B, h1/h, h2/h (F/s = A w(r/h1) - B w(r/h2)).
   std::optional<double> pair_force_A, pair_force_B, pair_force_h1, pair_force_h2;
+  /// The short repulsive core: F/s += C w(r / (a3 h)), C = pair_force_core (0: off),
+  /// a3 = pair_force_core_h (physics/pair_force_tartakovsky.hpp).
+  double pair_force_core = 0.0, pair_force_core_h = 0.175;
   double s_ff = 0.0;  ///< fluid-fluid strength [N]
   double s_sf = 0.0;  ///< solid-fluid strength [N]
 

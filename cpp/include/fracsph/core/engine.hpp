@@ -209,7 +209,7 @@ public:
   };
   Compressibility compressibility() const;
   /// Current time-step limits (acoustic, viscous, force, capillary, contact-line) in seconds.
-  std::array<double, 5> dt_limits() const;
+  std::array<double, 6> dt_limits() const;
   void set_quiet(bool q) { s_.quiet = q; }
   /// The id the next inserted particle gets (ids are never reused).
   std::uint64_t next_id() const { return s_.next_id; }

@@ -3,7 +3,7 @@
 // choice of its step.
 //   drift  v_est = v + dt a;  v += dt/2 a;  x += dt v      (owned fluid; v_est enters viscosity)
 //   kick   v += dt/2 a                                    (after the forces at the new positions)
-//   dt     the least of the acoustic CFL, viscous, force, capillary and contact-line limits (h_M = h/2), or a
+//   dt     the least of the acoustic CFL, viscous, force, capillary, contact-line and core limits (h_M = h/2), or a
 //          fixed time.dt, capped by time.dt_max, shortened to land on the run's end
 #include <array>
 #include <cstdint>
@@ -33,8 +33,9 @@ private:
 class TimeStepControl {
 public:
   explicit TimeStepControl(SimState& s) : s_(s) {}
-  /// The acoustic, viscous, force, capillary and contact-line limits [s] now. Collective.
-  std::array<double, 5> limits() const;
+  /// The acoustic, viscous, force, capillary, contact-line and short-core limits [s] now.
+  /// Collective.
+  std::array<double, 6> limits() const;
   /// Sets SimState::dt and dt_limit for the next step; stops the run (guard "dt-floor") below
   /// time.dt_min. Collective.
   double choose();
@@ -42,6 +43,8 @@ public:
 private:
   /// 0.25 / the largest contact-line friction rate (inf without friction). Collective.
   double contact_line_limit() const;
+  /// 0.5 / omega of two particles held in the pair force's short core (inf without one).
+  double core_limit() const;
   SimState& s_;
 };
 
