@@ -28,6 +28,30 @@ def test_resumable_run_missing_runs_only_what_the_partial_file_lacks(tmp_path, c
     assert not (tmp_path / "demo.partial.json").exists()
 
 
+def test_resumable_starts_over_when_the_partial_file_is_of_another_setup(tmp_path, capsys):
+    """A partial file written by another setup of the case (an older version of its method) is
+    not resumed; one of the same setup is, and the file keeps the setup."""
+    from fracsph.validation import report
+
+    calls = []
+
+    def run(k):
+        calls.append(k)
+        return {"k": k, "status": "ran"}
+
+    def session(setup):
+        kept = report.Resumable(str(tmp_path), "demo", lambda r: r["k"], setup=setup)
+        return kept.run_missing([(1,), (2,)], lambda item: item[0], run, lambda k: f"k = {k}", lambda r: "done")
+
+    session({"start": "lattice", "amplitude": 2.0})
+    assert json.loads((tmp_path / "demo.partial.json").read_text())["setup"] == {"start": "lattice", "amplitude": 2.0}
+    session({"start": "lattice", "amplitude": 2.0})       # the same setup: nothing runs again
+    assert calls == [1, 2]
+    session({"start": "flat", "amplitude": 1.0})          # another setup: everything runs again
+    assert calls == [1, 2, 1, 2]
+    assert "made by another setup of the case: starting over" in capsys.readouterr().out
+
+
 def test_static_drop_resumes_from_its_partial_file(tmp_path):
     """The long static-drop case keeps finished drops in static-drop.partial.json; a second run
     in the same folder runs only the drops not there, then writes the report and removes the

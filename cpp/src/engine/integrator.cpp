@@ -81,11 +81,8 @@ double TimeStepControl::core_limit() const {
   // only while a pair is inside), since the pairs the core is for are the ones pressure pushes in.
   const PairForceProfile& pf = s_.pf_profile;
   if (!s_.cohesion || !pf.has_core()) return std::numeric_limits<double>::infinity();
-  const double s_max = std::max(s_.physics().s_ff, s_.wall_s_sf_max);
-  const ParticleStore& f = s_.fluid;
-  double m_min = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < f.n_owned(); ++i) m_min = std::min(m_min, f.m[i]);
-  m_min = s_.comm->min(m_min);
+  // The lightest fluid mass on all ranks changes only where the lists are rebuilt (insertions).
+  const double s_max = std::max(s_.physics().s_ff, s_.wall_s_sf_max), m_min = lists_.fluid_lightest_mass;
   if (!(s_max > 0.0) || !(m_min > 0.0) || !std::isfinite(m_min)) return std::numeric_limits<double>::infinity();
   const double omega = std::sqrt(4.0 * pf.c * s_max / (pf.a3 * pf.h * m_min));
   return 0.5 / omega;

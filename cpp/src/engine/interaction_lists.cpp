@@ -141,6 +141,7 @@ void InteractionLists::build() {
     lightest = -s_.comm->max(-lightest);
     heaviest = s_.comm->max(heaviest);
     fluid_one_inv_mass = lightest == heaviest ? 1.0 / heaviest : 0.0;
+    fluid_lightest_mass = lightest;  // the short core's time-step limit (TimeStepControl::core_limit)
   }
 
   const auto owned = static_cast<std::ptrdiff_t>(fluid.n_owned());

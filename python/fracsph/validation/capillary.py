@@ -151,8 +151,8 @@ def run_one(dx, wavelength_dx, depth_dx, amplitude_dx, periods, calibration=CALI
         rest, rest_ended = follow(twin, twin.time, duration if ended.status == "ran" else kicked["t"][-1])
         if rest_ended.status != "ran":
             # A twin stopped early: the wave only as far as the twin went.
-            kept = [n for n, t in enumerate(kicked["t"]) if t <= rest["t"][-1]]
-            kicked = {key: [values[n] for n in kept] for key, values in kicked.items()}
+            kept = int(np.searchsorted(kicked["t"], rest["t"][-1], side="right"))
+            kicked = {key: values[:kept] for key, values in kicked.items()}
         ended = ended if ended.status != "ran" else twin_stopped(rest_ended)
         # The twin's steps differ from the kicked run's (adaptive dt): its amplitude at their times.
         twin_dx = np.interp(kicked["t"], rest["t"], rest["amplitude_dx"])
@@ -194,16 +194,25 @@ def capillary_wave(out_dir, quick=False, plot=True, run=run_one, calibration=CAL
     """Every wave of RUNS (QUICK_RUNS in the quick run) in the stored calibration `calibration`,
     each beside its gravity control, and the CANDIDATES (not in the quick run); `run` is one wave
     (run_one). The finished waves are kept in DIR/capillary-wave.partial.json (report.Resumable)."""
-    # A row from before the un-kicked twin (no omega0_ratio) is not this method's: run it again.
-    fields = report.fields("dx", "wavelength_dx", "calibration", "restoring")
-    saved = report.Resumable(out_dir, "capillary-wave", lambda row: (*fields(row), "omega0_ratio" in row),
-                             enabled=not quick)
+    setup = {"calibration": calibration, "gravity_judged_wave": 0.0, "depth_periodic_dx": DEPTH_DX,
+             "relax_steps": RELAX_STEPS, "rest_periods": REST_PERIODS,
+             "start": "a flat film, relaxed and rested, then the linear mode's velocity (flat at t = 0); "
+                      "the wave is its amplitude less that of an un-kicked twin of the same film",
+             "amplitude": "2 sum(m z cos k x) / M, the surface's cos(k x) coefficient",
+             "theory": "omega^2 = (sigma k^3 / rho + g k) tanh(k d), gamma = 2 nu k^2",
+             "sigma": "the calibration's measured film tension",
+             "control": f"'{GRAVITY_CONTROL}': the same fluid and wave without the pair force (s_ff = s_sf = 0, "
+                        f"pressure floor 0) under g = {GRAVITY} m/s^2: the solver's own damping"}
+    # A partial file of another setup (an older version of this case) is not resumed.
+    saved = report.Resumable(out_dir, "capillary-wave",
+                             report.fields("dx", "wavelength_dx", "calibration", "restoring"), enabled=not quick,
+                             setup=setup)
     waves = QUICK_RUNS if quick else RUNS
     todo = [(*w, calibration, restoring) for w in waves for restoring in (CAPILLARY, GRAVITY_CONTROL)]
     if not quick:
         todo += [(*c, CAPILLARY) for c in CANDIDATES if c[5] != calibration]
     runs = saved.run_missing(
-        todo, lambda item: (item[0], item[1], item[5], item[6], True), run,
+        todo, lambda item: (item[0], item[1], item[5], item[6]), run,
         lambda dx, lam, d, a, periods, cal, restoring: (f"lambda = {lam} dx, d = {d} dx at dx = {dx * 1e3:g} mm, "
                                                         f"{cal}, {restoring}"),
         lambda r: (f"omega {r['omega_fit']:.1f} rad/s (restoring {r['omega0_ratio']:.3f} of theory), decay "
@@ -214,15 +223,7 @@ def capillary_wave(out_dir, quick=False, plot=True, run=run_one, calibration=CAL
     passed = bool(finest["status"] == "ran" and abs(finest["omega0_ratio"] - 1.0) <= OMEGA_BAR
                   and abs(finest["gamma_ratio"] - 1.0) <= GAMMA_BAR)
     rep = {"case": "capillary-wave",
-           "setup": {"calibration": calibration, "gravity_judged_wave": 0.0, "depth_periodic_dx": DEPTH_DX,
-                     "relax_steps": RELAX_STEPS, "rest_periods": REST_PERIODS,
-                     "start": "a flat film, relaxed and rested, then the linear mode's velocity (flat at t = 0); "
-                              "the wave is its amplitude less that of an un-kicked twin of the same film",
-                     "amplitude": "2 sum(m z cos k x) / M, the surface's cos(k x) coefficient",
-                     "theory": "omega^2 = (sigma k^3 / rho + g k) tanh(k d), gamma = 2 nu k^2",
-                     "sigma": "the calibration's measured film tension",
-                     "control": f"'{GRAVITY_CONTROL}': the same fluid and wave without the pair force (s_ff = s_sf = 0, "
-                                f"pressure floor 0) under g = {GRAVITY} m/s^2: the solver's own damping"},
+           "setup": setup,
            "bars": {"omega_rel": OMEGA_BAR, "gamma_rel": GAMMA_BAR,
                     "note": "at the finest resolution, the capillary wave of the judged calibration; omega is "
                             "the restoring frequency sqrt(omega_fit^2 + gamma_fit^2)"},

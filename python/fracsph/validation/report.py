@@ -129,16 +129,24 @@ class Resumable:
     session that ends mid-way loses one run, not the case. A later call in the same DIR takes the
     runs done there whose key(row) matches and runs only the rest; `finish()` removes the file
     once the final report is written. Disabled (`enabled=False`, the quick runs), it keeps
-    nothing. `program` names the command in its progress lines ("fracsph experiment")."""
+    nothing. `program` names the command in its progress lines ("fracsph experiment").
+    `setup` (JSON-able), when given, is the method the runs were made by: it is kept in the file,
+    and a file of another setup (an older version of the case) is not resumed but started over."""
 
-    def __init__(self, out_dir, case, key, enabled=True, program="fracsph validate"):
+    def __init__(self, out_dir, case, key, enabled=True, program="fracsph validate", setup=None):
         self.out_dir, self.case, self.key, self.enabled, self.program = out_dir, case, key, enabled, program
+        self.setup = json.loads(json.dumps(setup)) if setup is not None else None  # as the file holds it
         self.path = os.path.join(out_dir, f"{case}.partial.json")
         self.done, self.runs = {}, []
         if enabled and os.path.exists(self.path):
             with open(self.path) as f:
-                for r in json.load(f)["runs"]:
-                    self.done[key(r)] = r
+                saved = json.load(f)
+            if setup is not None and saved.get("setup") != self.setup:
+                print(f"{program} {case}: {self.path} was made by another setup of the case: starting over",
+                      flush=True)
+                return
+            for r in saved["runs"]:
+                self.done[key(r)] = r
             print(f"{program} {case}: resuming from {self.path}: {len(self.done)} runs already done", flush=True)
 
     def get(self, key):
@@ -152,7 +160,10 @@ class Resumable:
         """Keeps a newly finished row and rewrites the partial file."""
         self.runs.append(row)
         if self.enabled:
-            write(self.out_dir, f"{self.case}.partial", {"case": self.case, "partial": True, "runs": self.runs})
+            kept = {"case": self.case, "partial": True, "runs": self.runs}
+            if self.setup is not None:
+                kept["setup"] = self.setup
+            write(self.out_dir, f"{self.case}.partial", kept)
 
     def run_missing(self, items, item_key, run, label, describe):
         """Runs run(*item) for each item (a tuple of arguments) whose item_key(item) has no

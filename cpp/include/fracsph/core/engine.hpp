@@ -283,7 +283,7 @@ private:
   BounceBack bounce_back_{s_, lists_, sph_, guards_};
   OutflowFaces outflow_faces_{s_};
   VelocityVerlet integrator_{s_, lists_};
-  TimeStepControl dt_control_{s_};
+  TimeStepControl dt_control_{s_, lists_};
   Watches watches_{s_, lists_, guards_};
   MassLedger ledger_{s_, outflow_faces_, inlets_};
   OutputSchedule output_{s_, outflow_faces_, inlets_, ledger_, decomposition_, guards_, watches_};

@@ -32,7 +32,7 @@ private:
 
 class TimeStepControl {
 public:
-  explicit TimeStepControl(SimState& s) : s_(s) {}
+  TimeStepControl(SimState& s, const InteractionLists& lists) : s_(s), lists_(lists) {}
   /// The acoustic, viscous, force, capillary, contact-line and short-core limits [s] now.
   /// Collective.
   std::array<double, 6> limits() const;
@@ -46,6 +46,7 @@ private:
   /// 0.5 / omega of two particles held in the pair force's short core (inf without one).
   double core_limit() const;
   SimState& s_;
+  const InteractionLists& lists_;
 };
 
 }  // namespace fracsph

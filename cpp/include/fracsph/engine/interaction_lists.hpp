@@ -40,6 +40,7 @@ public:
   std::vector<double> active_base_density;              ///< wall-wall density part (frozen) of active walls
   std::vector<double> fluid_inv_mass, active_inv_mass;  ///< 1/m of fluid and active, set with the lists
   double fluid_one_inv_mass = 0.0;                      ///< 1/m when all fluid on all ranks has one mass, else 0
+  double fluid_lightest_mass = 0.0;                     ///< the least fluid mass on all ranks (with cohesion)
 
   std::size_t bytes() const;
 
