@@ -133,9 +133,10 @@ const std::vector<SectionSpec>& schema() {
             "neighbours' kernel mean exceeds this many particle-scale capillary speeds sqrt(sigma_pair/(rho0 dx)) (0: "
             "off)"},
            {"agitation_persist_steps", KeyType::integer, false, 1500, 1, 1e9, false, false, "1",
-            "agitation watch: act only when it stayed above agitation_limit for this many steps (checked every "
-            "watch_every_steps steps, on an exponential mean over ~20 checks; a drop thrown at a wall at 1 m/s stays "
-            "above 0.25 for its first ~900 steps)"},
+            "agitation watch: act only when it stayed above agitation_limit for this many steps, and not while "
+            "it is below 0.7 of its largest value of the last this many steps (a dying ring, as a lattice start at "
+            "a stiff c0, waits; checked every watch_every_steps steps, on an exponential mean over ~20 checks; a "
+            "drop thrown at a wall at 1 m/s stays above 0.25 for its first ~900 steps)"},
            {"agitation_action", KeyType::string, false, "warn", -inf, inf, true, true, "",
             "agitation watch: warn (print once and go on) or stop (a FRACSPH-ERROR kind=agitation guard, with a dump)",
             "warn,stop"},

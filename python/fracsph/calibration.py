@@ -8,6 +8,9 @@ reading, so both are measured and fitted:
    the target and to (3.42 / (h/dx))^5, from one reference measurement (literal_core: 0.198 N/m
    at the printed low-res s_ff = 3e-5 N, dx = 0.5 mm, h = 3.42 dx); then proportional updates
    s <- s * target / sigma(s), and a secant once two points exist, until sigma is within the tolerance (3 %).
+   With film_repeats = N > 1 each s_ff is measured as the mean of N films from seeded jittered
+   starts, with its standard error (a film at a stiff c0 wanders from run to run by more than the
+   tolerance: docs/physics.md s3c).
 2. s_sf to theta, with that s_ff, on one of two drops (`theta_drop`):
    - "zero-gravity" (the default): the spherical-cap angle of a sessile drop of 6 spacings radius
      without gravity (Bond number 0, so the cap is exact; measurements.contact_angles.run_ratio);
@@ -45,6 +48,8 @@ import datetime
 import math
 import time
 
+import numpy as np
+
 from .config import DEFAULT_H_OVER_DX
 from .errors import CaseError, SimulationError
 from .materials import entry
@@ -71,9 +76,9 @@ def _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s_ff, s_sf, **extr
 
 
 def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, profile="literal_core", c0=1.5, rho0=930.0,
-              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, drop_ring_time=None, drop_damp_time=None,
-              drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05, s_ff_guess=None, ratio_guess=None,
-              max_iterations=6, physics_extra=None, log=print):
+              rho_wall=1000.0, sigma_tol=0.03, theta_tol_deg=2.0, film_steps=1500, film_repeats=1, drop_ring_time=None,
+              drop_damp_time=None, drop_free=500, theta_drop="zero-gravity", theta_volume_ml=0.05, s_ff_guess=None,
+              ratio_guess=None, max_iterations=6, physics_extra=None, log=print):
     """Finds s_ff and s_sf giving `sigma` [N/m] and `theta` [deg] at `dx` [m]. Returns a dict with
     s_ff, s_sf, sigma_measured, theta_measured, the physics used, every evaluation and wall time.
 
@@ -94,6 +99,16 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
                         allowed="> 0 N/m")
     if not (dx > 0.0):
         raise CaseError(f"calibrate: dx = {dx!r} m; allowed > 0", key="dx", value=repr(dx), allowed="> 0 m")
+    if not (isinstance(sigma_tol, (int, float)) and 0.0 < sigma_tol < 0.5):
+        raise CaseError(f"calibrate: sigma_tol = {sigma_tol!r}; allowed (0, 0.5)", key="sigma_tol",
+                        value=repr(sigma_tol), allowed="(0, 0.5)")
+    # At least two of measure_film's 50-step chunks: one sample in the averaged second half.
+    if not (isinstance(film_steps, int) and film_steps >= 100):
+        raise CaseError(f"calibrate: film_steps = {film_steps!r}; allowed an integer >= 100", key="film_steps",
+                        value=repr(film_steps), allowed="an integer >= 100")
+    if not (isinstance(film_repeats, int) and 1 <= film_repeats <= 20):
+        raise CaseError(f"calibrate: film_repeats = {film_repeats!r}; allowed 1 to 20", key="film_repeats",
+                        value=repr(film_repeats), allowed="an integer from 1 to 20")
     if theta_drop not in ("zero-gravity", "sessile"):
         raise CaseError(f"calibrate: theta_drop = {theta_drop!r}; allowed zero-gravity, sessile", key="theta_drop",
                         value=repr(theta_drop), allowed="zero-gravity, sessile")
@@ -125,16 +140,30 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     film = None
     for it in range(max_iterations):
         phys = _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s, 0.0, **extra)
-        try:
-            film = measure_film(phys, steps=film_steps)
-        except (CaseError, SimulationError) as err:
-            raise CaseError(f"calibrate: the film at s_ff = {s:.4e} N did not hold ({err}); try a larger c0",
-                            key="c0", value=repr(c0), allowed="a stiffer EOS") from err
-        got = film["sigma_measured"]
-        history["sigma"].append({"s_ff": s, "sigma": got, "sigma_std": film["sigma_std"], "nn_p01_dx": film["nn_p01_dx"],
-                                 "wall_s": film["wall_s"]})
-        log(f"fracsph calibrate: s_ff = {s:.4e} N -> sigma = {got:.4f} +- {film['sigma_std']:.4f} N/m "
-            f"(target {sigma:g}), film p01 {film['nn_p01_dx']:.2f} dx, {film['wall_s']:.1f} s")
+        # One film from the lattice, or the mean of film_repeats films from seeded jittered starts
+        # (a stiff c0's film wanders from run to run by more than the tolerance: physics.md s3c).
+        seeds = [None] if film_repeats == 1 else list(range(1, film_repeats + 1))
+        members = []
+        for seed in seeds:
+            try:
+                members.append(measure_film(phys, steps=film_steps, jitter_seed=seed))
+            except (CaseError, SimulationError) as err:
+                raise CaseError(f"calibrate: the film at s_ff = {s:.4e} N did not hold ({err}); try a larger c0",
+                                key="c0", value=repr(c0), allowed="a stiffer EOS") from err
+        film = members[-1]
+        values = np.array([m["sigma_measured"] for m in members])
+        got = float(values.mean())
+        sem = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else None
+        evaluation = {"s_ff": s, "sigma": got, "sigma_std": film["sigma_std"],
+                      "nn_p01_dx": min(m["nn_p01_dx"] for m in members), "wall_s": sum(m["wall_s"] for m in members)}
+        if sem is not None:
+            evaluation.update(sigma_members=values.tolist(), sigma_sem=sem)
+        history["sigma"].append(evaluation)
+        spread = (f"{got:.4f} +- {sem:.4f} (standard error of {len(values)} films: "
+                  f"{', '.join(f'{v:.4f}' for v in values)})" if sem is not None else
+                  f"{got:.4f} +- {film['sigma_std']:.4f}")
+        log(f"fracsph calibrate: s_ff = {s:.4e} N -> sigma = {spread} N/m "
+            f"(target {sigma:g}), film p01 {evaluation['nn_p01_dx']:.2f} dx, {evaluation['wall_s']:.1f} s")
         pts.append((s, got))
         if abs(got - sigma) <= sigma_tol * sigma:
             break
@@ -160,7 +189,10 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
         "sigma_target": sigma, "sigma_measured": sigma_measured, "theta_target": theta, "theta_measured": theta_measured,
         "sigma_within_tolerance": bool(sigma_ok), "theta_within_tolerance": bool(theta_ok),
         "tolerances": {"sigma_rel": sigma_tol, "theta_deg": theta_tol_deg},
-        "film_p01_dx": film["nn_p01_dx"] if film else None, "drop_p01_dx": drop["nn_p01_dx"] if drop else None,
+        "film_p01_dx": history["sigma"][-1]["nn_p01_dx"] if film else None,
+        "film": {"steps": film_steps, "repeats": film_repeats,
+                 "seeds": None if film_repeats == 1 else list(range(1, film_repeats + 1))},
+        "drop_p01_dx": drop["nn_p01_dx"] if drop else None,
         "physics": {"dx": dx, "h_over_dx": h_over_dx, "pair_force": profile, "c0": c0, "rho0": rho0,
                     "rho_wall": rho_wall, "mu": 1e-3, **extra},
         "theta_drop": theta_drop if theta_drop == "zero-gravity" else f"sessile {theta_volume_ml:g} mL",

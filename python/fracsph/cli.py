@@ -129,7 +129,8 @@ def _calibrate(args):
 def _calibrate_water(args):
     return calibration.calibrate(sigma=args.sigma, theta=args.theta, dx=args.dx, h_over_dx=args.h_over_dx,
                                 profile=args.pair_force, c0=args.c0, rho0=args.rho0, rho_wall=args.rho_wall,
-                                film_steps=args.film_steps, drop_ring_time=args.drop_ring_time,
+                                sigma_tol=args.sigma_tol, film_steps=args.film_steps, film_repeats=args.film_repeats,
+                                drop_ring_time=args.drop_ring_time,
                                 drop_damp_time=args.drop_damp_time, drop_free=args.drop_free,
                                 theta_drop=args.theta_drop,
                                 theta_volume_ml=0.05 if args.theta_volume is None else args.theta_volume,
@@ -242,7 +243,15 @@ def main(argv=None):
     c.add_argument("--c0", type=float, default=1.5, help="speed of sound [m/s]")
     c.add_argument("--rho0", type=float, default=930.0, help="fluid reference density [kg/m^3]")
     c.add_argument("--rho-wall", type=float, default=1000.0, help="wall density [kg/m^3]")
-    c.add_argument("--film-steps", type=int, default=1500)
+    c.add_argument("--sigma-tol", type=float, default=0.03,
+                   help="relative tolerance of the film's sigma (0.03); a stiff c0 scatters the film's mean from "
+                        "run to run by more (two runs 20 %% apart at c0 = 10 m/s, docs/physics.md s3c: "
+                        "see --film-repeats)")
+    c.add_argument("--film-steps", type=int, default=1500,
+                   help="steps of each Kirkwood-Buff film, the second half averaged (1500)")
+    c.add_argument("--film-repeats", type=int, default=1,
+                   help="films per s_ff: 1, the lattice start; N > 1, the mean of N seeded jittered starts, with its "
+                        "standard error (a stiff c0's film scatters from run to run)")
     c.add_argument("--drop-ring-time", type=float, default=None,
                    help="seconds the calibration drop rings at water's viscosity before it is damped (0.4)")
     c.add_argument("--drop-damp-time", type=float, default=None,

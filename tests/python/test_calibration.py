@@ -59,7 +59,9 @@ def test_unknown_calibration_names_what_is_stored(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("kw,key", [({"theta": 190.0}, "theta"), ({"sigma": -1.0}, "sigma"), ({"dx": 0.0}, "dx"),
-                                    ({"ratio_guess": -0.1}, "ratio_guess"), ({"s_ff_guess": float("nan")}, "s_ff_guess")])
+                                    ({"ratio_guess": -0.1}, "ratio_guess"), ({"s_ff_guess": float("nan")}, "s_ff_guess"),
+                                    ({"sigma_tol": 0.0}, "sigma_tol"), ({"film_steps": 10}, "film_steps"),
+                                    ({"film_repeats": 0}, "film_repeats"), ({"film_repeats": 1.5}, "film_repeats")])
 def test_calibrate_refuses_bad_targets(kw, key):
     with pytest.raises(CaseError) as e:
         calibration.calibrate(**kw)
@@ -98,7 +100,7 @@ def test_calibrate_with_physics_extra_runs_every_evaluation_with_it_and_stores_i
     which runs the paper's low-res set, are refused."""
     seen = []
 
-    def film(physics, steps):
+    def film(physics, steps, jitter_seed=None):
         seen.append(("film", physics.get("particle_shifting")))
         return {"sigma_measured": 0.07, "sigma_std": 0.0, "nn_p01_dx": 0.9, "wall_s": 0.0}
 
@@ -122,3 +124,50 @@ def test_calibrate_with_physics_extra_runs_every_evaluation_with_it_and_stores_i
 
     assert main(["calibrate", "--theta-drop", "sessile", "--physics", "c0=3"]) == 2
     assert main(["calibrate", "--coating-of", "water-pmma", "--physics", "particle_shifting=0.5"]) == 2
+
+
+def test_a_seeded_film_starts_from_a_jittered_lattice_and_each_seed_is_its_own():
+    """The members of calibrate's film ensemble (film_repeats > 1): seeded jittered starts, the
+    same seed the same start, another seed another; no seed is the plain lattice."""
+    import numpy as np
+
+    from fracsph.measurements import films
+
+    physics = fracsph.Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
+
+    def start(seed):
+        return films.film(physics, jitter_seed=seed)[0].fluid.position
+
+    lattice, one, two = start(None), start(1), start(2)
+    assert lattice.shape == one.shape == two.shape
+    assert np.array_equal(one, start(1))
+    assert not np.allclose(one, two)
+    offset = np.abs(one - lattice) / films.analysis.equilibrium_density(physics)["spacing"]
+    assert 0.02 < offset.max() <= films.JITTER_SPACINGS + 1e-9
+
+
+def test_calibrate_with_film_repeats_fits_the_mean_of_seeded_films(monkeypatch):
+    """film_repeats = 3: each s_ff is measured on films seeded 1, 2, 3; the fit takes their mean,
+    the evaluation keeps each member and the standard error, and the result the smallest p01 and
+    the film's settings (stand-in films and drop)."""
+    import math
+
+    seeds = []
+
+    def film(physics, steps, jitter_seed=None):
+        seeds.append(jitter_seed)
+        return {"sigma_measured": {1: 0.068, 2: 0.070, 3: 0.072}[jitter_seed], "sigma_std": 0.01,
+                "nn_p01_dx": 0.8 if jitter_seed == 2 else 0.9, "wall_s": 1.0}
+
+    def drop(kind, q, s_ff, dx, theta, volume_ml, ring, damp, free, physics):
+        return {"status": "ran", "theta_deg": 65.0, "theta_std_deg": 0.0, "nn_p01_dx": 0.9, "wall_s": 0.0}
+
+    monkeypatch.setattr(calibration, "measure_film", film)
+    monkeypatch.setattr(calibration, "_theta_drop", drop)
+    res = calibration.calibrate(theta_drop="sessile", film_repeats=3, log=lambda *_: None)
+    assert seeds == [1, 2, 3]
+    (ev,) = res["evaluations"]["sigma"]
+    assert ev["sigma"] == pytest.approx(0.070) and ev["sigma_members"] == [0.068, 0.070, 0.072]
+    assert ev["sigma_sem"] == pytest.approx(0.002 / math.sqrt(3.0))
+    assert res["sigma_measured"] == pytest.approx(0.070) and res["film_p01_dx"] == 0.8
+    assert res["film"] == {"steps": 1500, "repeats": 3, "seeds": [1, 2, 3]}

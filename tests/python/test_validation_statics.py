@@ -87,8 +87,53 @@ def test_stability_table_stops_an_overlapping_drop_with_its_reason(tmp_path):
     by = {r["case"]: r for r in rep["runs"]}
     assert by["c0=1.5"]["status"] == "stable"
     assert by["drop overlapping a wall"]["status"] == "stopped"
+    assert by["sessile c0=1.5"]["status"] == "stable"
+    assert rep["stiff_pass"] is None                 # the quick run has no stiff rows
     assert "inside a wall" in by["drop overlapping a wall"]["message"] or "overlap" in by["drop overlapping a wall"]["message"]
     assert rep["pass"]
+
+
+def test_stability_film_and_sessile_rows_hold_the_calibrated_water(tmp_path):
+    """The table's wall-free film and sessile drop rows (issue 22's first target names films,
+    free drops and sessile drops): each is the body it names, at the c0 it names, and the shipped
+    water at its own c0 holds them (stable: no guard, p01 >= 0.5 dx, no energy growth over the
+    second half) with a density variation within 3 %."""
+    from fracsph.validation import drops
+
+    film = drops.stability_case("film c0=1.5", steps=1000, dump_directory=str(tmp_path))
+    assert (film["body"], film["c0"], film["particles"]) == ("film", 1.5, 10 * 10 * 16)
+    assert film["status"] == "stable", film
+    assert film["nn_p01_dx"] >= 0.5 and film["density_error_rel"] <= 0.03      # measured 0.88 dx, 1.9 %
+    sessile = drops.stability_case("sessile c0=1.5", steps=300, dump_directory=str(tmp_path))
+    assert (sessile["body"], sessile["c0"], sessile["density_reference"]) == ("sessile", 1.5, "start")
+    assert sessile["particles"] > 500              # 0.1 mL at 0.5 mm: ~800 fluid particles
+    assert sessile["status"] == "stable" and sessile["density_error_rel"] <= 0.03          # measured 0.85 dx, 0.16 %
+    assert drops._body_and_c0("sessile c0=20") == ("sessile", 20.0)
+    assert drops._body_and_c0("film c0=10") == ("film", 10.0)
+    assert drops._body_and_c0("c0=4") == (None, 4.0)
+    assert drops._body_and_c0("dt=1.5x") == (None, None)
+    assert drops._body_and_c0("0.1 mL drop thrown at a wall at 1 m/s") == (None, None)
+
+
+def test_stability_verdicts_judge_the_c0_rows(tmp_path):
+    """stiff_pass needs every c0 = 10 and 20 m/s row stable with density variation <= 3 %;
+    stable_at_every_c0 every c0 row; `pass` only that nothing ended silently wrong (stand-in rows)."""
+    from fracsph.validation import drops
+
+    def stand_in(bad):
+        def run(name, steps, strength, dump_directory="", overrides=None, calibration=None):
+            status, density = bad.get(name, ("stable", 0.01))
+            return {"case": name, "status": status, "steps": steps, "wall_s": 0.0, "density_error_rel": density,
+                    "kinetic_energy_j": {"first": 1.0, "middle": 1.0, "max": 1.0, "last": 1.0},
+                    "peak_speed_m_s": 0.0, "nn_p01_dx": 0.9}
+        return run
+
+    good = drops.stability(tmp_path / "good", plot=False, run=stand_in({}))
+    assert good["pass"] and good["stiff_pass"] and good["stable_at_every_c0"]
+    dense = drops.stability(tmp_path / "dense", plot=False, run=stand_in({"sessile c0=20": ("stable", 0.04)}))
+    assert dense["pass"] and dense["stiff_pass"] is False and dense["stable_at_every_c0"] is False
+    soft = drops.stability(tmp_path / "soft", plot=False, run=stand_in({"c0=1.5": ("unstable", 0.01)}))
+    assert soft["stiff_pass"] and soft["stable_at_every_c0"] is False and not soft["pass"]
 
 
 def test_stability_candidates_apply_to_the_c0_rows_only(tmp_path):

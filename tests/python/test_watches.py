@@ -94,3 +94,40 @@ def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(
         boiling.run(steps=5000)
     assert err.value.report["step"] >= 1500 and "boils" in str(err.value) and "dump" in str(err.value)
     assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))
+
+
+def test_the_agitation_watch_lets_a_dying_ring_pass_and_stops_a_sustained_one(tmp_path):
+    """Boiling is agitation that stays; a start that rings (a lattice released at a stiff c0) is
+    loud but dying. A drop stirred every step with random velocities, watched every step
+    (the mean's time constant is then ~20 steps), persistence 50 steps: held at 1 u_c it is
+    stopped once the persistence has passed; started at 16 u_c and halved every 10 steps, it is
+    above the limit for ~80 steps (measured 77), longer than the persistence, but always below
+    0.7 of its largest mean of the last 50 steps once it has been loud for 50, so it runs on (a
+    count without that rule stops it)."""
+    import numpy as np
+
+    from fracsph import Neighbors, Physics
+    from fracsph.measurements import free_drops
+
+    def stirred(loudness_at, steps=200):
+        physics = Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
+        watch = Neighbors(agitation_action="stop", agitation_persist_steps=50, watch_every_steps=1, mach_limit=0.0)
+        sim = free_drops.free_drop(physics, 2.5e-3, dump_directory=str(tmp_path), neighbors=watch)[0]
+        rng = np.random.default_rng(7)
+        n = sim.engine.n_fluid
+
+        def stir(rms_m_s):
+            sim.set_fluid_velocity(rms_m_s / np.sqrt(3.0) * rng.normal(size=(n, 3)))
+            sim.run(steps=1)
+
+        stir(0.01)
+        per_m_s = sim.engine.agitation / 0.01          # u'/u_c per m/s of RMS stirring (the first check's own)
+        for k in range(steps):
+            stir(loudness_at(k) / per_m_s)
+        return sim
+
+    with pytest.raises(fracsph.SimulationError, match="kind=agitation") as err:
+        stirred(lambda step: 1.0)
+    assert 50 <= err.value.report["step"] <= 100
+    ring = stirred(lambda step: 16.0 * 0.5 ** (step / 10.0))
+    assert ring.engine.agitation < 0.25

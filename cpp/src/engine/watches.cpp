@@ -270,10 +270,24 @@ void Watches::check_agitation() {
   // An exponential mean over ~20 checks (~200 steps at the default period): a boiling drop's u'/u_c wanders by +-0.05 about 0.30
   // from check to check, and a raw limit would restart its persistence count at every dip.
   agitation_ = agitation_ < 0.0 ? now : agitation_ + 0.05 * (now - agitation_);
+  // A start that rings is loud but dying; an arrangement that boils stays loud. Measured: a film
+  // of the literal-shift water with the short core at c0 = 20 m/s, released from its lattice,
+  // stays above the limit for its first 1500 steps while its kinetic energy falls 25-fold by step
+  // 5500, and ends with p01 0.63 dx and density variation 0.22 % (physics.md s3c). So the streak
+  // counts every check above the limit, but the action waits while the mean is below
+  // kAgitationDecayShare of the largest mean of the last persist steps: a ring keeps falling
+  // below its recent past; a boil, steady or swinging, comes back up to it.
+  constexpr double kAgitationDecayShare = 0.7;
+  agitation_window_.emplace_back(s_.step, agitation_);
+  while (agitation_window_.front().first < s_.step - nb.agitation_persist_steps) agitation_window_.pop_front();
+  double recent_peak = 0.0;
+  for (const auto& check : agitation_window_) recent_peak = std::max(recent_peak, check.second);
+  const bool loud = agitation_ > nb.agitation_limit;
+  agitation_watch_.record(s_.step, loud);
+  if (loud && agitation_ < kAgitationDecayShare * recent_peak) return;  // dying: the streak goes on, the action waits
   // Each rank with fluid names its most agitated particle; the lowest reports.
   act_on_watch(
-      agitation_watch_, agitation_ > nb.agitation_limit, nb.agitation_persist_steps, nb.agitation_stop,
-      nf > 0 ? worst_i : Guards::kNoParticle,
+      agitation_watch_, loud, nb.agitation_persist_steps, nb.agitation_stop, nf > 0 ? worst_i : Guards::kNoParticle,
       [&](std::int64_t held) {
         return GuardReport{
             "agitation",
@@ -302,14 +316,19 @@ std::vector<double> Watches::serialize() const {
   std::vector<double> v{collapsed_fraction_, agitation_, mach_, max_mach_};
   for (const Watch* w : {&collapse_watch_, &agitation_watch_, &mach_warn_watch_, &mach_limit_watch_})
     v.insert(v.end(), {static_cast<double>(w->since_step), w->warned ? 1.0 : 0.0});
+  // Then the agitation watch's recent means, (step, mean) pairs: a resumed ring is judged
+  // against the same past as an unbroken one.
+  for (const auto& check : agitation_window_) v.insert(v.end(), {static_cast<double>(check.first), check.second});
   return v;
 }
 
 void Watches::restore(const std::vector<double>& v) {
   if (v.empty()) return;
-  if (v.size() != 12)
-    throw CaseError("restart", std::to_string(v.size()) + " values", "12",
-                    "the checkpoint's watch state has " + std::to_string(v.size()) + " values, expected 12");
+  // 12: a checkpoint from before the agitation window (it starts empty); then pairs.
+  if (v.size() < 12 || (v.size() - 12) % 2 != 0)
+    throw CaseError(
+        "restart", std::to_string(v.size()) + " values", "12 + an even count",
+        "the checkpoint's watch state has " + std::to_string(v.size()) + " values, expected 12 and (step, mean) pairs");
   collapsed_fraction_ = v[0], agitation_ = v[1], mach_ = v[2], max_mach_ = v[3];
   std::size_t k = 4;
   for (Watch* w : {&collapse_watch_, &agitation_watch_, &mach_warn_watch_, &mach_limit_watch_}) {
@@ -317,6 +336,8 @@ void Watches::restore(const std::vector<double>& v) {
     w->warned = v[k + 1] != 0.0;
     k += 2;
   }
+  agitation_window_.clear();
+  for (; k + 1 < v.size(); k += 2) agitation_window_.emplace_back(static_cast<std::int64_t>(v[k]), v[k + 1]);
 }
 
 }  // namespace fracsph

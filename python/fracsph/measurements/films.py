@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from .. import analysis
+from .. import analysis, geometry
 from ..config import DEFAULT_H_OVER_DX, Domain, Output, Physics
 from ..errors import CaseError
 from ..materials import calibrated
@@ -54,18 +54,40 @@ def physics_for(set_name, profile="literal", s_factor=1.0, **overrides):
     return p, Physics(**kw)
 
 
-def measure_film(physics, steps=2000, lateral=10, thickness=16):
-    """Kirkwood-Buff sigma of a film of `physics` at its equilibrium density (any dx)."""
+JITTER_SPACINGS = 0.05      # a seeded film's start: uniform jitter of its lattice, in spacings
+
+
+def film(physics, lateral=10, thickness=16, output=None, neighbors=None, jitter_seed=None):
+    """The film of this module (periodic in x and y, `lateral` x `lateral` lattice spacings,
+    `thickness` spacings thick, 12 h of empty space above and below) at the equilibrium density
+    of `physics`; returns (sim, eq, side [m]). `output` / `neighbors`: the run's sections
+    (default: quiet, the engine's watches). `jitter_seed`: start from the lattice jittered by
+    JITTER_SPACINGS with this seed (independent members of an ensemble), else from the lattice."""
     dx = float(physics.get("dx"))
     eq = analysis.equilibrium_density(physics)
     a = eq["spacing"]
     w = lateral * a
     t = thickness * a
     margin = 12 * dx * float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX)
-    sim = Simulation(physics=physics,
-                     domain=Domain(lower=(0, 0, -margin), upper=(w, w, t + margin), periodic=(True, True, False)),
-                     output=Output(quiet=True))
-    sim.add_fluid_block(lower=(0, 0, 0), upper=(w, w, t), spacing=a)
+    kw = dict(physics=physics, output=output or Output(quiet=True),
+              domain=Domain(lower=(0, 0, -margin), upper=(w, w, t + margin), periodic=(True, True, False)))
+    if neighbors is not None:
+        kw["neighbors"] = neighbors
+    sim = Simulation(**kw)
+    if jitter_seed is None:
+        sim.add_fluid_block(lower=(0, 0, 0), upper=(w, w, t), spacing=a)
+    else:
+        sites = geometry.lattice_block((0, 0, 0), (w, w, t), a)
+        rng = np.random.default_rng(int(jitter_seed))
+        sim.add_fluid_points(sites + rng.uniform(-JITTER_SPACINGS, JITTER_SPACINGS, sites.shape) * a)
+    return sim, eq, w
+
+
+def measure_film(physics, steps=2000, lateral=10, thickness=16, jitter_seed=None):
+    """Kirkwood-Buff sigma of a film of `physics` at its equilibrium density (any dx), started
+    from the lattice or, with `jitter_seed`, from it jittered (film)."""
+    dx = float(physics.get("dx"))
+    sim, eq, w = film(physics, lateral, thickness, jitter_seed=jitter_seed)
     t0 = time.perf_counter()
     samples = []
     chunk = 50

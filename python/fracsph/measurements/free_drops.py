@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import analysis
 from ..config import DEFAULT_H_OVER_DX, Domain, Output, Physics
+from ..errors import CaseError
 from ..protocols import second_half
 from ..simulation import Simulation
 
@@ -66,13 +67,30 @@ def free_drop(physics, radius, *, time_section=None, margin_h=4.0, gravity=None,
     return sim, eq
 
 
-def observe(sim, eq, steps, checks=50, relax_steps=0):
+DENSITY_REFERENCES = ("equilibrium", "start")
+
+
+def observe(sim, eq, steps, checks=50, relax_steps=0, density_reference="equilibrium", periodic_lengths=None):
     """Settles the drop for `relax_steps` (Simulation.relax: the lattice sphere finds its shape),
     then runs `steps` in `checks` chunks; returns the drop's figures over those steps (peak speed,
-    density error, kinetic energy series, nearest-neighbour distances in dx)."""
+    density error, kinetic energy series, nearest-neighbour distances in dx).
+
+    density_error_rel, the largest over the checks of:
+    - "equilibrium": |mean density of the core - eq's density| / eq's density, the core being the
+      particles within half the drop's (99th-percentile) radius of its centroid: a sample of the
+      interior (for the 5-spacing drop at h = 3.42 dx it reaches within h of the surface);
+    - "start": |mean density of the whole fluid - its mean after the relaxation| / the latter: a
+      body with no full-kernel interior (a sessile drop at 0.5 mm is under 2 h high), whose
+      summation density is kernel-deficient everywhere, compared with itself.
+    `periodic_lengths`: the box's periodic lengths for the nearest-neighbour distances (inf
+    where not periodic)."""
+    if density_reference not in DENSITY_REFERENCES:
+        raise CaseError(f"observe: density_reference = {density_reference!r}", key="density_reference",
+                        value=repr(density_reference), allowed=", ".join(DENSITY_REFERENCES))
     dx = float(sim.physics.get("dx"))
     if relax_steps:
         sim.relax(steps=relax_steps, every=10)
+    start_density = float(np.mean(sim.fluid.density)) if density_reference == "start" else None
     peaks, dens_err, ke = [], 0.0, []
     chunk = max(1, steps // checks)
     done = 0
@@ -83,18 +101,21 @@ def observe(sim, eq, steps, checks=50, relax_steps=0):
         done += n
         v = np.linalg.norm(sim.fluid.velocity, axis=1)
         peaks.append(float(v.max()))
-        pos = sim.fluid.position
-        rr = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
-        core = rr < 0.5 * np.percentile(rr, 99)
-        if core.any():
-            dens_err = max(dens_err, float(abs(sim.fluid.density[core].mean() - eq["density"]) / eq["density"]))
+        if start_density is not None:
+            dens_err = max(dens_err, float(abs(np.mean(sim.fluid.density) - start_density) / start_density))
+        else:
+            pos = sim.fluid.position
+            rr = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
+            core = rr < 0.5 * np.percentile(rr, 99)
+            if core.any():
+                dens_err = max(dens_err, float(abs(sim.fluid.density[core].mean() - eq["density"]) / eq["density"]))
         u = sim.fluid.velocity
         ke.append(float(0.5 * np.sum(sim.fluid.mass * np.sum(u * u, axis=1))))
     wall = time.perf_counter() - t0
-    nn = analysis.nearest_neighbour_stats(sim.fluid.position)
+    nn = analysis.nearest_neighbour_stats(sim.fluid.position, periodic_lengths=periodic_lengths)
     # The release from relaxation starts a transient that decays; the spurious currents proper are
     # what is left in the second half.
     return {"wall_s": wall, "peak_speed_m_s": max(second_half(peaks)), "peak_speed_whole_run_m_s": max(peaks),
             "density_error_rel": dens_err,
-            "kinetic_energy_j": {"first": ke[0], "max": max(ke), "last": ke[-1]},
+            "kinetic_energy_j": {"first": ke[0], "middle": ke[len(ke) // 2], "max": max(ke), "last": ke[-1]},
             "nn_min_dx": nn["min"] / dx, "nn_p01_dx": nn["p01"] / dx}

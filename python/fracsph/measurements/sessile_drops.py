@@ -36,6 +36,49 @@ CHECKPOINT_EVERY = 500                  # steps between a drop's checkpoints (ru
 PROGRESS_INTERVAL_S = 300.0             # wall seconds between a checkpointed drop's progress lines
 
 
+class SessileStart:
+    """The start of a sessile drop (sessile_start): its lattice points at the equilibrium spacing,
+    the box around it and the plate under it."""
+
+    def __init__(self, eq, volume, points, height, base, domain):
+        self.eq, self.spacing, self.volume = eq, eq["spacing"], volume
+        self.points, self.height, self.base, self.domain = points, height, base, domain
+
+    def populate(self, sim):
+        """Puts the drop and its 3-layer plate (the plane z = 0, facing +z) into `sim`."""
+        sim.add_fluid_points(self.points)
+        sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+
+
+def sessile_start(physics, volume_ml, theta_deg, start_shape="young-laplace", quarter=False):
+    """The drop of `volume_ml` [mL] started at `theta_deg` on a plate at z = 0, filled at the
+    equilibrium spacing of `physics` (the volume at that density): the Young-Laplace drop of that
+    angle under gravity, or the zero-gravity spherical cap (start_shape="cap"); `quarter`: the
+    quarter x, y > 0 with mirror planes at x = 0 and y = 0. Box: three base radii wide (at least
+    12 spacings and 4 h beyond the foot) and 12 h of headroom above the taller of the start and the
+    hemisphere of its volume."""
+    dx = float(physics.get("dx"))
+    eq = analysis.equilibrium_density(physics)
+    a = eq["spacing"]
+    volume = volume_ml * 1e-6
+    if start_shape == "young-laplace":
+        pts, h0, base0 = young_laplace_points(volume, theta_deg, a, g=G, quarter=quarter)
+    else:
+        pts, h0, base0 = geometry.lattice_cap(volume, theta_deg, a, quarter=quarter)
+    h = float(physics.get("h_over_dx") or DEFAULT_H_OVER_DX) * dx
+    # A whole number of spacings: the plate's lattice, (k + 1/2) dx from the box's side, is
+    # then symmetric about the axis, and the quarter drop's plate and its images are it.
+    half = np.ceil((max(3.0 * base0, base0 + 12 * dx) + 4 * h) / dx) * dx
+    # Headroom: a drop that retracts rises, up to the hemisphere of its volume (90 deg), and
+    # a start far from the drop's angle throws spray up at first (0.02 mL at 0.1 mm, started
+    # at 75 deg: one particle left through a top 6 h above the start's apex, at 0.35 m/s).
+    top = max(h0, (3.0 * volume / (2.0 * np.pi)) ** (1.0 / 3.0)) + 12 * h
+    side = 0.0 if quarter else -half
+    planes = dict(symmetry_lower=(True, True, False)) if quarter else {}
+    domain = Domain(lower=(side, side, -4 * dx), upper=(half, half, top), **planes)
+    return SessileStart(eq, volume, pts, h0, base0, domain)
+
+
 def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps=FREE_STEPS, table=None,
              name=CALIBRATION, start_theta=None, mu_ring=MU_RING, start_shape="young-laplace",
              physics_kw=None, theta_reference=None, work_dir=None, checkpoint_every=None, symmetry="none",
@@ -95,35 +138,18 @@ def run_drop(volume_ml, dx, ring_time=RING_TIME, damp_time=DAMP_TIME, free_steps
            **drop_identity(volume_ml, dx, kw, start, start_shape, ring_time, damp_time, free_steps, symmetry)}
     t0 = time.perf_counter()
     try:
-        eq = analysis.equilibrium_density(physics)
-        a = eq["spacing"]
-        volume = volume_ml * 1e-6      # filled at the equilibrium spacing: the volume at that density
-        if start_shape == "young-laplace":
-            pts, h0, base0 = young_laplace_points(volume, start, a, g=G, quarter=quarter)
-        else:
-            pts, h0, base0 = geometry.lattice_cap(volume, start, a, quarter=quarter)
-        h = float(kw.get("h_over_dx", DEFAULT_H_OVER_DX)) * dx
-        # A whole number of spacings: the plate's lattice, (k + 1/2) dx from the box's side, is
-        # then symmetric about the axis, and the quarter drop's plate and its images are it.
-        half = np.ceil((max(3.0 * base0, base0 + 12 * dx) + 4 * h) / dx) * dx
-        # Headroom: a drop that retracts rises, up to the hemisphere of its volume (90 deg), and
-        # a start far from the drop's angle throws spray up at first (0.02 mL at 0.1 mm, started
-        # at 75 deg: one particle left through a top 6 h above the start's apex, at 0.35 m/s).
-        top = max(h0, (3.0 * volume / (2.0 * np.pi)) ** (1.0 / 3.0)) + 12 * h
+        start_state = sessile_start(physics, volume_ml, start, start_shape, quarter)
+        a, volume, h0 = start_state.spacing, start_state.volume, start_state.height
         if work_dir is None:
             output = Output(quiet=True)
         else:
             output = Output(directory=str(work_dir), checkpoint_every_steps=int(checkpoint_every or CHECKPOINT_EVERY),
                             progress_interval_s=PROGRESS_INTERVAL_S)
-        side = 0.0 if quarter else -half
-        planes = dict(symmetry_lower=(True, True, False)) if quarter else {}
-        sim = Simulation(physics=physics, domain=Domain(lower=(side, side, -4 * dx), upper=(half, half, top), **planes),
-                         output=output)
+        sim = Simulation(physics=physics, domain=start_state.domain, output=output)
         resumed = sim.resume() if work_dir is not None else None
         row["resumed_at_step"] = sim.step       # wall_s counts from there
         if resumed is None:
-            sim.add_fluid_points(pts)
-            sim.add_wall_plate(axis="z", at=0.0, facing=+1)
+            start_state.populate(sim)
         else:
             sim.rank == 0 and print(f"fracsph validate sessile: {drop_label(volume_ml, dx)}: "
                                     f"{'; '.join(resumed)}: step {sim.step}, t = {sim.time:.4f} s", flush=True)

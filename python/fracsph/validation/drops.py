@@ -31,10 +31,13 @@ import time
 
 import numpy as np
 
-from .. import Neighbors, Physics, Time
+from .. import Neighbors, Output, Physics, Simulation, Time
 from ..errors import CaseError, SimulationError
 from ..materials import DEFAULT_CALIBRATION, calibrated
+from ..materials import entry as calibration_entry
+from ..measurements.films import film
 from ..measurements.free_drops import free_drop, low_res_physics, observe
+from ..measurements.sessile_drops import sessile_start
 from ..references import G
 from . import report
 
@@ -127,6 +130,21 @@ STAB_STEPS = 10000
 STAB_RELAX = 500
 
 
+SESSILE_ML = 0.1
+SESSILE_PRINTED_THETA_DEG = 90.0      # the printed set has no calibrated angle: a hemisphere's start
+ROW_BODIES = ("film", "sessile")
+
+
+def _body_and_c0(name):
+    """A row's body ("film", "sessile", or None: the free drop) and its c0 [m/s] (None: a row that
+    keeps the calibration's), from names as "c0=10", "film c0=10", "sessile c0=20"."""
+    words = name.split()
+    body = words[0] if len(words) == 2 and words[0] in ROW_BODIES else None
+    last = words[-1]
+    c0 = float(last[3:]) if last.startswith("c0=") and (body or len(words) == 1) else None
+    return body, c0
+
+
 def _stable_dt(physics, radius):
     """The adaptive step the engine chooses for this drop after one step (its stable limit)."""
     sim, _ = free_drop(physics, radius)
@@ -134,8 +152,12 @@ def _stable_dt(physics, radius):
     return sim.dt
 
 
-def _classify(row, ke_growth_bar=10.0):
-    grew = row["kinetic_energy_j"]["last"] > ke_growth_bar * max(row["kinetic_energy_j"]["first"], 1e-30)
+def _classify(row, ke_growth_bar=10.0, energy_baseline="first"):
+    # Energy growth against the first check ("first"), or against the run's middle ("middle": a
+    # film, whose lattice start keeps a stress the relaxation does not remove, gains energy in its
+    # first hundreds of steps when released, and an instability goes on growing after that).
+    ke = row["kinetic_energy_j"]
+    grew = ke["last"] > ke_growth_bar * max(ke[energy_baseline], 1e-30)
     collapsed = row["nn_p01_dx"] < NN_BAR_DX
     row["energy_grew"] = bool(grew)
     return "unstable" if (grew or collapsed) else "stable"
@@ -164,20 +186,42 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
     stops a run whose arrangement collapses (neighbors.collapse_action = "stop") and the
     agitation watch one whose arrangement boils (agitation_action = "stop"), so either is
     reported as such, at the step it happens, instead of a drop that ran to the end in pieces."""
-    drop = functools.partial(free_drop, dump_directory=dump_directory,
-                             neighbors=Neighbors(collapse_action="stop", agitation_action="stop"))
+    watches = Neighbors(collapse_action="stop", agitation_action="stop")
+    drop = functools.partial(free_drop, dump_directory=dump_directory, neighbors=watches)
     dx = DROP_RADIUS / STAB_CELLS
     radius = DROP_RADIUS
     row = {"case": name, "strength": strength, "dx": dx, "steps_asked": steps,
            "calibration": calibration if strength == "calibrated" else None,
            "physics_overrides": dict(overrides or {})}
     physics_of = functools.partial(stability_physics, dx, strength, calibration=calibration)
-    if overrides and not name.startswith("c0="):
+    body, c0 = _body_and_c0(name)
+    if overrides and c0 is None:
         raise CaseError(f"stability case {name!r}: candidate physics apply to the c0 rows only", key="overrides",
                         value=repr(overrides), allowed="only with the c0=... rows")
+    observe_kw, baseline = {}, "first"
+    row.update(body=body or "free drop", c0=c0)
     try:
-        if name.startswith("c0="):
-            physics = physics_of(c0=float(name[3:]), **(overrides or {}))
+        if body == "film":
+            # The calibration's own film (measurements.films), periodic sides, no wall, no gravity.
+            physics = physics_of(c0=c0, **(overrides or {}))
+            sim, eq, side = film(physics, output=Output(quiet=True, dump_directory=str(dump_directory)),
+                                 neighbors=watches)
+            observe_kw, baseline = dict(periodic_lengths=(side, side, np.inf)), "middle"
+        elif body == "sessile":
+            # A sessile drop of SESSILE_ML under gravity, started as the Young-Laplace drop of the
+            # calibrated angle: the wall's rows. Under 2 h high at 0.5 mm, it has no full-kernel
+            # interior, so its density error is the drift of its mean density from its own after
+            # the relaxation (observe's "start"; the row's density_reference says which).
+            physics = physics_of(c0=c0, body_force=(0.0, 0.0, -G), **(overrides or {}))
+            start = sessile_start(physics, SESSILE_ML, calibration_entry(calibration, dx=dx)["theta_measured"]
+                                  if strength == "calibrated" else SESSILE_PRINTED_THETA_DEG)
+            sim = Simulation(physics=physics, domain=start.domain, neighbors=watches,
+                             output=Output(quiet=True, dump_directory=str(dump_directory)))
+            start.populate(sim)
+            eq = start.eq
+            observe_kw = dict(density_reference="start")
+        elif c0 is not None:
+            physics = physics_of(c0=c0, **(overrides or {}))
             sim, eq = drop(physics, radius)
         elif name.startswith("dt="):
             factor = float(name[3:].rstrip("x"))
@@ -204,13 +248,14 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
         row["particles"] = sim.engine.n_fluid
         relax = 0 if "thrown" in name else STAB_RELAX
         row["relax_steps"] = relax
-        row.update(observe(sim, eq, steps, checks=20, relax_steps=relax))
+        row["density_reference"] = observe_kw.get("density_reference", "equilibrium")
+        row.update(observe(sim, eq, steps, checks=20, relax_steps=relax, **observe_kw))
         row["steps"] = sim.engine.step_count - relax
         if any(sim.domain.get("outflow_lower")) or any(sim.domain.get("outflow_upper")):
             out = sim.outflow
             row["outflow_particles"] = int(out["particles"])
             row["outflow_mass_fraction"] = float(out["mass_kg"] / (out["mass_kg"] + np.sum(sim.fluid.mass)))
-        row["status"] = _classify(row)
+        row["status"] = _classify(row, energy_baseline=baseline)
     except (CaseError, SimulationError) as err:
         row.update(status="stopped", message=str(err), steps=row.get("steps", 0))
         report_ = getattr(err, "report", {}) or {}
@@ -220,7 +265,13 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
 
 
 STABILITY_CASES = ("c0=1.5", "c0=4", "c0=10", "c0=20", "c0=100", "dt=1x", "dt=1.5x", "dt=2x", "sigma x 10",
-                   "0.1 mL drop thrown at a wall at 1 m/s", "drop overlapping a wall")
+                   "0.1 mL drop thrown at a wall at 1 m/s", "drop overlapping a wall",
+                   "film c0=1.5", "film c0=10", "film c0=20",
+                   "sessile c0=1.5", "sessile c0=10", "sessile c0=20")
+#: The stiff rows of issue 22's first target: films, free drops and sessile drops at these c0
+#: must all be `stable` for the table's `stiff_pass`.
+STIFF_C0 = (10.0, 20.0)
+DENSITY_BAR = 0.03        # |d rho| / rho: the paper's weakly compressible bound
 #: Candidate remedies for the pairing of a stiff EOS, run on the stiff c0 rows beside the table
 #: (issue 22 s1; their rows carry `model`, the verdict is the table's): the EOS clamped at 0
 #: (no tension), Monaghan's artificial stress (docs/physics.md s2), and particle shifting
@@ -236,7 +287,9 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stabil
     """Every row of STABILITY_CASES, and the candidates on the stiff rows (two rows in the quick
     run), of the stored calibration `calibration` (fracsph validate stability --calibration NAME);
     `run` is one row (stability_case)."""
-    cases = ("c0=1.5", "drop overlapping a wall") if quick else STABILITY_CASES
+    # The quick run's 300 steps end inside a film's release from its lattice start (its energy is
+    # still rising there: tests/python/test_validation_statics.py runs a film row for 1000).
+    cases = ("c0=1.5", "drop overlapping a wall", "sessile c0=1.5") if quick else STABILITY_CASES
     steps = 300 if quick else STAB_STEPS
     items = [(name, None, None) for name in cases]
     if not quick:
@@ -260,7 +313,17 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stabil
                                           ("FRACSPH-ERROR" in r["message"] or "particles." in r["message"]
                                            or "overlap" in r["message"]))
     passed = all(clear(r) for r in runs if r["model"] == "table")
+    # Issue 22's first target, apart: every c0 row held (no guard, p01 >= NN_BAR_DX, no energy
+    # growth) with a density variation within DENSITY_BAR, and the same for the stiff rows alone.
+    def held(r):
+        return r["status"] == "stable" and r["density_error_rel"] <= DENSITY_BAR
+    c0_rows = [r for r in runs if r["model"] == "table" and _body_and_c0(r["case"])[1] is not None]
+    stiff_rows = [r for r in c0_rows if _body_and_c0(r["case"])[1] in STIFF_C0]
+    # None: the run had no such rows (the quick run has no stiff ones). Every c0 row counts,
+    # c0 = 100 m/s too (the issue: "stable at every c0 it tries").
     rep = {"case": "stability", "runs": runs, "quick": quick, "pass": bool(passed),
+           "stable_at_every_c0": all(held(r) for r in c0_rows) if c0_rows else None,
+           "stiff_pass": all(held(r) for r in stiff_rows) if stiff_rows else None,
            "setup": {"radius_m": DROP_RADIUS, "radius_cells": STAB_CELLS, "steps": steps,
                      "calibration": calibration if strength == "calibrated" else None,
                      "parameters": f"{calibration} calibration at dx = 0.5 mm" if strength == "calibrated" else
