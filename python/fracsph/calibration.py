@@ -106,7 +106,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     if not (isinstance(film_steps, int) and film_steps >= 100):
         raise CaseError(f"calibrate: film_steps = {film_steps!r}; allowed an integer >= 100", key="film_steps",
                         value=repr(film_steps), allowed="an integer >= 100")
-    if not (isinstance(film_repeats, int) and 1 <= film_repeats <= 20):
+    if not (isinstance(film_repeats, int) and not isinstance(film_repeats, bool) and 1 <= film_repeats <= 20):
         raise CaseError(f"calibrate: film_repeats = {film_repeats!r}; allowed 1 to 20", key="film_repeats",
                         value=repr(film_repeats), allowed="an integer from 1 to 20")
     if theta_drop not in ("zero-gravity", "sessile"):
@@ -154,10 +154,14 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
         values = np.array([m["sigma_measured"] for m in members])
         got = float(values.mean())
         sem = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else None
-        evaluation = {"s_ff": s, "sigma": got, "sigma_std": film["sigma_std"],
+        # sigma_std: the spread of the film's samples; with repeats, of the members' means (each
+        # member's own in sigma_member_std).
+        evaluation = {"s_ff": s, "sigma": got,
+                      "sigma_std": film["sigma_std"] if sem is None else float(values.std(ddof=1)),
                       "nn_p01_dx": min(m["nn_p01_dx"] for m in members), "wall_s": sum(m["wall_s"] for m in members)}
         if sem is not None:
-            evaluation.update(sigma_members=values.tolist(), sigma_sem=sem)
+            evaluation.update(sigma_members=values.tolist(), sigma_sem=sem,
+                              sigma_member_std=[m["sigma_std"] for m in members])
         history["sigma"].append(evaluation)
         spread = (f"{got:.4f} +- {sem:.4f} (standard error of {len(values)} films: "
                   f"{', '.join(f'{v:.4f}' for v in values)})" if sem is not None else

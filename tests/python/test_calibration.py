@@ -61,7 +61,8 @@ def test_unknown_calibration_names_what_is_stored(tmp_path, monkeypatch):
 @pytest.mark.parametrize("kw,key", [({"theta": 190.0}, "theta"), ({"sigma": -1.0}, "sigma"), ({"dx": 0.0}, "dx"),
                                     ({"ratio_guess": -0.1}, "ratio_guess"), ({"s_ff_guess": float("nan")}, "s_ff_guess"),
                                     ({"sigma_tol": 0.0}, "sigma_tol"), ({"film_steps": 10}, "film_steps"),
-                                    ({"film_repeats": 0}, "film_repeats"), ({"film_repeats": 1.5}, "film_repeats")])
+                                    ({"film_repeats": 0}, "film_repeats"), ({"film_repeats": 1.5}, "film_repeats"),
+                                    ({"film_repeats": True}, "film_repeats")])
 def test_calibrate_refuses_bad_targets(kw, key):
     with pytest.raises(CaseError) as e:
         calibration.calibrate(**kw)
@@ -171,3 +172,4 @@ def test_calibrate_with_film_repeats_fits_the_mean_of_seeded_films(monkeypatch):
     assert ev["sigma_sem"] == pytest.approx(0.002 / math.sqrt(3.0))
     assert res["sigma_measured"] == pytest.approx(0.070) and res["film_p01_dx"] == 0.8
     assert res["film"] == {"steps": 1500, "repeats": 3, "seeds": [1, 2, 3]}
+    assert ev["sigma_std"] == pytest.approx(0.002) and ev["sigma_member_std"] == [0.01, 0.01, 0.01]

@@ -96,8 +96,9 @@ def test_stability_table_stops_an_overlapping_drop_with_its_reason(tmp_path):
 def test_stability_film_and_sessile_rows_hold_the_calibrated_water(tmp_path):
     """The table's wall-free film and sessile drop rows (issue 22's first target names films,
     free drops and sessile drops): each is the body it names, at the c0 it names, and the shipped
-    water at its own c0 holds them (stable: no guard, p01 >= 0.5 dx, no energy growth over the
-    second half) with a density variation within 3 %."""
+    water at its own c0 holds them (stable: no guard, p01 >= 0.5 dx, no tenfold energy growth: the
+    film's from the run's middle, the sessile drop's from its first check) with a density
+    variation within 3 %."""
     from fracsph.validation import drops
 
     film = drops.stability_case("film c0=1.5", steps=1000, dump_directory=str(tmp_path))

@@ -131,3 +131,31 @@ def test_the_agitation_watch_lets_a_dying_ring_pass_and_stops_a_sustained_one(tm
     assert 50 <= err.value.report["step"] <= 100
     ring = stirred(lambda step: 16.0 * 0.5 ** (step / 10.0))
     assert ring.engine.agitation < 0.25
+
+
+def test_the_agitation_watchs_peak_leaves_its_window():
+    """The recent peak is that of the last persist steps only: a loud start (stirred 20 times as
+    hard for 20 steps: the mean peaks near 4 u_c) followed by a steady boil (stirred at 1.5: the
+    mean settles near 0.5 u_c, twice the limit and an eighth of the early peak) is stopped once the
+    early peak has left the window (a peak kept for the whole run would let the boil run on)."""
+    import numpy as np
+
+    from fracsph import Neighbors, Physics
+    from fracsph.measurements import free_drops
+
+    physics = Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
+    watch = Neighbors(agitation_action="stop", agitation_persist_steps=50, watch_every_steps=1, mach_limit=0.0)
+    sim = free_drops.free_drop(physics, 2.5e-3, neighbors=watch)[0]
+    rng = np.random.default_rng(11)
+    n = sim.engine.n_fluid
+
+    def stir(rms_m_s):
+        sim.set_fluid_velocity(rms_m_s / np.sqrt(3.0) * rng.normal(size=(n, 3)))
+        sim.run(steps=1)
+
+    stir(0.01)
+    per_m_s = sim.engine.agitation / 0.01
+    with pytest.raises(fracsph.SimulationError, match="kind=agitation") as err:
+        for k in range(400):
+            stir((20.0 if k < 20 else 1.5) / per_m_s)
+    assert err.value.report["step"] > 70          # not before the early peak has left the window

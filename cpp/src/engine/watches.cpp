@@ -278,10 +278,13 @@ void Watches::check_agitation() {
   // kAgitationDecayShare of the largest mean of the last persist steps: a ring keeps falling
   // below its recent past; a boil, steady or swinging, comes back up to it.
   constexpr double kAgitationDecayShare = 0.7;
+  // A monotonic window: a mean that a later, larger one outlasts can never be the peak again, so
+  // only the decreasing run of candidates is kept, and the front is the peak of the last persist
+  // steps (exact, and as short as the means fall).
+  while (!agitation_window_.empty() && agitation_window_.back().second <= agitation_) agitation_window_.pop_back();
   agitation_window_.emplace_back(s_.step, agitation_);
   while (agitation_window_.front().first < s_.step - nb.agitation_persist_steps) agitation_window_.pop_front();
-  double recent_peak = 0.0;
-  for (const auto& check : agitation_window_) recent_peak = std::max(recent_peak, check.second);
+  const double recent_peak = agitation_window_.front().second;
   const bool loud = agitation_ > nb.agitation_limit;
   agitation_watch_.record(s_.step, loud);
   if (loud && agitation_ < kAgitationDecayShare * recent_peak) return;  // dying: the streak goes on, the action waits

@@ -199,7 +199,7 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
         raise CaseError(f"stability case {name!r}: candidate physics apply to the c0 rows only", key="overrides",
                         value=repr(overrides), allowed="only with the c0=... rows")
     observe_kw, baseline = {}, "first"
-    row.update(body=body or "free drop", c0=c0)
+    row.update(body=body or "free drop", c0=c0, density_reference="start" if body == "sessile" else "equilibrium")
     try:
         if body == "film":
             # The calibration's own film (measurements.films), periodic sides, no wall, no gravity.
@@ -248,7 +248,6 @@ def stability_case(name, steps=STAB_STEPS, strength="calibrated", dump_directory
         row["particles"] = sim.engine.n_fluid
         relax = 0 if "thrown" in name else STAB_RELAX
         row["relax_steps"] = relax
-        row["density_reference"] = observe_kw.get("density_reference", "equilibrium")
         row.update(observe(sim, eq, steps, checks=20, relax_steps=relax, **observe_kw))
         row["steps"] = sim.engine.step_count - relax
         if any(sim.domain.get("outflow_lower")) or any(sim.domain.get("outflow_upper")):

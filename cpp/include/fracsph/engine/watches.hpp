@@ -92,8 +92,9 @@ private:
   Watch collapse_watch_;
   double agitation_ = -1.0;             ///< exponential mean of u'/u_c over ~20 checks; < 0: no check yet
   double agitation_speed_scale_ = 0.0;  ///< u_c
-  /// (step, mean) of the agitation checks of the last agitation_persist_steps: the recent peak a
-  /// dying ring is told by.
+  /// (step, mean) of the agitation checks of the last agitation_persist_steps that may still be
+  /// their peak (each larger than every later one): the front is the recent peak a dying ring is
+  /// told by.
   std::deque<std::pair<std::int64_t, double>> agitation_window_;
   Watch agitation_watch_;
   double mach_ = 0.0, max_mach_ = 0.0;
