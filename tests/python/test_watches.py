@@ -96,6 +96,33 @@ def test_a_boiling_drop_is_stopped_by_the_agitation_watch_and_a_calm_one_is_not(
     assert list(tmp_path.glob("fracsph-guard-rank0-step*-id*.h5"))
 
 
+def _stirred_drop(loudness_at, steps, seed, dump_directory=""):
+    """A free drop of the shipped water stirred every step with random velocities whose RMS is
+    loudness_at(step) in units of what the watch reads per m/s (measured on the first check),
+    watched every step with persistence 50 and the agitation action "stop" (no Mach guard); the
+    Simulation after `steps` stirred steps (or the SimulationError of a stop)."""
+    import numpy as np
+
+    from fracsph import Neighbors, Physics
+    from fracsph.measurements import free_drops
+
+    physics = Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
+    watch = Neighbors(agitation_action="stop", agitation_persist_steps=50, watch_every_steps=1, mach_limit=0.0)
+    sim = free_drops.free_drop(physics, 2.5e-3, dump_directory=dump_directory, neighbors=watch)[0]
+    rng = np.random.default_rng(seed)
+    n = sim.engine.n_fluid
+
+    def stir(rms_m_s):
+        sim.set_fluid_velocity(rms_m_s / np.sqrt(3.0) * rng.normal(size=(n, 3)))
+        sim.run(steps=1)
+
+    stir(0.01)
+    per_m_s = sim.engine.agitation / 0.01          # u'/u_c per m/s of RMS stirring (the first check's own)
+    for k in range(steps):
+        stir(loudness_at(k) / per_m_s)
+    return sim
+
+
 def test_the_agitation_watch_lets_a_dying_ring_pass_and_stops_a_sustained_one(tmp_path):
     """Boiling is agitation that stays; a start that rings (a lattice released at a stiff c0) is
     loud but dying. A drop stirred every step with random velocities, watched every step
@@ -104,58 +131,18 @@ def test_the_agitation_watch_lets_a_dying_ring_pass_and_stops_a_sustained_one(tm
     above the limit for ~80 steps (measured 77), longer than the persistence, but always below
     0.7 of its largest mean of the last 50 steps once it has been loud for 50, so it runs on (a
     count without that rule stops it)."""
-    import numpy as np
-
-    from fracsph import Neighbors, Physics
-    from fracsph.measurements import free_drops
-
-    def stirred(loudness_at, steps=200):
-        physics = Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
-        watch = Neighbors(agitation_action="stop", agitation_persist_steps=50, watch_every_steps=1, mach_limit=0.0)
-        sim = free_drops.free_drop(physics, 2.5e-3, dump_directory=str(tmp_path), neighbors=watch)[0]
-        rng = np.random.default_rng(7)
-        n = sim.engine.n_fluid
-
-        def stir(rms_m_s):
-            sim.set_fluid_velocity(rms_m_s / np.sqrt(3.0) * rng.normal(size=(n, 3)))
-            sim.run(steps=1)
-
-        stir(0.01)
-        per_m_s = sim.engine.agitation / 0.01          # u'/u_c per m/s of RMS stirring (the first check's own)
-        for k in range(steps):
-            stir(loudness_at(k) / per_m_s)
-        return sim
-
     with pytest.raises(fracsph.SimulationError, match="kind=agitation") as err:
-        stirred(lambda step: 1.0)
+        _stirred_drop(lambda step: 1.0, 200, 7, str(tmp_path))
     assert 50 <= err.value.report["step"] <= 100
-    ring = stirred(lambda step: 16.0 * 0.5 ** (step / 10.0))
+    ring = _stirred_drop(lambda step: 16.0 * 0.5 ** (step / 10.0), 200, 7, str(tmp_path))
     assert ring.engine.agitation < 0.25
 
 
-def test_the_agitation_watchs_peak_leaves_its_window():
+def test_the_agitation_watchs_peak_leaves_its_window(tmp_path):
     """The recent peak is that of the last persist steps only: a loud start (stirred 20 times as
     hard for 20 steps: the mean peaks near 4 u_c) followed by a steady boil (stirred at 1.5: the
     mean settles near 0.5 u_c, twice the limit and an eighth of the early peak) is stopped once the
     early peak has left the window (a peak kept for the whole run would let the boil run on)."""
-    import numpy as np
-
-    from fracsph import Neighbors, Physics
-    from fracsph.measurements import free_drops
-
-    physics = Physics(**fracsph.calibrated("water-pmma", dx=5e-4))
-    watch = Neighbors(agitation_action="stop", agitation_persist_steps=50, watch_every_steps=1, mach_limit=0.0)
-    sim = free_drops.free_drop(physics, 2.5e-3, neighbors=watch)[0]
-    rng = np.random.default_rng(11)
-    n = sim.engine.n_fluid
-
-    def stir(rms_m_s):
-        sim.set_fluid_velocity(rms_m_s / np.sqrt(3.0) * rng.normal(size=(n, 3)))
-        sim.run(steps=1)
-
-    stir(0.01)
-    per_m_s = sim.engine.agitation / 0.01
     with pytest.raises(fracsph.SimulationError, match="kind=agitation") as err:
-        for k in range(400):
-            stir((20.0 if k < 20 else 1.5) / per_m_s)
+        _stirred_drop(lambda step: 20.0 if step < 20 else 1.5, 400, 11, str(tmp_path))
     assert err.value.report["step"] > 70          # not before the early peak has left the window
