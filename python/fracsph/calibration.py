@@ -137,12 +137,11 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
     s = (REFERENCE_S_FF * (dx / REFERENCE_DX) * (REFERENCE_H_OVER_DX / h_over_dx) ** 5 * sigma
          / REFERENCE_SIGMA.get(profile, 0.2)) if s_ff_guess is None else float(s_ff_guess)
     pts = []
-    film = None
+    # One film from the lattice, or the mean of film_repeats films from seeded jittered starts
+    # (a stiff c0's film wanders from run to run by more than the tolerance: physics.md s3c).
+    seeds = [None] if film_repeats == 1 else list(range(1, film_repeats + 1))
     for it in range(max_iterations):
         phys = _base_physics(dx, h_over_dx, profile, c0, rho0, rho_wall, s, 0.0, **extra)
-        # One film from the lattice, or the mean of film_repeats films from seeded jittered starts
-        # (a stiff c0's film wanders from run to run by more than the tolerance: physics.md s3c).
-        seeds = [None] if film_repeats == 1 else list(range(1, film_repeats + 1))
         members = []
         for seed in seeds:
             try:
@@ -150,14 +149,13 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
             except (CaseError, SimulationError) as err:
                 raise CaseError(f"calibrate: the film at s_ff = {s:.4e} N did not hold ({err}); try a larger c0",
                                 key="c0", value=repr(c0), allowed="a stiffer EOS") from err
-        film = members[-1]
         values = np.array([m["sigma_measured"] for m in members])
         got = float(values.mean())
         sem = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else None
         # sigma_std: the spread of the film's samples; with repeats, of the members' means (each
         # member's own in sigma_member_std).
         evaluation = {"s_ff": s, "sigma": got,
-                      "sigma_std": film["sigma_std"] if sem is None else float(values.std(ddof=1)),
+                      "sigma_std": members[0]["sigma_std"] if sem is None else float(values.std(ddof=1)),
                       "nn_p01_dx": min(m["nn_p01_dx"] for m in members), "wall_s": sum(m["wall_s"] for m in members)}
         if sem is not None:
             evaluation.update(sigma_members=values.tolist(), sigma_sem=sem,
@@ -165,7 +163,7 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
         history["sigma"].append(evaluation)
         spread = (f"{got:.4f} +- {sem:.4f} (standard error of {len(values)} films: "
                   f"{', '.join(f'{v:.4f}' for v in values)})" if sem is not None else
-                  f"{got:.4f} +- {film['sigma_std']:.4f}")
+                  f"{got:.4f} +- {members[0]['sigma_std']:.4f}")
         log(f"fracsph calibrate: s_ff = {s:.4e} N -> sigma = {spread} N/m "
             f"(target {sigma:g}), film p01 {evaluation['nn_p01_dx']:.2f} dx, {evaluation['wall_s']:.1f} s")
         pts.append((s, got))
@@ -193,9 +191,8 @@ def calibrate(*, sigma=0.07, theta=65.0, dx=5e-4, h_over_dx=DEFAULT_H_OVER_DX, p
         "sigma_target": sigma, "sigma_measured": sigma_measured, "theta_target": theta, "theta_measured": theta_measured,
         "sigma_within_tolerance": bool(sigma_ok), "theta_within_tolerance": bool(theta_ok),
         "tolerances": {"sigma_rel": sigma_tol, "theta_deg": theta_tol_deg},
-        "film_p01_dx": history["sigma"][-1]["nn_p01_dx"] if film else None,
-        "film": {"steps": film_steps, "repeats": film_repeats,
-                 "seeds": None if film_repeats == 1 else list(range(1, film_repeats + 1))},
+        "film_p01_dx": history["sigma"][-1]["nn_p01_dx"] if history["sigma"] else None,
+        "film": {"steps": film_steps, "repeats": film_repeats, "seeds": None if seeds == [None] else seeds},
         "drop_p01_dx": drop["nn_p01_dx"] if drop else None,
         "physics": {"dx": dx, "h_over_dx": h_over_dx, "pair_force": profile, "c0": c0, "rho0": rho0,
                     "rho_wall": rho_wall, "mu": 1e-3, **extra},

@@ -124,7 +124,8 @@ def test_stability_verdicts_judge_the_c0_rows(tmp_path):
     def stand_in(bad):
         def run(name, steps, strength, dump_directory="", overrides=None, calibration=None):
             status, density = bad.get(name, ("stable", 0.01))
-            return {"case": name, "status": status, "steps": steps, "wall_s": 0.0, "density_error_rel": density,
+            return {"case": name, "c0": drops._body_and_c0(name)[1], "status": status, "steps": steps,
+                    "wall_s": 0.0, "density_error_rel": density,
                     "kinetic_energy_j": {"first": 1.0, "middle": 1.0, "max": 1.0, "last": 1.0},
                     "peak_speed_m_s": 0.0, "nn_p01_dx": 0.9}
         return run

@@ -316,8 +316,8 @@ def stability(out_dir, quick=False, plot=True, strength="calibrated", run=stabil
     # growth) with a density variation within DENSITY_BAR, and the same for the stiff rows alone.
     def held(r):
         return r["status"] == "stable" and r["density_error_rel"] <= DENSITY_BAR
-    c0_rows = [r for r in runs if r["model"] == "table" and _body_and_c0(r["case"])[1] is not None]
-    stiff_rows = [r for r in c0_rows if _body_and_c0(r["case"])[1] in STIFF_C0]
+    c0_rows = [r for r in runs if r["model"] == "table" and r["c0"] is not None]
+    stiff_rows = [r for r in c0_rows if r["c0"] in STIFF_C0]
     # None: the run had no such rows (the quick run has no stiff ones). Every c0 row counts,
     # c0 = 100 m/s too (the issue: "stable at every c0 it tries").
     rep = {"case": "stability", "runs": runs, "quick": quick, "pass": bool(passed),
